@@ -1,0 +1,1 @@
+"""Campaign manifests, expansion into runs, execution and the artifact store."""

@@ -1,0 +1,122 @@
+"""Expansion of a campaign into runs and their execution (process pool, cache, skip)."""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .. import __version__
+from .manifest import Campaign, RunConfig
+from .stages import STAGES, stage_keys
+from .store import StageCache, copy_atomic, file_hash, write_yaml
+from ..channel.scene import Scene
+
+
+@dataclass(frozen=True)
+class RunJob:
+    campaign: str
+    configuration: str
+    seed: int
+    cfg: RunConfig
+    scene: Scene
+    out_root: Path
+
+    @property
+    def run_dir(self) -> Path:
+        return self.out_root / "runs" / self.campaign / self.configuration / f"seed-{self.seed}"
+
+
+def plan(campaign: Campaign, out_root: Path) -> list[RunJob]:
+    return [RunJob(campaign.name, c, s, campaign.configs[c], campaign.scene, Path(out_root))
+            for c, s in campaign.runs()]
+
+
+def _run_record(job: RunJob, keys: dict[str, str], hashes: dict[str, str]) -> dict:
+    return {
+        "campaign": job.campaign, "configuration": job.configuration, "seed": job.seed,
+        "isac_version": __version__, "stage_keys": keys, "artifacts": hashes,
+        "config": job.cfg.model_dump(mode="json"), "scene": job.scene.model_dump(mode="json"),
+    }
+
+
+def is_complete(job: RunJob) -> bool:
+    rec = job.run_dir / "run.yaml"
+    if not rec.exists():
+        return False
+    try:
+        old = yaml.safe_load(rec.read_text())
+    except yaml.YAMLError:
+        return False
+    keys = stage_keys(job.cfg, job.scene, job.seed)
+    return old.get("stage_keys") == keys and all((job.run_dir / f"{a}.parquet").exists() for a in old["artifacts"])
+
+
+def execute(job: RunJob, force: bool = False) -> str:
+    """Run one job; returns "skipped" or "done". Artifacts land atomically; run.yaml last."""
+    if not force and is_complete(job):
+        return "skipped"
+    cache = StageCache(job.out_root / "cache")
+    keys = stage_keys(job.cfg, job.scene, job.seed)
+    tables: dict[str, dict] = {}
+    for st in STAGES:
+        key = keys[st.name]
+        if not force and cache.has(st.name, key):
+            tables[st.name] = cache.get(st.name, key, st.outputs)
+            continue
+        up = {st.upstream: tables[st.upstream]} if st.upstream else {}
+        out = st.compute(job.cfg, job.scene, job.seed, up)
+        cache.put(st.name, key, out)
+        tables[st.name] = out
+    hashes = {}
+    for st in STAGES:
+        for name in st.outputs:
+            src = cache.entry(st.name, keys[st.name]) / f"{name}.parquet"
+            dst = job.run_dir / f"{name}.parquet"
+            copy_atomic(src, dst)
+            hashes[name] = file_hash(dst)
+    write_yaml(_run_record(job, keys, hashes), job.run_dir / "run.yaml")
+    return "done"
+
+
+def _execute_star(args):
+    job, force = args
+    return job, execute(job, force)
+
+
+def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = False, on_done=None):
+    """Execute ``jobs`` in a process pool of ``num_jobs`` workers (default: all cores).
+
+    Runs sharing a cached stage are ordered so the first one computes it (runs of one seed
+    are grouped); ``on_done(job, status)`` is called as each finishes.
+    """
+    num_jobs = num_jobs or os.cpu_count() or 1
+    results = []
+    if num_jobs == 1 or len(jobs) == 1:
+        for j in jobs:
+            status = execute(j, force)
+            results.append((j, status))
+            if on_done:
+                on_done(j, status)
+        return results
+    # Jobs that share a sensing key must not race to compute it: run the first of each group
+    # before the rest.
+    from .stages import stage_keys as _keys
+
+    first, rest, seen = [], [], set()
+    for j in jobs:
+        k = _keys(j.cfg, j.scene, j.seed)["sensing"]
+        (rest if k in seen else first).append(j)
+        seen.add(k)
+    with ProcessPoolExecutor(max_workers=num_jobs) as pool:
+        for batch in (first, rest):
+            futs = [pool.submit(_execute_star, (j, force)) for j in batch]
+            for f in as_completed(futs):
+                j, status = f.result()
+                results.append((j, status))
+                if on_done:
+                    on_done(j, status)
+    return results

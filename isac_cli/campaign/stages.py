@@ -1,0 +1,97 @@
+"""The run's stages: each a pure function of (config slice, upstream artifacts, seed).
+
+Stage keys chain: ``key = hash(stage, version, config slice, seed?, upstream key)``, so a
+configuration that differs only in tracker settings reuses the cached detections.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from .manifest import RunConfig
+from .store import canonical_hash
+from ..channel.scene import Scene
+
+STAGE_VERSION = {"truth": 1, "sensing": 1, "tracking": 1}
+
+
+def channel_slice(cfg: RunConfig, scene: Scene) -> dict:
+    d = cfg.model_dump(mode="json", exclude={"sensing", "tracker"})
+    d["scene"] = scene.model_dump(mode="json")
+    return d
+
+
+@dataclass(frozen=True)
+class Stage:
+    name: str
+    outputs: tuple[str, ...]
+    seeded: bool
+    upstream: str | None
+    config_slice: Callable[[RunConfig, Scene], dict]
+    compute: Callable  # (cfg, scene, seed, upstream tables) -> dict[str, DataFrame]
+
+
+def stage_keys(cfg: RunConfig, scene: Scene, seed: int) -> dict[str, str]:
+    keys: dict[str, str] = {}
+    for st in STAGES:
+        keys[st.name] = canonical_hash({
+            "stage": st.name, "version": STAGE_VERSION[st.name], "config": st.config_slice(cfg, scene),
+            "seed": seed if st.seeded else None, "upstream": keys.get(st.upstream),
+        })
+    return keys
+
+
+def compute_truth(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
+    from ..channel.emulator import ChannelEmulator
+
+    return {"truth": ChannelEmulator(cfg, scene).truth()}
+
+
+def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=None) -> dict[str, pd.DataFrame]:
+    """Channel emulation and gNB sensing, CPI by CPI (the estimates are never stored)."""
+    from ..channel.emulator import ChannelEmulator
+    from ..phy.pipeline import SensingPipeline, detections_frame
+
+    em = ChannelEmulator(cfg, scene)
+    phy = SensingPipeline.from_config(cfg, em)
+    rows, dets = [], []
+    for c in range(em.num_cpi):
+        t0 = time.perf_counter()
+        hs, diag = em.cpi(c, seed)
+        t1 = time.perf_counter()
+        row = {"cpi": c, "t_s": float(em.cpi_centre(c)), "channel_ms": (t1 - t0) * 1e3}
+        n_det = 0
+        for k, h in enumerate(hs):
+            ts = time.perf_counter()
+            report, sdiag = phy.process(h, k, c, float(em.cpi_centre(c)))
+            row[f"sensing_ms_pair{k}"] = (time.perf_counter() - ts) * 1e3
+            dets.append((c, report))
+            n_det += len(report)
+            for name, val in sdiag.items():
+                row[f"{name}_pair{k}" if len(hs) > 1 else name] = val
+        row["sensing_ms"] = sum(v for n, v in row.items() if n.startswith("sensing_ms_pair"))
+        row["num_detections"] = n_det
+        row.update(diag)
+        rows.append(row)
+        if progress:
+            progress()
+    return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows)}
+
+
+def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
+    from ..tracking.xapp import run_tracker
+
+    return run_tracker(cfg, upstream["sensing"]["detections"], upstream["sensing"]["cpi"])
+
+
+STAGES: list[Stage] = [
+    Stage("truth", ("truth",), False, None, channel_slice, compute_truth),
+    Stage("sensing", ("detections", "cpi"), True, None,
+          lambda cfg, scene: {"channel": channel_slice(cfg, scene), "sensing": cfg.sensing.model_dump(mode="json")},
+          compute_sensing),
+]

@@ -1,0 +1,1 @@
+"""Channel stage: scenes, ray tracers, UAV kinematics, link budget and SRS emulation."""

@@ -1,0 +1,221 @@
+"""The channel stage: scene + trajectories + radio -> per-CPI SRS channel estimates.
+
+``ChannelEmulator.cpi(c, seed)`` returns, for CPI ``c``, one estimate array per bistatic pair,
+``H : complex64 [rx, tx, occasion, tone]``, plus per-CPI diagnostics. Geometry (static paths,
+echo delays and gains per occasion) is deterministic given scene and trajectories; only the
+noise and CFO phases draw on the run seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..campaign.manifest import RunConfig, TargetConfig
+from ..campaign.rng import rng_for
+from ..geometry import ArrayGeometry, BistaticPair, element_positions
+from .kinematics import GaussMarkovHover, Transit
+from .link_budget import sphere_rcs_m2, thermal_noise_dbm, wavelength_m
+from .scene import Scene
+from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_estimates
+from .tracer import TRACERS, truncate_static
+
+
+def make_trajectory(t: TargetConfig):
+    tr = t.trajectory
+    if tr.kind == "transit":
+        return Transit(np.array(tr.start_m), np.array(tr.end_m), tr.speed_mps)
+    return GaussMarkovHover(np.array(tr.centre_m), tr.sigma_v_mps, tr.tau_s, tr.duration_s, tr.seed)
+
+
+def target_rcs_m2(t: TargetConfig) -> float:
+    if t.rcs.kind == "explicit":
+        return float(10 ** (t.rcs.rcs_dbsm / 10))
+    return sphere_rcs_m2(t.rcs.radius_m, t.rcs.scattering_coefficient)
+
+
+@dataclass
+class PairChannel:
+    """Static, per-pair quantities: arrays, kept static paths, tones, sequence."""
+
+    pair: BistaticPair
+    tx: ArrayGeometry
+    subcarriers: np.ndarray
+    tone_hz: np.ndarray
+    sequence: np.ndarray
+    ref_delay_s: float
+    h_static: np.ndarray  # [rx, tx, tone]
+    audit: dict
+
+
+class ChannelEmulator:
+    """Channel stage of one run configuration (see module docstring)."""
+
+    def __init__(self, cfg: RunConfig, scene: Scene):
+        self.cfg = cfg
+        self.scene = scene
+        r = cfg.radio
+        self.carrier_hz = r.carrier_hz
+        self.lam = wavelength_m(r.carrier_hz)
+        a = cfg.gnb.array
+        self.rx = ArrayGeometry(np.array(cfg.gnb.position_m, float),
+                                element_positions(a.num_rows, a.num_cols, a.spacing_wavelengths * self.lam, "y"),
+                                a.num_rows, a.num_cols)
+        if cfg.channel.tracer not in TRACERS:
+            if cfg.channel.tracer == "sionna":
+                from . import sionna_backend  # noqa: F401  (registers itself; optional extra)
+            else:
+                raise ValueError(f"unknown tracer {cfg.channel.tracer!r}")
+        self.tracer = TRACERS[cfg.channel.tracer](scene, r.carrier_hz)
+        self.t_srs = cfg.srs.period_s
+        self.n_occ = cfg.srs.num_occasions
+        self.t_cpi = self.t_srs * self.n_occ
+        self.trajectories = [make_trajectory(t) for t in cfg.targets]
+        self.rcs_m2 = [target_rcs_m2(t) for t in cfg.targets]
+        if cfg.num_cpi is not None:
+            self.num_cpi = cfg.num_cpi
+        elif self.trajectories:
+            dur = min(tr.duration_s for tr in self.trajectories)
+            self.num_cpi = int(np.floor(dur / self.t_cpi + 1e-9))
+        else:
+            raise ValueError("num_cpi must be given when there are no targets")
+        # Link budget: per-tone transmit power and per-subcarrier thermal noise.
+        n_sc_total = r.num_prb * 12
+        noise_dbm = thermal_noise_dbm(r.noise_bandwidth_hz, r.gnb_noise_figure_db) + r.interference_margin_db
+        self.noise_dbm = noise_dbm
+        self.noise_sc_mw = 10 ** (noise_dbm / 10) / n_sc_total
+        self.pairs: list[PairChannel] = []
+        for ue in cfg.ues:
+            self.pairs.append(self._make_pair(ue))
+
+    def _make_pair(self, ue) -> PairChannel:
+        cfg = self.cfg
+        tx = ArrayGeometry(np.array(ue.position_m, float),
+                           element_positions(1, ue.num_tx_ports, 0.5 * self.lam, "x"), 1, ue.num_tx_ports)
+        pair = BistaticPair(self.rx.centre_m, tx.centre_m)
+        sc = srs_subcarriers(cfg.srs.num_tones, cfg.srs.comb, ue.comb_offset, cfg.radio.num_prb)
+        tone_hz = tone_offsets_hz(sc, cfg.radio.scs_hz, cfg.radio.num_prb)
+        seq = srs_sequence(cfg.srs.num_tones, cfg.srs.sequence_group, ue.cyclic_shift, cfg.srs.comb)
+        paths = self.tracer.static_paths(tx.positions_m, self.rx.positions_m, tx.centre_m, self.rx.centre_m)
+        # Uplink timing: the direct path's arrival (else the earliest static tap) at the centres.
+        ref = np.linalg.norm(tx.centre_m - self.rx.centre_m) / 299_792_458.0
+        if "direct" not in paths.kind and paths.num_paths:
+            ref = float(np.min(paths.delay_s.mean(axis=(1, 2))))
+        kept, audit = truncate_static(paths, self.cfg.channel.num_static_taps)
+        if kept.num_paths:
+            h_static = channel_on_tones(kept.delay_s, kept.gain, self.carrier_hz, tone_hz, ref)
+        else:
+            h_static = np.zeros((self.rx.num_elements, tx.num_elements, len(tone_hz)), complex)
+        audit["static_taps_kept"] = ",".join(kept.kind)
+        return PairChannel(pair, tx, sc, tone_hz, seq, ref, h_static, audit)
+
+    # -- time base --------------------------------------------------------------------------
+    def occasion_times(self, c: int) -> np.ndarray:
+        """SRS occasion times of CPI ``c`` [s], ``[num_occasions]``."""
+        return c * self.t_cpi + np.arange(self.n_occ) * self.t_srs
+
+    def cpi_centre(self, c) -> np.ndarray:
+        return np.asarray(c) * self.t_cpi + (self.n_occ - 1) * self.t_srs / 2
+
+    @property
+    def tone_power_mw(self) -> float:
+        r = self.cfg.radio
+        return 10 ** (r.ue_tx_power_dbm / 10) / self.cfg.srs.num_tones
+
+    def tone_noise_var(self, num_tx_ports: int = 1) -> float:
+        """Variance of the LS-estimate noise per tone in channel-gain units."""
+        return self.noise_sc_mw / (self.tone_power_mw / num_tx_ports)
+
+    # -- per CPI ----------------------------------------------------------------------------
+    def true_channel(self, c: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Noise-free channel per pair ``[rx, tx, occ, tone]`` and echo visibility per target [occ]."""
+        t = self.occasion_times(c)
+        hs, vis = [], []
+        for k, pc in enumerate(self.pairs):
+            h = np.broadcast_to(pc.h_static[:, :, None, :], (*pc.h_static.shape[:2], self.n_occ,
+                                                              pc.h_static.shape[2])).copy()
+            for it, (traj, rcs) in enumerate(zip(self.trajectories, self.rcs_m2)):
+                pos, _ = traj.state(t)
+                e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m,
+                                           self.rx.centre_m, pos, rcs)
+                # echo arrays [occ, rx, tx] -> [rx, tx, occ, tone]
+                he = channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], e.gain.transpose(1, 2, 0)[None],
+                                      self.carrier_hz, pc.tone_hz, pc.ref_delay_s)
+                h += he
+                if k == 0:
+                    vis.append(e.visible)
+            hs.append(h)
+        return hs, vis
+
+    def cpi(self, c: int, seed: int) -> tuple[list[np.ndarray], dict]:
+        """SRS channel estimates per pair for CPI ``c`` and its channel diagnostics."""
+        cfg = self.cfg
+        h_true, _ = self.true_channel(c)
+        t = self.occasion_times(c)
+        diag: dict = {}
+        out = []
+        if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:
+            cfo_rng = rng_for(seed, "channel", "cfo", c)
+        for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
+            phase = 2 * np.pi * cfg.impairments.cfo_hz * (t - t[0])
+            if cfg.impairments.cfo_random_phase:
+                phase = phase + cfo_rng.uniform(0, 2 * np.pi)
+            h_true[k] = h * np.exp(1j * phase)[None, None, :, None]
+        if cfg.channel.fidelity == "estimate":
+            for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
+                rng = rng_for(seed, "channel", f"noise{k}", c)
+                var = self.tone_noise_var(pc.tx.num_elements)
+                w = np.sqrt(var / 2) * (rng.standard_normal(h.shape) + 1j * rng.standard_normal(h.shape))
+                out.append((h + w).astype(np.complex64))
+            diag["output_gain_db"] = 0.0
+            diag["clipped_samples"] = 0
+        else:
+            if any(pc.tx.num_elements != 1 for pc in self.pairs):
+                raise ValueError("waveform fidelity supports one SRS port per UE")
+            st = OutputStage(cfg.channel.output_stage.kind, cfg.channel.output_stage.headroom_db,
+                             cfg.channel.output_stage.gain_db)
+            est, gain_db, clipped = waveform_estimates(
+                [h[:, 0] for h in h_true], [pc.sequence for pc in self.pairs], [pc.subcarriers for pc in self.pairs],
+                self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c), st,
+                num_prb=cfg.radio.num_prb)
+            out = [e[:, None].astype(np.complex64) for e in est]
+            diag["output_gain_db"] = gain_db
+            diag["clipped_samples"] = clipped
+        p0 = self.pairs[0]
+        diag["static_tone_snr_db"] = float(10 * np.log10(np.mean(np.abs(p0.h_static) ** 2) / self.tone_noise_var()))
+        for key, val in p0.audit.items():
+            if key != "static_taps_kept":
+                diag[key] = val
+        return out, diag
+
+    # -- truth ------------------------------------------------------------------------------
+    def truth(self):
+        """Truth table rows (list of dicts): one per CPI x target x pair at the CPI centre."""
+        import pandas as pd
+
+        cpis = np.arange(self.num_cpi)
+        tc = self.cpi_centre(cpis)
+        frames = []
+        for it, (tcfg, traj, rcs) in enumerate(zip(self.cfg.targets, self.trajectories, self.rcs_m2)):
+            pos, vel = traj.state(tc)
+            for k, pc in enumerate(self.pairs):
+                obs = pc.pair.observables(pos, vel)
+                e = self.tracer.echo_paths(pc.tx.centre_m[None], self.rx.centre_m[None], pc.tx.centre_m,
+                                           self.rx.centre_m, pos, rcs)
+                beta_deg = np.degrees(obs["bistatic_angle_rad"])
+                frames.append(pd.DataFrame({
+                    "cpi": cpis, "t_s": tc, "target": tcfg.name, "pair": k,
+                    "x_m": pos[:, 0], "y_m": pos[:, 1], "z_m": pos[:, 2],
+                    "vx_mps": vel[:, 0], "vy_mps": vel[:, 1], "vz_mps": vel[:, 2],
+                    "excess_range_m": obs["excess_range_m"], "range_rate_mps": obs["range_rate_mps"],
+                    "azimuth_deg": np.degrees(obs["azimuth_rad"]), "elevation_deg": np.degrees(obs["elevation_rad"]),
+                    "bistatic_angle_deg": beta_deg, "visible": e.visible,
+                    "observable": e.visible & (beta_deg < self.cfg.blind_zone_bistatic_angle_deg),
+                    "rcs_dbsm": 10 * np.log10(rcs),
+                }))
+        if not frames:
+            return pd.DataFrame(columns=["cpi", "t_s", "target", "pair", "x_m", "y_m", "z_m", "vx_mps", "vy_mps",
+                                         "vz_mps", "excess_range_m", "range_rate_mps", "azimuth_deg",
+                                         "elevation_deg", "bistatic_angle_deg", "visible", "observable", "rcs_dbsm"])
+        return pd.concat(frames, ignore_index=True).sort_values(["cpi", "target", "pair"], kind="stable").reset_index(drop=True)

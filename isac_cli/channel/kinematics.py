@@ -1,0 +1,73 @@
+"""UAV kinematics: constant-velocity transit and Gauss-Markov hover.
+
+Trajectories are deterministic functions of their own configuration (a hover carries its own
+seed), so the ray-traced channel trace does not depend on the run's noise seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Transit:
+    """Straight line from ``start_m`` to ``end_m`` at ``speed_mps``."""
+
+    start_m: np.ndarray
+    end_m: np.ndarray
+    speed_mps: float
+
+    @property
+    def duration_s(self) -> float:
+        return float(np.linalg.norm(self.end_m - self.start_m) / self.speed_mps)
+
+    @property
+    def velocity_mps(self) -> np.ndarray:
+        d = self.end_m - self.start_m
+        return d / np.linalg.norm(d) * self.speed_mps
+
+    def state(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity ``[len(t), 3]`` at times ``t_s`` [s]."""
+        t = np.asarray(t_s, float)[:, None]
+        v = self.velocity_mps
+        return self.start_m + v * t, np.broadcast_to(v, (t.shape[0], 3)).copy()
+
+
+@dataclass(frozen=True)
+class GaussMarkovHover:
+    """Hover about ``centre_m`` with first-order Gauss-Markov velocity.
+
+    ``v[k+1] = a v[k] + sqrt(1 - a^2) sigma_v w[k]``, ``a = exp(-dt / tau)``, w ~ N(0, I),
+    integrated on a ``dt_s`` grid and linearly interpolated. Vertical motion is scaled by
+    ``vertical_fraction``.
+    """
+
+    centre_m: np.ndarray
+    sigma_v_mps: float
+    tau_s: float
+    duration_s: float
+    seed: int
+    dt_s: float = 0.01
+    vertical_fraction: float = 0.2
+
+    def _grid(self):
+        n = int(np.ceil(self.duration_s / self.dt_s)) + 2
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed))
+        a = np.exp(-self.dt_s / self.tau_s)
+        w = rng.standard_normal((n, 3)) * np.array([1.0, 1.0, self.vertical_fraction])
+        v = np.zeros((n, 3))
+        v[0] = self.sigma_v_mps * w[0]
+        drive = np.sqrt(1 - a**2) * self.sigma_v_mps * w
+        for k in range(1, n):  # recursion over a short grid, once per trajectory
+            v[k] = a * v[k - 1] + drive[k]
+        p = self.centre_m + np.vstack([np.zeros(3), np.cumsum(v[:-1] * self.dt_s, axis=0)])
+        return np.arange(n) * self.dt_s, p, v
+
+    def state(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        tg, p, v = self._grid()
+        t = np.asarray(t_s, float)
+        pos = np.stack([np.interp(t, tg, p[:, i]) for i in range(3)], axis=-1)
+        vel = np.stack([np.interp(t, tg, v[:, i]) for i in range(3)], axis=-1)
+        return pos, vel

@@ -1,0 +1,156 @@
+"""UL-SRS emulation (TS 38.211 clause 6.4.1.4) at two fidelity levels.
+
+``estimate`` synthesises the gNB's least-squares channel estimates directly on the comb tones;
+``waveform`` generates the SRS resource elements, OFDM-modulates them with a cyclic prefix,
+adds thermal noise in the time domain, passes an output stage (AGC or pinned gain, int16
+quantisation) and demodulates and LS-estimates them. Both return
+``H : complex64 array [rx, tx, occasion, tone]`` in channel-gain units (dimensionless).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constants import CP_LENGTH, FFT_SIZE, NUM_PRB, SC_PER_PRB
+
+
+def _largest_prime_below(n: int) -> int:
+    for m in range(n - 1, 1, -1):
+        if all(m % d for d in range(2, int(m**0.5) + 1)):
+            return m
+    raise ValueError(n)
+
+
+def zadoff_chu_base(m_zc: int, u: int, v: int = 0) -> np.ndarray:
+    """Base sequence ``r_bar_{u,v}(n)``, TS 38.211 clause 5.2.2.1 (``M_ZC >= 36``).
+
+    ``x_q(m) = exp(-j pi q m (m + 1) / N_ZC)``, ``q = floor(q_bar + 1/2) + v (-1)^floor(2 q_bar)``,
+    ``q_bar = N_ZC (u + 1) / 31``, N_ZC the largest prime below M_ZC, ``r_bar(n) = x_q(n mod N_ZC)``.
+    """
+    if m_zc < 36:
+        raise ValueError(f"M_ZC={m_zc}: sequences shorter than 36 use the tabulated ones, not supported")
+    if not 0 <= u <= 29 or v not in (0, 1):
+        raise ValueError(f"group u={u} must be in 0..29 and v={v} in {{0, 1}}")
+    n_zc = _largest_prime_below(m_zc)
+    q_bar = n_zc * (u + 1) / 31.0
+    q = int(np.floor(q_bar + 0.5)) + v * (-1) ** int(np.floor(2 * q_bar))
+    m = np.arange(m_zc) % n_zc
+    return np.exp(-1j * np.pi * q * m * (m + 1) / n_zc)
+
+
+def srs_sequence(num_tones: int, u: int, cyclic_shift: int, comb: int = 2, v: int = 0) -> np.ndarray:
+    """SRS sequence ``r^(alpha)(n) = exp(j alpha n) r_bar(n)``, ``alpha = 2 pi n_cs / n_cs_max``.
+
+    TS 38.211 clause 6.4.1.4.2: ``n_cs_max`` is 8 for comb-2 and 12 for comb-4.
+    """
+    n_cs_max = {2: 8, 4: 12, 8: 6}[comb]
+    if not 0 <= cyclic_shift < n_cs_max:
+        raise ValueError(f"cyclic shift {cyclic_shift} outside 0..{n_cs_max - 1} for comb-{comb}")
+    alpha = 2 * np.pi * cyclic_shift / n_cs_max
+    return np.exp(1j * alpha * np.arange(num_tones)) * zadoff_chu_base(num_tones, u, v)
+
+
+def srs_subcarriers(num_tones: int, comb: int, comb_offset: int, num_prb: int = NUM_PRB) -> np.ndarray:
+    """Carrier subcarrier indices (0 .. 12 num_prb - 1) of the SRS tones, band centred."""
+    span_prb = num_tones * comb // SC_PER_PRB
+    start_prb = (num_prb - span_prb) // 2
+    if span_prb > num_prb or not 0 <= comb_offset < comb:
+        raise ValueError(f"{num_tones} comb-{comb} tones (offset {comb_offset}) do not fit {num_prb} PRB")
+    return start_prb * SC_PER_PRB + comb_offset + comb * np.arange(num_tones)
+
+
+def tone_offsets_hz(subcarriers: np.ndarray, scs_hz: float, num_prb: int = NUM_PRB) -> np.ndarray:
+    """Baseband frequency of each subcarrier relative to the carrier centre [Hz]."""
+    return (subcarriers - num_prb * SC_PER_PRB // 2) * scs_hz
+
+
+def channel_on_tones(delay_s: np.ndarray, gain: np.ndarray, carrier_hz: float, tone_hz: np.ndarray,
+                     ref_delay_s: float) -> np.ndarray:
+    """Frequency response of a sum of taps on the tones.
+
+    ``H[..., k] = sum_p g_p exp(-j 2 pi (f_c tau_p + f_k (tau_p - tau_ref)))``: the carrier term
+    gives per-element phases and Doppler through the per-occasion delays; delay is measured
+    from the uplink timing reference ``tau_ref`` (the direct path).
+
+    delay_s, gain : arrays [path, ...]; returns complex [..., tone].
+    """
+    carrier_phase = np.exp(-2j * np.pi * np.mod(carrier_hz * delay_s, 1.0))
+    g = gain * carrier_phase
+    ph = np.exp(-2j * np.pi * (delay_s - ref_delay_s)[..., None] * tone_hz)
+    return np.einsum("p...,p...k->...k", g, ph)
+
+
+@dataclass(frozen=True)
+class OutputStage:
+    """Output stage before the int16 wire format.
+
+    kind: "none" (no quantisation), "agc" (running-peak gain keeping ``headroom_db`` below full
+    scale, never clipping), "pinned" (fixed ``gain_db`` in LSB per sqrt(mW)).
+    """
+
+    kind: str = "agc"
+    headroom_db: float = 12.0
+    gain_db: float = 0.0
+    full_scale: float = 32767.0
+
+
+def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, int]:
+    """Apply gain, quantise to int16 and return the rescaled signal, gain [dB] and clip count.
+
+    x : complex array [rx, occasion, sample] in sqrt(mW). The running peak is taken per
+    occasion in time order, so the gain at an occasion never depends on later samples.
+    """
+    if stage.kind == "none":
+        return x, 0.0, 0
+    if stage.kind == "agc":
+        peak = np.max(np.maximum(np.abs(x.real), np.abs(x.imag)), axis=(0, 2))  # [occ]
+        running = np.maximum.accumulate(peak)
+        g = stage.full_scale * 10 ** (-stage.headroom_db / 20) / running  # [occ]
+        g = g[None, :, None]
+    elif stage.kind == "pinned":
+        g = 10 ** (stage.gain_db / 20)
+    else:
+        raise ValueError(f"unknown output stage {stage.kind!r}")
+    yr, yi = np.rint(x.real * g), np.rint(x.imag * g)
+    lim = stage.full_scale
+    clipped = int(np.count_nonzero(np.abs(yr) > lim) + np.count_nonzero(np.abs(yi) > lim))
+    yq = np.clip(yr, -lim - 1, lim) + 1j * np.clip(yi, -lim - 1, lim)
+    g_mean = float(np.mean(g))
+    return yq / g, float(20 * np.log10(g_mean)), clipped
+
+
+def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
+                       tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
+                       stage: OutputStage, fft_size: int = FFT_SIZE, cp_len: int = CP_LENGTH,
+                       num_prb: int = NUM_PRB):
+    """Waveform-level SRS: RE mapping, OFDM with CP, noise, output stage, demodulation, LS.
+
+    h_true : per UE, complex [rx, occasion, tone] (single SRS port per UE)
+    seqs, subcarriers : per UE, SRS sequence and carrier subcarrier indices [tone]
+    tone_power_mw : transmitted power per SRS tone [mW]; noise_sc_mw : thermal noise per
+    subcarrier [mW]. With ortho FFTs the per-sample noise variance equals ``noise_sc_mw``.
+    Returns per-UE LS estimates [rx, occasion, tone], output gain [dB], clip count.
+    """
+    n_rx, n_occ, _ = h_true[0].shape
+    centre = num_prb * SC_PER_PRB // 2
+    grid = np.zeros((n_rx, n_occ, fft_size), complex)
+    bins = []
+    amp = np.sqrt(tone_power_mw)
+    for h, s, sc in zip(h_true, seqs, subcarriers):
+        b = (sc - centre) % fft_size
+        if np.any(np.abs(grid[..., b]) > 0):
+            raise ValueError("two UEs share SRS resource elements; use distinct comb offsets")
+        grid[..., b] += h * (amp * s)
+        bins.append(b)
+    x = np.fft.ifft(grid, axis=-1, norm="ortho")
+    x = np.concatenate([x[..., -cp_len:], x], axis=-1)  # cyclic prefix
+    if rng is not None and noise_sc_mw > 0:
+        x = x + np.sqrt(noise_sc_mw / 2) * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
+    y, gain_db, clipped = output_stage(x, stage)
+    yf = np.fft.fft(y[..., cp_len:], axis=-1, norm="ortho")
+    from ..phy.preprocess import comb_ls
+
+    est = [comb_ls(yf, amp * s, b) for b, s in zip(bins, seqs)]
+    return est, gain_db, clipped

@@ -1,0 +1,86 @@
+"""The ``isac`` command line: run campaigns, validate manifests, benchmark the sensing stage."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .campaign.manifest import ManifestError, load_campaign
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="UL-SRS bistatic ISAC reproduction pipeline: channel -> gNB sensing -> xApp tracker.")
+
+OUT_DEFAULT = Path("outputs")
+
+
+def _fail(msg: str, code: int = 2):
+    typer.echo(msg, err=True)
+    raise typer.Exit(code)
+
+
+def _load(manifest: Path):
+    try:
+        return load_campaign(manifest)
+    except ManifestError as exc:
+        _fail(f"error: {exc}")
+
+
+@app.command()
+def validate(manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files.")):
+    """Check manifests; print one line per file, exit 2 on the first bad one."""
+    for m in manifests:
+        c = _load(m)
+        typer.echo(f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {len(c.header.seeds)} seed(s)")
+
+
+@app.command()
+def run(
+    manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files."),
+    out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ and cache/ go below it)."),
+    jobs: int = typer.Option(0, "--jobs", "-j", help="Worker processes; 0 = all cores."),
+    force: bool = typer.Option(False, "--force", help="Recompute completed runs and cached stages."),
+    configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
+    seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
+):
+    """Expand configurations x seeds into runs and execute them (completed runs are skipped)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .campaign.executor import plan, run_jobs
+
+    camps = [_load(m) for m in manifests]
+    jobs_list = []
+    for c in camps:
+        for j in plan(c, out):
+            if configuration and j.configuration not in configuration:
+                continue
+            if seed and j.seed not in seed:
+                continue
+            jobs_list.append(j)
+    if not jobs_list:
+        _fail("error: no runs selected (check --config / --seed)")
+    t0 = time.perf_counter()
+    counts = {"done": 0, "skipped": 0}
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  transient=False, disable=not sys.stderr.isatty()) as prog:
+        task = prog.add_task("runs", total=len(jobs_list))
+
+        def on_done(job, status):
+            counts[status] += 1
+            prog.update(task, advance=1, description=f"{job.campaign}/{job.configuration}/seed-{job.seed}")
+
+        run_jobs(jobs_list, jobs or os.cpu_count(), force, on_done)
+    typer.echo(f"{counts['done']} run(s) computed, {counts['skipped']} skipped in "
+               f"{time.perf_counter() - t0:.1f} s; artifacts under {out / 'runs'}")
+
+
+def main():  # console-script entry point
+    app()
+
+
+if __name__ == "__main__":
+    main()

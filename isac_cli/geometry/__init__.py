@@ -1,0 +1,26 @@
+"""ENU geometry of bistatic pairs (paper Sec. System Model, eqs. az_conv, rbi, excess, vbi)."""
+
+from .bistatic import (
+    BistaticPair,
+    azimuth,
+    baseline,
+    bistatic_angle,
+    bistatic_range,
+    elevation,
+    excess_range,
+    range_rate,
+)
+from .arrays import ArrayGeometry, element_positions
+
+__all__ = [
+    "ArrayGeometry",
+    "BistaticPair",
+    "azimuth",
+    "baseline",
+    "bistatic_angle",
+    "bistatic_range",
+    "element_positions",
+    "elevation",
+    "excess_range",
+    "range_rate",
+]

@@ -1,0 +1,231 @@
+"""CFAR detectors on a power map ``P : float [range, doppler]`` with circular edges.
+
+The training region of a cell is the ring between a guard rectangle of half-sizes
+``(g_r, g_d)`` and a training rectangle ``(t_r, t_d)``; ``N_ref = (2t_r+1)(2t_d+1) -
+(2g_r+1)(2g_d+1)`` cells (paper eq. cfar).
+
+* CA: ``eta = alpha_CA mean(ring)``, ``alpha_CA = N (Pfa^{-1/N} - 1)``.
+* OS (Rohling): ``eta = alpha_OS X_(k)``, k-th smallest of the ring; ``alpha_OS`` solves
+  ``Pfa = prod_{i=0}^{k-1} (N - i) / (N - i + alpha)``.
+* GO: ``eta = alpha_GO max(mean(lead), mean(lag))`` over the ring cells before/after the cell
+  in range (``n`` cells each); ``Pfa = 2(1+T)^{-n} - 2 sum_{i<n} C(n-1+i, i)(2+T)^{-(n+i)}``
+  with ``T = alpha/n`` (Hansen & Sawyers 1980).
+
+Only cells in ``rows`` (the range gate) are tested. The OS detector decides each cell exactly
+by counting ring cells below ``P/alpha`` — a cell is detected iff at least k of them are —
+using a log-power histogram to settle almost every cell with summed-area tables and an exact
+count for the few left undecided; it never sorts a window.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.special import gammaln
+
+CfarKind = Literal["ca", "os", "go"]
+ThresholdMode = Literal["empirical", "closed_form", "calibrated"]
+
+
+@dataclass(frozen=True)
+class CfarWindow:
+    guard_r: int = 14
+    guard_d: int = 5
+    train_r: int = 28
+    train_d: int = 8
+
+    def __post_init__(self):
+        if self.train_r < self.guard_r or self.train_d < self.guard_d or min(self.guard_r, self.guard_d) < 0:
+            raise ValueError(f"training window {self.train_r, self.train_d} must enclose guard {self.guard_r, self.guard_d}")
+
+    @property
+    def num_ref(self) -> int:
+        return (2 * self.train_r + 1) * (2 * self.train_d + 1) - (2 * self.guard_r + 1) * (2 * self.guard_d + 1)
+
+    @property
+    def num_half(self) -> int:
+        """Ring cells strictly before (or after) the cell in range, for GO-CFAR."""
+        return self.train_r * (2 * self.train_d + 1) - self.guard_r * (2 * self.guard_d + 1)
+
+    def ring(self) -> np.ndarray:
+        """Boolean footprint ``[2t_r+1, 2t_d+1]`` of the training ring."""
+        fp = np.ones((2 * self.train_r + 1, 2 * self.train_d + 1), bool)
+        fp[self.train_r - self.guard_r:self.train_r + self.guard_r + 1,
+           self.train_d - self.guard_d:self.train_d + self.guard_d + 1] = False
+        return fp
+
+
+def os_rank(window: CfarWindow, percentile: float = 75.0) -> int:
+    """1-based order k of the OS statistic, ``round(percentile/100 N_ref)`` clipped to [1, N]."""
+    return int(np.clip(round(percentile / 100.0 * window.num_ref), 1, window.num_ref))
+
+
+def alpha_ca(pfa: float, n: int) -> float:
+    return float(n * (pfa ** (-1.0 / n) - 1.0))
+
+
+def pfa_os(alpha: float, n: int, k: int) -> float:
+    i = np.arange(k)
+    return float(np.exp(np.sum(np.log(n - i) - np.log(n - i + alpha))))
+
+
+def alpha_os(pfa: float, n: int, k: int) -> float:
+    return float(brentq(lambda a: np.log(pfa_os(a, n, k)) - np.log(pfa), 1e-9, 1e9, xtol=1e-12, rtol=1e-12))
+
+
+def pfa_go(alpha: float, n: int) -> float:
+    t = alpha / n
+    i = np.arange(n)
+    logc = gammaln(n + i) - gammaln(i + 1) - gammaln(n)
+    s = np.sum(np.exp(logc - (n + i) * np.log(2 + t)))
+    return float(2 * (1 + t) ** (-n) - 2 * s)
+
+
+def alpha_go(pfa: float, n: int) -> float:
+    return float(brentq(lambda a: np.log(max(pfa_go(a, n), 1e-300)) - np.log(pfa), 1e-6, 1e7, xtol=1e-10))
+
+
+def scale_factor(kind: CfarKind, mode: ThresholdMode, window: CfarWindow, pfa: float = 1e-4,
+                 percentile: float = 75.0, offset_db: float = 0.0) -> float:
+    """Multiplier applied to the CFAR statistic.
+
+    empirical: ``10^(offset/10)`` alone (the paper's tracking operating point); closed_form:
+    the analytic alpha for ``pfa``; calibrated: the analytic alpha times ``10^(offset/10)``.
+    """
+    off = 10 ** (offset_db / 10)
+    if mode == "empirical":
+        return off
+    if kind == "ca":
+        a = alpha_ca(pfa, window.num_ref)
+    elif kind == "os":
+        a = alpha_os(pfa, window.num_ref, os_rank(window, percentile))
+    elif kind == "go":
+        a = alpha_go(pfa, window.num_half)
+    else:
+        raise ValueError(f"unknown CFAR kind {kind!r}")
+    if mode == "closed_form":
+        return a
+    if mode == "calibrated":
+        return a * off
+    raise ValueError(f"unknown threshold mode {mode!r}")
+
+
+def _slab(p: np.ndarray, rows: np.ndarray, w: CfarWindow) -> np.ndarray:
+    """Circular slab of ``p`` covering ``rows`` padded by the training half-sizes."""
+    nr, nd = p.shape
+    r_idx = np.arange(rows[0] - w.train_r, rows[-1] + w.train_r + 1) % nr
+    d_idx = np.arange(-w.train_d, nd + w.train_d) % nd
+    return p[np.ix_(r_idx, d_idx)]
+
+
+def _box_sums(sat: np.ndarray, hr: int, hd: int, n_rows: int, n_cols: int, off_r: int, off_d: int,
+              r_lo: int | None = None, r_hi: int | None = None) -> np.ndarray:
+    """Sums of ``[r-hr, r+hr] x [d-hd, d+hd]`` boxes (or rows ``r+r_lo .. r+r_hi``) from a SAT.
+
+    ``sat : [..., R+1, D+1]`` has a leading zero row/column; output cell (i, j) is centred at
+    slab cell (off_r + i, off_d + j). Returns [..., n_rows, n_cols].
+    """
+    lo_r = -hr if r_lo is None else r_lo
+    hi_r = hr if r_hi is None else r_hi
+    r0, r1 = off_r + lo_r, off_r + hi_r + 1
+    c0, c1 = off_d - hd, off_d + hd + 1
+    return (sat[..., r1:r1 + n_rows, c1:c1 + n_cols] - sat[..., r0:r0 + n_rows, c1:c1 + n_cols]
+            - sat[..., r1:r1 + n_rows, c0:c0 + n_cols] + sat[..., r0:r0 + n_rows, c0:c0 + n_cols])
+
+
+def _sat(a: np.ndarray, dtype=np.float64) -> np.ndarray:
+    """Summed-area table over the last two axes with a zero border: [..., R+1, D+1]."""
+    s = np.zeros((*a.shape[:-2], a.shape[-2] + 1, a.shape[-1] + 1), dtype)
+    s[..., 1:, 1:] = a.cumsum(-2, dtype=dtype).cumsum(-1, dtype=dtype)
+    return s
+
+
+def ring_sums(p: np.ndarray, rows: np.ndarray, w: CfarWindow, slab: np.ndarray | None = None) -> np.ndarray:
+    """Sum of the training ring for each cell in ``rows`` (all Doppler bins): [len(rows), nd]."""
+    slab = _slab(p, rows, w) if slab is None else slab
+    sat = _sat(slab)
+    n, nd = len(rows), p.shape[1]
+    outer = _box_sums(sat, w.train_r, w.train_d, n, nd, w.train_r, w.train_d)
+    inner = _box_sums(sat, w.guard_r, w.guard_d, n, nd, w.train_r, w.train_d)
+    return outer - inner
+
+
+def ca_statistic(p, rows, w: CfarWindow) -> np.ndarray:
+    """Ring mean [len(rows), nd]."""
+    return ring_sums(p, rows, w) / w.num_ref
+
+
+def go_statistic(p, rows, w: CfarWindow) -> np.ndarray:
+    """max(mean of ring cells before, mean after) in range [len(rows), nd]."""
+    slab = _slab(p, rows, w)
+    sat = _sat(slab)
+    n, nd = len(rows), p.shape[1]
+    halves = []
+    for lo, hi, glo, ghi in ((-w.train_r, -1, -w.guard_r, -1), (1, w.train_r, 1, w.guard_r)):
+        outer = _box_sums(sat, 0, w.train_d, n, nd, w.train_r, w.train_d, lo, hi)
+        inner = _box_sums(sat, 0, w.guard_d, n, nd, w.train_r, w.train_d, glo, ghi) if w.guard_r else 0.0
+        halves.append((outer - inner) / w.num_half)
+    return np.maximum(*halves)
+
+
+def _ring_values(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow) -> np.ndarray:
+    """Ring values of cells (r, d): float64 [num_cells, N_ref] (circular)."""
+    fp = w.ring()
+    dr, dd = np.nonzero(fp)
+    dr = dr - w.train_r
+    dd = dd - w.train_d
+    nr, nd = p.shape
+    return p[(r[:, None] + dr[None]) % nr, (d[:, None] + dd[None]) % nd].astype(np.float64)
+
+
+def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:
+    """k-th smallest ring value of each listed cell (exact, by partition): float64 [num_cells]."""
+    vals = _ring_values(p, np.asarray(r), np.asarray(d), w)
+    return np.partition(vals, k - 1, axis=1)[:, k - 1]
+
+
+def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
+              num_levels: int = 24, step_db: float = 1.0) -> np.ndarray:
+    """Exact OS-CFAR decisions ``P > alpha X_(k)`` for cells in ``rows``: bool [len(rows), nd].
+
+    ``P > alpha X_(k)`` iff at least ``k`` ring cells lie below ``t = P / alpha``. For a ladder
+    of global levels ``L_j`` the ring count ``n_j = #(ring < L_j)`` of every cell comes from one
+    batched summed-area table; counts grow with ``L``, so the largest level with ``n_j < k``
+    bounds ``X_(k)`` from below and the smallest with ``n_j >= k`` from above. A cell with ``t``
+    at or below the first is not detected, at or above the second it is; only cells between
+    two adjacent levels are counted exactly.
+    """
+    rows = np.asarray(rows)
+    slab = _slab(p, rows, w)
+    n, nd = len(rows), p.shape[1]
+    t = p[rows].astype(np.float64) / alpha
+    pos = slab[slab > 0]
+    if pos.size == 0:
+        return t > 0
+    lo_db = 10 * np.log10(np.percentile(pos, 40.0))
+    levels = 10 ** ((lo_db + step_db * np.arange(num_levels)) / 10)  # [L]
+    ind = slab[None, :, :] < levels[:, None, None].astype(slab.dtype)
+    sat = _sat(ind, np.int32)
+    counts = (_box_sums(sat, w.train_r, w.train_d, n, nd, w.train_r, w.train_d)
+              - _box_sums(sat, w.guard_r, w.guard_d, n, nd, w.train_r, w.train_d))  # [L, n, nd]
+    idx = np.count_nonzero(counts < k, axis=0)  # levels strictly below X_(k)
+    ext = np.concatenate([[-np.inf], levels, [np.inf]])
+    lower = ext[idx]  # X_(k) >= lower
+    upper = ext[idx + 1]  # X_(k) < upper
+    det = t >= upper
+    und = (t > lower) & ~det
+    if np.any(und):
+        ri, di = np.nonzero(und)
+        vals = _ring_values(p, rows[ri], di, w)
+        det[ri, di] = np.count_nonzero(vals < t[ri, di][:, None], axis=1) >= k
+    return det
+
+
+def os_statistic_ndimage(p: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:
+    """Reference: scipy.ndimage rank filter over the ring footprint, circular edges."""
+    from scipy import ndimage
+
+    return ndimage.rank_filter(p, rank=k - 1, footprint=w.ring(), mode="wrap")
