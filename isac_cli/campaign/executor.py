@@ -11,7 +11,7 @@ import yaml
 
 from .. import __version__
 from .manifest import Campaign, RunConfig
-from .stages import STAGES, stage_keys
+from .stages import STAGES, TIMING_ARTIFACTS, stage_keys
 from .store import StageCache, copy_atomic, file_hash, write_yaml
 from ..channel.scene import Scene
 
@@ -77,7 +77,8 @@ def execute(job: RunJob, force: bool = False) -> str:
             src = cache.entry(st.name, keys[st.name]) / f"{name}.parquet"
             dst = job.run_dir / f"{name}.parquet"
             copy_atomic(src, dst)
-            hashes[name] = file_hash(dst)
+            if name not in TIMING_ARTIFACTS:
+                hashes[name] = file_hash(dst)
     write_yaml(_run_record(job, keys, hashes), job.run_dir / "run.yaml")
     return "done"
 

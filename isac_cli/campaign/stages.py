@@ -17,6 +17,8 @@ from .manifest import RunConfig
 from .store import canonical_hash
 from ..channel.scene import Scene
 
+# Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
+TIMING_ARTIFACTS = {"timing"}
 STAGE_VERSION = {"truth": 1, "sensing": 1, "tracking": 1}
 
 
@@ -59,28 +61,30 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
 
     em = ChannelEmulator(cfg, scene)
     phy = SensingPipeline.from_config(cfg, em)
-    rows, dets = [], []
+    rows, dets, timing = [], [], []
     for c in range(em.num_cpi):
         t0 = time.perf_counter()
         hs, diag = em.cpi(c, seed)
         t1 = time.perf_counter()
-        row = {"cpi": c, "t_s": float(em.cpi_centre(c)), "channel_ms": (t1 - t0) * 1e3}
+        row = {"cpi": c, "t_s": float(em.cpi_centre(c))}
+        trow = {"cpi": c, "channel_ms": (t1 - t0) * 1e3}
         n_det = 0
         for k, h in enumerate(hs):
             ts = time.perf_counter()
             report, sdiag = phy.process(h, k, c, float(em.cpi_centre(c)))
-            row[f"sensing_ms_pair{k}"] = (time.perf_counter() - ts) * 1e3
+            trow[f"sensing_ms_pair{k}"] = (time.perf_counter() - ts) * 1e3
             dets.append((c, report))
             n_det += len(report)
             for name, val in sdiag.items():
                 row[f"{name}_pair{k}" if len(hs) > 1 else name] = val
-        row["sensing_ms"] = sum(v for n, v in row.items() if n.startswith("sensing_ms_pair"))
+        trow["sensing_ms"] = sum(v for n, v in trow.items() if n.startswith("sensing_ms_pair"))
+        timing.append(trow)
         row["num_detections"] = n_det
         row.update(diag)
         rows.append(row)
         if progress:
             progress()
-    return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows)}
+    return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows), "timing": pd.DataFrame(timing)}
 
 
 def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
@@ -91,7 +95,7 @@ def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[
 
 STAGES: list[Stage] = [
     Stage("truth", ("truth",), False, None, channel_slice, compute_truth),
-    Stage("sensing", ("detections", "cpi"), True, None,
+    Stage("sensing", ("detections", "cpi", "timing"), True, None,
           lambda cfg, scene: {"channel": channel_slice(cfg, scene), "sensing": cfg.sensing.model_dump(mode="json")},
           compute_sensing),
 ]

@@ -1,0 +1,31 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from isac_cli.campaign.manifest import RunConfig
+from isac_cli.channel.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+P_GNB = np.array([-75.0, 0.0, 10.0])
+P_UE = np.array([55.0, 0.0, 1.5])
+
+
+def run_config(**over) -> RunConfig:
+    base = dict(
+        ues=[dict(name="ue1", position_m=[55.0, 0.0, 1.5])],
+        targets=[dict(name="uav1", trajectory=dict(kind="transit", start_m=[27, -40, 55], end_m=[27, 42, 55],
+                                                    speed_mps=2.0), rcs=dict(kind="explicit", rcs_dbsm=13.9))],
+    )
+    base.update(over)
+    return RunConfig.model_validate(base)
+
+
+@pytest.fixture(scope="session")
+def flat_scene():
+    return load_scene(ROOT / "scenes" / "flat_los.yaml")
+
+
+@pytest.fixture(scope="session")
+def canyon_scene():
+    return load_scene(ROOT / "scenes" / "street_canyon.yaml")

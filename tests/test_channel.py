@@ -1,0 +1,133 @@
+import numpy as np
+import pytest
+
+from isac_cli.channel.emulator import ChannelEmulator
+from isac_cli.channel.srs import OutputStage, srs_sequence, srs_subcarriers, waveform_estimates, zadoff_chu_base
+from isac_cli.channel.tracer import segments_blocked
+from isac_cli.geometry import azimuth, elevation
+from conftest import run_config
+
+
+def _paths(em):
+    pc = em.pairs[0]
+    return em.tracer.static_paths(pc.tx.positions_m, em.rx.positions_m, pc.tx.centre_m, em.rx.centre_m)
+
+
+def test_flat_static_paths_match_sionna_magnitudes(flat_scene):
+    em = ChannelEmulator(run_config(), flat_scene)
+    p = _paths(em)
+    assert p.kind == ["direct", "ground"]
+    db = 10 * np.log10(p.power())
+    assert db[0] == pytest.approx(-85.17, abs=0.02)  # FSPL at 130.28 m
+    assert db[1] == pytest.approx(-88.46, abs=0.05)  # Sionna RT: -88.46 dB
+    assert db[0] - db[1] == pytest.approx(3.3, abs=0.05)
+
+
+def test_flat_truncation_discards_nothing(flat_scene):
+    em = ChannelEmulator(run_config(), flat_scene)
+    assert em.pairs[0].audit["static_energy_discarded"] == 0.0
+
+
+def test_canyon_truncation_and_visibility(canyon_scene):
+    em = ChannelEmulator(run_config(), canyon_scene)
+    a = em.pairs[0].audit
+    assert a["static_paths_found"] >= 3 and 0.2 < a["static_energy_discarded"] < 0.7
+    assert -3.0 < a["strongest_dropped_vs_weakest_kept_db"] < 0.0
+    truth = em.truth()
+    frac = truth.visible.mean()
+    # gNB->UAV blocked by the 50.9 m buildings except near the street axis (|y| <~ 12 m)
+    assert 0.15 < frac < 0.4
+    assert truth.loc[truth.visible, "y_m"].abs().max() < 15
+
+
+def test_occlusion_slab():
+    lo, hi = np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 1.0, 1.0]])
+    a = np.array([[-1.0, 0.5, 0.5], [-1.0, 2.0, 0.5], [-1.0, 0.5, 0.5]])
+    b = np.array([[2.0, 0.5, 0.5], [2.0, 2.0, 0.5], [0.0, 0.5, 0.5]])
+    assert segments_blocked(a, b, lo, hi).tolist() == [True, False, False]
+
+
+def test_ula_phase_ramp_is_cone_angle(flat_scene):
+    """A single echo's per-element phase step is pi sin(az) cos(el) (far field)."""
+    cfg = run_config(channel=dict(num_static_taps=0))
+    em = ChannelEmulator(cfg, flat_scene)
+    pc = em.pairs[0]
+    for pos in ([27.0, -39.0, 55.0], [27.0, 20.0, 30.0], [10.0, 35.0, 55.0]):
+        # far field: place the target 100x further along the same direction from the gNB
+        d = np.array(pos) - em.rx.centre_m
+        far = em.rx.centre_m + 100 * d
+        e = em.tracer.echo_paths(pc.tx.positions_m, em.rx.positions_m, pc.tx.centre_m, em.rx.centre_m, far[None], 1.0)
+        ph = -2 * np.pi * em.carrier_hz * e.delay_s[0, :, 0]
+        step = np.angle(np.exp(1j * np.diff(ph)))
+        az, el = azimuth(far, em.rx.centre_m), elevation(far, em.rx.centre_m)
+        assert np.allclose(step, np.pi * np.sin(az) * np.cos(el), atol=1e-3)
+
+
+def test_zadoff_chu_definition():
+    r = zadoff_chu_base(624, u=5, v=0)
+    n_zc = 619
+    q_bar = n_zc * 6 / 31
+    q = int(np.floor(q_bar + 0.5))
+    m = np.arange(624) % n_zc
+    assert np.allclose(r, np.exp(-1j * np.pi * q * m * (m + 1) / n_zc))
+    assert np.allclose(np.abs(r), 1)
+    # distinct cyclic shifts are orthogonal over 624 tones (624 is a multiple of n_cs_max = 8)
+    s0, s3 = srs_sequence(624, 5, 0), srs_sequence(624, 5, 3)
+    assert abs(np.vdot(s0, s3)) < 1e-9 * 624
+
+
+def test_srs_tones_span():
+    sc = srs_subcarriers(624, 2, 0)
+    assert len(sc) == 624 and np.all(np.diff(sc) == 2)
+    assert (sc[-1] - sc[0]) * 30e3 == pytest.approx(37.38e6)  # B_SRS = (M-1) k_TC df
+
+
+def test_waveform_equals_estimate_noiseless(flat_scene):
+    em = ChannelEmulator(run_config(), flat_scene)
+    h, _ = em.true_channel(0)
+    pc = em.pairs[0]
+    est, _, clipped = waveform_estimates([h[0][:, 0]], [pc.sequence], [pc.subcarriers], em.tone_power_mw,
+                                         em.noise_sc_mw, None, OutputStage("none"))
+    err = np.linalg.norm(est[0] - h[0][:, 0]) / np.linalg.norm(h[0])
+    assert err < 1e-6 and clipped == 0
+
+
+def test_two_ues_separated_by_comb(flat_scene):
+    cfg = run_config(ues=[dict(name="a", position_m=[55, 0, 1.5], comb_offset=0),
+                          dict(name="b", position_m=[-20, 50, 1.5], comb_offset=1, cyclic_shift=4)])
+    em = ChannelEmulator(cfg, flat_scene)
+    h, _ = em.true_channel(0)
+    est, _, _ = waveform_estimates([x[:, 0] for x in h], [p.sequence for p in em.pairs],
+                                   [p.subcarriers for p in em.pairs], em.tone_power_mw, em.noise_sc_mw, None,
+                                   OutputStage("none"))
+    for k in range(2):
+        assert np.linalg.norm(est[k] - h[k][:, 0]) / np.linalg.norm(h[k]) < 1e-6
+    assert not np.allclose(h[0], h[1])
+
+
+@pytest.mark.parametrize("fidelity", ["estimate", "waveform"])
+def test_noise_level_matches_link_budget(flat_scene, fidelity):
+    cfg = run_config(channel=dict(fidelity=fidelity, output_stage=dict(kind="agc")),
+                     impairments=dict(cfo_hz=0.0, cfo_random_phase=False))
+    em = ChannelEmulator(cfg, flat_scene)
+    est, diag = em.cpi(2, seed=11)
+    h, _ = em.true_channel(2)
+    w = est[0].astype(complex) - h[0]
+    n = w.size
+    var = np.mean(np.abs(w) ** 2)
+    # the sample variance of n complex Gaussians has relative std 1/sqrt(n); 5 sigma
+    assert var == pytest.approx(em.tone_noise_var(), rel=5 / np.sqrt(n))
+    # direct-path per-tone SNR from the link budget: -62.1 dBm/624 over -93.2 dBm/1272
+    assert diag["static_tone_snr_db"] == pytest.approx(10 * np.log10(np.mean(np.abs(em.pairs[0].h_static) ** 2)
+                                                                      / em.tone_noise_var()))
+    snr_direct = -85.17 + 23 - 10 * np.log10(624) - (-93.2 - 10 * np.log10(1272))
+    assert 10 * np.log10(abs(em.pairs[0].h_static[0, 0, 0]) ** 0 * 10 ** (-85.17 / 10) / em.tone_noise_var()) == \
+        pytest.approx(snr_direct, abs=0.1)
+    assert diag["clipped_samples"] == 0
+
+
+def test_pinned_gain_clips_when_too_hot(flat_scene):
+    cfg = run_config(channel=dict(fidelity="waveform", output_stage=dict(kind="pinned", gain_db=200.0)))
+    em = ChannelEmulator(cfg, flat_scene)
+    _, diag = em.cpi(0, seed=1)
+    assert diag["clipped_samples"] > 0

@@ -1,0 +1,101 @@
+import hashlib
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from isac_cli.cli import app
+from conftest import ROOT
+
+runner = CliRunner()
+SMOKE = ROOT / "tests" / "data" / "smoke.yaml"
+
+
+def _manifest(tmp_path: Path, mutate) -> Path:
+    data = yaml.safe_load(SMOKE.read_text())
+    data["scene"] = str(ROOT / "scenes" / "flat_los.yaml")
+    mutate(data)
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@pytest.mark.parametrize("mutate, field", [
+    (lambda d: d.update(bogus=1), "bogus"),
+    (lambda d: d.update(num_cpi="three"), "num_cpi"),
+    (lambda d: d.update(radio={"gnb_noise_figure_db": -1.0}), "radio.gnb_noise_figure_db"),
+    (lambda d: d.update(scene="no/such/scene.yaml"), "scene"),
+    (lambda d: d.update(seeds=[]), "seeds"),
+    (lambda d: d["configurations"].update(abl={"sensing": {"cfar": {"kind": "xx"}}}), "configurations.abl.sensing.cfar.kind"),
+])
+def test_bad_manifest_one_line_exit_2(tmp_path, mutate, field):
+    p = _manifest(tmp_path, mutate)
+    for cmd in (["validate", str(p)], ["run", str(p), "--out", str(tmp_path / "o")]):
+        res = runner.invoke(app, cmd)
+        assert res.exit_code == 2, res.output
+        lines = [ln for ln in res.output.strip().splitlines() if ln]
+        assert len(lines) == 1 and str(p) in lines[0] and field in lines[0], res.output
+        assert "Traceback" not in res.output
+    assert not (tmp_path / "o" / "runs").exists()
+
+
+def _digest(d: Path) -> dict:
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted(d.iterdir())}
+
+
+def test_smoke_run_skip_and_force_bit_identical(tmp_path):
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["run", str(SMOKE), "--out", str(out), "--jobs", "1"])
+    assert res.exit_code == 0, res.output
+    run_dir = out / "runs" / "smoke" / "baseline" / "seed-7"
+    truth = pd.read_parquet(run_dir / "truth.parquet")
+    for col in ["cpi", "t_s", "target", "pair", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "excess_range_m",
+                "range_rate_mps", "azimuth_deg", "elevation_deg", "bistatic_angle_deg", "visible", "observable",
+                "rcs_dbsm"]:
+        assert col in truth.columns
+    assert len(truth) == 3 and truth.t_s.tolist() == pytest.approx([0.315, 0.955, 1.595])
+    cpi = pd.read_parquet(run_dir / "cpi.parquet")
+    assert {"static_energy_discarded", "clipped_samples", "num_detections"} <= set(cpi.columns)
+    timing = pd.read_parquet(run_dir / "timing.parquet")
+    assert {"channel_ms", "sensing_ms"} <= set(timing.columns) and (timing.sensing_ms > 0).all()
+    det = pd.read_parquet(run_dir / "detections.parquet")
+    assert {"cpi", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg", "snr_db"} <= set(det.columns)
+    rec = yaml.safe_load((run_dir / "run.yaml").read_text())
+    assert rec["seed"] == 7 and rec["configuration"] == "baseline" and rec["config"]["num_cpi"] == 3
+    assert set(rec["artifacts"]) >= {"truth", "cpi", "detections"}
+    first = _digest(run_dir)
+    first.pop("timing.parquet")
+
+    res = runner.invoke(app, ["run", str(SMOKE), "--out", str(out), "--jobs", "1"])
+    assert res.exit_code == 0 and "0 run(s) computed, 1 skipped" in res.output
+
+    shutil.rmtree(out / "cache")
+    res = runner.invoke(app, ["run", str(SMOKE), "--out", str(out), "--jobs", "1", "--force"])
+    assert res.exit_code == 0 and "1 run(s) computed" in res.output
+    second = _digest(run_dir)
+    second.pop("timing.parquet")
+    assert first == second
+
+
+def test_no_partial_files_on_failure(tmp_path, monkeypatch):
+    import isac_cli.campaign.stages as st
+
+    def boom(*a, **k):
+        raise RuntimeError("interrupted")
+
+    stages = list(st.STAGES)
+    monkeypatch.setattr(st, "STAGES", [stages[0], st.Stage(stages[1].name, stages[1].outputs, True, None,
+                                                            stages[1].config_slice, boom)])
+    import isac_cli.campaign.executor as ex
+    monkeypatch.setattr(ex, "STAGES", st.STAGES)
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError):
+        from isac_cli.campaign.manifest import load_campaign
+        ex.execute(ex.plan(load_campaign(SMOKE), out)[0])
+    run_dir = out / "runs" / "smoke" / "baseline" / "seed-7"
+    assert not (run_dir / "run.yaml").exists()
+    leftovers = [p for p in out.rglob("*") if p.is_file() and p.suffix == ".tmp"]
+    assert leftovers == []
