@@ -78,6 +78,21 @@ def run(
                f"{time.perf_counter() - t0:.1f} s; artifacts under {out / 'runs'}")
 
 
+@app.command()
+def bench(repeat: int = typer.Option(20, help="Timed repetitions (median reported).")):
+    """Time the per-CPI sensing stage against the transform floor and OS-CFAR against ndimage."""
+    from .bench import sensing_bench
+
+    r = sensing_bench(repeat)
+    typer.echo(f"sensing stage (4 ports, 4096 x 128): {r['sensing_ms']:.1f} ms per CPI")
+    typer.echo(f"transform floor (range IDFT + Doppler DFT): {r['transform_floor_ms']:.1f} ms")
+    typer.echo(f"  ratio sensing / floor: {r['sensing_over_floor']:.2f} (target <= 2)")
+    typer.echo(f"OS-CFAR on {r['cells']} gated cells: {r['os_cfar_ms']:.2f} ms; "
+               f"scipy.ndimage rank filter: {r['ndimage_os_ms']:.1f} ms")
+    typer.echo(f"  ratio ndimage / OS-CFAR: {r['ndimage_over_os']:.1f} (target >= 10); "
+               f"identical detections: {r['identical_detections']}")
+
+
 def main():  # console-script entry point
     app()
 

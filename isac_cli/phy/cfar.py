@@ -67,13 +67,17 @@ def alpha_ca(pfa: float, n: int) -> float:
     return float(n * (pfa ** (-1.0 / n) - 1.0))
 
 
-def pfa_os(alpha: float, n: int, k: int) -> float:
+def log_pfa_os(alpha: float, n: int, k: int) -> float:
     i = np.arange(k)
-    return float(np.exp(np.sum(np.log(n - i) - np.log(n - i + alpha))))
+    return float(np.sum(np.log(n - i) - np.log(n - i + alpha)))
+
+
+def pfa_os(alpha: float, n: int, k: int) -> float:
+    return float(np.exp(log_pfa_os(alpha, n, k)))
 
 
 def alpha_os(pfa: float, n: int, k: int) -> float:
-    return float(brentq(lambda a: np.log(pfa_os(a, n, k)) - np.log(pfa), 1e-9, 1e9, xtol=1e-12, rtol=1e-12))
+    return float(brentq(lambda a: log_pfa_os(a, n, k) - np.log(pfa), 1e-9, 1e9, xtol=1e-12, rtol=1e-12))
 
 
 def pfa_go(alpha: float, n: int) -> float:

@@ -1,0 +1,191 @@
+import numpy as np
+import pytest
+
+from isac_cli.constants import SPEED_OF_LIGHT
+from isac_cli.phy import cfar as cf
+from isac_cli.phy.aoa import dual_phase_ramp_upa, interferometric_ula
+from isac_cli.phy.pipeline import SensingConfig, SensingPipeline
+from isac_cli.phy.preprocess import compensate_cfo, deflate, dominant_left_vector, estimate_cfo_phase_step
+
+FC = 3319.68e6
+LAM = SPEED_OF_LIGHT / FC
+T_SRS = 0.01
+DF = 60e3
+N_OCC, N_TONE, N_RX = 64, 624, 4
+
+
+def synth(targets, static_amp=1.0, noise_var=1.0, rows=1, cols=4, seed=0, cfo_step=0.0):
+    """H[rx, 1, occ, tone]: static path + point scatterers (excess range [m], v_bi [m/s], az, el [deg], amp)."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(N_TONE)
+    l = np.arange(N_OCC)
+    e = np.arange(rows * cols)
+    r_i, c_i = e // cols, e % cols
+    h = np.zeros((rows * cols, N_OCC, N_TONE), complex)
+    h += static_amp * np.exp(1j * 0.3)
+    for dr, v, az, el, amp in targets:
+        az, el = np.radians(az), np.radians(el)
+        steer = np.exp(1j * np.pi * (c_i * np.sin(az) * np.cos(el) + r_i * np.sin(el)))
+        rng_ph = np.exp(-2j * np.pi * DF * k * dr / SPEED_OF_LIGHT)
+        dop = np.exp(2j * np.pi * v / LAM * l * T_SRS)
+        h += amp * steer[:, None, None] * dop[None, :, None] * rng_ph[None, None, :]
+    h *= np.exp(1j * cfo_step * l)[None, :, None]
+    h += np.sqrt(noise_var / 2) * (rng.standard_normal(h.shape) + 1j * rng.standard_normal(h.shape))
+    return h[:, None]
+
+
+def pipeline(rows=1, cols=4, **over):
+    cfg = SensingConfig.model_validate(over)
+    return SensingPipeline(cfg, DF, T_SRS, LAM, rows, cols, 0.5)
+
+
+# per-tone amplitude giving a given coherent cell SNR on one port: |A|^2 N_occ N_tone / sigma^2
+def amp_for_cell_snr_db(snr_db):
+    return np.sqrt(10 ** (snr_db / 10) / (N_OCC * N_TONE))
+
+
+@pytest.mark.parametrize("v_bi", [1.75, -1.2])
+def test_point_scatterer_detected_at_right_cell_and_bearing(v_bi):
+    phy = pipeline(nms_doppler_radius_bins=None, keep_within_db=20.0)
+    dr, az = 47.3, -18.0
+    h = synth([(dr, v_bi, az, 0.0, amp_for_cell_snr_db(30.0))], static_amp=30.0, seed=3)
+    rep, diag = phy.process(h, 0, 0, 0.0)
+    d = rep.detections[0]
+    assert abs(d.range_bin - dr / phy.range_bin_m) <= 1
+    assert abs(d.doppler_bin - (v_bi / phy.doppler_bin_mps + 64)) <= 1
+    assert np.sign(d.range_rate_mps) == np.sign(v_bi)
+    assert d.azimuth_deg == pytest.approx(az, abs=1.0)
+    assert d.excess_range_m == pytest.approx(dr, abs=phy.range_bin_m)
+
+
+def test_two_scatterers_one_cell_apart():
+    a = amp_for_cell_snr_db(35.0)
+    res_m = SPEED_OF_LIGHT / ((N_TONE - 1) * DF)
+    assert res_m == pytest.approx(8.0, abs=0.05)
+    # different Doppler: both survive NMS (Doppler radius 8 bins, 1 m/s apart = 14 bins)
+    phy = pipeline(nms_doppler_radius_bins=8)
+    h = synth([(40.0, 1.0, 0.0, 0.0, a), (40.0 + res_m, 2.0, 0.0, 0.0, a)], static_amp=10.0, seed=4)
+    rep, _ = phy.process(h, 0, 0, 0.0)
+    bins = sorted((d.range_bin, d.doppler_bin) for d in rep.detections[:2])
+    assert abs(bins[0][0] - 40.0 / phy.range_bin_m) <= 1 and abs(bins[1][0] - (40 + res_m) / phy.range_bin_m) <= 1
+    # same Doppler: the map has two peaks, but the 18-bin NMS merges them into one detection
+    h = synth([(40.0, 1.0, 0.0, 0.0, a), (40.0 + res_m, 1.0, 0.0, 0.0, a)], static_amp=10.0, seed=5)
+    x, _ = phy.clean(h)
+    p = np.sum(np.abs(phy.rd_map(x)) ** 2, axis=0)
+    col = p[:, int(round(1.0 / phy.doppler_bin_mps)) + 64]
+    seg = col[25:50]
+    peaks = np.flatnonzero((seg[1:-1] > seg[:-2]) & (seg[1:-1] > seg[2:]) & (seg[1:-1] > 0.3 * seg.max()))
+    assert len(peaks) == 2
+    rep, _ = phy.process(h, 0, 0, 0.0)
+    d_t = int(round(1.0 / phy.doppler_bin_mps)) + 64
+    near = [d for d in rep.detections if 25 <= d.range_bin <= 50 and abs(d.doppler_bin - d_t) <= 8]
+    assert len(near) == 1 and near[0].snr_db > 30
+
+
+def test_deflation_suppresses_static_keeps_target():
+    a = amp_for_cell_snr_db(40.0)
+    h = synth([(50.0, 1.5, 10.0, 0.0, a)], static_amp=3.0, noise_var=0.0)[:, 0]
+    static = np.full_like(h, 3.0 * np.exp(1j * 0.3))
+    target = h - static
+    out = deflate(h, 1)
+    # project the output on the static (constant slow-time) and target components
+    s_res = np.abs(np.sum(out * static.conj())) ** 2 / np.sum(np.abs(static) ** 2) ** 2
+    t_res = np.abs(np.sum(out * target.conj())) ** 2 / np.sum(np.abs(target) ** 2) ** 2
+    assert 10 * np.log10(s_res * np.sum(np.abs(static) ** 2) / np.sum(np.abs(static) ** 2)) < -40
+    assert 10 * np.log10(t_res) > -1.0
+
+
+def test_power_iteration_matches_svd():
+    rng = np.random.default_rng(1)
+    h = rng.standard_normal((3, 64, 100)) + 1j * rng.standard_normal((3, 64, 100))
+    h[:, :, :] += 4 * np.exp(1j * rng.uniform(0, 6, (3, 64, 1)))
+    u = dominant_left_vector(h, num_iter=500)
+    for p in range(3):
+        U, s, _ = np.linalg.svd(h[p])
+        assert abs(abs(np.vdot(U[:, 0], u[p])) - 1) < 1e-8
+    out = deflate(h, 1)
+    for p in range(3):
+        s_out = np.linalg.svd(out[p], compute_uv=False)
+        s_in = np.linalg.svd(h[p], compute_uv=False)
+        assert np.allclose(s_out[:-1], s_in[1:], rtol=1e-6)
+
+
+def test_cfo_estimated_from_data():
+    h = synth([(50.0, 1.5, 10.0, 0.0, 0.01)], static_amp=5.0, cfo_step=0.094, seed=2)[:, 0]
+    step = estimate_cfo_phase_step(h)
+    assert step == pytest.approx(0.094, abs=1e-3)
+    z = compensate_cfo(h, step)
+    ph = np.unwrap(np.angle(z.mean(axis=(0, 2))))
+    assert abs(np.polyfit(np.arange(len(ph)), ph, 1)[0]) < 2e-4  # residual ramp [rad/occasion]
+
+
+@pytest.mark.parametrize("kind", ["ca", "os"])
+def test_closed_form_pfa_on_exponential_noise(kind):
+    w = cf.CfarWindow(14, 5, 28, 8)
+    pfa = 1e-3
+    alpha = cf.scale_factor(kind, "closed_form", w, pfa)
+    rng = np.random.default_rng(7)
+    fa = tested = 0
+    for _ in range(6):
+        p = rng.exponential(size=(1024, 128)).astype(np.float32)
+        rows = np.arange(40, 980)
+        if kind == "ca":
+            det = p[rows] > alpha * cf.ca_statistic(p, rows, w)
+        else:
+            det = cf.os_detect(p, rows, w, cf.os_rank(w), alpha)
+        fa += det.sum()
+        tested += det.size
+    assert fa / tested == pytest.approx(pfa, rel=0.25)
+
+
+def test_go_closed_form_pfa():
+    w = cf.CfarWindow(2, 1, 8, 3)
+    assert cf.pfa_go(cf.alpha_go(1e-2, w.num_half), w.num_half) == pytest.approx(1e-2, rel=1e-6)
+    alpha = cf.scale_factor("go", "closed_form", w, 1e-2)
+    rng = np.random.default_rng(8)
+    p = rng.exponential(size=(2048, 128))
+    rows = np.arange(20, 2020)
+    det = p[rows] > alpha * cf.go_statistic(p, rows, w)
+    assert det.mean() == pytest.approx(1e-2, rel=0.1)
+
+
+def test_go_n1_formula():
+    assert cf.pfa_go(3.0, 1) == pytest.approx(2 / 4 - 2 / 5)
+
+
+@pytest.mark.parametrize("alpha", [1.0, 3.0, 20.0])
+def test_os_detect_identical_to_ndimage(alpha):
+    w = cf.CfarWindow(3, 2, 7, 4)
+    k = cf.os_rank(w)
+    rng = np.random.default_rng(int(alpha))
+    p = rng.exponential(size=(96, 32)).astype(np.float32)
+    p[40, 10] *= 300
+    p[41, 10] *= 50
+    p[70, 3] *= 30
+    rows = np.arange(0, 96)
+    ref = p > alpha * cf.os_statistic_ndimage(p, w, k)
+    assert np.array_equal(cf.os_detect(p, rows, w, k, alpha), ref)
+    stat = cf.os_statistic_exact(p, np.repeat(rows, 32), np.tile(np.arange(32), 96), w, k).reshape(96, 32)
+    assert np.array_equal(stat.astype(np.float32), cf.os_statistic_ndimage(p, w, k))
+
+
+def test_upa_recovers_elevation_and_reduces_to_ula():
+    az, el = np.radians(-25.0), np.radians(22.0)
+    rows, cols = 2, 4
+    e = np.arange(8)
+    a = np.exp(1j * np.pi * ((e % cols) * np.sin(az) * np.cos(el) + (e // cols) * np.sin(el)))
+    az_h, el_h = dual_phase_ramp_upa(a, rows, cols)
+    assert np.degrees(el_h) == pytest.approx(22.0, abs=1e-9)
+    assert np.degrees(az_h) == pytest.approx(-25.0, abs=1e-9)
+    row = a[:4]
+    az1, el1 = dual_phase_ramp_upa(row, 1, 4)
+    assert np.isnan(el1) and az1 == interferometric_ula(row)
+    # the ULA alone sees the cone angle asin(sin az cos el), not the azimuth
+    assert np.degrees(az1) == pytest.approx(np.degrees(np.arcsin(np.sin(az) * np.cos(el))), abs=1e-9)
+
+
+def test_upa_pipeline_reports_elevation():
+    phy = pipeline(rows=2, cols=4, nms_doppler_radius_bins=None)
+    h = synth([(45.0, 1.0, 15.0, 25.0, amp_for_cell_snr_db(30.0))], static_amp=5.0, rows=2, cols=4, seed=9)
+    d = phy.process(h, 0, 0, 0.0)[0].detections[0]
+    assert d.elevation_deg == pytest.approx(25.0, abs=1.5) and d.azimuth_deg == pytest.approx(15.0, abs=1.5)
