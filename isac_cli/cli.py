@@ -84,9 +84,11 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (median reporte
     from .bench import sensing_bench
 
     r = sensing_bench(repeat)
-    typer.echo(f"sensing stage (4 ports, 4096 x 128): {r['sensing_ms']:.1f} ms per CPI")
-    typer.echo(f"transform floor (range IDFT + Doppler DFT): {r['transform_floor_ms']:.1f} ms")
-    typer.echo(f"  ratio sensing / floor: {r['sensing_over_floor']:.2f} (target <= 2)")
+    typer.echo(f"transform floor (range IDFT + Doppler DFT, 4 ports, 4096 x 128): {r['transform_floor_ms']:.1f} ms")
+    typer.echo(f"sensing stage, full 4096 x 128 map: {r['sensing_fullmap_ms']:.1f} ms per CPI "
+               f"(ratio to floor {r['fullmap_over_floor']:.2f})")
+    typer.echo(f"sensing stage, Doppler DFT on gated range bins only (default): {r['sensing_ms']:.1f} ms per CPI "
+               f"(ratio to floor {r['sensing_over_floor']:.2f}; target <= 2)")
     typer.echo(f"OS-CFAR on {r['cells']} gated cells: {r['os_cfar_ms']:.2f} ms; "
                f"scipy.ndimage rank filter: {r['ndimage_os_ms']:.1f} ms")
     typer.echo(f"  ratio ndimage / OS-CFAR: {r['ndimage_over_os']:.1f} (target >= 10); "

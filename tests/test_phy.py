@@ -189,3 +189,16 @@ def test_upa_pipeline_reports_elevation():
     h = synth([(45.0, 1.0, 15.0, 25.0, amp_for_cell_snr_db(30.0))], static_amp=5.0, rows=2, cols=4, seed=9)
     d = phy.process(h, 0, 0, 0.0)[0].detections[0]
     assert d.elevation_deg == pytest.approx(25.0, abs=1.5) and d.azimuth_deg == pytest.approx(15.0, abs=1.5)
+
+
+def test_gated_map_gives_the_same_report_as_the_full_map():
+    phy = pipeline(nms_doppler_radius_bins=None, keep_within_db=20.0)
+    h = synth([(47.3, 1.75, -18.0, 0.0, amp_for_cell_snr_db(30.0)), (70.0, -1.0, 30.0, 0.0, amp_for_cell_snr_db(25.0))],
+              static_amp=30.0, seed=12)
+    gated, _ = phy.process(h, 0, 0, 0.0)
+    full, _, maps = phy.process(h, 0, 0, 0.0, keep_maps=True)
+    assert maps["power"].shape == (4096, 128)
+    assert len(gated) == len(full) >= 2
+    for a, b in zip(gated.detections, full.detections):
+        assert (a.range_bin, a.doppler_bin) == (b.range_bin, b.doppler_bin)
+        assert a.snr_db == pytest.approx(b.snr_db, abs=1e-3) and a.azimuth_deg == pytest.approx(b.azimuth_deg, abs=1e-6)

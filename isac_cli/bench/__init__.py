@@ -44,6 +44,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
         sfft.fft(r, n=128, axis=1, workers=1, overwrite_x=True)
 
     t_full = _best(lambda: phy.process(h, 0, 0, 0.0), repeat)
+    t_fullmap = _best(lambda: phy.process(h, 0, 0, 0.0, keep_maps=True), repeat)
     t_floor = _best(transforms, repeat)
     xc, _ = phy.clean(h)
     p = noncoherent_sum(phy.rd_map(xc))
@@ -57,6 +58,6 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     t_os = _best(lambda: cf.os_detect(p, rows, w, k, alpha), repeat)
     t_nd = _best(nd, max(3, repeat // 4))
     same = bool(np.array_equal(cf.os_detect(p, rows, w, k, alpha), p[rows] > nd()))
-    return {"sensing_ms": t_full * 1e3, "transform_floor_ms": t_floor * 1e3, "os_cfar_ms": t_os * 1e3,
+    return {"sensing_fullmap_ms": t_fullmap * 1e3, "fullmap_over_floor": t_fullmap / t_floor, "sensing_ms": t_full * 1e3, "transform_floor_ms": t_floor * 1e3, "os_cfar_ms": t_os * 1e3,
             "ndimage_os_ms": t_nd * 1e3, "sensing_over_floor": t_full / t_floor, "ndimage_over_os": t_nd / t_os,
             "identical_detections": same, "cells": int(len(rows) * p.shape[1])}

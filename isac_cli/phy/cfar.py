@@ -192,7 +192,7 @@ def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindo
 
 
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
-              num_levels: int = 24, step_db: float = 1.0) -> np.ndarray:
+              num_levels: int = 32, step_db: float = 0.5) -> np.ndarray:
     """Exact OS-CFAR decisions ``P > alpha X_(k)`` for cells in ``rows``: bool [len(rows), nd].
 
     ``P > alpha X_(k)`` iff at least ``k`` ring cells lie below ``t = P / alpha``. For a ladder

@@ -46,6 +46,7 @@ class SensingConfig(BaseModel):
     nms_doppler_radius_bins: int | None = Field(8, ge=0)
     keep_within_db: float | None = Field(None, gt=0)
     max_detections: int = Field(16, ge=0, le=MAX_DETECTIONS)
+    gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
 
 
 class SensingPipeline:
@@ -68,6 +69,10 @@ class SensingPipeline:
         self.doppler_mps = v
         self.dopp_ok = (np.abs(v) >= cfg.doppler_gate_mps[0]) & (np.abs(v) <= cfg.doppler_gate_mps[1])
         self.num_rows, self.num_cols, self.spacing = num_rows, num_cols, spacing_wavelengths
+        tr = self.window.train_r
+        # Range bins the detector reads: the gate plus the training margin on each side (circular).
+        self.map_bins = np.arange(self.rows[0] - tr, self.rows[-1] + tr + 1) % cfg.num_range_bins
+        self.local_rows = np.arange(tr, tr + len(self.rows))
 
     @classmethod
     def from_config(cls, run_cfg, emulator) -> "SensingPipeline":
@@ -86,17 +91,20 @@ class SensingPipeline:
             x = compensate_cfo(x, step)
         return deflate(x, self.cfg.clutter_rank), step
 
-    def rd_map(self, x: np.ndarray) -> np.ndarray:
+    def rd_map(self, x: np.ndarray, gated: bool = False) -> np.ndarray:
+        """Complex map [port, range, doppler]; ``gated`` keeps only ``map_bins`` range rows."""
         c = self.cfg
-        return range_doppler(x, c.num_range_bins, c.num_doppler_bins, c.range_window, c.doppler_window)
+        return range_doppler(x, c.num_range_bins, c.num_doppler_bins, c.range_window, c.doppler_window,
+                             range_bins=self.map_bins if gated else None)
 
-    def statistic_and_detect(self, p: np.ndarray) -> np.ndarray:
-        """CFAR decisions on the gated rows: bool [len(rows), doppler]."""
+    def statistic_and_detect(self, p: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """CFAR decisions on the gated rows (``rows`` of ``p``): bool [len(rows), doppler]."""
+        rows = self.rows if rows is None else rows
         kind = self.cfg.cfar.kind
         if kind == "os":
-            return cf.os_detect(p, self.rows, self.window, self.k, self.alpha)
-        stat = cf.ca_statistic(p, self.rows, self.window) if kind == "ca" else cf.go_statistic(p, self.rows, self.window)
-        return p[self.rows] > self.alpha * stat
+            return cf.os_detect(p, rows, self.window, self.k, self.alpha)
+        stat = cf.ca_statistic(p, rows, self.window) if kind == "ca" else cf.go_statistic(p, rows, self.window)
+        return p[rows] > self.alpha * stat
 
     def local_statistic(self, p: np.ndarray, r: np.ndarray, d: np.ndarray) -> np.ndarray:
         """The CFAR statistic (before alpha) at listed cells."""
@@ -116,14 +124,18 @@ class SensingPipeline:
     def process(self, h: np.ndarray, pair: int, cpi: int, t_s: float, keep_maps: bool = False):
         """One CPI of one pair: returns (DetectionReport, diagnostics dict[, maps])."""
         x, step = self.clean(h)
-        X = self.rd_map(x)
+        gated = self.cfg.gated_map and not keep_maps
+        X = self.rd_map(x, gated)
         p = noncoherent_sum(X)
-        det = self.statistic_and_detect(p) & self.dopp_ok[None, :]
+        # rows of p tested by CFAR, and the absolute range bin of each row of p
+        rows = self.local_rows if gated else self.rows
+        to_abs = self.map_bins if gated else np.arange(p.shape[0])
+        det = self.statistic_and_detect(p, rows) & self.dopp_ok[None, :]
         ri, di = np.nonzero(det)
-        r_abs = self.rows[ri]
-        keep = single_peak_nms(r_abs, di, p[r_abs, di], self.cfg.nms_range_radius_bins,
+        r_loc = rows[ri]
+        keep = single_peak_nms(to_abs[r_loc], di, p[r_loc, di], self.cfg.nms_range_radius_bins,
                                self.cfg.nms_doppler_radius_bins, p.shape[1], self.cfg.max_detections)
-        r_k, d_k = r_abs[keep], di[keep]
+        r_k, d_k = r_loc[keep], di[keep]
         if self.cfg.keep_within_db is not None and len(keep):
             pk = p[r_k, d_k]
             ok = 10 * np.log10(pk / pk[0]) >= -self.cfg.keep_within_db
@@ -145,12 +157,12 @@ class SensingPipeline:
             pk = p[r_k, d_k].astype(np.float64)
             for i in range(len(r_k)):
                 dets.append(Detection(
-                    excess_range_m=float(r_k[i] * self.range_bin_m),
+                    excess_range_m=float(to_abs[r_k[i]] * self.range_bin_m),
                     range_rate_mps=float(self.doppler_mps[d_k[i]]),
                     azimuth_deg=float(np.degrees(az[i])), elevation_deg=float(np.degrees(el[i])),
                     snr_db=float(10 * np.log10(pk[i] / noise[i])),
                     cfar_margin_db=float(10 * np.log10(pk[i] / (self.alpha * stat[i]))),
-                    range_bin=int(r_k[i]), doppler_bin=int(d_k[i])))
+                    range_bin=int(to_abs[r_k[i]]), doppler_bin=int(d_k[i])))
         report = DetectionReport(int(round(t_s * 1e6)), pair, tuple(dets))
         diag = {"cfo_phase_step_rad": step, "num_cfar_cells": int(det.sum())}
         if keep_maps:

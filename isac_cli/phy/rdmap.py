@@ -15,8 +15,11 @@ def _window(kind: str | None, n: int, dtype) -> np.ndarray | None:
 
 def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
                   range_window: str | None = None, doppler_window: str | None = None,
-                  workers: int = 1) -> np.ndarray:
+                  workers: int = 1, range_bins: np.ndarray | None = None) -> np.ndarray:
     """Complex range-Doppler cells per port.
+
+    ``range_bins`` (optional int array) restricts the Doppler transform to those range bins of
+    the zero-padded profile; the result then has ``len(range_bins)`` range rows.
 
     ``X[p, m, n] = sum_l w_l (sum_k w_k H[p, l, k] e^{+j 2 pi m k / K}) e^{-j 2 pi (n - N/2) l / N}``:
     range by a zero-padded inverse DFT over tones, Doppler by a zero-padded DFT over occasions,
@@ -36,6 +39,8 @@ def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
         h = h * wr[None, None, :]
     # Inverse DFT without the 1/K factor (norm="forward" scales only the forward transform).
     r = sfft.ifft(h, n=num_range, axis=2, norm="forward", workers=workers)  # [p, occ, range]
+    if range_bins is not None:
+        r = r[:, :, range_bins]
     x = sfft.fft(r, n=num_doppler, axis=1, workers=workers, overwrite_x=True)  # [p, doppler, range]
     return x.transpose(0, 2, 1)  # a view: [p, range, doppler]
 
