@@ -7,6 +7,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from isac_cli.campaign.stages import TIMING_ARTIFACTS
 from isac_cli.cli import app
 from conftest import ROOT
 
@@ -65,9 +66,13 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     assert {"cpi", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg", "snr_db"} <= set(det.columns)
     rec = yaml.safe_load((run_dir / "run.yaml").read_text())
     assert rec["seed"] == 7 and rec["configuration"] == "baseline" and rec["config"]["num_cpi"] == 3
-    assert set(rec["artifacts"]) >= {"truth", "cpi", "detections"}
+    assert set(rec["artifacts"]) == {"truth", "cpi", "detections", "tracks", "tracker_cpi"}
+    tracks = pd.read_parquet(run_dir / "tracks.parquet")
+    assert {"cpi", "t_s", "track", "status", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "cov", "nis",
+            "detection"} <= set(tracks.columns)
     first = _digest(run_dir)
-    first.pop("timing.parquet")
+    for name in TIMING_ARTIFACTS:
+        first.pop(f"{name}.parquet")
 
     res = runner.invoke(app, ["run", str(SMOKE), "--out", str(out), "--jobs", "1"])
     assert res.exit_code == 0 and "0 run(s) computed, 1 skipped" in res.output
@@ -76,7 +81,8 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     res = runner.invoke(app, ["run", str(SMOKE), "--out", str(out), "--jobs", "1", "--force"])
     assert res.exit_code == 0 and "1 run(s) computed" in res.output
     second = _digest(run_dir)
-    second.pop("timing.parquet")
+    for name in TIMING_ARTIFACTS:
+        second.pop(f"{name}.parquet")
     assert first == second
 
 

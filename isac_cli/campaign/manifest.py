@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..channel.scene import Scene
 from ..phy.pipeline import SensingConfig
+from ..tracking.xapp import TrackerConfig
 
 Vec3 = tuple[float, float, float]
 
@@ -145,6 +146,7 @@ class RunConfig(Strict):
     num_cpi: int | None = Field(None, gt=0)
     blind_zone_bistatic_angle_deg: float = Field(150.0, gt=0, le=180)
     sensing: SensingConfig = SensingConfig()
+    tracker: TrackerConfig = TrackerConfig()
 
     @model_validator(mode="after")
     def _distinct_combs(self):

@@ -18,7 +18,7 @@ from .store import canonical_hash
 from ..channel.scene import Scene
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
-TIMING_ARTIFACTS = {"timing"}
+TIMING_ARTIFACTS = {"timing", "tracker_timing"}
 STAGE_VERSION = {"truth": 1, "sensing": 1, "tracking": 1}
 
 
@@ -94,8 +94,13 @@ def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[
 
 
 STAGES: list[Stage] = [
+    # truth: seed-independent; sensing: channel + gNB per CPI; tracking: xApp on the detections
     Stage("truth", ("truth",), False, None, channel_slice, compute_truth),
     Stage("sensing", ("detections", "cpi", "timing"), True, None,
           lambda cfg, scene: {"channel": channel_slice(cfg, scene), "sensing": cfg.sensing.model_dump(mode="json")},
           compute_sensing),
+    Stage("tracking", ("tracks", "tracker_cpi", "tracker_timing"), True, "sensing",
+          lambda cfg, scene: {"tracker": cfg.tracker.model_dump(mode="json"),
+                              "pairs": [cfg.gnb.position_m] + [u.position_m for u in cfg.ues]},
+          compute_tracking),
 ]

@@ -38,13 +38,13 @@ class SensingConfig(BaseModel):
     num_range_bins: int = Field(4096, gt=0)
     num_doppler_bins: int = Field(128, gt=0)
     range_window: str = "none"
-    doppler_window: str = "none"
+    doppler_window: str = "hann"
     cfar: CfarConfig = CfarConfig()
     range_gate_m: tuple[float, float] = (0.0, 85.0)
     doppler_gate_mps: tuple[float, float] = (0.0, RANGE_RATE_LIMIT_MPS)
     nms_range_radius_bins: int = Field(18, ge=0)
-    nms_doppler_radius_bins: int | None = Field(8, ge=0)
-    keep_within_db: float | None = Field(None, gt=0)
+    nms_doppler_radius_bins: int | None = Field(None, ge=0)  # None: all Doppler bins
+    keep_within_db: float | None = Field(20.0, gt=0)  # keep-strongest selectivity
     max_detections: int = Field(16, ge=0, le=MAX_DETECTIONS)
     gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
 

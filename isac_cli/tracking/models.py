@@ -1,0 +1,136 @@
+"""Bistatic measurement models per pair (paper eqs. h1-h3) and their inversion.
+
+State layout: 2-D ``x = [px, py, vx, vy]`` with the height prior as ``pz`` and ``vz = 0``;
+3-D ``x = [px, py, vx, vy, pz, vz]`` (the 2-D state is a prefix). Measurement
+``z = [R_bi, v_bi, az(, el)]``: total bistatic path [m] (the tracker restores ``dR + L``),
+radar-sign range rate [m/s], azimuth and elevation at the gNB phase centre [rad].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+
+def wrap_angle(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class BistaticModel:
+    """Measurement model of one bistatic pair.
+
+    dim : 2 or 3 (state dimension 4 or 6); height_m : the 2-D height prior;
+    use_elevation : whether z carries an elevation; azimuth_model : "azimuth" (paper eq. h3,
+    atan2) or "cone" (``asin(u_y)``, what a ULA along y actually measures).
+    """
+
+    p_gnb_m: np.ndarray
+    p_ue_m: np.ndarray
+    dim: int = 2
+    height_m: float = 55.0
+    use_elevation: bool = False
+    azimuth_model: str = "azimuth"
+
+    @property
+    def baseline_m(self) -> float:
+        return float(np.linalg.norm(self.p_gnb_m - self.p_ue_m))
+
+    @property
+    def dim_z(self) -> int:
+        return 4 if self.use_elevation else 3
+
+    def position_velocity(self, x: np.ndarray):
+        if self.dim == 2:
+            return np.array([x[0], x[1], self.height_m]), np.array([x[2], x[3], 0.0])
+        return np.array([x[0], x[1], x[4]]), np.array([x[2], x[3], x[5]])
+
+    def hx(self, x: np.ndarray) -> np.ndarray:
+        """Predicted measurement ``[R_bi, v_bi, az(, el)]`` of state ``x``."""
+        p, v = self.position_velocity(x)
+        dg, du = p - self.p_gnb_m, p - self.p_ue_m
+        rg, ru = np.linalg.norm(dg), np.linalg.norm(du)
+        z = [rg + ru, -v @ (dg / rg + du / ru)]
+        if self.azimuth_model == "cone":
+            z.append(np.arcsin(np.clip(dg[1] / rg, -1, 1)))
+        else:
+            z.append(np.arctan2(dg[1], dg[0]))
+        if self.use_elevation:
+            z.append(np.arctan2(dg[2], np.hypot(dg[0], dg[1])))
+        return np.array(z)
+
+    def residual(self, z, hx):
+        """``z - h(x)`` with angle components wrapped to (-pi, pi]."""
+        y = np.asarray(z, float) - hx
+        y[2:] = wrap_angle(y[2:])
+        return y
+
+    def jacobian_numeric(self, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """Central-difference Jacobian ``dh/dx`` (what the paper's xApp uses)."""
+        n = len(x)
+        J = np.zeros((self.dim_z, n))
+        for i in range(n):
+            e = np.zeros(n)
+            e[i] = step * max(1.0, abs(x[i]))
+            J[:, i] = self.residual(self.hx(x + e), self.hx(x - e)) / (2 * e[i])
+        return J
+
+    def jacobian_analytic(self, x: np.ndarray) -> np.ndarray:
+        """Closed-form ``dh/dx`` (azimuth_model "azimuth")."""
+        p, v = self.position_velocity(x)
+        dg, du = p - self.p_gnb_m, p - self.p_ue_m
+        rg, ru = np.linalg.norm(dg), np.linalg.norm(du)
+        ug, uu = dg / rg, du / ru
+        dR_dp = ug + uu
+        # d(u)/dp = (I - u u^T) / r
+        Mg = (np.eye(3) - np.outer(ug, ug)) / rg
+        Mu = (np.eye(3) - np.outer(uu, uu)) / ru
+        dv_dp = -(Mg + Mu) @ v
+        dv_dv = -(ug + uu)
+        rho2 = dg[0] ** 2 + dg[1] ** 2
+        daz_dp = np.array([-dg[1] / rho2, dg[0] / rho2, 0.0])
+        rows = [(dR_dp, np.zeros(3)), (dv_dp, dv_dv), (daz_dp, np.zeros(3))]
+        if self.use_elevation:
+            rho = np.sqrt(rho2)
+            r2 = rg**2
+            del_dp = np.array([-dg[0] * dg[2] / (rho * r2), -dg[1] * dg[2] / (rho * r2), rho / r2])
+            rows.append((del_dp, np.zeros(3)))
+        J = np.zeros((self.dim_z, 4 if self.dim == 2 else 6))
+        for k, (gp, gv) in enumerate(rows):
+            J[k, 0:2], J[k, 2:4] = gp[:2], gv[:2]
+            if self.dim == 3:
+                J[k, 4], J[k, 5] = gp[2], gv[2]
+        return J
+
+    def invert(self, z: np.ndarray, height_m: float | None = None) -> np.ndarray | None:
+        """Position from one measurement: bistatic ellipsoid ∩ azimuth ∩ (elevation or height).
+
+        With an elevation the ray from the gNB is fixed and ``r = (R^2 - |d|^2) / (2 (R + u.d))``
+        with ``d = p_G - p_U``; otherwise the point on the azimuth half-plane at height
+        ``height_m`` (default: the prior) whose path sum equals ``R_bi`` (beyond the path's minimum on that ray) is found by bisection;
+        None when no such point exists.
+        """
+        R, az = float(z[0]), float(z[2])
+        g = self.p_gnb_m
+        if self.use_elevation and len(z) > 3 and np.isfinite(z[3]):
+            el = float(z[3])
+            u = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+            d = g - self.p_ue_m
+            r = (R**2 - d @ d) / (2 * (R + u @ d))
+            return g + r * u
+        h = self.height_m if height_m is None else height_m
+        hor = np.array([np.cos(az), np.sin(az), 0.0])
+
+        def path(rho):
+            p = np.array([g[0], g[1], h]) + rho * hor
+            return np.linalg.norm(p - g) + np.linalg.norm(p - self.p_ue_m) - R
+
+        # path(rho) is convex (a sum of norms of affine maps): take the root beyond its minimum
+        top = 2 * max(R, 1.0)
+        rho_min = minimize_scalar(path, bounds=(0.0, top), method="bounded", options={"xatol": 1e-9}).x
+        if path(rho_min) >= 0:
+            return None  # the ellipsoid does not reach the prior's height on this bearing
+        rho = brentq(path, rho_min, top, xtol=1e-9)
+        return np.array([g[0], g[1], h]) + rho * hor
