@@ -44,5 +44,27 @@ sensing:
   nms_doppler_radius_bins: null # single peak per 18-bin range neighbourhood, all Doppler
   keep_within_db: 20.0          # keep-strongest: drop peaks > 20 dB below the CPI's strongest
   max_detections: 16
+tracker:
+  # Paper Table params (EKF rows) and Sec. EKF xApp Integration: 1-of-1 initiation, coast
+  # limit 5, identifiers from a fixed pool of three reusable slots.
+  kind: 2d
+  sigma_a_mps2: 0.5
+  sigma_range_m: 8.0
+  sigma_range_rate_mps: 0.89
+  sigma_azimuth_deg: 9.0
+  height_prior_m: 55.0
+  gate: 16.0
+  confirm_m: 1
+  confirm_n: 1
+  coast_limit: 5
+  id_policy: pool
+  id_pool_size: 3
+  bridging: {enabled: false, period_s: 1.0, horizon_s: 8.0}
 configurations:
   baseline: {}
+  hlow:                 # ablation: height prior mismatched to a low-altitude class
+    tracker: {height_prior_m: 15.0}
+  sigold:               # ablation: monostatic c/(2B) range noise
+    tracker: {sigma_range_m: 4.0}
+  bridge:               # time-driven coast-bridging on the baseline detections
+    tracker: {bridging: {enabled: true}}
