@@ -79,6 +79,57 @@ def run(
 
 
 @app.command()
+def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
+    """Compute every run's metrics into tidy tables: outputs/metrics/{metrics,summary}.{parquet,csv}."""
+    from .report.aggregate import write_tables
+
+    runs = out / "runs"
+    if not runs.is_dir():
+        _fail(f"error: {runs}: no runs found (run `isac run` first)")
+    t, s = write_tables(runs, out / "metrics")
+    n = t[["campaign", "configuration", "seed"]].drop_duplicates().shape[0] if len(t) else 0
+    typer.echo(f"{n} run(s), {len(t)} metric rows -> {out / 'metrics'}")
+
+
+@app.command("render-tex")
+def render_tex(
+    out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
+    templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates."),
+    allow_missing: bool = typer.Option(False, "--allow-missing", help="Exit 0 even if some macros are undetermined."),
+):
+    """Fill the paper's numbers files (outputs/tex/) from the aggregated metrics."""
+    import pandas as pd
+
+    from .report.render import render_all
+
+    mfile = out / "metrics" / "metrics.parquet"
+    if not mfile.exists():
+        _fail(f"error: {mfile}: not found (run `isac aggregate` first)")
+    if not templates.is_dir():
+        _fail(f"error: {templates}: template folder not found")
+    written, missing = render_all(pd.read_parquet(mfile), templates, out / "tex")
+    for w in written:
+        typer.echo(f"wrote {w}")
+    if missing:
+        typer.echo(f"{len(missing)} macro(s) not determined by any run: {' '.join(missing)}", err=True)
+        if not allow_missing:
+            raise typer.Exit(1)
+
+
+@app.command()
+def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
+    """Draw the paper's figures (PDF and PNG) into outputs/figures/."""
+    from .report.figures import make_figures
+
+    try:
+        files = make_figures(out)
+    except FileNotFoundError as exc:
+        _fail(f"error: {exc}")
+    for f in files:
+        typer.echo(f"wrote {f}")
+
+
+@app.command()
 def bench(repeat: int = typer.Option(20, help="Timed repetitions (median reported).")):
     """Time the per-CPI sensing stage against the transform floor and OS-CFAR against ndimage."""
     from .bench import sensing_bench

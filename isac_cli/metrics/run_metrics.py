@@ -171,6 +171,8 @@ def tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
         out["gospa_m" if k == "distance" else f"gospa_{k}_m"] = float(np.sqrt(np.mean(v))) if v else float("nan")
     nis_mean, nis_verdict, _ = chi2_verdict(meas.nis.to_numpy() if len(meas) else [], dim_z)
     out["nis"], out["nis_verdict"] = nis_mean, nis_verdict
+    out["nis_n"] = float(np.isfinite(meas.nis.to_numpy()).sum()) if len(meas) else 0.0
+    out["nis_dof"] = float(dim_z)
     if len(m):
         e = np.column_stack([m.dx, m.dy, m.vx_mps - m.vx_mps_true, m.vy_mps - m.vy_mps_true])
         nees = [ei @ np.linalg.solve(np.asarray(P).reshape(int(np.sqrt(len(P))), -1)[:4, :4], ei)
@@ -178,6 +180,7 @@ def tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
     else:
         nees = []
     out["nees"], out["nees_verdict"] = chi2_verdict(np.array(nees), 4)[:2]
+    out["nees_n"] = float(len(nees))
     return out, switches
 
 
