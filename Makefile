@@ -1,32 +1,49 @@
-# make all  : virtual environment, install, run the campaigns
+# make all  : virtual environment, install, run the campaigns, aggregate, render, figures
 # make test : virtual environment, install, test suite
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+ISAC := $(BIN)/isac
 CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml
+STAMP := $(VENV)/.installed
 
-.PHONY: all test venv campaigns bench clean
+.PHONY: all test venv campaigns aggregate tex figures bench clean
 
-$(BIN)/isac: pyproject.toml
+$(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[dev]'
-	touch $(BIN)/isac
+	touch $(STAMP)
 
-venv: $(BIN)/isac
+venv: $(STAMP)
 
 test: venv
 	$(BIN)/python -m pytest
 
+# each step prints its wall time
+define timed
+	@start=$$(date +%s.%N); $(1); rc=$$?; \
+	  awk -v s=$$start -v e=$$(date +%s.%N) -v n="$(2)" 'BEGIN { printf "== %-10s %6.1f s\n", n, e - s }'; exit $$rc
+endef
+
 campaigns: venv
-	@start=$$(date +%s); $(BIN)/isac run $(CAMPAIGNS); echo "campaigns: $$(( $$(date +%s) - start )) s"
+	$(call timed,$(ISAC) run $(CAMPAIGNS),run)
+
+aggregate: campaigns
+	$(call timed,$(ISAC) aggregate,aggregate)
+
+tex: aggregate
+	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
+
+figures: campaigns
+	$(call timed,$(ISAC) figures,figures)
+
+all: tex figures
+	@echo "results: outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
 
 bench: venv
-	$(BIN)/isac bench
+	$(ISAC) bench
 	$(BIN)/python benchmarks/channel_stage.py
 
-all: campaigns
-	@echo "runs: outputs/runs/"
-
 clean:
-	rm -rf outputs/runs outputs/cache
+	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures
