@@ -202,3 +202,25 @@ def test_gated_map_gives_the_same_report_as_the_full_map():
     for a, b in zip(gated.detections, full.detections):
         assert (a.range_bin, a.doppler_bin) == (b.range_bin, b.doppler_bin)
         assert a.snr_db == pytest.approx(b.snr_db, abs=1e-3) and a.azimuth_deg == pytest.approx(b.azimuth_deg, abs=1e-6)
+
+
+def test_margin_export_realized_pfa_and_calibration():
+    """Target-absent noise: the exported margins give the realized Pfa of any alpha, and the
+    learned calibration offset attains the nominal rate."""
+    from isac_cli.phy.pipeline import calibration_offset_db, realized_pfa
+
+    phy = pipeline(export_margins=True, cfar={"kind": "os", "threshold_mode": "closed_form", "pfa": 1e-2})
+    counts = 0
+    for seed in range(4):
+        h = synth([], static_amp=10.0, seed=100 + seed)
+        _, diag = phy.process(h, 0, 0, 0.0)
+        counts = counts + diag["_margin_hist"]
+    n = counts.sum()
+    assert n == 4 * len(phy.rows) * 128
+    # 4-port chi2(8) cells are not single-look exponential: the closed form misses the rate
+    pfa_closed = realized_pfa(counts, phy.alpha)
+    assert pfa_closed < 0.5e-2
+    off = calibration_offset_db(counts, phy.alpha, 1e-2)
+    assert off < 0
+    pfa_cal = realized_pfa(counts, phy.alpha * 10 ** (off / 10))
+    assert pfa_cal == pytest.approx(1e-2, rel=0.1)

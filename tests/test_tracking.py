@@ -164,3 +164,41 @@ def test_coast_bridging_reads_state_only():
     # one republication per second of radio time, within the 8 s horizon after the last update
     gap_cpis = set(range(15, 28))
     assert set(br.cpi) <= gap_cpis and len(br) == len({int(c * DT) for c in gap_cpis if (c * DT) - 14 * DT <= 8})
+
+
+def test_intra_cpi_clustering_and_duplicate_merging():
+    rng = np.random.default_rng(9)
+    n = 12
+    pos, vel = cv_truth([27.0, -20.0, 55.0], [0.0, 2.0, 0.0], n, DT)
+    det = measurements_from_truth(pos, vel, np.arange(n) * DT, [(P_GNB, P_UE)], rng, 0.5, 0.05, 1.0)
+    # a split return: a second detection of the same target 3 m / 0.1 m/s away, 6 dB weaker
+    twin = det.copy()
+    twin["rank"] = 1
+    twin["excess_range_m"] += 3.0
+    twin["range_rate_mps"] += 0.1
+    twin["snr_db"] -= 6.0
+    both = pd.concat([det, twin]).sort_values(["cpi", "rank"]).reset_index(drop=True)
+    base = dict(sigma_range_m=2.0, sigma_range_rate_mps=0.3, sigma_azimuth_deg=3.0, id_policy="unique")
+    plain = _run(both, n, TrackerConfig(**base))
+    assert plain.track.nunique() == 2  # 1-of-1 spawns a duplicate from the split return
+    clustered = _run(both, n, TrackerConfig(cluster=True, **base))
+    assert clustered.track.nunique() == 1 and (clustered.detection.isin([0])).all()
+    merged = _run(both, n, TrackerConfig(merge=True, merge_gate=9.0, **base))
+    assert merged.groupby("cpi").track.nunique().iloc[2:].max() == 1
+
+
+def test_id_pool_is_bounded_and_reuses_slots():
+    rng = np.random.default_rng(10)
+    n = 30
+    pos, vel = cv_truth([27.0, -20.0, 55.0], [0.0, 2.0, 0.0], n, DT)
+    det = measurements_from_truth(pos, vel, np.arange(n) * DT, [(P_GNB, P_UE)], rng, 0.5, 0.05, 1.0)
+    # clutter bursts at varying positions: many short-lived tracks
+    clutter = det[det.cpi % 3 == 0].copy()
+    clutter["rank"] = 1
+    clutter["excess_range_m"] = 20.0 + (clutter.cpi % 7) * 9.0
+    clutter["azimuth_deg"] = -40.0 + (clutter.cpi % 5) * 20.0
+    both = pd.concat([det, clutter]).sort_values(["cpi", "rank"]).reset_index(drop=True)
+    pool = _run(both, n, TrackerConfig(coast_limit=1, id_pool_size=3))
+    unique = _run(both, n, TrackerConfig(coast_limit=1, id_policy="unique"))
+    assert pool.track.max() <= 2 and pool.groupby("cpi").track.nunique().max() <= 3
+    assert unique.track.nunique() > pool.track.nunique()

@@ -121,7 +121,7 @@ class OutputStageConfig(Strict):
 
 
 class ChannelConfig(Strict):
-    tracer: Literal["analytic", "sionna"] = "analytic"
+    tracer: Literal["analytic"] = "analytic"  # the tracer registry's names (a Sionna RT backend would register here)
     fidelity: Literal["estimate", "waveform"] = "estimate"
     num_static_taps: int = Field(2, ge=0)
     output_stage: OutputStageConfig = OutputStageConfig()

@@ -62,6 +62,7 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
     em = ChannelEmulator(cfg, scene)
     phy = SensingPipeline.from_config(cfg, em)
     rows, dets, timing = [], [], []
+    margin_hist: dict[int, np.ndarray] = {}
     for c in range(em.num_cpi):
         t0 = time.perf_counter()
         hs, diag = em.cpi(c, seed)
@@ -75,6 +76,9 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
             trow[f"sensing_ms_pair{k}"] = (time.perf_counter() - ts) * 1e3
             dets.append((c, report))
             n_det += len(report)
+            hist = sdiag.pop("_margin_hist", None)
+            if hist is not None:
+                margin_hist[k] = hist if k not in margin_hist else margin_hist[k] + hist
             for name, val in sdiag.items():
                 row[f"{name}_pair{k}" if len(hs) > 1 else name] = val
         trow["sensing_ms"] = sum(v for n, v in trow.items() if n.startswith("sensing_ms_pair"))
@@ -84,7 +88,12 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
         rows.append(row)
         if progress:
             progress()
-    return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows), "timing": pd.DataFrame(timing)}
+    edges = SensingPipeline.MARGIN_EDGES_DB
+    margins = pd.DataFrame([{"pair": k, "margin_lo_db": lo, "count": int(n)}
+                            for k, h in sorted(margin_hist.items()) for lo, n in zip(edges[:-1], h) if n],
+                           columns=["pair", "margin_lo_db", "count"])
+    return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows), "timing": pd.DataFrame(timing),
+            "margins": margins}
 
 
 def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
@@ -96,7 +105,7 @@ def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[
 STAGES: list[Stage] = [
     # truth: seed-independent; sensing: channel + gNB per CPI; tracking: xApp on the detections
     Stage("truth", ("truth",), False, None, channel_slice, compute_truth),
-    Stage("sensing", ("detections", "cpi", "timing"), True, None,
+    Stage("sensing", ("detections", "cpi", "timing", "margins"), True, None,
           lambda cfg, scene: {"channel": channel_slice(cfg, scene), "sensing": cfg.sensing.model_dump(mode="json")},
           compute_sensing),
     Stage("tracking", ("tracks", "tracker_cpi", "tracker_timing"), True, "sensing",

@@ -63,10 +63,7 @@ class ChannelEmulator:
                                 element_positions(a.num_rows, a.num_cols, a.spacing_wavelengths * self.lam, "y"),
                                 a.num_rows, a.num_cols)
         if cfg.channel.tracer not in TRACERS:
-            if cfg.channel.tracer == "sionna":
-                from . import sionna_backend  # noqa: F401  (registers itself; optional extra)
-            else:
-                raise ValueError(f"unknown tracer {cfg.channel.tracer!r}")
+            raise ValueError(f"unknown tracer {cfg.channel.tracer!r}; registered: {sorted(TRACERS)}")
         self.tracer = TRACERS[cfg.channel.tracer](scene, r.carrier_hz)
         self.t_srs = cfg.srs.period_s
         self.n_occ = cfg.srs.num_occasions

@@ -47,6 +47,7 @@ class SensingConfig(BaseModel):
     keep_within_db: float | None = Field(20.0, gt=0)  # keep-strongest selectivity
     max_detections: int = Field(16, ge=0, le=MAX_DETECTIONS)
     gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
+    export_margins: bool = False  # histogram of 10 log10(P / statistic) over every gated cell
 
 
 class SensingPipeline:
@@ -115,6 +116,28 @@ class SensingPipeline:
         stat = (cf.ca_statistic if kind == "ca" else cf.go_statistic)(p, rows, self.window) if len(rows) else np.zeros((0, p.shape[1]))
         return stat[np.arange(len(rows)), d] if len(rows) else np.zeros(0)
 
+    MARGIN_EDGES_DB = np.arange(-60.0, 60.0001, 0.05)
+
+    def margin_histogram(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Counts of the raw margin ``10 log10(P / statistic)`` (before alpha) over all gated cells.
+
+        With it the realized false-alarm rate of any multiplier alpha is the fraction of cells
+        above ``10 log10 alpha`` (see :func:`realized_pfa`). Exact statistic for every cell.
+        """
+        nd = p.shape[1]
+        kind = self.cfg.cfar.kind
+        if kind == "os":
+            r = np.repeat(rows, nd)
+            d = np.tile(np.arange(nd), len(rows))
+            stat = cf.os_statistic_exact(p, r, d, self.window, self.k).reshape(len(rows), nd)
+        elif kind == "ca":
+            stat = cf.ca_statistic(p, rows, self.window)
+        else:
+            stat = cf.go_statistic(p, rows, self.window)
+        ok = self.dopp_ok[None, :] & np.ones((len(rows), 1), bool)
+        m = 10 * np.log10(p[rows][ok] / stat[ok])
+        return np.histogram(np.clip(m, -60, 60), self.MARGIN_EDGES_DB)[0]
+
     def noise_estimate(self, p: np.ndarray, r: np.ndarray, d: np.ndarray, num_looks: int) -> np.ndarray:
         """Local noise mean from the ring median (robust to target leakage) [power]."""
         vals = cf._ring_values(p, np.asarray(r), np.asarray(d), self.window)
@@ -165,9 +188,31 @@ class SensingPipeline:
                     range_bin=int(to_abs[r_k[i]]), doppler_bin=int(d_k[i])))
         report = DetectionReport(int(round(t_s * 1e6)), pair, tuple(dets))
         diag = {"cfo_phase_step_rad": step, "num_cfar_cells": int(det.sum())}
+        if self.cfg.export_margins:
+            diag["_margin_hist"] = self.margin_histogram(p, rows)
         if keep_maps:
             return report, diag, {"power": p}
         return report, diag
+
+
+def realized_pfa(counts: np.ndarray, alpha: float) -> float:
+    """Fraction of cells whose raw margin exceeds ``10 log10 alpha`` (bin-edge resolution 0.05 dB)."""
+    edges = SensingPipeline.MARGIN_EDGES_DB
+    thr = 10 * np.log10(alpha)
+    above = counts[edges[:-1] >= thr].sum()
+    return float(above / counts.sum())
+
+
+def calibration_offset_db(counts: np.ndarray, alpha_closed: float, pfa: float) -> float:
+    """Offset [dB] over the closed-form alpha that attains ``pfa`` on target-absent margins.
+
+    The smallest threshold (a histogram edge) whose exceedance fraction is at most ``pfa``,
+    minus ``10 log10 alpha_closed``: the value to store as the ``calibrated`` mode's offset.
+    """
+    edges = SensingPipeline.MARGIN_EDGES_DB
+    tail = np.cumsum(counts[::-1])[::-1] / counts.sum()  # fraction with margin >= edges[i]
+    i = int(np.argmax(tail <= pfa))
+    return float(edges[i] - 10 * np.log10(alpha_closed))
 
 
 DETECTION_COLUMNS = ["cpi", "t_s", "pair", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg",
