@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -112,7 +113,13 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
         k = _keys(j.cfg, j.scene, j.seed)["sensing"]
         (rest if k in seen else first).append(j)
         seen.add(k)
-    with ProcessPoolExecutor(max_workers=num_jobs) as pool:
+    # One BLAS/OpenMP thread per worker: the workers already fill the cores, and oversubscribed
+    # spinning BLAS threads made the per-CPI sensing ~8x slower. Spawned workers read these at
+    # numpy import, so the parent's already-initialised thread pools are not inherited.
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=num_jobs, mp_context=ctx) as pool:
         for batch in (first, rest):
             futs = [pool.submit(_execute_star, (j, force)) for j in batch]
             for f in as_completed(futs):

@@ -86,7 +86,8 @@ def angle_dependence(errs: pd.DataFrame) -> dict:
     lo, hi = np.quantile(b, [1 / 3, 2 / 3])
     for col, name in (("range_err_m", "range"), ("range_rate_err_mps", "range_rate"), ("azimuth_err_deg", "azimuth")):
         a = errs[col].abs().to_numpy()
-        out[f"{name}_endfire_broadside_ratio"] = float(a[b <= lo].mean() / a[b >= hi].mean())
+        den = a[b >= hi].mean()
+        out[f"{name}_endfire_broadside_ratio"] = float(a[b <= lo].mean() / den) if den > 0 else float("nan")
         out[f"{name}_beta_corr"] = float(pearsonr(b, a).statistic) if np.ptp(a) > 0 else float("nan")
     return out
 
