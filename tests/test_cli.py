@@ -105,3 +105,21 @@ def test_no_partial_files_on_failure(tmp_path, monkeypatch):
     assert not (run_dir / "run.yaml").exists()
     leftovers = [p for p in out.rglob("*") if p.is_file() and p.suffix == ".tmp"]
     assert leftovers == []
+
+
+def test_process_pool_gives_the_same_artifacts_as_in_process(tmp_path):
+    data = yaml.safe_load(SMOKE.read_text())
+    data["scene"] = str(ROOT / "scenes" / "flat_los.yaml")
+    data["seeds"] = [7, 8]
+    p = tmp_path / "two.yaml"
+    p.write_text(yaml.safe_dump(data))
+    for jobs, out in (("1", "a"), ("2", "b")):
+        res = runner.invoke(app, ["run", str(p), "--out", str(tmp_path / out), "--jobs", jobs])
+        assert res.exit_code == 0, res.output
+    for seed in (7, 8):
+        da, db = (tmp_path / o / "runs" / "smoke" / "baseline" / f"seed-{seed}" for o in ("a", "b"))
+        for name in ("truth", "detections", "tracks", "cpi"):
+            assert (da / f"{name}.parquet").read_bytes() == (db / f"{name}.parquet").read_bytes()
+    # different seeds draw different noise
+    assert (tmp_path / "a/runs/smoke/baseline/seed-7/detections.parquet").read_bytes() != \
+        (tmp_path / "a/runs/smoke/baseline/seed-8/detections.parquet").read_bytes()
