@@ -117,13 +117,19 @@ def test_noise_level_matches_link_budget(flat_scene, fidelity):
     var = np.mean(np.abs(w) ** 2)
     # the sample variance of n complex Gaussians has relative std 1/sqrt(n); 5 sigma
     assert var == pytest.approx(em.tone_noise_var(), rel=5 / np.sqrt(n))
-    # direct-path per-tone SNR from the link budget: -62.1 dBm/624 over -93.2 dBm/1272
-    assert diag["static_tone_snr_db"] == pytest.approx(10 * np.log10(np.mean(np.abs(em.pairs[0].h_static) ** 2)
-                                                                      / em.tone_noise_var()))
-    snr_direct = -85.17 + 23 - 10 * np.log10(624) - (-93.2 - 10 * np.log10(1272))
-    assert 10 * np.log10(abs(em.pairs[0].h_static[0, 0, 0]) ** 0 * 10 ** (-85.17 / 10) / em.tone_noise_var()) == \
-        pytest.approx(snr_direct, abs=0.1)
+    assert diag["static_tone_snr_db"] == pytest.approx(
+        10 * np.log10(np.mean(np.abs(em.pairs[0].h_static) ** 2) / em.tone_noise_var()))
     assert diag["clipped_samples"] == 0
+
+
+def test_direct_path_tone_snr_from_link_budget(flat_scene):
+    """-62.2 dBm over 624 tones against -93.2 dBm of kTBF spread over 1272 subcarriers."""
+    em = ChannelEmulator(run_config(channel=dict(num_static_taps=1)), flat_scene)
+    assert em.pairs[0].audit["static_taps_kept"] == "direct"
+    snr = 10 * np.log10(np.mean(np.abs(em.pairs[0].h_static) ** 2) / em.tone_noise_var())
+    expected = (23.0 - 85.17 - 10 * np.log10(624)) - (-93.2 - 10 * np.log10(1272))
+    assert snr == pytest.approx(expected, abs=0.05)
+    assert em.noise_dbm == pytest.approx(-93.2, abs=0.05)
 
 
 def test_pinned_gain_clips_when_too_hot(flat_scene):

@@ -15,6 +15,12 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+def _known_material(v: str) -> str:
+    if v not in ITU_P2040:
+        raise ValueError(f"unknown material {v!r}; expected one of {sorted(ITU_P2040)}")
+    return v
+
+
 class Building(_Strict):
     """Axis-aligned box standing on the ground."""
 
@@ -24,12 +30,7 @@ class Building(_Strict):
     height_m: float = Field(gt=0)
     material: str
 
-    @field_validator("material")
-    @classmethod
-    def _known_material(cls, v: str) -> str:
-        if v not in ITU_P2040:
-            raise ValueError(f"unknown material {v!r}; expected one of {sorted(ITU_P2040)}")
-        return v
+    _material = field_validator("material")(classmethod(lambda cls, v: _known_material(v)))
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -42,12 +43,7 @@ class Ground(_Strict):
     material: str = "very_dry_ground"
     z_m: float = 0.0
 
-    @field_validator("material")
-    @classmethod
-    def _known_material(cls, v: str) -> str:
-        if v not in ITU_P2040:
-            raise ValueError(f"unknown material {v!r}; expected one of {sorted(ITU_P2040)}")
-        return v
+    _material = field_validator("material")(classmethod(lambda cls, v: _known_material(v)))
 
 
 class Scene(_Strict):
