@@ -137,3 +137,22 @@ def test_pinned_gain_clips_when_too_hot(flat_scene):
     em = ChannelEmulator(cfg, flat_scene)
     _, diag = em.cpi(0, seed=1)
     assert diag["clipped_samples"] > 0
+
+
+def test_gauss_markov_hover_statistics():
+    from isac_cli.channel.kinematics import GaussMarkovHover
+
+    h = GaussMarkovHover(np.array([10.0, 5.0, 40.0]), sigma_v_mps=0.3, tau_s=2.0, duration_s=2000.0, seed=4,
+                         dt_s=0.05)
+    t = np.arange(0, 2000, 0.05)
+    p, v = h.state(t)
+    # stationary first-order GM: marginal std sigma_v (horizontal), correlation exp(-dt/tau);
+    # ~ 2000 s / (2 tau) = 500 independent samples -> 5 sigma relative tolerance ~ 0.16
+    assert np.std(v[:, 0]) == pytest.approx(0.3, rel=0.16) and np.std(v[:, 2]) == pytest.approx(0.06, rel=0.16)
+    lag = int(2.0 / 0.05)
+    rho = np.corrcoef(v[:-lag, 0], v[lag:, 0])[0, 1]
+    assert rho == pytest.approx(np.exp(-1), abs=0.12)
+    # position integrates velocity; same seed, same path
+    assert np.allclose(np.diff(p[:, 0]) / 0.05, v[:-1, 0], atol=1e-9)
+    p2, _ = GaussMarkovHover(np.array([10.0, 5.0, 40.0]), 0.3, 2.0, 2000.0, 4, 0.05).state(t[:100])
+    assert np.array_equal(p2, p[:100])

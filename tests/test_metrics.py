@@ -175,3 +175,37 @@ def test_render_numbers_come_from_the_runs_and_ablations_are_paired(tmp_path):
     runner.invoke(app, ["render-tex", "--out", str(out), "--templates", tpl, "--allow-missing"])
     assert _macro(tex, "CAMPflatRangeR") == f"{m2['range_rmse_m']:.2f}"
     assert _macro(out / "tex" / "primary_accuracy.tex", "CAMPFlatPrimaryRmse") != "\\textbf{??}"
+
+
+def test_ospa_matches_stone_soup():
+    pytest.importorskip("stonesoup")
+    from datetime import datetime
+
+    from stonesoup.measures import Euclidean
+    from stonesoup.metricgenerator.ospametric import OSPAMetric
+    from stonesoup.types.state import State
+
+    now = datetime(2026, 1, 1)
+    rng = np.random.default_rng(3)
+    metric = OSPAMetric(c=20.0, p=2, measure=Euclidean())
+    for m, n in ((1, 2), (3, 3), (4, 1)):
+        est, truth = rng.uniform(-30, 30, (m, 2)), rng.uniform(-30, 30, (n, 2))
+        ref = metric.compute_OSPA_distance([State(e.reshape(2, 1), timestamp=now) for e in est],
+                                           [State(t.reshape(2, 1), timestamp=now) for t in truth])
+        assert ospa(est, truth) == pytest.approx(ref.value)
+
+
+PAPER = ROOT.parent / "shared" / "paper"
+
+
+@pytest.mark.skipif(not PAPER.is_dir(), reason="the paper is not beside the checkout")
+@pytest.mark.parametrize("name", ["campaign_numbers.tex", "campaign_bridge_numbers.tex", "primary_accuracy.tex"])
+def test_templates_define_exactly_the_papers_macros(tmp_path, name):
+    import re
+
+    from isac_cli.report.render import render_all
+
+    render_all(pd.DataFrame(columns=["campaign", "configuration", "seed", "metric", "value", "text"]),
+               ROOT / "templates", tmp_path)
+    pat = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}")
+    assert pat.findall((tmp_path / name).read_text()) == pat.findall((PAPER / name).read_text())
