@@ -31,6 +31,7 @@ def _manifest(tmp_path: Path, mutate) -> Path:
     (lambda d: d.update(scene="no/such/scene.yaml"), "scene"),
     (lambda d: d.update(seeds=[]), "seeds"),
     (lambda d: d["configurations"].update(abl={"sensing": {"cfar": {"kind": "xx"}}}), "configurations.abl.sensing.cfar.kind"),
+    (lambda d: d.update(sensing={"range_gate_m": [0, 150]}), "sensing"),
 ])
 def test_bad_manifest_one_line_exit_2(tmp_path, mutate, field):
     p = _manifest(tmp_path, mutate)

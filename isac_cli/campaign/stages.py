@@ -19,7 +19,7 @@ from ..channel.scene import Scene
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 1, "sensing": 2, "tracking": 1}  # bump when a stage changes
+STAGE_VERSION = {"truth": 1, "sensing": 3, "tracking": 1}  # bump when a stage changes
 
 
 def channel_slice(cfg: RunConfig, scene: Scene) -> dict:
@@ -55,9 +55,14 @@ def compute_truth(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str
 
 
 def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=None) -> dict[str, pd.DataFrame]:
-    """Channel emulation and gNB sensing, CPI by CPI (the estimates are never stored)."""
+    """Channel emulation and gNB sensing, CPI by CPI (the estimates are never stored).
+
+    Each CPI's report goes through the SM-SENS codec, so detections.parquet holds what the
+    xApp decodes (float32 fields), not the sensing stage's float64 values.
+    """
     from ..channel.emulator import ChannelEmulator
     from ..phy.pipeline import SensingPipeline, detections_frame
+    from ..phy.report import decode, encode
 
     em = ChannelEmulator(cfg, scene)
     phy = SensingPipeline.from_config(cfg, em)
@@ -74,6 +79,12 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
             ts = time.perf_counter()
             report, sdiag = phy.process(h, k, c, float(em.cpi_centre(c)))
             trow[f"sensing_ms_pair{k}"] = (time.perf_counter() - ts) * 1e3
+            # SM-SENS transport: the xApp sees exactly what the wire format carries
+            tt = time.perf_counter()
+            payload = encode(report)
+            report = decode(payload)
+            trow[f"codec_ms_pair{k}"] = (time.perf_counter() - tt) * 1e3
+            row[f"report_bytes_pair{k}" if len(hs) > 1 else "report_bytes"] = len(payload)
             dets.append((c, report))
             n_det += len(report)
             hist = sdiag.pop("_margin_hist", None)

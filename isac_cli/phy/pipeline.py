@@ -6,7 +6,7 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 from scipy.stats import gamma
 
 from ..constants import SPEED_OF_LIGHT
@@ -15,7 +15,7 @@ from .aoa import dual_phase_ramp_upa
 from .nms import single_peak_nms
 from .preprocess import compensate_cfo, deflate, estimate_cfo_phase_step
 from .rdmap import noncoherent_sum, range_doppler
-from .report import MAX_DETECTIONS, RANGE_RATE_LIMIT_MPS, Detection, DetectionReport
+from .report import MAX_DETECTIONS, RANGE_LIMITS_M, RANGE_RATE_LIMIT_MPS, Detection, DetectionReport
 
 
 class CfarConfig(BaseModel):
@@ -48,6 +48,16 @@ class SensingConfig(BaseModel):
     max_detections: int = Field(16, ge=0, le=MAX_DETECTIONS)
     gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
     export_margins: bool = False  # histogram of 10 log10(P / statistic) over every gated cell
+
+    @model_validator(mode="after")
+    def _report_limits(self):
+        lo, hi = self.range_gate_m
+        if not (RANGE_LIMITS_M[0] <= lo < hi <= RANGE_LIMITS_M[1]):
+            raise ValueError(f"range_gate_m {self.range_gate_m} must lie within the report's "
+                             f"{RANGE_LIMITS_M[0]:g}-{RANGE_LIMITS_M[1]:g} m excess-range field")
+        if not (0 <= self.doppler_gate_mps[0] <= self.doppler_gate_mps[1]):
+            raise ValueError(f"doppler_gate_mps {self.doppler_gate_mps} must be (min, max) magnitudes")
+        return self
 
 
 class SensingPipeline:
