@@ -224,3 +224,30 @@ def test_margin_export_realized_pfa_and_calibration():
     assert off < 0
     pfa_cal = realized_pfa(counts, phy.alpha * 10 ** (off / 10))
     assert pfa_cal == pytest.approx(1e-2, rel=0.1)
+
+
+@pytest.mark.parametrize("kind", ["ca", "os", "go"])
+def test_statistic_at_listed_cells_matches_the_map_statistic(kind):
+    w = cf.CfarWindow(3, 2, 7, 4)
+    k = cf.os_rank(w)
+    rng = np.random.default_rng(11)
+    p = rng.exponential(size=(80, 32))
+    rows = np.arange(80)
+    full = {"ca": lambda: cf.ca_statistic(p, rows, w), "go": lambda: cf.go_statistic(p, rows, w),
+            "os": lambda: cf.os_statistic_ndimage(p, w, k)}[kind]()
+    r = rng.integers(0, 80, 25)
+    d = rng.integers(0, 32, 25)
+    assert np.allclose(cf.statistic_at(p, r, d, w, kind, k), full[r, d], rtol=1e-10)
+
+
+def test_reported_margin_is_power_over_threshold():
+    for kind in ("ca", "go", "os"):
+        phy = pipeline(cfar={"kind": kind, "threshold_mode": "closed_form"})
+        h = synth([(47.3, 1.75, -18.0, 0.0, amp_for_cell_snr_db(30.0)), (75.0, -1.0, 20.0, 0.0, amp_for_cell_snr_db(28.0))],
+                  static_amp=10.0, seed=13)
+        rep, _, maps = phy.process(h, 0, 0, 0.0, keep_maps=True)
+        p = maps["power"]
+        for det in rep.detections:
+            stat = cf.statistic_at(p, np.array([det.range_bin]), np.array([det.doppler_bin]), phy.window, kind, phy.k)
+            assert det.cfar_margin_db == pytest.approx(10 * np.log10(p[det.range_bin, det.doppler_bin] / (phy.alpha * stat[0])))
+            assert det.cfar_margin_db > 0

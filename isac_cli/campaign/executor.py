@@ -106,11 +106,9 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
         return results
     # Jobs that share a sensing key must not race to compute it: run the first of each group
     # before the rest.
-    from .stages import stage_keys as _keys
-
     first, rest, seen = [], [], set()
     for j in jobs:
-        k = _keys(j.cfg, j.scene, j.seed)["sensing"]
+        k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
         (rest if k in seen else first).append(j)
         seen.add(k)
     # One BLAS/OpenMP thread per worker: the workers already fill the cores, and oversubscribed

@@ -185,6 +185,24 @@ def _ring_values(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow) -> 
     return p[(r[:, None] + dr[None]) % nr, (d[:, None] + dd[None]) % nd].astype(np.float64)
 
 
+def statistic_at(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow, kind: CfarKind, k: int) -> np.ndarray:
+    """The CFAR statistic (before alpha) at arbitrary listed cells (r, d): float64 [num_cells].
+
+    CA: ring mean; OS: k-th smallest ring value; GO: the larger of the means of the ring cells
+    before and after the cell in range (ring cells level with it in range belong to neither).
+    """
+    r, d = np.asarray(r), np.asarray(d)
+    vals = _ring_values(p, r, d, w)
+    if kind == "ca":
+        return vals.mean(axis=1)
+    if kind == "os":
+        return np.partition(vals, k - 1, axis=1)[:, k - 1]
+    if kind == "go":
+        dr = np.nonzero(w.ring())[0] - w.train_r
+        return np.maximum(vals[:, dr < 0].mean(axis=1), vals[:, dr > 0].mean(axis=1))
+    raise ValueError(f"unknown CFAR kind {kind!r}")
+
+
 def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:
     """k-th smallest ring value of each listed cell (exact, by partition): float64 [num_cells]."""
     vals = _ring_values(p, np.asarray(r), np.asarray(d), w)

@@ -119,12 +119,7 @@ class SensingPipeline:
 
     def local_statistic(self, p: np.ndarray, r: np.ndarray, d: np.ndarray) -> np.ndarray:
         """The CFAR statistic (before alpha) at listed cells."""
-        kind = self.cfg.cfar.kind
-        if kind == "os":
-            return cf.os_statistic_exact(p, r, d, self.window, self.k)
-        rows = np.asarray(r)
-        stat = (cf.ca_statistic if kind == "ca" else cf.go_statistic)(p, rows, self.window) if len(rows) else np.zeros((0, p.shape[1]))
-        return stat[np.arange(len(rows)), d] if len(rows) else np.zeros(0)
+        return cf.statistic_at(p, r, d, self.window, self.cfg.cfar.kind, self.k)
 
     MARGIN_EDGES_DB = np.arange(-60.0, 60.0001, 0.05)
 
