@@ -251,3 +251,34 @@ def test_reported_margin_is_power_over_threshold():
             stat = cf.statistic_at(p, np.array([det.range_bin]), np.array([det.doppler_bin]), phy.window, kind, phy.k)
             assert det.cfar_margin_db == pytest.approx(10 * np.log10(p[det.range_bin, det.doppler_bin] / (phy.alpha * stat[0])))
             assert det.cfar_margin_db > 0
+
+
+def _campaign_cpi(imp, **over):
+    from isac_cli.channel.emulator import ChannelEmulator
+    from isac_cli.channel.scene import Scene
+    from conftest import run_config
+
+    cfg = run_config(impairments=imp, **over)
+    em = ChannelEmulator(cfg, Scene(name="flat"))
+    return em, SensingPipeline.from_config(cfg, em)
+
+
+def test_timing_offset_biases_excess_range_and_phase_offsets_bias_bearing():
+    em0, phy = _campaign_cpi({})
+    em1, _ = _campaign_cpi({"timing_offset_s": 8.0 / SPEED_OF_LIGHT})
+    em2, _ = _campaign_cpi({"rx_phase_offsets_deg": [0.0, 30.0, 60.0, 90.0]})
+    d0 = phy.process(em0.cpi(5, 1)[0][0], 0, 5, 0.0)[0].detections[0]
+    d1 = phy.process(em1.cpi(5, 1)[0][0], 0, 5, 0.0)[0].detections[0]
+    d2 = phy.process(em2.cpi(5, 1)[0][0], 0, 5, 0.0)[0].detections[0]
+    assert d1.excess_range_m - d0.excess_range_m == pytest.approx(-8.0, abs=phy.range_bin_m)
+    # a 30 deg per-element ramp adds 30/180 to the measured sin: bearing shifts by that
+    s0 = np.sin(np.radians(d0.azimuth_deg))
+    assert np.sin(np.radians(d2.azimuth_deg)) - s0 == pytest.approx(30 / 180, abs=2e-3)
+
+
+def test_cpi_dropout_rate():
+    em, _ = _campaign_cpi({"cpi_drop_probability": 0.2}, num_cpi=400)
+    drops = np.array([em.dropped(c, 3) for c in range(400)])
+    # binomial(400, 0.2): std 8 CPIs; 4 sigma
+    assert abs(drops.sum() - 80) < 32
+    assert np.array_equal(drops, [em.dropped(c, 3) for c in range(400)])

@@ -128,9 +128,23 @@ class ChannelConfig(Strict):
 
 
 class ImpairmentConfig(Strict):
+    """Receiver impairments, all off by default; ``profile`` is a label recorded with the run.
+
+    cfo_hz : residual carrier-frequency offset, a phase ramp over the occasions [Hz]
+    cfo_random_phase : a random common phase per CPI and UE
+    timing_offset_s : error of the uplink timing reference (the direct-path arrival the gNB
+        locks to) [s]; every excess delay is measured short by this amount
+    rx_phase_offsets_deg : static phase of each gNB receive chain (uncalibrated array) [deg]
+    cpi_drop_probability : probability that a CPI's SRS estimates never reach the sensing
+        stage (the whole CPI is lost), drawn per CPI from the run seed
+    """
+
     profile: str = "ideal"
     cfo_hz: float = 0.0
     cfo_random_phase: bool = True
+    timing_offset_s: float = 0.0
+    rx_phase_offsets_deg: list[float] | None = None
+    cpi_drop_probability: float = Field(0.0, ge=0.0, lt=1.0)
 
 
 class RunConfig(Strict):
@@ -147,6 +161,14 @@ class RunConfig(Strict):
     blind_zone_bistatic_angle_deg: float = Field(150.0, gt=0, le=180)
     sensing: SensingConfig = SensingConfig()
     tracker: TrackerConfig = TrackerConfig()
+
+    @model_validator(mode="after")
+    def _phase_offsets_match_array(self):
+        ph = self.impairments.rx_phase_offsets_deg
+        n = self.gnb.array.num_rows * self.gnb.array.num_cols
+        if ph is not None and len(ph) != n:
+            raise ValueError(f"impairments.rx_phase_offsets_deg has {len(ph)} entries; the gNB array has {n} elements")
+        return self
 
     @model_validator(mode="after")
     def _distinct_combs(self):

@@ -19,7 +19,7 @@ from ..channel.scene import Scene
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 1, "sensing": 3, "tracking": 1}  # bump when a stage changes
+STAGE_VERSION = {"truth": 1, "sensing": 4, "tracking": 1}  # bump when a stage changes
 
 
 def channel_slice(cfg: RunConfig, scene: Scene) -> dict:
@@ -70,9 +70,13 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
     margin_hist: dict[int, np.ndarray] = {}
     for c in range(em.num_cpi):
         t0 = time.perf_counter()
+        if em.dropped(c, seed):
+            rows.append({"cpi": c, "t_s": float(em.cpi_centre(c)), "dropped": True, "num_detections": 0})
+            timing.append({"cpi": c, "channel_ms": (time.perf_counter() - t0) * 1e3})
+            continue
         hs, diag = em.cpi(c, seed)
         t1 = time.perf_counter()
-        row = {"cpi": c, "t_s": float(em.cpi_centre(c))}
+        row = {"cpi": c, "t_s": float(em.cpi_centre(c)), "dropped": False}
         trow = {"cpi": c, "channel_ms": (t1 - t0) * 1e3}
         n_det = 0
         for k, h in enumerate(hs):

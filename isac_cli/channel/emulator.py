@@ -99,6 +99,7 @@ class ChannelEmulator:
         ref = np.linalg.norm(tx.centre_m - self.rx.centre_m) / 299_792_458.0
         if "direct" not in paths.kind and paths.num_paths:
             ref = float(np.min(paths.delay_s.mean(axis=(1, 2))))
+        ref += self.cfg.impairments.timing_offset_s  # the gNB's timing reference error
         kept, audit = truncate_static(paths, self.cfg.channel.num_static_taps)
         if kept.num_paths:
             h_static = channel_on_tones(kept.delay_s, kept.gain, self.carrier_hz, tone_hz, ref)
@@ -145,6 +146,11 @@ class ChannelEmulator:
             hs.append(h)
         return hs, vis
 
+    def dropped(self, c: int, seed: int) -> bool:
+        """Whether CPI ``c`` is lost whole (impairments.cpi_drop_probability)."""
+        p = self.cfg.impairments.cpi_drop_probability
+        return bool(p > 0 and rng_for(seed, "channel", "dropout", c).random() < p)
+
     def cpi(self, c: int, seed: int) -> tuple[list[np.ndarray], dict]:
         """SRS channel estimates per pair for CPI ``c`` and its channel diagnostics."""
         cfg = self.cfg
@@ -159,6 +165,9 @@ class ChannelEmulator:
             if cfg.impairments.cfo_random_phase:
                 phase = phase + cfo_rng.uniform(0, 2 * np.pi)
             h_true[k] = h * np.exp(1j * phase)[None, None, :, None]
+            if cfg.impairments.rx_phase_offsets_deg is not None:
+                rx_ph = np.exp(1j * np.radians(np.asarray(cfg.impairments.rx_phase_offsets_deg)))
+                h_true[k] = h_true[k] * rx_ph[:, None, None, None]
         if cfg.channel.fidelity == "estimate":
             for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
                 rng = rng_for(seed, "channel", f"noise{k}", c)
