@@ -186,7 +186,14 @@ def tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
 
 
 def run_metrics(truth, detections, tracks, dim_z: int = 3) -> tuple[dict, dict]:
-    """All scalar metrics of a run, plus per-CPI tables (errors, identity switches) for figures."""
+    """All scalar metrics of a run, plus per-CPI tables (errors, identity switches) for figures.
+
+    A target-absent run (empty truth) reports only its detection and track counts.
+    """
+    if truth is None or not len(truth):
+        out = {"detections": float(len(detections)),
+               "track_ids": float(tracks.track.nunique()) if tracks is not None and len(tracks) else 0.0}
+        return out, {"errors": pd.DataFrame(), "switches": pd.DataFrame()}
     meas, errs = measurement_metrics(truth, detections)
     trk, sw = tracking_metrics(truth, detections, tracks, dim_z) if tracks is not None else ({}, pd.DataFrame())
     return {**meas, **trk}, {"errors": errs, "switches": sw}
