@@ -124,3 +124,29 @@ def test_process_pool_gives_the_same_artifacts_as_in_process(tmp_path):
     # different seeds draw different noise
     assert (tmp_path / "a/runs/smoke/baseline/seed-7/detections.parquet").read_bytes() != \
         (tmp_path / "a/runs/smoke/baseline/seed-8/detections.parquet").read_bytes()
+
+
+def test_force_computes_a_shared_sensing_stage_once(tmp_path, monkeypatch):
+    import isac_cli.campaign.executor as ex
+    import isac_cli.campaign.stages as st
+    from isac_cli.campaign.manifest import load_campaign
+
+    data = yaml.safe_load(SMOKE.read_text())
+    data["scene"] = str(ROOT / "scenes" / "flat_los.yaml")
+    data["configurations"] = {"a": {}, "b": {"tracker": {"sigma_range_m": 4.0}}}
+    p = tmp_path / "ab.yaml"
+    p.write_text(yaml.safe_dump(data))
+    calls = []
+    sens = st.STAGES[1]
+
+    def counted(*a, **k):
+        calls.append(1)
+        return sens.compute(*a, **k)
+
+    monkeypatch.setattr(ex, "STAGES", [st.STAGES[0], st.Stage(sens.name, sens.outputs, True, None, sens.config_slice,
+                                                              counted), st.STAGES[2]])
+    jobs = ex.plan(load_campaign(p), tmp_path / "out")
+    ex.run_jobs(jobs, 1)
+    assert len(calls) == 1
+    ex.run_jobs(jobs, 1, force=True)
+    assert len(calls) == 2

@@ -56,8 +56,12 @@ def is_complete(job: RunJob) -> bool:
     return old.get("stage_keys") == keys and all((job.run_dir / f"{a}.parquet").exists() for a in old["artifacts"])
 
 
-def execute(job: RunJob, force: bool = False) -> str:
-    """Run one job; returns "skipped" or "done". Artifacts land atomically; run.yaml last."""
+def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) -> str:
+    """Run one job; returns "skipped" or "done". Artifacts land atomically; run.yaml last.
+
+    ``force`` recomputes every stage except those whose cache key is in ``fresh`` (computed
+    earlier in the same invocation), so a forced campaign computes each shared stage once.
+    """
     if not force and is_complete(job):
         return "skipped"
     cache = StageCache(job.out_root / "cache")
@@ -65,7 +69,7 @@ def execute(job: RunJob, force: bool = False) -> str:
     tables: dict[str, dict] = {}
     for st in STAGES:
         key = keys[st.name]
-        if not force and cache.has(st.name, key):
+        if (not force or (st.name, key) in fresh) and cache.has(st.name, key):
             tables[st.name] = cache.get(st.name, key, st.outputs)
             continue
         up = {st.upstream: tables[st.upstream]} if st.upstream else {}
@@ -85,8 +89,12 @@ def execute(job: RunJob, force: bool = False) -> str:
 
 
 def _execute_star(args):
-    job, force = args
-    return job, execute(job, force)
+    job, force, fresh = args
+    return job, execute(job, force, fresh)
+
+
+def _keys_of(job: RunJob) -> set:
+    return {(name, key) for name, key in stage_keys(job.cfg, job.scene, job.seed).items()}
 
 
 def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = False, on_done=None):
@@ -98,8 +106,10 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
     num_jobs = num_jobs or os.cpu_count() or 1
     results = []
     if num_jobs == 1 or len(jobs) == 1:
+        fresh: set = set()
         for j in jobs:
-            status = execute(j, force)
+            status = execute(j, force, frozenset(fresh))
+            fresh |= _keys_of(j)
             results.append((j, status))
             if on_done:
                 on_done(j, status)
@@ -118,11 +128,13 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
         os.environ.setdefault(var, "1")
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=num_jobs, mp_context=ctx) as pool:
+        fresh: frozenset = frozenset()
         for batch in (first, rest):
-            futs = [pool.submit(_execute_star, (j, force)) for j in batch]
+            futs = [pool.submit(_execute_star, (j, force, fresh)) for j in batch]
             for f in as_completed(futs):
                 j, status = f.result()
                 results.append((j, status))
                 if on_done:
                     on_done(j, status)
+            fresh = frozenset().union(*(_keys_of(j) for j in batch)) if batch else fresh
     return results
