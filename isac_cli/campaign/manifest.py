@@ -121,7 +121,7 @@ class OutputStageConfig(Strict):
 
 
 class ChannelConfig(Strict):
-    tracer: Literal["analytic"] = "analytic"  # the tracer registry's names (a Sionna RT backend would register here)
+    tracer: Literal["analytic", "sionna"] = "analytic"  # sionna: optional extra isac[sionna]
     fidelity: Literal["estimate", "waveform"] = "estimate"
     num_static_taps: int = Field(2, ge=0)
     output_stage: OutputStageConfig = OutputStageConfig()
@@ -278,4 +278,11 @@ def load_campaign(path: str | Path) -> Campaign:
             configs[name] = RunConfig.model_validate(deep_merge(body, override))
         except ValidationError as exc:
             raise _first_error(path, exc, prefix=f"configurations.{name}.") from None
+        if configs[name].channel.tracer == "sionna":
+            from ..channel.sionna_backend import available
+
+            ok, why = available()
+            if not ok:
+                raise ManifestError(f"{path}: configurations.{name}.channel.tracer: got 'sionna'; expected an "
+                                    f"installed backend ({why})")
     return Campaign(path, header, scene, scene_path, configs, raw)

@@ -62,6 +62,8 @@ class ChannelEmulator:
         self.rx = ArrayGeometry(np.array(cfg.gnb.position_m, float),
                                 element_positions(a.num_rows, a.num_cols, a.spacing_wavelengths * self.lam, "y"),
                                 a.num_rows, a.num_cols)
+        if cfg.channel.tracer == "sionna":
+            from . import sionna_backend  # noqa: F401  registers itself (optional extra)
         if cfg.channel.tracer not in TRACERS:
             raise ValueError(f"unknown tracer {cfg.channel.tracer!r}; registered: {sorted(TRACERS)}")
         self.tracer = TRACERS[cfg.channel.tracer](scene, r.carrier_hz)
