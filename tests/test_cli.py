@@ -55,8 +55,8 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     run_dir = out / "runs" / "smoke" / "baseline" / "seed-7"
     truth = pd.read_parquet(run_dir / "truth.parquet")
     for col in ["cpi", "t_s", "target", "pair", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "excess_range_m",
-                "range_rate_mps", "azimuth_deg", "elevation_deg", "bistatic_angle_deg", "visible", "observable",
-                "rcs_dbsm"]:
+                "range_rate_mps", "azimuth_deg", "elevation_deg", "bistatic_angle_deg", "visible", "blind_zone",
+                "observable", "rcs_dbsm"]:
         assert col in truth.columns
     assert len(truth) == 3 and truth.t_s.tolist() == pytest.approx([0.315, 0.955, 1.595])
     cpi = pd.read_parquet(run_dir / "cpi.parquet")

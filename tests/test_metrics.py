@@ -17,7 +17,7 @@ def _truth(n=10):
                          "x_m": 27.0, "y_m": np.linspace(-10, 10, n), "z_m": 55.0, "vx_mps": 0.0, "vy_mps": 2.0,
                          "vz_mps": 0.0, "excess_range_m": 45.0, "range_rate_mps": 1.0, "azimuth_deg": 5.0,
                          "elevation_deg": 20.0, "bistatic_angle_deg": np.linspace(85, 93, n), "visible": True,
-                         "observable": True, "rcs_dbsm": 13.9})
+                         "blind_zone": False, "observable": True, "rcs_dbsm": 13.9})
 
 
 def _dets(truth, dr=0.0, cpis=None):
@@ -63,6 +63,14 @@ def test_off_target_updates_do_not_count():
     det = _dets(truth, dr=30.0)  # every detection 30 m off in excess range: not the target
     m, _ = tracking_metrics(truth, det, _tracks(truth, range(10)))
     assert m["continuity_pct"] == 0.0
+
+
+def test_los_visibility_excludes_the_blind_zone():
+    truth = _truth(10)
+    truth.loc[[0, 1], ["blind_zone", "observable"]] = [True, False]  # near-baseline: excluded
+    truth.loc[[2, 3, 4], ["visible", "observable"]] = [False, False]  # occluded: counts against LOS
+    m, _ = measurement_metrics(truth, _dets(truth))
+    assert m["los_pct"] == pytest.approx(100 * 5 / 8) and m["observable_cpi"] == 5
 
 
 def test_measurement_metrics_known_offsets():

@@ -19,7 +19,7 @@ from ..channel.scene import Scene
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 1, "sensing": 4, "tracking": 1}  # bump when a stage changes
+STAGE_VERSION = {"truth": 2, "sensing": 4, "tracking": 1}  # bump when a stage changes
 
 
 def channel_slice(cfg: RunConfig, scene: Scene) -> dict:

@@ -219,11 +219,13 @@ class ChannelEmulator:
                     "excess_range_m": obs["excess_range_m"], "range_rate_mps": obs["range_rate_mps"],
                     "azimuth_deg": np.degrees(obs["azimuth_rad"]), "elevation_deg": np.degrees(obs["elevation_rad"]),
                     "bistatic_angle_deg": beta_deg, "visible": e.visible,
+                    "blind_zone": beta_deg >= self.cfg.blind_zone_bistatic_angle_deg,
                     "observable": e.visible & (beta_deg < self.cfg.blind_zone_bistatic_angle_deg),
                     "rcs_dbsm": 10 * np.log10(rcs),
                 }))
         if not frames:
             return pd.DataFrame(columns=["cpi", "t_s", "target", "pair", "x_m", "y_m", "z_m", "vx_mps", "vy_mps",
                                          "vz_mps", "excess_range_m", "range_rate_mps", "azimuth_deg",
-                                         "elevation_deg", "bistatic_angle_deg", "visible", "observable", "rcs_dbsm"])
+                                         "elevation_deg", "bistatic_angle_deg", "visible", "blind_zone", "observable",
+                                         "rcs_dbsm"])
         return pd.concat(frames, ignore_index=True).sort_values(["cpi", "target", "pair"], kind="stable").reset_index(drop=True)

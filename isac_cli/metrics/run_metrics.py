@@ -48,7 +48,7 @@ def measurement_metrics(truth: pd.DataFrame, det: pd.DataFrame) -> tuple[dict, p
     e_a = m.azimuth_deg - m.azimuth_deg_true
     sig = m.range_rate_mps_true.abs() > DOPPLER_BIN_MPS
     n_det = det[det.pair == 0].groupby("cpi").size().reindex(obs.cpi, fill_value=0)
-    non_blind = t0[~(t0.visible & ~t0.observable)]  # CPIs outside the blind zone
+    non_blind = t0[~t0.blind_zone] if "blind_zone" in t0 else t0[~(t0.visible & ~t0.observable)]
     out = {
         "num_cpi": float(len(t0)), "observable_cpi": float(len(obs)),
         "los_pct": 100.0 * float(t0.visible[non_blind.index].mean()) if len(non_blind) else float("nan"),
