@@ -92,7 +92,7 @@ def test_gospa_by_hand_and_stone_soup():
     # assigned: d = 1 and 3; one false (100,100) and one missed (-50, 0), each c^2/2 = 200
     assert g["localisation"] == pytest.approx(10.0) and g["false"] == 200.0 and g["missed"] == 200.0
     assert g["distance"] == pytest.approx(np.sqrt(410.0))
-    ss = pytest.importorskip("stonesoup")
+    pytest.importorskip("stonesoup")
     from datetime import datetime
 
     from stonesoup.measures import Euclidean

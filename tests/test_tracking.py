@@ -6,7 +6,7 @@ from scipy.stats import chi2
 from isac_cli.tracking.ekf import BistaticEKF, cv_process_noise, cv_transition
 from isac_cli.tracking.harness import cv_truth, measurements_from_truth
 from isac_cli.tracking.models import BistaticModel
-from isac_cli.tracking.xapp import Tracker, TrackerConfig, track_detections
+from isac_cli.tracking.xapp import TrackerConfig, track_detections
 from conftest import P_GNB, P_UE
 
 DT = 0.64

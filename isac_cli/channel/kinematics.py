@@ -7,8 +7,10 @@ seed), so the ray-traced channel trace does not depend on the run's noise seed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from scipy.signal import lfilter
 
 
 @dataclass(frozen=True)
@@ -52,21 +54,23 @@ class GaussMarkovHover:
     dt_s: float = 0.01
     vertical_fraction: float = 0.2
 
+    @cached_property
     def _grid(self):
+        """Velocity and position on the ``dt_s`` grid (computed once per trajectory)."""
         n = int(np.ceil(self.duration_s / self.dt_s)) + 2
         rng = np.random.default_rng(np.random.SeedSequence(self.seed))
         a = np.exp(-self.dt_s / self.tau_s)
         w = rng.standard_normal((n, 3)) * np.array([1.0, 1.0, self.vertical_fraction])
-        v = np.zeros((n, 3))
-        v[0] = self.sigma_v_mps * w[0]
         drive = np.sqrt(1 - a**2) * self.sigma_v_mps * w
-        for k in range(1, n):  # recursion over a short grid, once per trajectory
-            v[k] = a * v[k - 1] + drive[k]
+        # AR(1) v[k] = a v[k-1] + drive[k], started from the stationary draw v[0] = sigma_v w[0]
+        v0 = self.sigma_v_mps * w[0]
+        v = lfilter([1.0], [1.0, -a], drive[1:], axis=0, zi=(a * v0)[None, :])[0]
+        v = np.vstack([v0, v])
         p = self.centre_m + np.vstack([np.zeros(3), np.cumsum(v[:-1] * self.dt_s, axis=0)])
         return np.arange(n) * self.dt_s, p, v
 
     def state(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        tg, p, v = self._grid()
+        tg, p, v = self._grid
         t = np.asarray(t_s, float)
         pos = np.stack([np.interp(t, tg, p[:, i]) for i in range(3)], axis=-1)
         vel = np.stack([np.interp(t, tg, v[:, i]) for i in range(3)], axis=-1)

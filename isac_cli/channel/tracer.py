@@ -9,7 +9,7 @@ carrier term ``exp(-j 2 pi f_c tau)``, which the SRS emulator applies.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Protocol
 
 import numpy as np
