@@ -163,8 +163,12 @@ def fig_id_switches(out: Path, plt, fig_dir: Path) -> list[Path]:
     for dd in sorted((out / "runs" / "flat_los" / "baseline").glob("seed-*")):
         ys.extend(metrics_of_run(dd)[2]["switches"].y_m.tolist())
     axes[1].hist(ys, bins=np.linspace(-40, 42, 12), color="tab:red")
+    if not ys:
+        axes[1].set_ylim(0, 1)
+        axes[1].text(0.5, 0.5, "no identity switches", ha="center", va="center", transform=axes[1].transAxes)
     axes[1].set_xlabel("UAV north coordinate y at the switch [m]")
     axes[1].set_ylabel(f"switches, all seeds (N={len(ys)})")
+    fig.subplots_adjust(wspace=0.35)
     return _save(fig, fig_dir, "id_switches")
 
 
