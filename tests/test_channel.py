@@ -84,7 +84,7 @@ def test_srs_tones_span():
 
 def test_waveform_equals_estimate_noiseless(flat_scene):
     em = ChannelEmulator(run_config(), flat_scene)
-    h, _ = em.true_channel(0)
+    h = em.true_channel(0)
     pc = em.pairs[0]
     est, _, clipped = waveform_estimates([h[0][:, 0]], [pc.sequence], [pc.subcarriers], em.tone_power_mw,
                                          em.noise_sc_mw, None, OutputStage("none"))
@@ -96,7 +96,7 @@ def test_two_ues_separated_by_comb(flat_scene):
     cfg = run_config(ues=[dict(name="a", position_m=[55, 0, 1.5], comb_offset=0),
                           dict(name="b", position_m=[-20, 50, 1.5], comb_offset=1, cyclic_shift=4)])
     em = ChannelEmulator(cfg, flat_scene)
-    h, _ = em.true_channel(0)
+    h = em.true_channel(0)
     est, _, _ = waveform_estimates([x[:, 0] for x in h], [p.sequence for p in em.pairs],
                                    [p.subcarriers for p in em.pairs], em.tone_power_mw, em.noise_sc_mw, None,
                                    OutputStage("none"))
@@ -111,7 +111,7 @@ def test_noise_level_matches_link_budget(flat_scene, fidelity):
                      impairments=dict(cfo_hz=0.0, cfo_random_phase=False))
     em = ChannelEmulator(cfg, flat_scene)
     est, diag = em.cpi(2, seed=11)
-    h, _ = em.true_channel(2)
+    h = em.true_channel(2)
     w = est[0].astype(complex) - h[0]
     n = w.size
     var = np.mean(np.abs(w) ** 2)

@@ -128,14 +128,14 @@ class ChannelEmulator:
         return self.noise_sc_mw / (self.tone_power_mw / num_tx_ports)
 
     # -- per CPI ----------------------------------------------------------------------------
-    def true_channel(self, c: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """Noise-free channel per pair ``[rx, tx, occ, tone]`` and echo visibility per target [occ]."""
+    def true_channel(self, c: int) -> list[np.ndarray]:
+        """Noise-free channel per pair ``[rx, tx, occ, tone]``."""
         t = self.occasion_times(c)
-        hs, vis = [], []
-        for k, pc in enumerate(self.pairs):
+        hs = []
+        for pc in self.pairs:
             h = np.broadcast_to(pc.h_static[:, :, None, :], (*pc.h_static.shape[:2], self.n_occ,
                                                               pc.h_static.shape[2])).copy()
-            for it, (traj, rcs) in enumerate(zip(self.trajectories, self.rcs_m2)):
+            for traj, rcs in zip(self.trajectories, self.rcs_m2):
                 pos, _ = traj.state(t)
                 e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m,
                                            self.rx.centre_m, pos, rcs)
@@ -143,10 +143,8 @@ class ChannelEmulator:
                 he = channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], e.gain.transpose(1, 2, 0)[None],
                                       self.carrier_hz, pc.tone_hz, pc.ref_delay_s)
                 h += he
-                if k == 0:
-                    vis.append(e.visible)
             hs.append(h)
-        return hs, vis
+        return hs
 
     def dropped(self, c: int, seed: int) -> bool:
         """Whether CPI ``c`` is lost whole (impairments.cpi_drop_probability)."""
@@ -156,13 +154,13 @@ class ChannelEmulator:
     def cpi(self, c: int, seed: int) -> tuple[list[np.ndarray], dict]:
         """SRS channel estimates per pair for CPI ``c`` and its channel diagnostics."""
         cfg = self.cfg
-        h_true, _ = self.true_channel(c)
+        h_true = self.true_channel(c)
         t = self.occasion_times(c)
         diag: dict = {}
         out = []
         if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:
             cfo_rng = rng_for(seed, "channel", "cfo", c)
-        for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
+        for k, h in enumerate(h_true):
             phase = 2 * np.pi * cfg.impairments.cfo_hz * (t - t[0])
             if cfg.impairments.cfo_random_phase:
                 phase = phase + cfo_rng.uniform(0, 2 * np.pi)
@@ -205,7 +203,7 @@ class ChannelEmulator:
         cpis = np.arange(self.num_cpi)
         tc = self.cpi_centre(cpis)
         frames = []
-        for it, (tcfg, traj, rcs) in enumerate(zip(self.cfg.targets, self.trajectories, self.rcs_m2)):
+        for tcfg, traj, rcs in zip(self.cfg.targets, self.trajectories, self.rcs_m2):
             pos, vel = traj.state(tc)
             for k, pc in enumerate(self.pairs):
                 obs = pc.pair.observables(pos, vel)
