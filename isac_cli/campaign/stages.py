@@ -62,7 +62,7 @@ def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=
     """
     from ..channel.emulator import ChannelEmulator
     from ..phy.pipeline import SensingPipeline, detections_frame
-    from ..phy.report import decode, encode
+    from ..phy.sm_sens import decode, encode
 
     em = ChannelEmulator(cfg, scene)
     phy = SensingPipeline.from_config(cfg, em)

@@ -15,7 +15,7 @@ from .aoa import dual_phase_ramp_upa
 from .nms import single_peak_nms
 from .preprocess import compensate_cfo, deflate, estimate_cfo_phase_step
 from .rdmap import noncoherent_sum, range_doppler
-from .report import MAX_DETECTIONS, RANGE_LIMITS_M, RANGE_RATE_LIMIT_MPS, Detection, DetectionReport
+from .sm_sens import MAX_DETECTIONS, RANGE_LIMITS_M, RANGE_RATE_LIMIT_MPS, Detection, DetectionReport
 
 
 class CfarConfig(BaseModel):

@@ -4,7 +4,7 @@ import struct
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from isac_cli.phy.report import (HEADER, RECORD, Detection, DetectionReport, ReportError, decode, encode)
+from isac_cli.phy.sm_sens import (HEADER, RECORD, Detection, DetectionReport, ReportError, decode, encode)
 
 f32 = lambda lo, hi: st.floats(lo, hi, width=32, allow_nan=False)
 det_st = st.builds(Detection, f32(0, 85), f32(-4.5, 4.5), f32(-90, 90),
