@@ -47,6 +47,34 @@ def available() -> tuple[bool, str]:
     return True, ""
 
 
+def rotation_matrix(yaw_rad: float, pitch_rad: float = 0.0, roll_rad: float = 0.0) -> np.ndarray:
+    """Sionna RT's device rotation, ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``, ``[3, 3]``.
+
+    Sionna places element ``k`` of a device with ``orientation=(yaw, pitch, roll)`` at
+    ``position + R @ p_k`` (column vectors; ``AntennaArray.rotate``, ``Scene._endpoints``),
+    with ``R`` the closed form of 3GPP TR 38.901 eq. (7.1-4) (``sionna.rt.utils.rotation_matrix``).
+    For row-vector arrays ``p [n, 3]`` the world offsets are therefore ``p @ R.T``.
+    """
+    sa, ca = np.sin(yaw_rad), np.cos(yaw_rad)
+    sb, cb = np.sin(pitch_rad), np.cos(pitch_rad)
+    sc, cc = np.sin(roll_rad), np.cos(roll_rad)
+    return np.array([[ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
+                     [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
+                     [-sb, cb * sc, cb * cc]])
+
+
+def _match_elements(ours_m: np.ndarray, theirs_m: np.ndarray, tol_m: float) -> list[int]:
+    """Index into ``theirs_m`` of the element at each of ``ours_m`` (offsets ``[n, 3]`` [m]).
+
+    Raises ``ValueError`` unless the two sets coincide one-to-one within ``tol_m``.
+    """
+    perm = [int(np.argmin(np.linalg.norm(theirs_m - o, axis=1))) for o in ours_m]
+    if (len(set(perm)) != len(perm) or len(perm) != theirs_m.shape[0]
+            or np.max(np.linalg.norm(theirs_m[perm] - ours_m, axis=1)) > tol_m):
+        raise ValueError("Sionna arrays do not reproduce the element positions (half-wavelength arrays only)")
+    return perm
+
+
 @register_tracer("sionna")
 class SionnaTracer(AnalyticTracer):
     """Sionna RT static paths (specular, ``max_depth`` bounces) + analytic point-target echo."""
@@ -99,8 +127,10 @@ class SionnaTracer(AnalyticTracer):
                                      horizontal_spacing=0.5, pattern="iso", polarization="V")
         sc.tx_array = rt.PlanarArray(num_rows=1, num_cols=n_tx, horizontal_spacing=0.5, pattern="iso",
                                      polarization="V")
-        # the UE's ports lie along +x: rotate the array's local y axis onto +x
-        sc.add(rt.Transmitter(name="ue", position=[float(v) for v in tx_centre_m], orientation=[-np.pi / 2, 0.0, 0.0]))
+        # The UE's ports lie along +x, Sionna's array columns along its local +y: yaw -90 deg
+        # (Rz(-90 deg) maps local +y onto world +x).
+        tx_yaw_rad = -np.pi / 2
+        sc.add(rt.Transmitter(name="ue", position=[float(v) for v in tx_centre_m], orientation=[tx_yaw_rad, 0.0, 0.0]))
         sc.add(rt.Receiver(name="gnb", position=[float(v) for v in rx_centre_m]))
         paths = rt.PathSolver()(sc, max_depth=self.max_depth, samples_per_src=self.samples_per_src,
                                 synthetic_array=False, los=True, specular_reflection=True,
@@ -110,16 +140,23 @@ class SionnaTracer(AnalyticTracer):
         tau = np.array(paths.tau)[0, :, 0, :, :]
         valid = np.array(paths.valid)[0, :, 0, :, :]
         objects = np.array(paths.objects)[:, 0, :, 0, :, :]  # [depth, rx_ant, tx_ant, path]
-        # map Sionna's element order onto ours by position
-        s_rx = np.array(paths.rx_array.positions(self.lam)).T  # mitsuba Point3f -> [n, 3]
-        s_tx = np.array(paths.tx_array.positions(self.lam)).T
-        rot = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # yaw -90 deg
-        s_tx = s_tx @ rot
-        perm_rx = [int(np.argmin(np.linalg.norm(s_rx - o, axis=1))) for o in rx_off]
-        perm_tx = [int(np.argmin(np.linalg.norm(s_tx - o, axis=1))) for o in tx_off]
-        if (np.max(np.linalg.norm(s_rx[perm_rx] - rx_off, axis=1)) > 1e-4 * sp
-                or np.max(np.linalg.norm(s_tx[perm_tx] - tx_off, axis=1)) > 1e-4 * sp):
-            raise ValueError("Sionna arrays do not reproduce the element positions (half-wavelength arrays only)")
+        # Map Sionna's element order onto ours by position. The offsets Sionna's arrays imply
+        # (local positions rotated by the device orientation, in float64) must match ours
+        # exactly; but a centred array also matches as a set when mirrored (inverse rotation),
+        # silently swapping elements, so the offsets are also checked against the element
+        # positions Sionna actually traced from (float32 world coordinates).
+        s_rx = np.array(paths.rx_array.positions(self.lam), float).T  # mitsuba Point3f -> [n, 3]
+        s_tx = np.array(paths.tx_array.positions(self.lam), float).T @ rotation_matrix(tx_yaw_rad).T
+        perm_rx = _match_elements(rx_off, s_rx, 1e-4 * sp)
+        perm_tx = _match_elements(tx_off, s_tx, 1e-4 * sp)
+        traced_rx = np.array(paths.targets, float).T - np.asarray(rx_centre_m, float)
+        traced_tx = np.array(paths.sources, float).T - np.asarray(tx_centre_m, float)
+        # float32 resolution of a world coordinate, with margin; far below the element spacing
+        tol_m = 1e-4 * sp + 8 * np.finfo(np.float32).eps * float(np.max(np.abs(np.r_[rx_centre_m, tx_centre_m])))
+        if (np.max(np.linalg.norm(traced_rx - s_rx, axis=1)) > tol_m
+                or np.max(np.linalg.norm(traced_tx - s_tx, axis=1)) > tol_m):
+            raise ValueError("Sionna traced from other element positions than its arrays imply "
+                             "(orientation convention changed?)")
         names = {o.object_id: name for name, o in sc.objects.items()}
         groups: dict[tuple, dict] = {}
         for i, si in enumerate(perm_rx):
