@@ -44,6 +44,7 @@ sensing:
   nms_doppler_radius_bins: null # single peak per 18-bin range neighbourhood, all Doppler
   keep_within_db: 20.0          # keep-strongest: drop peaks > 20 dB below the CPI's strongest
   max_detections: 16
+  rd_snapshot_cpis: [0]         # stored range-Doppler maps (before/after deflation) for the figure
 tracker:
   # Paper Table params (EKF rows) and Sec. EKF xApp Integration: 1-of-1 initiation, coast
   # limit 5, identifiers from a fixed pool of three reusable slots.

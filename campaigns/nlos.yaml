@@ -1,64 +1,8 @@
-# Flat-LOS transit (paper Sec. Simulation Setup, Tables params/simtarget).
+# The flat-LOS transit in the street canyon: same geometry, pipeline and seeds; only the
+# buildings differ (paper Appendix Street-Canyon), so the comparison is paired by seed.
+extends: flat_los.yaml
 campaign: nlos
 description: The flat-LOS transit in the six-building street canyon (paper Appendix Street-Canyon).
 scene: ../scenes/street_canyon.yaml
-seeds: [1001, 1002, 1003, 1004, 1005]
-notes:
-  rcs: >-
-    The paper's 3 m diffuse sphere (scattering coefficient 0.9) measures +13.9 dBsm mean bistatic
-    RCS in Sionna RT; stated explicitly here rather than derived (the Lambertian-sphere model
-    pi r^2 S^2 gives 13.6 dBsm).
-  cpis: >-
-    82 m at 2 m/s is 41 s, i.e. 64 CPIs of 640 ms; the paper's "about 79" is not reproduced by
-    this geometry and is not padded to.
-radio:
-  carrier_hz: 3319.68e6
-  scs_hz: 30.0e3
-  num_prb: 106
-  ue_tx_power_dbm: 23.0
-  gnb_noise_figure_db: 5.0
-  noise_bandwidth_hz: 38.16e6
-srs: {num_tones: 624, comb: 2, period_s: 0.010, num_occasions: 64}
-gnb:
-  position_m: [-75.0, 0.0, 10.0]
-  array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}
-ues:
-  - {name: ue1, position_m: [55.0, 0.0, 1.5], comb_offset: 0, cyclic_shift: 0}
-targets:
-  - name: uav1
-    trajectory: {kind: transit, start_m: [27.0, -40.0, 55.0], end_m: [27.0, 42.0, 55.0], speed_mps: 2.0}
-    rcs: {kind: explicit, rcs_dbsm: 13.9}
-channel: {tracer: analytic, fidelity: estimate, num_static_taps: 2}
-impairments: {profile: residual_cfo, cfo_hz: 1.5, cfo_random_phase: true}
-sensing:
-  # Paper Table params; choices the paper leaves open are marked.
-  clutter_rank: 1
-  num_range_bins: 4096
-  num_doppler_bins: 128
-  range_window: none
-  doppler_window: hann          # choice: tapers the 64-occasion slow time (-31 dB sidelobes)
-  cfar: {kind: os, percentile: 75, guard_cells: [14, 5], training_cells: [28, 8], pfa: 1.0e-4,
-         threshold_mode: empirical, offset_db: 0.0}   # empirical operating point: alpha = 1
-  range_gate_m: [0.0, 85.0]
-  nms_range_radius_bins: 18
-  nms_doppler_radius_bins: null # single peak per 18-bin range neighbourhood, all Doppler
-  keep_within_db: 20.0          # keep-strongest: drop peaks > 20 dB below the CPI's strongest
-  max_detections: 16
-tracker:
-  # Paper Table params (EKF rows) and Sec. EKF xApp Integration: 1-of-1 initiation, coast
-  # limit 5, identifiers from a fixed pool of three reusable slots.
-  kind: 2d
-  sigma_a_mps2: 0.5
-  sigma_range_m: 8.0
-  sigma_range_rate_mps: 0.89
-  sigma_azimuth_deg: 9.0
-  height_prior_m: 55.0
-  gate: 16.0
-  confirm_m: 1
-  confirm_n: 1
-  coast_limit: 5
-  id_policy: pool
-  id_pool_size: 3
-  bridging: {enabled: false, period_s: 1.0, horizon_s: 8.0}
 configurations:
   baseline: {}

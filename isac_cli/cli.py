@@ -113,7 +113,11 @@ def render_tex(
         _fail(f"error: {mfile}: not found (run `isac aggregate` first)")
     if not templates.is_dir():
         _fail(f"error: {templates}: template folder not found")
-    written, missing = render_all(pd.read_parquet(mfile), templates, out / "tex")
+    import yaml
+
+    cfile = out / "metrics" / "configs.yaml"
+    configs = yaml.safe_load(cfile.read_text()) if cfile.exists() else {}
+    written, missing = render_all(pd.read_parquet(mfile), templates, out / "tex", configs)
     for w in written:
         typer.echo(f"wrote {w}")
     if missing:
@@ -127,8 +131,10 @@ def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hol
     """Draw the paper's figures (PDF and PNG) into outputs/figures/."""
     from .report.figures import make_figures
 
+    if not (out / "runs").is_dir():
+        _fail(f"error: {out / 'runs'}: no runs found (run `isac run` first)")
     try:
-        files = make_figures(out)
+        files = make_figures(out, log=lambda m: typer.echo(m, err=True))
     except FileNotFoundError as exc:
         _fail(f"error: {exc}")
     for f in files:

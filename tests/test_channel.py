@@ -77,7 +77,7 @@ def test_zadoff_chu_definition():
 
 
 def test_srs_tones_span():
-    sc = srs_subcarriers(624, 2, 0)
+    sc = srs_subcarriers(624, 2, 0, 106)
     assert len(sc) == 624 and np.all(np.diff(sc) == 2)
     assert (sc[-1] - sc[0]) * 30e3 == pytest.approx(37.38e6)  # B_SRS = (M-1) k_TC df
 
@@ -87,7 +87,8 @@ def test_waveform_equals_estimate_noiseless(flat_scene):
     h = em.true_channel(0)
     pc = em.pairs[0]
     est, _, clipped = waveform_estimates([h[0][:, 0]], [pc.sequence], [pc.subcarriers], em.tone_power_mw,
-                                         em.noise_sc_mw, None, OutputStage("none"))
+                                         em.noise_sc_mw, None, OutputStage("none"), fft_size=em.numerology.fft_size,
+                                         cp_len=em.numerology.cp_length, num_prb=106)
     err = np.linalg.norm(est[0] - h[0][:, 0]) / np.linalg.norm(h[0])
     assert err < 1e-6 and clipped == 0
 
@@ -99,7 +100,7 @@ def test_two_ues_separated_by_comb(flat_scene):
     h = em.true_channel(0)
     est, _, _ = waveform_estimates([x[:, 0] for x in h], [p.sequence for p in em.pairs],
                                    [p.subcarriers for p in em.pairs], em.tone_power_mw, em.noise_sc_mw, None,
-                                   OutputStage("none"))
+                                   OutputStage("none"), fft_size=1536, cp_len=108, num_prb=106)
     for k in range(2):
         assert np.linalg.norm(est[k] - h[k][:, 0]) / np.linalg.norm(h[k]) < 1e-6
     assert not np.allclose(h[0], h[1])
@@ -117,9 +118,9 @@ def test_noise_level_matches_link_budget(flat_scene, fidelity):
     var = np.mean(np.abs(w) ** 2)
     # the sample variance of n complex Gaussians has relative std 1/sqrt(n); 5 sigma
     assert var == pytest.approx(em.tone_noise_var(), rel=5 / np.sqrt(n))
-    assert diag["static_tone_snr_db"] == pytest.approx(
+    assert diag["pairs"][0]["static_tone_snr_db"] == pytest.approx(
         10 * np.log10(np.mean(np.abs(em.pairs[0].h_static) ** 2) / em.tone_noise_var()))
-    assert diag["clipped_samples"] == 0
+    assert diag["cpi"]["clipped_samples"] == 0
 
 
 def test_direct_path_tone_snr_from_link_budget(flat_scene):
@@ -136,7 +137,7 @@ def test_pinned_gain_clips_when_too_hot(flat_scene):
     cfg = run_config(channel=dict(fidelity="waveform", output_stage=dict(kind="pinned", gain_db=200.0)))
     em = ChannelEmulator(cfg, flat_scene)
     _, diag = em.cpi(0, seed=1)
-    assert diag["clipped_samples"] > 0
+    assert diag["cpi"]["clipped_samples"] > 0
 
 
 def test_gauss_markov_hover_statistics():
@@ -156,3 +157,21 @@ def test_gauss_markov_hover_statistics():
     assert np.allclose(np.diff(p[:, 0]) / 0.05, v[:-1, 0], atol=1e-9)
     p2, _ = GaussMarkovHover(np.array([10.0, 5.0, 40.0]), 0.3, 2.0, 2000.0, 4, 0.05).state(t[:100])
     assert np.array_equal(p2, p[:100])
+
+
+def test_numerology_derives_the_paper_resolutions():
+    from isac_cli.config import Numerology, RadioConfig, SrsConfig
+
+    n = Numerology(RadioConfig(), SrsConfig())
+    # DESIGN.md conventions: B_SRS = 623 * 2 * 30 kHz = 37.38 MHz -> 8.02 m; bin c/(4096 * 60 kHz)
+    assert n.srs_bandwidth_hz == pytest.approx(37.38e6)
+    assert n.range_resolution_m == pytest.approx(8.020, abs=1e-3)
+    assert n.range_bin_m == pytest.approx(1.2199, abs=1e-4)
+    assert n.doppler_resolution_mps == pytest.approx(0.14111, abs=1e-4)
+    assert n.doppler_bin_mps == pytest.approx(0.07055, abs=1e-4)
+    assert n.range_rate_nyquist_mps == pytest.approx(4.5154, abs=1e-4)
+    assert (n.fft_size, n.cp_length, n.sample_rate_hz) == (1536, 108, 46.08e6)
+    # another carrier / SCS / PRF moves them: 273 PRB at 30 kHz -> 4096-point FFT (100 MHz)
+    m = Numerology(RadioConfig(num_prb=273, carrier_hz=3.5e9), SrsConfig(period_s=5e-3))
+    assert (m.fft_size, m.cp_length) == (4096, 288)
+    assert m.range_rate_nyquist_mps == pytest.approx(299792458 / 3.5e9 / (2 * 5e-3))

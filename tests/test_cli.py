@@ -31,7 +31,7 @@ def _manifest(tmp_path: Path, mutate) -> Path:
     (lambda d: d.update(scene="no/such/scene.yaml"), "scene"),
     (lambda d: d.update(seeds=[]), "seeds"),
     (lambda d: d["configurations"].update(abl={"sensing": {"cfar": {"kind": "xx"}}}), "configurations.abl.sensing.cfar.kind"),
-    (lambda d: d.update(sensing={"range_gate_m": [0, 150]}), "sensing"),
+    (lambda d: d.update(sensing={"range_gate_m": [0, 20000]}), "sensing"),
 ])
 def test_bad_manifest_one_line_exit_2(tmp_path, mutate, field):
     p = _manifest(tmp_path, mutate)
@@ -67,7 +67,7 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     assert {"cpi", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg", "snr_db"} <= set(det.columns)
     rec = yaml.safe_load((run_dir / "run.yaml").read_text())
     assert rec["seed"] == 7 and rec["configuration"] == "baseline" and rec["config"]["num_cpi"] == 3
-    assert set(rec["artifacts"]) == {"truth", "cpi", "detections", "margins", "tracks", "tracker_cpi"}
+    assert set(rec["artifacts"]) == {"truth", "cpi", "detections", "margins", "rd_snapshot", "tracks", "tracker_cpi"}
     tracks = pd.read_parquet(run_dir / "tracks.parquet")
     assert {"cpi", "t_s", "track", "status", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "cov", "nis",
             "detection"} <= set(tracks.columns)
@@ -95,7 +95,7 @@ def test_no_partial_files_on_failure(tmp_path, monkeypatch):
 
     stages = list(st.STAGES)
     monkeypatch.setattr(st, "STAGES", [stages[0], st.Stage(stages[1].name, stages[1].outputs, True, None,
-                                                            stages[1].config_slice, boom)])
+                                                            stages[1].slices, boom)])
     import isac_cli.campaign.executor as ex
     monkeypatch.setattr(ex, "STAGES", st.STAGES)
     out = tmp_path / "out"
@@ -143,7 +143,7 @@ def test_force_computes_a_shared_sensing_stage_once(tmp_path, monkeypatch):
         calls.append(1)
         return sens.compute(*a, **k)
 
-    monkeypatch.setattr(ex, "STAGES", [st.STAGES[0], st.Stage(sens.name, sens.outputs, True, None, sens.config_slice,
+    monkeypatch.setattr(ex, "STAGES", [st.STAGES[0], st.Stage(sens.name, sens.outputs, True, None, sens.slices,
                                                               counted), st.STAGES[2]])
     jobs = ex.plan(load_campaign(p), tmp_path / "out")
     ex.run_jobs(jobs, 1)

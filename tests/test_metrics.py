@@ -213,7 +213,8 @@ def test_templates_define_exactly_the_papers_macros(tmp_path, name):
 
     from isac_cli.report.render import render_all
 
-    render_all(pd.DataFrame(columns=["campaign", "configuration", "seed", "metric", "value", "text"]),
-               ROOT / "templates", tmp_path)
+    from isac_cli.report.aggregate import TIDY_COLUMNS
+
+    render_all(pd.DataFrame(columns=TIDY_COLUMNS), ROOT / "templates", tmp_path)
     pat = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}")
     assert pat.findall((tmp_path / name).read_text()) == pat.findall((PAPER / name).read_text())

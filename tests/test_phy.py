@@ -35,8 +35,12 @@ def synth(targets, static_amp=1.0, noise_var=1.0, rows=1, cols=4, seed=0, cfo_st
 
 
 def pipeline(rows=1, cols=4, **over):
+    from isac_cli.config import Numerology, RadioConfig, SrsConfig
+
     cfg = SensingConfig.model_validate(over)
-    return SensingPipeline(cfg, DF, T_SRS, LAM, rows, cols, 0.5)
+    num = Numerology(RadioConfig(carrier_hz=FC), SrsConfig(period_s=T_SRS, comb=2, num_tones=N_TONE))
+    assert num.tone_spacing_hz == DF
+    return SensingPipeline(cfg, num, rows, cols, 0.5)
 
 
 # per-tone amplitude giving a given coherent cell SNR on one port: |A|^2 N_occ N_tone / sigma^2
@@ -260,7 +264,7 @@ def _campaign_cpi(imp, **over):
 
     cfg = run_config(impairments=imp, **over)
     em = ChannelEmulator(cfg, Scene(name="flat"))
-    return em, SensingPipeline.from_config(cfg, em)
+    return em, SensingPipeline.from_config(cfg)
 
 
 def test_timing_offset_biases_excess_range_and_phase_offsets_bias_bearing():

@@ -21,7 +21,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     """Time one 4-port 4096 x 128 CPI: full sensing vs the two transforms; OS-CFAR vs ndimage."""
     import scipy.fft as sfft
 
-    from ..campaign.manifest import RunConfig
+    from ..config import RunConfig
     from ..channel.emulator import ChannelEmulator
     from ..channel.scene import Scene
     from ..phy import cfar as cf
@@ -35,7 +35,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
         "sensing": {"doppler_window": "hann", "nms_doppler_radius_bins": None, "keep_within_db": 20.0},
     })
     em = ChannelEmulator(cfg, Scene(name="flat"))
-    phy = SensingPipeline.from_config(cfg, em)
+    phy = SensingPipeline.from_config(cfg)
     h = em.cpi(0, seed)[0][0]
     x = h.reshape(-1, *h.shape[2:]).astype(np.complex64)
 

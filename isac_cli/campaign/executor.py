@@ -12,7 +12,7 @@ import yaml
 
 from .. import __version__
 from .manifest import Campaign, RunConfig
-from .stages import STAGES, TIMING_ARTIFACTS, stage_keys
+from .stages import STAGES, TIMING_ARTIFACTS, run_stage, stage_keys
 from .store import StageCache, copy_atomic, file_hash, write_yaml
 from ..channel.scene import Scene
 
@@ -73,7 +73,7 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) ->
             tables[st.name] = cache.get(st.name, key, st.outputs)
             continue
         up = {st.upstream: tables[st.upstream]} if st.upstream else {}
-        out = st.compute(job.cfg, job.scene, job.seed, up)
+        out = run_stage(st, job.cfg, job.scene, job.seed, up)
         cache.put(st.name, key, out)
         tables[st.name] = out
     hashes = {}

@@ -1,4 +1,4 @@
-"""The run's stages: each a pure function of (config slice, upstream artifacts, seed).
+"""The run's stages: each a pure function of (its config slice, upstream artifacts, seed).
 
 Stage keys chain: ``key = hash(stage, version, config slice, seed?, upstream key)``, so a
 configuration that differs only in tracker settings reuses the cached detections.
@@ -13,118 +13,151 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .manifest import RunConfig
-from .store import canonical_hash
 from ..channel.scene import Scene
+from ..config import RunConfig, ScenarioConfig, SensingConfig, TrackerConfig
+from .store import canonical_hash
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 2, "sensing": 4, "tracking": 1}  # bump when a stage changes
-
-
-def channel_slice(cfg: RunConfig, scene: Scene) -> dict:
-    d = cfg.model_dump(mode="json", exclude={"sensing", "tracker"})
-    d["scene"] = scene.model_dump(mode="json")
-    return d
+STAGE_VERSION = {"truth": 3, "sensing": 5, "tracking": 2}  # bump when a stage changes
 
 
 @dataclass(frozen=True)
 class Stage:
+    """One cached stage: ``compute(**slices, scene=, seed=, upstream=)`` -> tables.
+
+    ``slices(cfg)`` picks the configuration the stage reads (and is hashed into its key).
+    """
+
     name: str
     outputs: tuple[str, ...]
     seeded: bool
     upstream: str | None
-    config_slice: Callable[[RunConfig, Scene], dict]
-    compute: Callable  # (cfg, scene, seed, upstream tables) -> dict[str, DataFrame]
+    slices: Callable[[RunConfig], dict]
+    compute: Callable[..., dict[str, pd.DataFrame]]
+    uses_scene: bool = True
+
+
+def _dump(v):
+    return v.model_dump(mode="json") if hasattr(v, "model_dump") else v
 
 
 def stage_keys(cfg: RunConfig, scene: Scene, seed: int) -> dict[str, str]:
     keys: dict[str, str] = {}
     for st in STAGES:
         keys[st.name] = canonical_hash({
-            "stage": st.name, "version": STAGE_VERSION[st.name], "config": st.config_slice(cfg, scene),
+            "stage": st.name, "version": STAGE_VERSION[st.name],
+            "config": {k: _dump(v) for k, v in st.slices(cfg).items()},
+            "scene": scene.model_dump(mode="json") if st.uses_scene else None,
             "seed": seed if st.seeded else None, "upstream": keys.get(st.upstream),
         })
     return keys
 
 
-def compute_truth(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
+def run_stage(st: Stage, cfg: RunConfig, scene: Scene, seed: int, upstream: dict) -> dict[str, pd.DataFrame]:
+    return st.compute(**st.slices(cfg), scene=scene, seed=seed, upstream=upstream)
+
+
+def compute_truth(scenario: ScenarioConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
     from ..channel.emulator import ChannelEmulator
 
-    return {"truth": ChannelEmulator(cfg, scene).truth()}
+    return {"truth": ChannelEmulator(scenario, scene).truth()}
 
 
-def compute_sensing(cfg: RunConfig, scene: Scene, seed: int, upstream, progress=None) -> dict[str, pd.DataFrame]:
+SNAPSHOT_COLUMNS = ["cpi", "pair", "deflation", "range_bin", "range_m", "doppler_bin", "range_rate_mps", "power"]
+
+
+def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, upstream,
+                    progress=None) -> dict[str, pd.DataFrame]:
     """Channel emulation and gNB sensing, CPI by CPI (the estimates are never stored).
 
     Each CPI's report goes through the SM-SENS codec, so detections.parquet holds what the
-    xApp decodes (float32 fields), not the sensing stage's float64 values.
+    xApp decodes (float32 fields), not the sensing stage's float64 values. Per-CPI tables are
+    long-format: one row per CPI x pair.
     """
     from ..channel.emulator import ChannelEmulator
     from ..phy.pipeline import SensingPipeline, detections_frame
     from ..phy.sm_sens import decode, encode
 
-    em = ChannelEmulator(cfg, scene)
-    phy = SensingPipeline.from_config(cfg, em)
-    rows, dets, timing = [], [], []
+    em = ChannelEmulator(scenario, scene)
+    phy = SensingPipeline.from_config(scenario, sensing)
+    num_pairs = len(em.pairs)
+    rows, dets, timing, snaps = [], [], [], []
     margin_hist: dict[int, np.ndarray] = {}
+    snapshot_cpis = set(sensing.rd_snapshot_cpis)
     for c in range(em.num_cpi):
+        t_s = float(em.cpi_centre(c))
         t0 = time.perf_counter()
         if em.dropped(c, seed):
-            rows.append({"cpi": c, "t_s": float(em.cpi_centre(c)), "dropped": True, "num_detections": 0})
-            timing.append({"cpi": c, "channel_ms": (time.perf_counter() - t0) * 1e3})
+            ms = (time.perf_counter() - t0) * 1e3
+            for k in range(num_pairs):
+                rows.append({"cpi": c, "t_s": t_s, "pair": k, "dropped": True, "num_detections": 0})
+                timing.append({"cpi": c, "pair": k, "channel_ms": ms})
             continue
         hs, diag = em.cpi(c, seed)
-        t1 = time.perf_counter()
-        row = {"cpi": c, "t_s": float(em.cpi_centre(c)), "dropped": False}
-        trow = {"cpi": c, "channel_ms": (t1 - t0) * 1e3}
-        n_det = 0
+        channel_ms = (time.perf_counter() - t0) * 1e3
         for k, h in enumerate(hs):
             ts = time.perf_counter()
-            report, sdiag = phy.process(h, k, c, float(em.cpi_centre(c)))
-            trow[f"sensing_ms_pair{k}"] = (time.perf_counter() - ts) * 1e3
+            report, sdiag = phy.process(h, k, c, t_s)
+            sensing_ms = (time.perf_counter() - ts) * 1e3
             # SM-SENS transport: the xApp sees exactly what the wire format carries
             tt = time.perf_counter()
             payload = encode(report)
             report = decode(payload)
-            trow[f"codec_ms_pair{k}"] = (time.perf_counter() - tt) * 1e3
-            row[f"report_bytes_pair{k}" if len(hs) > 1 else "report_bytes"] = len(payload)
+            codec_ms = (time.perf_counter() - tt) * 1e3
+            timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
+                           "codec_ms": codec_ms})
             dets.append((c, report))
-            n_det += len(report)
             hist = sdiag.pop("_margin_hist", None)
             if hist is not None:
                 margin_hist[k] = hist if k not in margin_hist else margin_hist[k] + hist
-            for name, val in sdiag.items():
-                row[f"{name}_pair{k}" if len(hs) > 1 else name] = val
-        trow["sensing_ms"] = sum(v for n, v in trow.items() if n.startswith("sensing_ms_pair"))
-        timing.append(trow)
-        row["num_detections"] = n_det
-        row.update(diag)
-        rows.append(row)
+            row = {"cpi": c, "t_s": t_s, "pair": k, "dropped": False, "num_detections": len(report),
+                   "report_bytes": len(payload)}
+            row.update(sdiag)
+            row.update(diag["cpi"])
+            row.update(diag["pairs"][k])
+            rows.append(row)
+            if c in snapshot_cpis:
+                for name, pm in phy.snapshot(h).items():
+                    snaps.append(_snapshot_frame(c, k, name, pm, phy))
         if progress:
             progress()
     edges = SensingPipeline.MARGIN_EDGES_DB
     margins = pd.DataFrame([{"pair": k, "margin_lo_db": lo, "count": int(n)}
                             for k, h in sorted(margin_hist.items()) for lo, n in zip(edges[:-1], h) if n],
                            columns=["pair", "margin_lo_db", "count"])
+    snapshot = pd.concat(snaps, ignore_index=True) if snaps else pd.DataFrame(columns=SNAPSHOT_COLUMNS)
     return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows), "timing": pd.DataFrame(timing),
-            "margins": margins}
+            "margins": margins, "rd_snapshot": snapshot}
 
 
-def compute_tracking(cfg: RunConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
-    from ..tracking.xapp import run_tracker
+def _snapshot_frame(cpi: int, pair: int, name: str, pm: np.ndarray, phy) -> pd.DataFrame:
+    nr, nd = pm.shape
+    rb = np.repeat(phy.map_bins, nd)
+    db = np.tile(np.arange(nd), nr)
+    return pd.DataFrame({"cpi": cpi, "pair": pair, "deflation": name, "range_bin": rb, "range_m": rb * phy.range_bin_m,
+                         "doppler_bin": db, "range_rate_mps": phy.doppler_mps[db], "power": pm.ravel()})
 
-    return run_tracker(cfg, upstream["sensing"]["detections"], upstream["sensing"]["cpi"])
+
+def compute_tracking(tracker: TrackerConfig, pairs: list, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
+    from ..tracking.xapp import track_detections
+
+    det = upstream["sensing"]["detections"]
+    cpis = upstream["sensing"]["cpi"][["cpi", "t_s"]].drop_duplicates("cpi").sort_values("cpi")
+    geometry = [(np.array(g, float), np.array(u, float)) for g, u in pairs]
+    has_el = bool(len(det) and det.elevation_deg.notna().any())
+    return track_detections(tracker, geometry, has_el, det, cpis)
+
+
+def _pairs(cfg: RunConfig) -> list:
+    return [[list(cfg.gnb.position_m), list(u.position_m)] for u in cfg.ues]
 
 
 STAGES: list[Stage] = [
     # truth: seed-independent; sensing: channel + gNB per CPI; tracking: xApp on the detections
-    Stage("truth", ("truth",), False, None, channel_slice, compute_truth),
-    Stage("sensing", ("detections", "cpi", "timing", "margins"), True, None,
-          lambda cfg, scene: {"channel": channel_slice(cfg, scene), "sensing": cfg.sensing.model_dump(mode="json")},
-          compute_sensing),
+    Stage("truth", ("truth",), False, None, lambda cfg: {"scenario": cfg.scenario()}, compute_truth),
+    Stage("sensing", ("detections", "cpi", "timing", "margins", "rd_snapshot"), True, None,
+          lambda cfg: {"scenario": cfg.scenario(), "sensing": cfg.sensing}, compute_sensing),
     Stage("tracking", ("tracks", "tracker_cpi", "tracker_timing"), True, "sensing",
-          lambda cfg, scene: {"tracker": cfg.tracker.model_dump(mode="json"),
-                              "pairs": [cfg.gnb.position_m] + [u.position_m for u in cfg.ues]},
-          compute_tracking),
+          lambda cfg: {"tracker": cfg.tracker, "pairs": _pairs(cfg)}, compute_tracking, uses_scene=False),
 ]

@@ -9,24 +9,18 @@ noise and CFO phases draw on the run seed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from ..campaign.manifest import RunConfig, TargetConfig
-from ..campaign.rng import rng_for
+from ..config import Numerology, ScenarioConfig, TargetConfig, rng_for
+from ..constants import SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions
-from .kinematics import GaussMarkovHover, Transit
+from .kinematics import make_trajectory
 from .link_budget import sphere_rcs_m2, thermal_noise_dbm, wavelength_m
 from .scene import Scene
 from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_estimates
 from .tracer import TRACERS, truncate_static
-
-
-def make_trajectory(t: TargetConfig):
-    tr = t.trajectory
-    if tr.kind == "transit":
-        return Transit(np.array(tr.start_m), np.array(tr.end_m), tr.speed_mps)
-    return GaussMarkovHover(np.array(tr.centre_m), tr.sigma_v_mps, tr.tau_s, tr.duration_s, tr.seed)
 
 
 def target_rcs_m2(t: TargetConfig) -> float:
@@ -52,8 +46,13 @@ class PairChannel:
 class ChannelEmulator:
     """Channel stage of one run configuration (see module docstring)."""
 
-    def __init__(self, cfg: RunConfig, scene: Scene):
+    def __init__(self, cfg: ScenarioConfig, scene: Scene):
+        if not isinstance(cfg, ScenarioConfig):
+            raise TypeError(f"ChannelEmulator takes a ScenarioConfig, got {type(cfg).__name__}")
+        if type(cfg) is not ScenarioConfig:  # a RunConfig: keep only the channel's slice
+            cfg = cfg.scenario()
         self.cfg = cfg
+        self.numerology = Numerology(cfg.radio, cfg.srs)
         self.scene = scene
         r = cfg.radio
         self.carrier_hz = r.carrier_hz
@@ -62,15 +61,11 @@ class ChannelEmulator:
         self.rx = ArrayGeometry(np.array(cfg.gnb.position_m, float),
                                 element_positions(a.num_rows, a.num_cols, a.spacing_wavelengths * self.lam, "y"),
                                 a.num_rows, a.num_cols)
-        if cfg.channel.tracer == "sionna":
-            from . import sionna_backend  # noqa: F401  registers itself (optional extra)
-        if cfg.channel.tracer not in TRACERS:
-            raise ValueError(f"unknown tracer {cfg.channel.tracer!r}; registered: {sorted(TRACERS)}")
-        self.tracer = TRACERS[cfg.channel.tracer](scene, r.carrier_hz)
+        self.tracer = TRACERS.get(cfg.channel.tracer)(scene, r.carrier_hz)
         self.t_srs = cfg.srs.period_s
         self.n_occ = cfg.srs.num_occasions
         self.t_cpi = self.t_srs * self.n_occ
-        self.trajectories = [make_trajectory(t) for t in cfg.targets]
+        self.trajectories = [make_trajectory(t.trajectory) for t in cfg.targets]
         self.rcs_m2 = [target_rcs_m2(t) for t in cfg.targets]
         if cfg.num_cpi is not None:
             self.num_cpi = cfg.num_cpi
@@ -80,7 +75,7 @@ class ChannelEmulator:
         else:
             raise ValueError("num_cpi must be given when there are no targets")
         # Link budget: per-tone transmit power and per-subcarrier thermal noise.
-        n_sc_total = r.num_prb * 12
+        n_sc_total = self.numerology.num_subcarriers
         noise_dbm = thermal_noise_dbm(r.noise_bandwidth_hz, r.gnb_noise_figure_db) + r.interference_margin_db
         self.noise_dbm = noise_dbm
         self.noise_sc_mw = 10 ** (noise_dbm / 10) / n_sc_total
@@ -98,7 +93,7 @@ class ChannelEmulator:
         seq = srs_sequence(cfg.srs.num_tones, cfg.srs.sequence_group, ue.cyclic_shift, cfg.srs.comb)
         paths = self.tracer.static_paths(tx.positions_m, self.rx.positions_m, tx.centre_m, self.rx.centre_m)
         # Uplink timing: the direct path's arrival (else the earliest static tap) at the centres.
-        ref = np.linalg.norm(tx.centre_m - self.rx.centre_m) / 299_792_458.0
+        ref = np.linalg.norm(tx.centre_m - self.rx.centre_m) / SPEED_OF_LIGHT
         if "direct" not in paths.kind and paths.num_paths:
             ref = float(np.min(paths.delay_s.mean(axis=(1, 2))))
         ref += self.cfg.impairments.timing_offset_s  # the gNB's timing reference error
@@ -156,7 +151,6 @@ class ChannelEmulator:
         cfg = self.cfg
         h_true = self.true_channel(c)
         t = self.occasion_times(c)
-        diag: dict = {}
         out = []
         if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:
             cfo_rng = rng_for(seed, "channel", "cfo", c)
@@ -174,8 +168,7 @@ class ChannelEmulator:
                 var = self.tone_noise_var(pc.tx.num_elements)
                 w = np.sqrt(var / 2) * (rng.standard_normal(h.shape) + 1j * rng.standard_normal(h.shape))
                 out.append((h + w).astype(np.complex64))
-            diag["output_gain_db"] = 0.0
-            diag["clipped_samples"] = 0
+            gain_db, clipped = 0.0, 0
         else:
             if any(pc.tx.num_elements != 1 for pc in self.pairs):
                 raise ValueError("waveform fidelity supports one SRS port per UE")
@@ -184,16 +177,21 @@ class ChannelEmulator:
             est, gain_db, clipped = waveform_estimates(
                 [h[:, 0] for h in h_true], [pc.sequence for pc in self.pairs], [pc.subcarriers for pc in self.pairs],
                 self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c), st,
-                num_prb=cfg.radio.num_prb)
+                fft_size=self.numerology.fft_size, cp_len=self.numerology.cp_length, num_prb=cfg.radio.num_prb)
             out = [e[:, None].astype(np.complex64) for e in est]
-            diag["output_gain_db"] = gain_db
-            diag["clipped_samples"] = clipped
-        p0 = self.pairs[0]
-        diag["static_tone_snr_db"] = float(10 * np.log10(np.mean(np.abs(p0.h_static) ** 2) / self.tone_noise_var()))
-        for key, val in p0.audit.items():
-            if key != "static_taps_kept":
-                diag[key] = val
+        diag = {"cpi": {"output_gain_db": gain_db, "clipped_samples": clipped}, "pairs": self.pair_diagnostics}
         return out, diag
+
+    @cached_property
+    def pair_diagnostics(self) -> list[dict]:
+        """Per pair: static-path tone SNR [dB] and the static-tap audit (CPI-independent)."""
+        out = []
+        for pc in self.pairs:
+            d = {"static_tone_snr_db": float(10 * np.log10(np.mean(np.abs(pc.h_static) ** 2)
+                                                             / self.tone_noise_var(pc.tx.num_elements)))}
+            d.update({k: v for k, v in pc.audit.items() if k != "static_taps_kept"})
+            out.append(d)
+        return out
 
     # -- truth ------------------------------------------------------------------------------
     def truth(self):

@@ -12,6 +12,11 @@ from functools import cached_property
 import numpy as np
 from scipy.signal import lfilter
 
+from ..registry import Registry
+
+# trajectory kind (``targets[].trajectory.kind``) -> factory from its config model
+TRAJECTORIES: Registry = Registry("trajectory kind")
+
 
 @dataclass(frozen=True)
 class Transit:
@@ -75,3 +80,18 @@ class GaussMarkovHover:
         pos = np.stack([np.interp(t, tg, p[:, i]) for i in range(3)], axis=-1)
         vel = np.stack([np.interp(t, tg, v[:, i]) for i in range(3)], axis=-1)
         return pos, vel
+
+
+@TRAJECTORIES.register("transit")
+def _transit(cfg) -> Transit:
+    return Transit(np.array(cfg.start_m, float), np.array(cfg.end_m, float), cfg.speed_mps)
+
+
+@TRAJECTORIES.register("hover")
+def _hover(cfg) -> GaussMarkovHover:
+    return GaussMarkovHover(np.array(cfg.centre_m, float), cfg.sigma_v_mps, cfg.tau_s, cfg.duration_s, cfg.seed)
+
+
+def make_trajectory(cfg):
+    """Trajectory object of a ``TransitConfig`` / ``HoverConfig`` (or any registered kind)."""
+    return TRAJECTORIES.get(cfg.kind)(cfg)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constants import CP_LENGTH, FFT_SIZE, NUM_PRB, SC_PER_PRB
+from ..constants import SC_PER_PRB
 
 
 def _largest_prime_below(n: int) -> int:
@@ -52,7 +52,7 @@ def srs_sequence(num_tones: int, u: int, cyclic_shift: int, comb: int = 2, v: in
     return np.exp(1j * alpha * np.arange(num_tones)) * zadoff_chu_base(num_tones, u, v)
 
 
-def srs_subcarriers(num_tones: int, comb: int, comb_offset: int, num_prb: int = NUM_PRB) -> np.ndarray:
+def srs_subcarriers(num_tones: int, comb: int, comb_offset: int, num_prb: int) -> np.ndarray:
     """Carrier subcarrier indices (0 .. 12 num_prb - 1) of the SRS tones, band centred."""
     span_prb = num_tones * comb // SC_PER_PRB
     start_prb = (num_prb - span_prb) // 2
@@ -61,7 +61,7 @@ def srs_subcarriers(num_tones: int, comb: int, comb_offset: int, num_prb: int = 
     return start_prb * SC_PER_PRB + comb_offset + comb * np.arange(num_tones)
 
 
-def tone_offsets_hz(subcarriers: np.ndarray, scs_hz: float, num_prb: int = NUM_PRB) -> np.ndarray:
+def tone_offsets_hz(subcarriers: np.ndarray, scs_hz: float, num_prb: int) -> np.ndarray:
     """Baseband frequency of each subcarrier relative to the carrier centre [Hz]."""
     return (subcarriers - num_prb * SC_PER_PRB // 2) * scs_hz
 
@@ -123,14 +123,14 @@ def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, 
 
 def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
                        tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
-                       stage: OutputStage, fft_size: int = FFT_SIZE, cp_len: int = CP_LENGTH,
-                       num_prb: int = NUM_PRB):
+                       stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int):
     """Waveform-level SRS: RE mapping, OFDM with CP, noise, output stage, demodulation, LS.
 
     h_true : per UE, complex [rx, occasion, tone] (single SRS port per UE)
     seqs, subcarriers : per UE, SRS sequence and carrier subcarrier indices [tone]
     tone_power_mw : transmitted power per SRS tone [mW]; noise_sc_mw : thermal noise per
     subcarrier [mW]. With ortho FFTs the per-sample noise variance equals ``noise_sc_mw``.
+    fft_size, cp_len, num_prb : OFDM numerology (:class:`isac_cli.config.Numerology`)
     Returns per-UE LS estimates [rx, occasion, tone], output gain [dB], clip count.
     """
     n_rx, n_occ, _ = h_true[0].shape

@@ -10,11 +10,12 @@ carrier term ``exp(-j 2 pi f_c tau)``, which the SRS emulator applies.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from ..constants import SPEED_OF_LIGHT
+from ..registry import Registry
 from .link_budget import echo_amplitude, wavelength_m
 from .materials import complex_permittivity, fresnel_te, fresnel_tm
 from .scene import Scene
@@ -72,15 +73,11 @@ class RayTracer(Protocol):
     def echo_paths(self, tx_m, rx_m, tx_centre_m, rx_centre_m, target_m: np.ndarray, rcs_m2) -> EchoPaths: ...
 
 
-TRACERS: dict[str, Callable[..., RayTracer]] = {}
-
-
-def register_tracer(name: str):
-    def deco(cls):
-        TRACERS[name] = cls
-        return cls
-
-    return deco
+# name -> tracer class ``(scene, carrier_hz) -> RayTracer``; picked by ``channel.tracer``
+TRACERS: Registry = Registry("ray tracer")
+register_tracer = TRACERS.register
+# optional extra isac[sionna]: known by name, imported only when a manifest picks it
+TRACERS.register_lazy("sionna", "isac_cli.channel.sionna_backend:SionnaTracer")
 
 
 def segments_blocked(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,

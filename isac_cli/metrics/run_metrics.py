@@ -2,14 +2,22 @@
 
 Conventions (stated once, used everywhere):
 
-* The single-target rows score the first target on pair 0. Observable CPIs: the echo exists
+* Measurement metrics are computed per (pair, target); tracking metrics per target (a track
+  fuses every pair). Pooled rows (pair -1, target "*") are computed from the pooled samples,
+  not averaged from the per-pair rows (see :mod:`isac_cli.metrics.families`). Observable CPIs: the echo exists
   (no occlusion) and the bistatic angle is below the blind-zone limit of the manifest
   (``blind_zone_bistatic_angle_deg``, 150 deg by default: the near-baseline blind zone).
 * Measurement accuracy: the strongest detection (rank 0) of each observable CPI against the
   truth at the CPI centre. Range-rate sign agreement counts CPIs whose true range rate exceeds
-  one Doppler bin (0.07 m/s) in magnitude.
-* A detection is *on target* when it lies within two range resolution cells (16 m) in excess
-  range and four Doppler resolution cells (0.56 m/s) in range rate of the target's truth. A
+  one Doppler bin (``lambda / (N_doppler T_SRS)``, 0.07 m/s) in magnitude.
+* Two denominators for the single-detection rate: ``single_det_pct`` over the observable CPIs
+  and ``single_det_all_pct`` over every blind-zone-excluded CPI of the transit (the paper's
+  table row; in the canyon the occluded CPIs carry noise or reflection peaks). Continuity is
+  over observable CPIs (paper eq. continuity); ``continuity_all_pct`` over the whole transit.
+* A detection is *on target* when it lies within ``on_target_range_cells`` range resolution
+  cells ``c / B_SRS`` (2 x 8.0 m) in excess range and ``on_target_rate_cells`` range-rate
+  cells ``lambda / T_CPI`` (4 x 0.14 m/s) of the target's truth, all from the radio
+  configuration (:class:`Gates`). A
   track state is *associated* with the target at a CPI when it is confirmed and was updated in
   that CPI by an on-target detection; the coasted variant adds the coasted states (coast limit
   or coast-bridging) of a track whose latest update was on target. The target is matched at a
@@ -17,20 +25,47 @@ Conventions (stated once, used everywhere):
   fragments). Association is decided in measurement space, so a biased tracker (a wrong
   height prior) is scored on its error, not dropped by a position gate.
 * OSPA and GOSPA use the ground-plane positions of measured states against the observable
-  targets; OSPA is averaged over CPIs, GOSPA is the RMS over CPIs with its decomposition as
-  ``sqrt(mean term)`` so that ``GOSPA^2 = loc^2 + missed^2 + false^2``.
+  targets, both as the RMS over CPIs (``sqrt(mean d^2)``, so the two are comparable);
+  ``ospa_mean_m`` is the plain mean over CPIs. GOSPA's decomposition is ``sqrt(mean term)``
+  so that ``GOSPA^2 = loc^2 + missed^2 + false^2``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
-from scipy.stats import pearsonr
 
 from .multitarget import gospa, ospa
 from .stats import chi2_verdict
 
-DOPPLER_BIN_MPS = 0.0705
+
+@dataclass(frozen=True)
+class Gates:
+    """Resolution-derived gates of the metrics (defaults: the paper's numerology).
+
+    on_target_range_m, on_target_rate_mps : on-target window in excess range [m] and range
+    rate [m/s]; sign_min_rate_mps : true |range rate| above which the sign is scored [m/s];
+    ospa_cutoff_m : OSPA/GOSPA cut-off c [m].
+    """
+
+    on_target_range_m: float = 16.04
+    on_target_rate_mps: float = 0.564
+    sign_min_rate_mps: float = 0.0706
+    ospa_cutoff_m: float = 20.0
+
+    @classmethod
+    def from_config(cls, cfg) -> "Gates":
+        num, m = cfg.numerology(), cfg.metrics
+        return cls(m.on_target_range_cells * num.range_resolution_m, m.on_target_rate_cells * num.doppler_resolution_mps,
+                   num.doppler_bin_mps, m.ospa_cutoff_m)
+
+
+def _pearson(a, b) -> float:
+    a, b = np.asarray(a, float) - np.mean(a), np.asarray(b, float) - np.mean(b)
+    den = np.sqrt(np.sum(a * a) * np.sum(b * b))
+    return float(np.sum(a * b) / den) if den > 0 else float("nan")
 
 
 def _rmse(e) -> float:
@@ -38,17 +73,23 @@ def _rmse(e) -> float:
     return float(np.sqrt(np.mean(e**2))) if len(e) else float("nan")
 
 
-def measurement_metrics(truth: pd.DataFrame, det: pd.DataFrame) -> tuple[dict, pd.DataFrame]:
-    t0 = truth[(truth.pair == 0) & (truth.target == truth.target.iloc[0])]
+def measurement_metrics(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates = Gates(), pair: int = 0,
+                        target: str | None = None) -> tuple[dict, pd.DataFrame]:
+    """Measurement accuracy and detection statistics of one (pair, target)."""
+    target = truth.target.iloc[0] if target is None else target
+    t0 = truth[(truth.pair == pair) & (truth.target == target)]
+    det = det[det.pair == pair]
     obs = t0[t0.observable]
-    d0 = det[(det.pair == 0) & (det["rank"] == 0)]
+    d0 = det[det["rank"] == 0]
     m = obs.merge(d0, on="cpi", suffixes=("_true", ""))
     e_r = m.excess_range_m - m.excess_range_m_true
     e_v = m.range_rate_mps - m.range_rate_mps_true
     e_a = m.azimuth_deg - m.azimuth_deg_true
-    sig = m.range_rate_mps_true.abs() > DOPPLER_BIN_MPS
-    n_det = det[det.pair == 0].groupby("cpi").size().reindex(obs.cpi, fill_value=0)
+    sig = m.range_rate_mps_true.abs() > gates.sign_min_rate_mps
+    per_cpi = det.groupby("cpi").size()
+    n_det = per_cpi.reindex(obs.cpi, fill_value=0)
     non_blind = t0[~t0.blind_zone] if "blind_zone" in t0 else t0[~(t0.visible & ~t0.observable)]
+    n_all = per_cpi.reindex(non_blind.cpi, fill_value=0)
     out = {
         "num_cpi": float(len(t0)), "observable_cpi": float(len(obs)),
         "los_pct": 100.0 * float(t0.visible[non_blind.index].mean()) if len(non_blind) else float("nan"),
@@ -61,13 +102,14 @@ def measurement_metrics(truth: pd.DataFrame, det: pd.DataFrame) -> tuple[dict, p
         "snr_db": float(m.snr_db.median()) if len(m) else float("nan"),
         "coverage_pct": 100.0 * len(m) / len(obs) if len(obs) else float("nan"),
         "single_det_pct": 100.0 * float((n_det == 1).mean()) if len(obs) else float("nan"),
-        "detections_per_cpi": float(len(det[det.pair == 0]) / max(len(t0), 1)),
+        "single_det_all_pct": 100.0 * float((n_all == 1).mean()) if len(non_blind) else float("nan"),
+        "detections_per_cpi": float(len(det) / max(len(t0), 1)),
     }
     det_t = np.sort(m.t_s.to_numpy())
     gaps = np.diff(det_t)
     out["det_gap_median_s"] = float(np.median(gaps)) if len(gaps) else float("nan")
     out["det_gap_max_s"] = float(np.max(gaps)) if len(gaps) else float("nan")
-    errs = pd.DataFrame({"cpi": m.cpi, "y_m": m.y_m, "bistatic_angle_deg": m.bistatic_angle_deg,
+    errs = pd.DataFrame({"cpi": m.cpi, "pair": pair, "target": target, "y_m": m.y_m, "bistatic_angle_deg": m.bistatic_angle_deg,
                          "range_err_m": e_r, "range_rate_err_mps": e_v, "azimuth_err_deg": e_a,
                          "excess_range_m": m.excess_range_m, "excess_range_true_m": m.excess_range_m_true,
                          "range_rate_mps": m.range_rate_mps, "range_rate_true_mps": m.range_rate_mps_true,
@@ -88,22 +130,30 @@ def angle_dependence(errs: pd.DataFrame) -> dict:
         a = errs[col].abs().to_numpy()
         den = a[b >= hi].mean()
         out[f"{name}_endfire_broadside_ratio"] = float(a[b <= lo].mean() / den) if den > 0 else float("nan")
-        out[f"{name}_beta_corr"] = float(pearsonr(b, a).statistic) if np.ptp(a) > 0 else float("nan")
+        out[f"{name}_beta_corr"] = _pearson(b, a)
     return out
 
 
-ON_TARGET_RANGE_M = 16.0
-ON_TARGET_RATE_MPS = 0.56
+def target_observable(truth_t: pd.DataFrame) -> pd.DataFrame:
+    """One row per CPI of one target: position, velocity, observable in any pair."""
+    g = truth_t.sort_values(["cpi", "pair"]).groupby("cpi", as_index=False)
+    first = g[["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"]].first()
+    first["observable"] = g.observable.any().observable.to_numpy()
+    return first
 
 
-def on_target_states(truth0: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, coasted: bool) -> pd.DataFrame:
-    """Track rows associated with the target (see module docstring), with the truth joined."""
+def on_target_states(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, coasted: bool,
+                     gates: Gates = Gates()) -> pd.DataFrame:
+    """Track rows associated with one target (see module docstring), with the truth joined.
+
+    truth_t : the target's truth rows of every pair (detections are checked against their pair).
+    """
     if not len(tracks):
         return tracks.assign(on=[])
-    d = det.merge(truth0[["cpi", "pair", "excess_range_m", "range_rate_mps"]], on=["cpi", "pair"],
+    d = det.merge(truth_t[["cpi", "pair", "excess_range_m", "range_rate_mps"]], on=["cpi", "pair"],
                   suffixes=("", "_true"))
-    d["on"] = ((d.excess_range_m - d.excess_range_m_true).abs() <= ON_TARGET_RANGE_M) & \
-        ((d.range_rate_mps - d.range_rate_mps_true).abs() <= ON_TARGET_RATE_MPS)
+    d["on"] = ((d.excess_range_m - d.excess_range_m_true).abs() <= gates.on_target_range_m) & \
+        ((d.range_rate_mps - d.range_rate_mps_true).abs() <= gates.on_target_rate_mps)
     t = tracks.merge(d[["cpi", "pair", "rank", "on"]], left_on=["cpi", "pair", "detection"],
                      right_on=["cpi", "pair", "rank"], how="left")
     t["on"] = t["on"].fillna(False).astype(bool)
@@ -119,7 +169,8 @@ def on_target_states(truth0: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFra
         t = pd.concat([t[t.on], keep.drop(columns=["cpi_u", "last_on"]).assign(on=True)], ignore_index=True)
     else:
         t = t[t.on]
-    obs = truth0[truth0.observable][["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]]
+    tob = target_observable(truth_t)
+    obs = tob[tob.observable][["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]]
     j = obs.merge(t, on="cpi", suffixes=("_true", ""))
     return j.assign(dx=j.x_m - j.x_m_true, dy=j.y_m - j.y_m_true)
 
@@ -132,68 +183,85 @@ def closest(states: pd.DataFrame) -> pd.DataFrame:
     return s.groupby("cpi", as_index=False).first()
 
 
-def tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame,
-                     dim_z: int = 3) -> tuple[dict, pd.DataFrame]:
-    t0 = truth[(truth.pair == 0) & (truth.target == truth.target.iloc[0])]
-    n_obs = int(t0.observable.sum())
-    out: dict = {}
-    meas = tracks[(tracks.status == "confirmed") & (tracks.detection >= 0) & ~tracks.bridged] if len(tracks) else tracks
-    m = closest(on_target_states(t0, det, tracks, coasted=False))
+def _measured(tracks: pd.DataFrame) -> pd.DataFrame:
+    """Confirmed states updated by a detection in their CPI (not coasted, not bridged)."""
+    if not len(tracks):
+        return tracks
+    return tracks[(tracks.status == "confirmed") & (tracks.detection >= 0) & ~tracks.bridged]
+
+
+def target_tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, gates: Gates = Gates(),
+                            target: str | None = None) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
+    """Position accuracy, continuity, identity and NEES of one target.
+
+    Returns the scalars, the identity switches, and the scored states (one per matched CPI).
+    """
+    target = truth.target.iloc[0] if target is None else target
+    tt = truth[truth.target == target]
+    tob = target_observable(tt)
+    n_obs = int(tob.observable.sum())
+    non_blind = tt[~tt.blind_zone].cpi.nunique() if "blind_zone" in tt else len(tob)
+    out: dict = {"observable_cpi": float(n_obs)}
+    m = closest(on_target_states(tt, det, tracks, coasted=False, gates=gates))
     out["dx_rmse_m"], out["dy_rmse_m"] = _rmse(m.dx), _rmse(m.dy)
     out["continuity_pct"] = 100.0 * len(m) / n_obs if n_obs else float("nan")
-    mc = closest(on_target_states(t0, det, tracks, coasted=True))
+    out["continuity_all_pct"] = 100.0 * len(m) / non_blind if non_blind else float("nan")
+    mc = closest(on_target_states(tt, det, tracks, coasted=True, gates=gates))
     out["continuity_coasted_pct"] = 100.0 * len(mc) / n_obs if n_obs else float("nan")
-    out["track_ids"] = float(meas.track.nunique()) if len(meas) else 0.0
+    out["target_track_ids"] = float(m.track.nunique()) if len(m) else 0.0
     ids = m.track.to_numpy()
     sw = np.flatnonzero(ids[1:] != ids[:-1]) + 1 if len(ids) > 1 else np.array([], int)
     out["id_switches"] = float(len(sw))
     switches = m.iloc[sw][["cpi", "x_m_true", "y_m_true", "track"]].rename(columns={"x_m_true": "x_m", "y_m_true": "y_m"})
+    switches = switches.assign(target=target)
     if len(m):
         prim = m.track.value_counts().sort_index().idxmax()
         pm = m[m.track == prim]
         out["primary_rmse_m"] = _rmse(np.hypot(pm.dx, pm.dy))
         out["primary_share_pct"] = 100.0 * len(pm) / n_obs
-    else:
-        out["primary_rmse_m"] = out["primary_share_pct"] = float("nan")
-    # OSPA / GOSPA over the CPIs of the run (observable targets vs measured states)
-    truths = truth[(truth.pair == 0) & truth.observable]
-    o, g = [], {"distance": [], "localisation": [], "missed": [], "false": []}
-    for c in sorted(truth.cpi.unique()):
-        tt = truths[truths.cpi == c][["x_m", "y_m"]].to_numpy()
-        ee = meas[meas.cpi == c][["x_m", "y_m"]].to_numpy()
-        if len(tt) == 0 and len(ee) == 0:
-            continue
-        o.append(ospa(ee, tt))
-        gg = gospa(ee, tt)
-        for k in g:
-            g[k].append(gg[k] ** 2 if k == "distance" else gg[k])
-    out["ospa_m"] = float(np.mean(o)) if o else float("nan")
-    for k, v in g.items():
-        out["gospa_m" if k == "distance" else f"gospa_{k}_m"] = float(np.sqrt(np.mean(v))) if v else float("nan")
-    nis_mean, nis_verdict, _ = chi2_verdict(meas.nis.to_numpy() if len(meas) else [], dim_z)
-    out["nis"], out["nis_verdict"] = nis_mean, nis_verdict
-    out["nis_n"] = float(np.isfinite(meas.nis.to_numpy()).sum()) if len(meas) else 0.0
-    out["nis_dof"] = float(dim_z)
-    if len(m):
         e = np.column_stack([m.dx, m.dy, m.vx_mps - m.vx_mps_true, m.vy_mps - m.vy_mps_true])
         nees = [ei @ np.linalg.solve(np.asarray(P).reshape(int(np.sqrt(len(P))), -1)[:4, :4], ei)
                 for ei, P in zip(e, m["cov"])]
     else:
+        out["primary_rmse_m"] = out["primary_share_pct"] = float("nan")
         nees = []
     out["nees"], out["nees_verdict"] = chi2_verdict(np.array(nees), 4)[:2]
     out["nees_n"] = float(len(nees))
-    return out, switches
+    return out, switches, m.assign(target=target)
 
 
-def run_metrics(truth, detections, tracks, dim_z: int = 3) -> tuple[dict, dict]:
-    """All scalar metrics of a run, plus per-CPI tables (errors, identity switches) for figures.
+def multitarget_metrics(truth: pd.DataFrame, tracks: pd.DataFrame, dim_z: int = 3, gates: Gates = Gates()) -> dict:
+    """Run-level metrics over all targets: identifiers, OSPA / GOSPA, NIS."""
+    meas = _measured(tracks)
+    out = {"track_ids": float(meas.track.nunique()) if len(meas) else 0.0}
+    truths = truth[truth.observable].drop_duplicates(["cpi", "target"])
+    tcpi = {c: g[["x_m", "y_m"]].to_numpy() for c, g in truths.groupby("cpi")}
+    ecpi = {c: g[["x_m", "y_m"]].to_numpy() for c, g in meas.groupby("cpi")} if len(meas) else {}
+    none = np.zeros((0, 2))
+    o, g = [], {"distance": [], "localisation": [], "missed": [], "false": []}
+    c_m = gates.ospa_cutoff_m
+    for c in sorted(truth.cpi.unique()):
+        tt, ee = tcpi.get(c, none), ecpi.get(c, none)
+        if len(tt) == 0 and len(ee) == 0:
+            continue
+        o.append(ospa(ee, tt, c_m))
+        gg = gospa(ee, tt, c_m)
+        for k in g:
+            g[k].append(gg[k] ** 2 if k == "distance" else gg[k])
+    o = np.asarray(o)
+    out["ospa_m"] = float(np.sqrt(np.mean(o**2))) if len(o) else float("nan")
+    out["ospa_mean_m"] = float(np.mean(o)) if len(o) else float("nan")
+    for k, v in g.items():
+        out["gospa_m" if k == "distance" else f"gospa_{k}_m"] = float(np.sqrt(np.mean(v))) if v else float("nan")
+    nis = meas.nis.to_numpy() if len(meas) else np.array([])
+    out["nis"], out["nis_verdict"] = chi2_verdict(nis, dim_z)[:2]
+    out["nis_n"] = float(np.isfinite(nis).sum())
+    out["nis_dof"] = float(dim_z)
+    return out
 
-    A target-absent run (empty truth) reports only its detection and track counts.
-    """
-    if truth is None or not len(truth):
-        out = {"detections": float(len(detections)),
-               "track_ids": float(tracks.track.nunique()) if tracks is not None and len(tracks) else 0.0}
-        return out, {"errors": pd.DataFrame(), "switches": pd.DataFrame()}
-    meas, errs = measurement_metrics(truth, detections)
-    trk, sw = tracking_metrics(truth, detections, tracks, dim_z) if tracks is not None else ({}, pd.DataFrame())
-    return {**meas, **trk}, {"errors": errs, "switches": sw}
+
+def tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, dim_z: int = 3,
+                     gates: Gates = Gates(), target: str | None = None) -> tuple[dict, pd.DataFrame]:
+    """One target's tracking metrics plus the run-level ones (single-target convenience)."""
+    per, sw, _ = target_tracking_metrics(truth, det, tracks, gates, target)
+    return {**per, **multitarget_metrics(truth, tracks, dim_z, gates)}, sw

@@ -12,6 +12,18 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     return float(ci.low), float(ci.high)
 
 
+def chi2_mean_verdict(mean: float, n: float, dof: int, confidence: float = 0.95) -> tuple[str, tuple[float, float]]:
+    """Verdict on the mean of ``n`` independent chi2(dof) samples: the mean lies in
+    ``chi2_{a/2, 1-a/2}(n dof) / n`` when consistent; below: "conservative", above:
+    "over-confident". The one verdict rule of the project (metrics and render-tex)."""
+    if not n or not np.isfinite(mean):
+        return "undetermined", (float("nan"), float("nan"))
+    a = 1 - confidence
+    lo, hi = chi2.ppf([a / 2, 1 - a / 2], n * dof) / n
+    verdict = "conservative" if mean < lo else ("over-confident" if mean > hi else "consistent")
+    return verdict, (float(lo), float(hi))
+
+
 def chi2_verdict(values: np.ndarray, dof: int, confidence: float = 0.95) -> tuple[float, str, tuple[float, float]]:
     """Mean of NIS/NEES samples and its verdict against the chi-square bounds of the mean.
 
@@ -23,11 +35,9 @@ def chi2_verdict(values: np.ndarray, dof: int, confidence: float = 0.95) -> tupl
     n = len(v)
     if n == 0:
         return float("nan"), "undetermined", (float("nan"), float("nan"))
-    a = 1 - confidence
-    lo, hi = chi2.ppf([a / 2, 1 - a / 2], n * dof) / n
     m = float(v.mean())
-    verdict = "conservative" if m < lo else ("over-confident" if m > hi else "consistent")
-    return m, verdict, (float(lo), float(hi))
+    verdict, bounds = chi2_mean_verdict(m, n, dof, confidence)
+    return m, verdict, bounds
 
 
 def latency_stats(ms: np.ndarray) -> dict[str, float]:

@@ -26,7 +26,9 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import gammaln
 
-CfarKind = Literal["ca", "os", "go"]
+from ..registry import Registry
+
+CfarKind = str  # a name in DETECTORS
 ThresholdMode = Literal["empirical", "closed_form", "calibrated"]
 
 
@@ -90,31 +92,6 @@ def pfa_go(alpha: float, n: int) -> float:
 
 def alpha_go(pfa: float, n: int) -> float:
     return float(brentq(lambda a: np.log(max(pfa_go(a, n), 1e-300)) - np.log(pfa), 1e-6, 1e7, xtol=1e-10))
-
-
-def scale_factor(kind: CfarKind, mode: ThresholdMode, window: CfarWindow, pfa: float = 1e-4,
-                 percentile: float = 75.0, offset_db: float = 0.0) -> float:
-    """Multiplier applied to the CFAR statistic.
-
-    empirical: ``10^(offset/10)`` alone (the paper's tracking operating point); closed_form:
-    the analytic alpha for ``pfa``; calibrated: the analytic alpha times ``10^(offset/10)``.
-    """
-    off = 10 ** (offset_db / 10)
-    if mode == "empirical":
-        return off
-    if kind == "ca":
-        a = alpha_ca(pfa, window.num_ref)
-    elif kind == "os":
-        a = alpha_os(pfa, window.num_ref, os_rank(window, percentile))
-    elif kind == "go":
-        a = alpha_go(pfa, window.num_half)
-    else:
-        raise ValueError(f"unknown CFAR kind {kind!r}")
-    if mode == "closed_form":
-        return a
-    if mode == "calibrated":
-        return a * off
-    raise ValueError(f"unknown threshold mode {mode!r}")
 
 
 def _slab(p: np.ndarray, rows: np.ndarray, w: CfarWindow) -> np.ndarray:
@@ -191,16 +168,8 @@ def statistic_at(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow, kin
     CA: ring mean; OS: k-th smallest ring value; GO: the larger of the means of the ring cells
     before and after the cell in range (ring cells level with it in range belong to neither).
     """
-    r, d = np.asarray(r), np.asarray(d)
-    vals = _ring_values(p, r, d, w)
-    if kind == "ca":
-        return vals.mean(axis=1)
-    if kind == "os":
-        return np.partition(vals, k - 1, axis=1)[:, k - 1]
-    if kind == "go":
-        dr = np.nonzero(w.ring())[0] - w.train_r
-        return np.maximum(vals[:, dr < 0].mean(axis=1), vals[:, dr > 0].mean(axis=1))
-    raise ValueError(f"unknown CFAR kind {kind!r}")
+    vals = _ring_values(p, np.asarray(r), np.asarray(d), w)
+    return DETECTORS.get(kind).reduce_ring(vals, w, k)
 
 
 def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:
@@ -251,3 +220,131 @@ def os_statistic_ndimage(p: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:
     from scipy import ndimage
 
     return ndimage.rank_filter(p, rank=k - 1, footprint=w.ring(), mode="wrap")
+
+
+# -- detectors: one small class per CFAR kind, picked by ``sensing.cfar.kind`` ------------------
+
+DETECTORS: Registry = Registry("CFAR detector")
+
+
+class CfarDetector:
+    """A CFAR detector over a ring window (the protocol every registered kind implements).
+
+    ``statistic(p, rows)`` is the noise-level estimate before the multiplier for every cell of
+    ``rows`` ``[len(rows), nd]``; ``statistic_at(p, r, d)`` the same at listed cells ``[n]``;
+    ``alpha_closed_form(pfa)`` the multiplier giving ``pfa`` on single-look exponential
+    cells; ``detect(p, rows, alpha)`` the decisions ``P > alpha * statistic``.
+    """
+
+    kind = "?"
+
+    def __init__(self, window: CfarWindow, percentile: float = 75.0):
+        self.window = window
+        self.percentile = percentile
+
+    def statistic(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    @staticmethod
+    def reduce_ring(vals: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:
+        """Statistic from ring values ``[num_cells, N_ref]`` (ring order of :meth:`CfarWindow.ring`)."""
+        raise NotImplementedError
+
+    def statistic_at(self, p: np.ndarray, r: np.ndarray, d: np.ndarray) -> np.ndarray:
+        return statistic_at(p, r, d, self.window, self.kind, os_rank(self.window, self.percentile))
+
+    def alpha_closed_form(self, pfa: float) -> float:
+        raise NotImplementedError
+
+    def detect(self, p: np.ndarray, rows: np.ndarray, alpha: float) -> np.ndarray:
+        return p[rows] > alpha * self.statistic(p, rows)
+
+    def scale_factor(self, mode: ThresholdMode, pfa: float = 1e-4, offset_db: float = 0.0) -> float:
+        """Multiplier applied to the statistic.
+
+        empirical: ``10^(offset/10)`` alone (the paper's tracking operating point); closed_form:
+        the analytic alpha for ``pfa``; calibrated: the analytic alpha times ``10^(offset/10)``.
+        """
+        off = 10 ** (offset_db / 10)
+        if mode == "empirical":
+            return off
+        if mode == "closed_form":
+            return self.alpha_closed_form(pfa)
+        if mode == "calibrated":
+            return self.alpha_closed_form(pfa) * off
+        raise ValueError(f"unknown threshold mode {mode!r}; expected empirical, closed_form or calibrated")
+
+
+@DETECTORS.register("ca")
+class CaCfar(CfarDetector):
+    """Cell averaging: ring mean; ``alpha_CA = N (Pfa^{-1/N} - 1)``."""
+
+    kind = "ca"
+
+    @staticmethod
+    def reduce_ring(vals, w, k):
+        return vals.mean(axis=1)
+
+    def statistic(self, p, rows):
+        return ca_statistic(p, rows, self.window)
+
+    def alpha_closed_form(self, pfa):
+        return alpha_ca(pfa, self.window.num_ref)
+
+
+@DETECTORS.register("os")
+class OsCfar(CfarDetector):
+    """Ordered statistic (Rohling): k-th smallest ring cell, k = round(percentile/100 N_ref).
+
+    Decisions by exact ring counting (:func:`os_detect`) without sorting any window.
+    """
+
+    kind = "os"
+
+    @staticmethod
+    def reduce_ring(vals, w, k):
+        return np.partition(vals, k - 1, axis=1)[:, k - 1]
+
+    @property
+    def k(self) -> int:
+        return os_rank(self.window, self.percentile)
+
+    def statistic(self, p, rows):
+        nd = p.shape[1]
+        r = np.repeat(rows, nd)
+        d = np.tile(np.arange(nd), len(rows))
+        return os_statistic_exact(p, r, d, self.window, self.k).reshape(len(rows), nd)
+
+    def alpha_closed_form(self, pfa):
+        return alpha_os(pfa, self.window.num_ref, self.k)
+
+    def detect(self, p, rows, alpha):
+        return os_detect(p, rows, self.window, self.k, alpha)
+
+
+@DETECTORS.register("go")
+class GoCfar(CfarDetector):
+    """Greatest-of: the larger of the leading and lagging half-ring means (Hansen & Sawyers)."""
+
+    kind = "go"
+
+    @staticmethod
+    def reduce_ring(vals, w, k):
+        dr = np.nonzero(w.ring())[0] - w.train_r
+        return np.maximum(vals[:, dr < 0].mean(axis=1), vals[:, dr > 0].mean(axis=1))
+
+    def statistic(self, p, rows):
+        return go_statistic(p, rows, self.window)
+
+    def alpha_closed_form(self, pfa):
+        return alpha_go(pfa, self.window.num_half)
+
+
+def make_detector(kind: str, window: CfarWindow, percentile: float = 75.0) -> CfarDetector:
+    return DETECTORS.get(kind)(window, percentile)
+
+
+def scale_factor(kind: str, mode: ThresholdMode, window: CfarWindow, pfa: float = 1e-4,
+                 percentile: float = 75.0, offset_db: float = 0.0) -> float:
+    """:meth:`CfarDetector.scale_factor` of the registered detector ``kind``."""
+    return make_detector(kind, window, percentile).scale_factor(mode, pfa, offset_db)

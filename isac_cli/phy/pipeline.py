@@ -2,83 +2,43 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field, model_validator
-from scipy.stats import gamma
+from scipy.special import gammaincinv
 
-from ..constants import SPEED_OF_LIGHT
+from ..config import Numerology, SensingConfig
 from . import cfar as cf
 from .aoa import dual_phase_ramp_upa
 from .nms import single_peak_nms
 from .preprocess import compensate_cfo, deflate, estimate_cfo_phase_step
 from .rdmap import noncoherent_sum, range_doppler
-from .sm_sens import MAX_DETECTIONS, RANGE_LIMITS_M, RANGE_RATE_LIMIT_MPS, Detection, DetectionReport
-
-
-class CfarConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    kind: Literal["ca", "os", "go"] = "os"
-    percentile: float = Field(75.0, gt=0, lt=100)
-    guard_cells: tuple[int, int] = (14, 5)
-    training_cells: tuple[int, int] = (28, 8)
-    pfa: float = Field(1e-4, gt=0, lt=1)
-    threshold_mode: Literal["empirical", "closed_form", "calibrated"] = "empirical"
-    offset_db: float = 0.0
-
-
-class SensingConfig(BaseModel):
-    """gNB sensing parameters (paper Table params, sensing rows)."""
-
-    model_config = ConfigDict(extra="forbid")
-    clutter_rank: int = Field(1, ge=0)
-    cfo_compensation: bool = True
-    num_range_bins: int = Field(4096, gt=0)
-    num_doppler_bins: int = Field(128, gt=0)
-    range_window: str = "none"
-    doppler_window: str = "hann"
-    cfar: CfarConfig = CfarConfig()
-    range_gate_m: tuple[float, float] = (0.0, 85.0)
-    doppler_gate_mps: tuple[float, float] = (0.0, RANGE_RATE_LIMIT_MPS)
-    nms_range_radius_bins: int = Field(18, ge=0)
-    nms_doppler_radius_bins: int | None = Field(None, ge=0)  # None: all Doppler bins
-    keep_within_db: float | None = Field(20.0, gt=0)  # keep-strongest selectivity
-    max_detections: int = Field(16, ge=0, le=MAX_DETECTIONS)
-    gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
-    export_margins: bool = False  # histogram of 10 log10(P / statistic) over every gated cell
-
-    @model_validator(mode="after")
-    def _report_limits(self):
-        lo, hi = self.range_gate_m
-        if not (RANGE_LIMITS_M[0] <= lo < hi <= RANGE_LIMITS_M[1]):
-            raise ValueError(f"range_gate_m {self.range_gate_m} must lie within the report's "
-                             f"{RANGE_LIMITS_M[0]:g}-{RANGE_LIMITS_M[1]:g} m excess-range field")
-        if not (0 <= self.doppler_gate_mps[0] <= self.doppler_gate_mps[1]):
-            raise ValueError(f"doppler_gate_mps {self.doppler_gate_mps} must be (min, max) magnitudes")
-        return self
+from .sm_sens import Detection, DetectionReport
 
 
 class SensingPipeline:
     """Comb-LS estimates -> CFO comp -> deflation -> RD map -> CFAR -> gates/NMS -> AoA."""
 
-    def __init__(self, cfg: SensingConfig, tone_spacing_hz: float, srs_period_s: float, wavelength_m: float,
-                 num_rows: int, num_cols: int, spacing_wavelengths: float):
+    def __init__(self, cfg: SensingConfig, numerology: Numerology, num_rows: int = 1, num_cols: int = 4,
+                 spacing_wavelengths: float = 0.5):
         self.cfg = cfg
+        # the transform sizes are the sensing config's; the rest of the numerology is the radio's
+        num = Numerology(numerology.radio, numerology.srs, cfg.num_range_bins, cfg.num_doppler_bins)
+        self.numerology = num
         self.window = cf.CfarWindow(cfg.cfar.guard_cells[0], cfg.cfar.guard_cells[1],
                                     cfg.cfar.training_cells[0], cfg.cfar.training_cells[1])
+        self.detector = cf.make_detector(cfg.cfar.kind, self.window, cfg.cfar.percentile)
         self.k = cf.os_rank(self.window, cfg.cfar.percentile)
-        self.alpha = cf.scale_factor(cfg.cfar.kind, cfg.cfar.threshold_mode, self.window, cfg.cfar.pfa,
-                                     cfg.cfar.percentile, cfg.cfar.offset_db)
-        self.range_bin_m = SPEED_OF_LIGHT / (cfg.num_range_bins * tone_spacing_hz)
-        self.doppler_bin_mps = wavelength_m / (cfg.num_doppler_bins * srs_period_s)
+        self.alpha = self.detector.scale_factor(cfg.cfar.threshold_mode, cfg.cfar.pfa, cfg.cfar.offset_db)
+        self.range_bin_m = num.range_bin_m
+        self.doppler_bin_mps = num.doppler_bin_mps
+        self.range_rate_limit_mps = num.range_rate_nyquist_mps
         lo, hi = cfg.range_gate_m
         self.rows = np.arange(int(np.ceil(lo / self.range_bin_m)), int(np.floor(hi / self.range_bin_m)) + 1)
         nd = cfg.num_doppler_bins
         v = (np.arange(nd) - nd // 2) * self.doppler_bin_mps
         self.doppler_mps = v
-        self.dopp_ok = (np.abs(v) >= cfg.doppler_gate_mps[0]) & (np.abs(v) <= cfg.doppler_gate_mps[1])
+        dhi = cfg.doppler_gate_mps[1] if cfg.doppler_gate_mps[1] is not None else self.range_rate_limit_mps
+        self.dopp_ok = (np.abs(v) >= cfg.doppler_gate_mps[0]) & (np.abs(v) <= dhi)
         self.num_rows, self.num_cols, self.spacing = num_rows, num_cols, spacing_wavelengths
         tr = self.window.train_r
         # Range bins the detector reads: the gate plus the training margin on each side (circular).
@@ -86,10 +46,16 @@ class SensingPipeline:
         self.local_rows = np.arange(tr, tr + len(self.rows))
 
     @classmethod
-    def from_config(cls, run_cfg, emulator) -> "SensingPipeline":
+    def from_config(cls, run_cfg, sensing: SensingConfig | None = None) -> "SensingPipeline":
+        """The pipeline of a run configuration (``sensing`` overrides its sensing slice)."""
         a = run_cfg.gnb.array
-        return cls(run_cfg.sensing, run_cfg.radio.scs_hz * run_cfg.srs.comb, run_cfg.srs.period_s,
-                   emulator.lam, a.num_rows, a.num_cols, a.spacing_wavelengths)
+        return cls(sensing or run_cfg.sensing, Numerology(run_cfg.radio, run_cfg.srs), a.num_rows, a.num_cols,
+                   a.spacing_wavelengths)
+
+    @property
+    def report_limits_m(self) -> tuple[float, float]:
+        """(max excess range [m], max |range rate| [m/s]) the report's fields must carry."""
+        return float(self.cfg.range_gate_m[1]), float(self.range_rate_limit_mps)
 
     # -- stages -----------------------------------------------------------------------------
     def clean(self, h: np.ndarray) -> tuple[np.ndarray, float]:
@@ -110,16 +76,11 @@ class SensingPipeline:
 
     def statistic_and_detect(self, p: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """CFAR decisions on the gated rows (``rows`` of ``p``): bool [len(rows), doppler]."""
-        rows = self.rows if rows is None else rows
-        kind = self.cfg.cfar.kind
-        if kind == "os":
-            return cf.os_detect(p, rows, self.window, self.k, self.alpha)
-        stat = cf.ca_statistic(p, rows, self.window) if kind == "ca" else cf.go_statistic(p, rows, self.window)
-        return p[rows] > self.alpha * stat
+        return self.detector.detect(p, self.rows if rows is None else rows, self.alpha)
 
     def local_statistic(self, p: np.ndarray, r: np.ndarray, d: np.ndarray) -> np.ndarray:
         """The CFAR statistic (before alpha) at listed cells."""
-        return cf.statistic_at(p, r, d, self.window, self.cfg.cfar.kind, self.k)
+        return self.detector.statistic_at(p, r, d)
 
     MARGIN_EDGES_DB = np.arange(-60.0, 60.0001, 0.05)
 
@@ -129,16 +90,7 @@ class SensingPipeline:
         With it the realized false-alarm rate of any multiplier alpha is the fraction of cells
         above ``10 log10 alpha`` (see :func:`realized_pfa`). Exact statistic for every cell.
         """
-        nd = p.shape[1]
-        kind = self.cfg.cfar.kind
-        if kind == "os":
-            r = np.repeat(rows, nd)
-            d = np.tile(np.arange(nd), len(rows))
-            stat = cf.os_statistic_exact(p, r, d, self.window, self.k).reshape(len(rows), nd)
-        elif kind == "ca":
-            stat = cf.ca_statistic(p, rows, self.window)
-        else:
-            stat = cf.go_statistic(p, rows, self.window)
+        stat = self.detector.statistic(p, rows)
         ok = self.dopp_ok[None, :] & np.ones((len(rows), 1), bool)
         m = 10 * np.log10(p[rows][ok] / stat[ok])
         return np.histogram(np.clip(m, -60, 60), self.MARGIN_EDGES_DB)[0]
@@ -147,7 +99,8 @@ class SensingPipeline:
         """Local noise mean from the ring median (robust to target leakage) [power]."""
         vals = cf._ring_values(p, np.asarray(r), np.asarray(d), self.window)
         med = np.median(vals, axis=1)
-        return med * num_looks / gamma.ppf(0.5, num_looks)
+        # the median of a Gamma(num_looks) cell is gammaincinv(num_looks, 1/2) times its scale
+        return med * num_looks / gammaincinv(num_looks, 0.5)
 
     def process(self, h: np.ndarray, pair: int, cpi: int, t_s: float, keep_maps: bool = False):
         """One CPI of one pair: returns (DetectionReport, diagnostics dict[, maps])."""
@@ -183,10 +136,17 @@ class SensingPipeline:
             else:
                 az, el = az[:, 0], el[:, 0]
             pk = p[r_k, d_k].astype(np.float64)
+            rng_m = to_abs[r_k] * self.range_bin_m
+            rate_mps = self.doppler_mps[d_k]
+            if self.cfg.subbin == "parabolic":
+                d_r, d_d = parabolic_offsets(p, r_k, d_k)
+                rng_m = np.clip(rng_m + d_r * self.range_bin_m, *self.cfg.range_gate_m)
+                lim = self.range_rate_limit_mps
+                rate_mps = np.clip(rate_mps + d_d * self.doppler_bin_mps, -lim, lim)
             for i in range(len(r_k)):
                 dets.append(Detection(
-                    excess_range_m=float(to_abs[r_k[i]] * self.range_bin_m),
-                    range_rate_mps=float(self.doppler_mps[d_k[i]]),
+                    excess_range_m=float(rng_m[i]),
+                    range_rate_mps=float(rate_mps[i]),
                     azimuth_deg=float(np.degrees(az[i])), elevation_deg=float(np.degrees(el[i])),
                     snr_db=float(10 * np.log10(pk[i] / noise[i])),
                     cfar_margin_db=float(10 * np.log10(pk[i] / (self.alpha * stat[i]))),
@@ -198,6 +158,44 @@ class SensingPipeline:
         if keep_maps:
             return report, diag, {"power": p}
         return report, diag
+
+    def snapshot(self, h: np.ndarray) -> dict[str, np.ndarray]:
+        """Power maps over the detector's range bins before and after deflation (for figures).
+
+        Returns ``{"none": P0, "rank-K": PK}`` (float32 [len(map_bins), doppler]); the range bin of
+        row i is ``map_bins[i]``.
+        """
+        n_rx, n_tx, n_occ, n_tone = h.shape
+        x = h.reshape(n_rx * n_tx, n_occ, n_tone)
+        if self.cfg.cfo_compensation:
+            x = compensate_cfo(x, estimate_cfo_phase_step(x))
+        out = {}
+        for rank in (0, self.cfg.clutter_rank):
+            out["none" if rank == 0 else f"rank-{rank}"] = noncoherent_sum(self.rd_map(deflate(x, rank), gated=True))
+        return out
+
+
+def parabolic_offsets(p: np.ndarray, r: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-bin peak offsets in range and Doppler from a parabola through the log-power of the
+    peak and its two neighbours on each axis (Gaussian interpolation), clipped to +-1/2 bin.
+
+    ``delta = (l_- - l_+) / (2 (l_- - 2 l_0 + l_+))``, ``l = ln P``; Doppler neighbours wrap.
+    p : float [range, doppler]; r, d : int [n] peak cells (r +- 1 must exist in p).
+    """
+    nr, nd = p.shape
+    tiny = np.finfo(np.float64).tiny
+
+    def delta(lm, l0, lp):
+        den = lm - 2 * l0 + lp
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dl = np.where(den < 0, 0.5 * (lm - lp) / den, 0.0)
+        return np.clip(dl, -0.5, 0.5)
+
+    lg = lambda a: np.log(np.maximum(a.astype(np.float64), tiny))
+    l0 = lg(p[r, d])
+    d_r = delta(lg(p[np.clip(r - 1, 0, nr - 1), d]), l0, lg(p[np.clip(r + 1, 0, nr - 1), d]))
+    d_d = delta(lg(p[r, (d - 1) % nd]), l0, lg(p[r, (d + 1) % nd]))
+    return d_r, d_d
 
 
 def realized_pfa(counts: np.ndarray, alpha: float) -> float:

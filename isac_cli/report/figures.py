@@ -1,14 +1,22 @@
-"""``isac figures``: the paper's figures from the runs (PDF and PNG, column width)."""
+"""``isac figures``: the paper's figures from the runs (PDF and PNG, column width).
+
+A figure is registered with the campaign and configuration it draws (``FIGURES``); it reads
+only artifacts (never re-runs a stage) and takes its limits from the data. A figure whose
+campaign has no runs is skipped with a note, so a partial ``outputs/`` still draws the rest.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
 
 from ..campaign.store import _atomic
-from .aggregate import load_run, metrics_of_run
+from ..registry import Registry
+from .aggregate import families_of_run, load_run
 
 COL_W = 3.5  # column width [in]
 
@@ -33,6 +41,30 @@ def _save(fig, out_dir: Path, name: str) -> list[Path]:
     return files
 
 
+@dataclass(frozen=True)
+class Figure:
+    name: str
+    campaign: str
+    configuration: str
+    draw: Callable  # (run_dirs: list[Path], plt) -> matplotlib figure
+    extra: tuple[tuple[str, str], ...] = ()  # further (campaign, configuration) it reads
+
+
+FIGURES: Registry[Figure] = Registry("figure")
+
+
+def figure(name: str, campaign: str, configuration: str = "baseline", extra=()):
+    def deco(fn):
+        FIGURES.register(name, Figure(name, campaign, configuration, fn, tuple(extra)))
+        return fn
+
+    return deco
+
+
+def _seed_dirs(out: Path, campaign: str, conf: str) -> list[Path]:
+    return sorted((Path(out) / "runs" / campaign / conf).glob("seed-*"))
+
+
 def _run_dir(out: Path, campaign: str, conf: str = "baseline", seed: int | None = None) -> Path:
     base = out / "runs" / campaign / conf
     dirs = sorted(base.glob("seed-*"))
@@ -43,68 +75,76 @@ def _run_dir(out: Path, campaign: str, conf: str = "baseline", seed: int | None 
     return dirs[0]
 
 
-def fig_rd_map(out: Path, plt, fig_dir: Path) -> list[Path]:
-    """Range-Doppler map of CPI 0 before and after rank-K_c deflation (seed of the first run)."""
-    from ..campaign.manifest import RunConfig
-    from ..channel.emulator import ChannelEmulator
-    from ..channel.scene import Scene
-    from ..phy.pipeline import SensingPipeline
+def _errors(d: Path) -> pd.DataFrame:
+    return families_of_run(load_run(d))["measurement"].tables.get("errors", pd.DataFrame())
 
-    d = _run_dir(out, "flat_los")
-    rec = load_run(d)["record"]
-    cfg = RunConfig.model_validate(rec["config"])
-    em = ChannelEmulator(cfg, Scene.model_validate(rec["scene"]))
-    h = em.cpi(0, rec["seed"])[0][0]
-    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.4), sharey=True)
-    for ax, rank, title in ((axes[0], 0, "before deflation"), (axes[1], cfg.sensing.clutter_rank, f"after rank-{cfg.sensing.clutter_rank} deflation")):
-        scfg = cfg.sensing.model_copy(update={"clutter_rank": rank})
-        phy = SensingPipeline(scfg, cfg.radio.scs_hz * cfg.srs.comb, cfg.srs.period_s, em.lam,
-                              cfg.gnb.array.num_rows, cfg.gnb.array.num_cols, cfg.gnb.array.spacing_wavelengths)
-        rep, _, maps = phy.process(h, 0, 0, 0.0, keep_maps=True)
-        p = maps["power"]
-        nr = int(120 / phy.range_bin_m)
-        img = 10 * np.log10(p[:nr].T / np.median(p[:nr]))
-        ext = [0, nr * phy.range_bin_m, phy.doppler_mps[0], phy.doppler_mps[-1]]
-        im = ax.imshow(img, aspect="auto", origin="lower", extent=ext, cmap="viridis", vmin=-5, vmax=max(30, img.max()))
-        for det in rep.detections[:1]:
-            ax.plot(det.excess_range_m, det.range_rate_mps, "r+", ms=8, label="detection 0")
-        ax.set_title(title)
+
+def _switches(d: Path) -> pd.DataFrame:
+    return families_of_run(load_run(d))["tracking"].tables.get("switches", pd.DataFrame())
+
+
+@figure("rd_map_cpi0", "flat_los")
+def fig_rd_map(out: Path, plt):
+    """Range-Doppler power of the first stored snapshot CPI before and after deflation."""
+    run = load_run(_run_dir(out, "flat_los"))
+    if not run.has("rd_snapshot") or not len(run.table("rd_snapshot")):
+        raise FileNotFoundError("flat_los: no rd_snapshot artifact (set sensing.rd_snapshot_cpis)")
+    snap = run.table("rd_snapshot")
+    snap = snap[(snap.cpi == snap.cpi.min()) & (snap.pair == 0)]
+    cfg = run.config
+    names = list(dict.fromkeys(snap.deflation))
+    fig, axes = plt.subplots(1, len(names), figsize=(2 * COL_W, 2.4), sharey=True, squeeze=False)
+    axes = axes[0]
+    ref = None
+    for ax, name in zip(axes, names):
+        s = snap[snap.deflation == name]
+        rng = np.sort(s.range_m.unique())
+        rate = np.sort(s.range_rate_mps.unique())
+        img = s.pivot(index="range_rate_mps", columns="range_m", values="power").to_numpy()
+        ref = np.median(img) if ref is None else ref  # one reference: the deflation's effect shows
+        db = 10 * np.log10(img / ref)
+        im = ax.imshow(db, aspect="auto", origin="lower", extent=[rng[0], rng[-1], rate[0], rate[-1]],
+                       cmap="viridis", vmin=float(np.percentile(db, 5)), vmax=float(db.max()))
+        det = run.table("detections")
+        d0 = det[(det.cpi == s.cpi.iloc[0]) & (det.pair == 0) & (det["rank"] == 0)]
+        ax.plot(d0.excess_range_m, d0.range_rate_mps, "r+", ms=8, label="detection 0")
+        ax.set_title("before deflation" if name == "none" else f"after {name} deflation")
         ax.set_xlabel("excess bistatic range [m]")
     axes[0].set_ylabel("bistatic range rate [m/s]")
-    fig.colorbar(im, ax=axes, label="power over median [dB]")
-    axes[1].legend(loc="upper right")
-    return _save(fig, fig_dir, "rd_map_cpi0")
+    fig.colorbar(im, ax=list(axes), label="power over raw-map median [dB]")
+    axes[-1].legend(loc="upper right")
+    fig.suptitle(f"CPI {int(snap.cpi.iloc[0])}, K_c = {cfg.sensing.clutter_rank}", fontsize=8)
+    return fig
 
 
-def fig_signature(out: Path, plt, fig_dir: Path) -> list[Path]:
+@figure("measurement_signature", "flat_los")
+def fig_signature(out: Path, plt):
     d = _run_dir(out, "flat_los")
-    _, _, per = metrics_of_run(d)
-    e = per["errors"]
-    run = load_run(d)
-    t = run["truth"]
-    t = t[(t.pair == 0)]
+    e = _errors(d)
+    t = load_run(d).table("truth")
+    t = t[t.pair == 0]
+    e = e[e.pair == 0]
     fig, axes = plt.subplots(3, 1, figsize=(COL_W, 4.2), sharex=True)
-    for ax, tc, mc, lab in ((axes[0], "excess_range_m", "excess_range_m", "excess range [m]"),
-                            (axes[1], "range_rate_mps", "range_rate_mps", "range rate [m/s]"),
-                            (axes[2], "azimuth_deg", "azimuth_deg", "azimuth [deg]")):
-        ax.plot(t.y_m, t[tc], "-", color="tab:green", label="truth")
-        ax.plot(e.y_m, e[mc], "o", ms=2.5, color="tab:orange", label="detection 0")
+    for ax, col, lab in ((axes[0], "excess_range_m", "excess range [m]"),
+                         (axes[1], "range_rate_mps", "range rate [m/s]"),
+                         (axes[2], "azimuth_deg", "azimuth [deg]")):
+        ax.plot(t.y_m, t[col], "-", color="tab:green", label="truth")
+        ax.plot(e.y_m, e[col], "o", ms=2.5, color="tab:orange", label="detection 0")
         ax.set_ylabel(lab)
     axes[0].legend()
     axes[2].set_xlabel("UAV north coordinate y [m]")
-    return _save(fig, fig_dir, "measurement_signature")
+    return fig
 
 
 def _pooled_errors(out: Path, campaign: str, conf: str = "baseline") -> pd.DataFrame:
-    frames = []
-    for d in sorted((out / "runs" / campaign / conf).glob("seed-*")):
-        frames.append(metrics_of_run(d)[2]["errors"])
+    frames = [_errors(d) for d in _seed_dirs(out, campaign, conf)]
     if not frames:
-        raise FileNotFoundError(f"{out / 'runs' / campaign / conf}: no runs")
+        raise FileNotFoundError(f"{Path(out) / 'runs' / campaign / conf}: no runs")
     return pd.concat(frames, ignore_index=True)
 
 
-def fig_err_vs_beta(out: Path, plt, fig_dir: Path) -> list[Path]:
+@figure("error_vs_bistatic_angle", "flat_los")
+def fig_err_vs_beta(out: Path, plt):
     e = _pooled_errors(out, "flat_los")
     fig, axes = plt.subplots(3, 1, figsize=(COL_W, 4.2), sharex=True)
     bins = np.linspace(e.bistatic_angle_deg.min(), e.bistatic_angle_deg.max(), 7)
@@ -118,88 +158,115 @@ def fig_err_vs_beta(out: Path, plt, fig_dir: Path) -> list[Path]:
         ax.set_ylabel(lab)
     axes[0].legend()
     axes[2].set_xlabel("bistatic angle [deg]")
-    return _save(fig, fig_dir, "error_vs_bistatic_angle")
+    return fig
 
 
-def _scene_axes(ax, rec):
-    g, u = rec["config"]["gnb"]["position_m"], rec["config"]["ues"][0]["position_m"]
+def _scene_axes(ax, run):
+    rec = run.record
+    g = rec["config"]["gnb"]["position_m"]
+    from matplotlib.patches import Rectangle
+
     for b in rec["scene"].get("buildings", []):
-        ax.add_patch(__import__("matplotlib.patches", fromlist=["Rectangle"]).Rectangle(
-            (b["x_m"][0], b["y_m"][0]), b["x_m"][1] - b["x_m"][0], b["y_m"][1] - b["y_m"][0], color="0.85"))
+        ax.add_patch(Rectangle((b["x_m"][0], b["y_m"][0]), b["x_m"][1] - b["x_m"][0], b["y_m"][1] - b["y_m"][0],
+                               color="0.85"))
     ax.plot(g[0], g[1], "k^", ms=6, label="gNB")
-    ax.plot(u[0], u[1], "ks", ms=5, label="UE")
+    for k, ue in enumerate(rec["config"]["ues"]):
+        u = ue["position_m"]
+        ax.plot(u[0], u[1], "ks", ms=5, label="UE" if k == 0 else None)
     ax.set_xlabel("x (east) [m]")
     ax.set_ylabel("y (north) [m]")
     ax.set_aspect("equal")
 
 
-def fig_track_overlay(out: Path, plt, fig_dir: Path) -> list[Path]:
-    d = _run_dir(out, "flat_los")
-    run = load_run(d)
-    t, tr = run["truth"], run["tracks"]
+def _scene_limits(ax, run, *xy, pad=10.0):
+    """Axis limits covering the nodes and the plotted data, with a margin [m]."""
+    rec = run.record
+    pts = [rec["config"]["gnb"]["position_m"][:2]] + [u["position_m"][:2] for u in rec["config"]["ues"]]
+    xs = np.concatenate([np.array(pts)[:, 0]] + [np.asarray(x, float) for x in xy[0::2]])
+    ys = np.concatenate([np.array(pts)[:, 1]] + [np.asarray(y, float) for y in xy[1::2]])
+    ax.set_xlim(np.nanmin(xs) - pad, np.nanmax(xs) + pad)
+    ax.set_ylim(np.nanmin(ys) - pad, np.nanmax(ys) + pad)
+
+
+@figure("track_overlay", "flat_los")
+def fig_track_overlay(out: Path, plt):
+    run = load_run(_run_dir(out, "flat_los"))
+    t, tr = run.table("truth"), run.table("tracks")
     tr = tr[(tr.status == "confirmed") & (tr.detection >= 0) & ~tr.bridged]
     fig, ax = plt.subplots(figsize=(COL_W, 2.6))
-    _scene_axes(ax, run["record"])
+    _scene_axes(ax, run)
     tt = t[t.pair == 0]
     ax.plot(tt.x_m, tt.y_m, "k--", lw=1, label="truth")
     for tid, g in tr.groupby("track"):
         ax.plot(g.x_m, g.y_m, "-", lw=1, label=f"track {tid}")
+    _scene_limits(ax, run, tt.x_m, tt.y_m, tr.x_m, tr.y_m)
     ax.legend(loc="upper left", ncol=2)
-    ax.set_xlim(-85, 70)
-    return _save(fig, fig_dir, "track_overlay")
+    return fig
 
 
-def fig_id_switches(out: Path, plt, fig_dir: Path) -> list[Path]:
+@figure("id_switches", "flat_los")
+def fig_id_switches(out: Path, plt):
     d = _run_dir(out, "flat_los")
     run = load_run(d)
     fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.4))
-    _scene_axes(axes[0], run["record"])
-    tt = run["truth"][run["truth"].pair == 0]
+    _scene_axes(axes[0], run)
+    tt = run.table("truth")
+    tt = tt[tt.pair == 0]
     axes[0].plot(tt.x_m, tt.y_m, "k--", lw=1)
-    sw = metrics_of_run(d)[2]["switches"]
+    sw = _switches(d)
     axes[0].plot(sw.x_m, sw.y_m, "rx", label=f"switches ({len(sw)})")
+    _scene_limits(axes[0], run, tt.x_m, tt.y_m)
     axes[0].legend(loc="upper left")
     ys = []
-    for dd in sorted((out / "runs" / "flat_los" / "baseline").glob("seed-*")):
-        ys.extend(metrics_of_run(dd)[2]["switches"].y_m.tolist())
-    axes[1].hist(ys, bins=np.linspace(-40, 42, 12), color="tab:red")
+    for dd in _seed_dirs(out, "flat_los", "baseline"):
+        ys.extend(_switches(dd).y_m.tolist())
+    axes[1].hist(ys, bins=np.linspace(tt.y_m.min(), tt.y_m.max(), 12), color="tab:red")
     if not ys:
         axes[1].set_ylim(0, 1)
         axes[1].text(0.5, 0.5, "no identity switches", ha="center", va="center", transform=axes[1].transAxes)
     axes[1].set_xlabel("UAV north coordinate y at the switch [m]")
     axes[1].set_ylabel(f"switches, all seeds (N={len(ys)})")
     fig.subplots_adjust(wspace=0.35)
-    return _save(fig, fig_dir, "id_switches")
+    return fig
 
 
-def fig_flat_vs_canyon(out: Path, plt, fig_dir: Path) -> list[Path]:
+@figure("flat_vs_canyon", "flat_los", extra=(("nlos", "baseline"),))
+def fig_flat_vs_canyon(out: Path, plt):
     fig, axes = plt.subplots(2, 1, figsize=(COL_W, 3.4), sharex=True)
     for ax, camp, title in ((axes[0], "flat_los", "flat LOS"), (axes[1], "nlos", "street canyon")):
-        d = _run_dir(out, camp)
-        run = load_run(d)
-        t = run["truth"][run["truth"].pair == 0]
-        det = run["detections"]
+        run = load_run(_run_dir(out, camp))
+        t = run.table("truth")
+        t = t[t.pair == 0]
+        det = run.table("detections")
         d0 = det[(det.pair == 0) & (det["rank"] == 0)].merge(t[["cpi", "y_m"]], on="cpi")
-        ax.fill_between(t.y_m, 0, 90, where=~t.visible.to_numpy(), color="0.9", label="echo occluded")
+        top = float(run.config.sensing.range_gate_m[1])
+        ax.fill_between(t.y_m, 0, top, where=~t.visible.to_numpy(), color="0.9", label="echo occluded")
         ax.plot(t.y_m, t.excess_range_m, "-", color="tab:green", label="truth")
         ax.plot(d0.y_m, d0.excess_range_m, "o", ms=2.5, color="tab:orange", label="detection 0")
         ax.set_ylabel("excess range [m]")
-        ax.set_ylim(0, 90)
+        ax.set_ylim(0, top)
         ax.set_title(title)
     axes[0].legend(loc="lower right")
     axes[1].set_xlabel("UAV north coordinate y [m]")
-    return _save(fig, fig_dir, "flat_vs_canyon")
+    return fig
 
 
-FIGURES = [fig_rd_map, fig_signature, fig_err_vs_beta, fig_track_overlay, fig_id_switches, fig_flat_vs_canyon]
-
-
-def make_figures(out: Path) -> list[Path]:
+def make_figures(out: Path, names: list[str] | None = None, log=None) -> list[Path]:
+    """Draw every registered figure (or ``names``) whose campaigns have runs."""
     plt = _plt()
-    fig_dir = Path(out) / "figures"
+    out = Path(out)
+    fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     files = []
-    for f in FIGURES:
-        files.extend(f(Path(out), plt, fig_dir))
+    for name in names or FIGURES.names():
+        f = FIGURES.get(name)
+        need = [(f.campaign, f.configuration), *f.extra]
+        lacking = [f"{c}/{k}" for c, k in need if not _seed_dirs(out, c, k)]
+        if lacking:
+            if log:
+                log(f"skipped {name}: no runs of {', '.join(lacking)}")
+            continue
+        fig = f.draw(out, plt)
+        files.extend(_save(fig, fig_dir, name))
         plt.close("all")
     return files

@@ -1,7 +1,8 @@
 """``isac render-tex``: jinja2 templates in ``templates/`` -> the paper's numbers files.
 
-Templates call ``cmd(name, value)``; a value that no run has determined renders as
-``\\textbf{??}`` and its macro is recorded as missing.
+Templates select a macro family (:mod:`isac_cli.report.macros`) with ``family(name)`` and
+call ``cmd(name, value)``; a value that no run has determined renders as ``\\textbf{??}``
+and its macro is recorded as missing.
 """
 
 from __future__ import annotations
@@ -12,9 +13,10 @@ from pathlib import Path
 import jinja2
 import numpy as np
 import pandas as pd
-from scipy.stats import chi2
 
 from ..campaign.store import write_text
+from ..metrics.stats import chi2_mean_verdict
+from .macros import MACRO_FAMILIES, MacroFamily
 
 MISSING_TEX = r"\textbf{??}"
 
@@ -68,56 +70,96 @@ def fmt_int(v):
 FILTERS = {"num": fmt_num, "pm": fmt_pm, "int": fmt_int}
 
 
-class Context:
-    """Lookup of aggregated metrics for templates: ``stat("flat_los/baseline", "range_rmse_m")``."""
+class Selector:
+    """Metrics of one macro family (campaign, configuration or all, pair, target) for templates."""
 
-    def __init__(self, tidy: pd.DataFrame):
-        self.tidy = tidy
-        self.missing: list[str] = []
+    def __init__(self, ctx: "Context", fam: MacroFamily):
+        self.ctx, self.fam = ctx, fam
 
-    def _sel(self, where: str, metric: str):
-        camp, conf = where.split("/")
-        t = self.tidy
-        return t[(t.campaign == camp) & (t.configuration == conf) & (t.metric == metric)]
+    def _rows(self, metric: str, pair: int | None = None, target: str | None = None) -> pd.DataFrame:
+        t, f = self.ctx.tidy, self.fam
+        pair = f.pair if pair is None else pair
+        target = f.target if target is None else target
+        m = (t.campaign == f.campaign) & (t.metric == metric) & (t.pair == pair) & (t.target == target)
+        if f.configuration is not None:
+            m &= t.configuration == f.configuration
+        return t[m]
 
-    def stat(self, where: str, metric: str):
-        v = self._sel(where, metric).value.dropna()
+    def stat(self, metric: str, **sel):
+        """Mean, sample std and N over the family's runs (all configurations when pooled)."""
+        v = self._rows(metric, **sel).value.dropna()
         if v.empty:
             return MISSING
         return Stat(float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0, int(len(v)), float(v.sum()),
                     float(v.max()))
 
-    def total(self, where: str, metric: str):
-        s = self.stat(where, metric)
+    def total(self, metric: str, **sel):
+        s = self.stat(metric, **sel)
         return s if s is MISSING else s.sum
 
-    def maximum(self, where: str, metric: str):
-        s = self.stat(where, metric)
+    def maximum(self, metric: str, **sel):
+        s = self.stat(metric, **sel)
         return s if s is MISSING else s.max
 
-    def num_runs(self, where: str):
-        camp, conf = where.split("/")
-        t = self.tidy
-        n = t[(t.campaign == camp) & (t.configuration == conf)].seed.nunique()
+    def num_runs(self):
+        t, f = self.ctx.tidy, self.fam
+        m = t.campaign == f.campaign
+        if f.configuration is not None:
+            m &= t.configuration == f.configuration
+        n = t[m][["configuration", "seed"]].drop_duplicates().shape[0]
         return n if n else MISSING
 
-    def pooled_verdict(self, where: str, stat_name: str, dof_metric: str | None = None, dof: int = 3):
-        """Pooled NIS/NEES mean over all samples of all runs and its chi-square verdict."""
-        m, n = self._sel(where, stat_name), self._sel(where, f"{stat_name}_n")
-        if m.empty or n.empty:
-            return MISSING, MISSING
-        j = m.merge(n, on="seed", suffixes=("", "_n"))
-        j = j[np.isfinite(j.value) & (j.value_n > 0)]
+    def pooled(self, metric: str, weight: str | None = None):
+        """Sample-weighted mean over runs: ``sum(value * n) / sum(n)``, n = ``weight`` (default
+        ``<metric>_n``), i.e. the mean of all pooled samples; returns (mean, total n)."""
+        m, n = self._rows(metric), self._rows(weight or f"{metric}_n")
+        j = m.merge(n, on=["configuration", "seed"], suffixes=("", "_n"))
         if j.empty:
             return MISSING, MISSING
+        j = j[np.isfinite(j.value.astype(float)) & (j.value_n.astype(float) > 0)]
+        if j.empty:
+            return MISSING, MISSING
+        total = float(j.value_n.sum())
+        return float((j.value * j.value_n).sum() / total), total
+
+    def pooled_verdict(self, metric: str, dof_metric: str | None = None, dof: int = 3):
+        """Pooled NIS/NEES mean and its chi-square verdict (:func:`chi2_mean_verdict`)."""
+        mean, n = self.pooled(metric)
+        if mean is MISSING:
+            return MISSING, MISSING
         if dof_metric:
-            d = self._sel(where, dof_metric).value.dropna()
+            d = self._rows(dof_metric).value.dropna()
             dof = int(d.iloc[0]) if len(d) else dof
-        N = float(j.value_n.sum())
-        mean = float((j.value * j.value_n).sum() / N)
-        lo, hi = chi2.ppf([0.025, 0.975], N * dof) / N
-        verdict = "conservative" if mean < lo else ("over-confident" if mean > hi else "consistent")
-        return mean, verdict
+        return mean, chi2_mean_verdict(mean, n, dof)[0]
+
+    def config(self, dotted: str):
+        """A value of the family's resolved manifest, e.g. ``config("tracker.bridging.horizon_s")``."""
+        f = self.fam
+        confs = self.ctx.configs.get(f.campaign, {})
+        cfg = confs.get(f.configuration) if f.configuration is not None else next(iter(confs.values()), None)
+        if cfg is None:
+            return MISSING
+        v = cfg
+        for part in dotted.split("."):
+            if isinstance(v, dict) and part in v:
+                v = v[part]
+            elif isinstance(v, list) and part.isdigit() and int(part) < len(v):
+                v = v[int(part)]
+            else:
+                raise KeyError(f"{f.campaign}/{f.configuration}: no configuration value {dotted!r}")
+        return v
+
+
+class Context:
+    """Template context: ``family(name)`` selectors over the tidy metrics and resolved configs."""
+
+    def __init__(self, tidy: pd.DataFrame, configs: dict | None = None):
+        self.tidy = tidy
+        self.configs = configs or {}
+        self.missing: list[str] = []
+
+    def family(self, name: str) -> Selector:
+        return Selector(self, MACRO_FAMILIES.get(name))
 
     def cmd(self, name: str, value) -> str:
         text = str(value)
@@ -127,16 +169,16 @@ class Context:
         return f"\\newcommand{{\\{name}}}{{{text}}}"
 
 
-def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path) -> tuple[list[Path], list[str]]:
+def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
+               configs: dict | None = None) -> tuple[list[Path], list[str]]:
     """Render every ``*.tex.j2`` template; returns written files and the missing macro names."""
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir)), undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, autoescape=False)
     env.filters.update(FILTERS)
-    ctx = Context(tidy)
+    ctx = Context(tidy, configs)
     written = []
     for tpl in sorted(Path(templates_dir).glob("*.tex.j2")):
-        text = env.get_template(tpl.name).render(cmd=ctx.cmd, stat=ctx.stat, total=ctx.total, maximum=ctx.maximum,
-                                                 num_runs=ctx.num_runs, pooled=ctx.pooled_verdict, MISSING=MISSING)
+        text = env.get_template(tpl.name).render(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING)
         out = Path(out_dir) / tpl.name[:-3]
         write_text(text, out)
         written.append(out)

@@ -11,55 +11,13 @@ are deleted; identifiers come from a fixed pool of reusable slots or are never r
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
-
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field
 from scipy.optimize import linear_sum_assignment
 
+from ..config import TrackerConfig
 from .ekf import BistaticEKF, cv_transition
 from .models import BistaticModel
-
-
-class BridgingConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    enabled: bool = False
-    period_s: float = Field(1.0, gt=0)
-    horizon_s: float = Field(8.0, gt=0)
-
-
-class TrackerConfig(BaseModel):
-    """Tracker parameters (paper Table params, EKF rows; Sec. EKF xApp Integration)."""
-
-    model_config = ConfigDict(extra="forbid")
-    kind: Literal["2d", "3d"] = "2d"
-    sigma_a_mps2: float = Field(0.5, gt=0)
-    sigma_range_m: float = Field(8.0, gt=0)
-    sigma_range_rate_mps: float = Field(0.89, gt=0)
-    sigma_azimuth_deg: float = Field(9.0, gt=0)
-    sigma_elevation_deg: float = Field(9.0, gt=0)
-    use_elevation: bool = True
-    azimuth_model: Literal["azimuth", "cone"] = "azimuth"
-    height_prior_m: float = 55.0
-    init_height_m: float | None = None
-    init_height_std_m: float = Field(20.0, gt=0)
-    init_velocity_std_mps: float = Field(3.0, gt=0)
-    gate: float = Field(16.0, gt=0)
-    snr_weight: float = Field(0.1, ge=0)
-    snr_std_db: float = Field(6.0, gt=0)
-    confirm_m: int = Field(1, ge=1)
-    confirm_n: int = Field(1, ge=1)
-    cluster: bool = False
-    cluster_range_m: float = Field(8.0, gt=0)
-    cluster_range_rate_mps: float = Field(0.5, gt=0)
-    coast_limit: int = Field(5, ge=0)
-    adaptive_coast: bool = False
-    merge: bool = False
-    merge_gate: float = Field(4.0, gt=0)
-    id_policy: Literal["pool", "unique"] = "pool"
-    id_pool_size: int = Field(3, ge=1)
-    bridging: BridgingConfig = BridgingConfig()
 
 
 @dataclass
@@ -270,14 +228,6 @@ def _row(cpi, t_s, tid, status, x, P, dim, h, nis, det, pair, bridged) -> dict:
     return {"cpi": cpi, "t_s": t_s, "track": tid, "status": status, "x_m": x[0], "y_m": x[1], "z_m": pz,
             "vx_mps": x[2], "vy_mps": x[3], "vz_mps": vz, "cov_xx": P[0, 0], "cov_xy": P[0, 1], "cov_yy": P[1, 1],
             "cov": P.ravel().tolist(), "nis": nis, "detection": det, "pair": pair, "bridged": bridged}
-
-
-def run_tracker(cfg, detections: pd.DataFrame, cpi_table: pd.DataFrame) -> dict[str, pd.DataFrame]:
-    """Run the xApp over a run's detections (stage function of the executor)."""
-    tcfg: TrackerConfig = cfg.tracker
-    pairs = [(np.array(cfg.gnb.position_m), np.array(u.position_m)) for u in cfg.ues]
-    has_el = bool(len(detections) and detections.elevation_deg.notna().any())
-    return track_detections(tcfg, pairs, has_el, detections, cpi_table[["cpi", "t_s"]])
 
 
 def track_detections(tcfg: TrackerConfig, pairs, has_elevation: bool, detections: pd.DataFrame,

@@ -1,0 +1,110 @@
+"""Scenario configuration: gNB array, UEs, targets, channel and receiver impairments."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import Field, model_validator
+
+from .base import Strict, Vec3
+
+
+class ArrayConfig(Strict):
+    kind: Literal["ula", "upa"] = "ula"
+    num_rows: int = Field(1, ge=1)
+    num_cols: int = Field(4, ge=1)
+    spacing_wavelengths: float = Field(0.5, gt=0)
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if self.kind == "ula" and self.num_rows != 1:
+            raise ValueError("a ULA has num_rows = 1; use kind: upa for a planar array")
+        return self
+
+
+class GnbConfig(Strict):
+    position_m: Vec3 = (-75.0, 0.0, 10.0)
+    array: ArrayConfig = ArrayConfig()
+
+
+class UeConfig(Strict):
+    name: str
+    position_m: Vec3
+    comb_offset: int = Field(0, ge=0)
+    cyclic_shift: int = Field(0, ge=0, le=7)
+    num_tx_ports: int = Field(1, ge=1, le=4)
+
+
+class TransitConfig(Strict):
+    kind: Literal["transit"] = "transit"
+    start_m: Vec3
+    end_m: Vec3
+    speed_mps: float = Field(gt=0)
+
+
+class HoverConfig(Strict):
+    kind: Literal["hover"] = "hover"
+    centre_m: Vec3
+    sigma_v_mps: float = Field(0.3, ge=0)
+    tau_s: float = Field(2.0, gt=0)
+    duration_s: float = Field(gt=0)
+    seed: int = 0
+
+
+class RcsConfig(Strict):
+    """Target RCS: ``explicit`` (rcs_dbsm) or ``sphere`` (pi r^2 S^2)."""
+
+    kind: Literal["explicit", "sphere"] = "explicit"
+    rcs_dbsm: float | None = None
+    radius_m: float | None = Field(None, gt=0)
+    scattering_coefficient: float = Field(0.9, gt=0, le=1)
+    note: str = ""
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.kind == "explicit" and self.rcs_dbsm is None:
+            raise ValueError("kind: explicit needs rcs_dbsm")
+        if self.kind == "sphere" and self.radius_m is None:
+            raise ValueError("kind: sphere needs radius_m")
+        return self
+
+
+class TargetConfig(Strict):
+    name: str
+    trajectory: Annotated[Union[TransitConfig, HoverConfig], Field(discriminator="kind")]
+    rcs: RcsConfig
+
+
+class OutputStageConfig(Strict):
+    kind: Literal["none", "agc", "pinned"] = "agc"
+    headroom_db: float = Field(12.0, ge=0)
+    gain_db: float = 0.0
+
+
+class ChannelConfig(Strict):
+    # a name in the tracer registry (isac_cli.channel.tracer.TRACERS); checked at manifest load.
+    # "sionna" is the optional extra isac[sionna].
+    tracer: str = "analytic"
+    fidelity: Literal["estimate", "waveform"] = "estimate"
+    num_static_taps: int = Field(2, ge=0)
+    output_stage: OutputStageConfig = OutputStageConfig()
+
+
+class ImpairmentConfig(Strict):
+    """Receiver impairments, all off by default; ``profile`` is a label recorded with the run.
+
+    cfo_hz : residual carrier-frequency offset, a phase ramp over the occasions [Hz]
+    cfo_random_phase : a random common phase per CPI and UE
+    timing_offset_s : error of the uplink timing reference (the direct-path arrival the gNB
+        locks to) [s]; every excess delay is measured short by this amount
+    rx_phase_offsets_deg : static phase of each gNB receive chain (uncalibrated array) [deg]
+    cpi_drop_probability : probability that a CPI's SRS estimates never reach the sensing
+        stage (the whole CPI is lost), drawn per CPI from the run seed
+    """
+
+    profile: str = "ideal"
+    cfo_hz: float = 0.0
+    cfo_random_phase: bool = True
+    timing_offset_s: float = 0.0
+    rx_phase_offsets_deg: list[float] | None = None
+    cpi_drop_probability: float = Field(0.0, ge=0.0, lt=1.0)

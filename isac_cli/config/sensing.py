@@ -1,0 +1,59 @@
+"""gNB sensing configuration (paper Table params, sensing rows)."""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
+
+from .base import Strict
+
+MAX_REPORTED_DETECTIONS = 16  # the detection report's count field (paper Table report)
+
+
+class CfarConfig(Strict):
+    """CFAR detector: ``kind`` names a detector in ``isac_cli.phy.cfar.DETECTORS`` (ca, os, go).
+
+    threshold_mode : "empirical" (multiplier ``10^(offset_db/10)`` alone, the paper's tracking
+    operating point), "closed_form" (analytic alpha for ``pfa``) or "calibrated" (analytic
+    alpha times ``10^(offset_db/10)``, an offset learned on target-absent data).
+    """
+
+    kind: str = "os"
+    percentile: float = Field(75.0, gt=0, lt=100)
+    guard_cells: tuple[int, int] = (14, 5)
+    training_cells: tuple[int, int] = (28, 8)
+    pfa: float = Field(1e-4, gt=0, lt=1)
+    threshold_mode: str = Field("empirical", pattern="^(empirical|closed_form|calibrated)$")
+    offset_db: float = 0.0
+
+
+class SensingConfig(Strict):
+    """Sensing parameters. Gates are in report units: excess range [m], |range rate| [m/s]."""
+
+    clutter_rank: int = Field(1, ge=0)
+    cfo_compensation: bool = True
+    num_range_bins: int = Field(4096, gt=0)
+    num_doppler_bins: int = Field(128, gt=0)
+    range_window: str = "none"
+    doppler_window: str = "hann"
+    cfar: CfarConfig = CfarConfig()
+    range_gate_m: tuple[float, float] = (0.0, 85.0)
+    # (min, max) |range rate|; max None = the unambiguous lambda PRF / 2 of the radio config
+    doppler_gate_mps: tuple[float, float | None] = (0.0, None)
+    nms_range_radius_bins: int = Field(18, ge=0)
+    nms_doppler_radius_bins: int | None = Field(None, ge=0)  # None: all Doppler bins
+    keep_within_db: float | None = Field(20.0, gt=0)  # keep-strongest selectivity
+    max_detections: int = Field(16, ge=0, le=MAX_REPORTED_DETECTIONS)
+    gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
+    export_margins: bool = False  # histogram of 10 log10(P / statistic) over every gated cell
+    subbin: str = Field("none", pattern="^(none|parabolic)$")  # range/Doppler peak interpolation
+    rd_snapshot_cpis: list[int] = []  # CPIs whose range-Doppler power map is stored (figures)
+
+    @model_validator(mode="after")
+    def _gates(self):
+        lo, hi = self.range_gate_m
+        if not (0.0 <= lo < hi <= 10_000.0):
+            raise ValueError(f"range_gate_m {self.range_gate_m} must be (min, max) with 0 <= min < max <= 10 km")
+        dlo, dhi = self.doppler_gate_mps
+        if dlo < 0 or (dhi is not None and dhi < dlo):
+            raise ValueError(f"doppler_gate_mps {self.doppler_gate_mps} must be (min, max) magnitudes")
+        return self
