@@ -69,3 +69,5 @@ configurations:
     tracker: {sigma_range_m: 4.0}
   bridge:               # time-driven coast-bridging on the baseline detections
     tracker: {bridging: {enabled: true}}
+  subbin:               # parabolic (log-power) sub-bin peak interpolation in range and Doppler
+    sensing: {subbin: parabolic}
