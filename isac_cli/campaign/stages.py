@@ -77,10 +77,14 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
     """
     from ..channel.emulator import ChannelEmulator
     from ..phy.pipeline import SensingPipeline, detections_frame
-    from ..phy.sm_sens import decode, encode
+    from ..phy.sm_sens import ReportLimits, decode, encode
 
     em = ChannelEmulator(scenario, scene)
     phy = SensingPipeline.from_config(scenario, sensing)
+    range_max_m, rate_max_mps = phy.report_limits_m
+    # the report's fields carry what the gates can produce: the range gate and +-lambda PRF / 2
+    # (1 ppm headroom so the Nyquist bin's float32 value never rounds past the limit)
+    limits = ReportLimits(range_max_m, rate_max_mps * (1 + 1e-6))
     num_pairs = len(em.pairs)
     rows, dets, timing, snaps = [], [], [], []
     margin_hist: dict[int, np.ndarray] = {}
@@ -102,7 +106,7 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
             sensing_ms = (time.perf_counter() - ts) * 1e3
             # SM-SENS transport: the xApp sees exactly what the wire format carries
             tt = time.perf_counter()
-            payload = encode(report)
+            payload = encode(report, limits)
             report = decode(payload)
             codec_ms = (time.perf_counter() - tt) * 1e3
             timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
