@@ -139,7 +139,9 @@ def _snapshot_frame(cpi: int, pair: int, name: str, pm: np.ndarray, phy) -> pd.D
     nr, nd = pm.shape
     rb = np.repeat(phy.map_bins, nd)
     db = np.tile(np.arange(nd), nr)
-    return pd.DataFrame({"cpi": cpi, "pair": pair, "deflation": name, "range_bin": rb, "range_m": rb * phy.range_bin_m,
+    n = phy.cfg.num_range_bins
+    signed = np.where(rb > n // 2, rb - n, rb)  # the training margin below the gate wraps round
+    return pd.DataFrame({"cpi": cpi, "pair": pair, "deflation": name, "range_bin": rb, "range_m": signed * phy.range_bin_m,
                          "doppler_bin": db, "range_rate_mps": phy.doppler_mps[db], "power": pm.ravel()})
 
 

@@ -91,7 +91,6 @@ def fig_rd_map(out: Path, plt):
         raise FileNotFoundError("flat_los: no rd_snapshot artifact (set sensing.rd_snapshot_cpis)")
     snap = run.table("rd_snapshot")
     snap = snap[(snap.cpi == snap.cpi.min()) & (snap.pair == 0)]
-    cfg = run.config
     names = list(dict.fromkeys(snap.deflation))
     fig, axes = plt.subplots(1, len(names), figsize=(2 * COL_W, 2.4), sharey=True, squeeze=False)
     axes = axes[0]
@@ -108,12 +107,11 @@ def fig_rd_map(out: Path, plt):
         det = run.table("detections")
         d0 = det[(det.cpi == s.cpi.iloc[0]) & (det.pair == 0) & (det["rank"] == 0)]
         ax.plot(d0.excess_range_m, d0.range_rate_mps, "r+", ms=8, label="detection 0")
-        ax.set_title("before deflation" if name == "none" else f"after {name} deflation")
+        ax.set_title(f"CPI {int(s.cpi.iloc[0])}: " + ("before deflation" if name == "none" else f"after {name} deflation"))
         ax.set_xlabel("excess bistatic range [m]")
     axes[0].set_ylabel("bistatic range rate [m/s]")
     fig.colorbar(im, ax=list(axes), label="power over raw-map median [dB]")
     axes[-1].legend(loc="upper right")
-    fig.suptitle(f"CPI {int(snap.cpi.iloc[0])}, K_c = {cfg.sensing.clutter_rank}", fontsize=8)
     return fig
 
 
