@@ -158,6 +158,25 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (median reporte
                f"identical detections: {r['identical_detections']}")
 
 
+@app.command()
+def compare(
+    reference: Path = typer.Option(..., "--reference", help="Folder of reference numbers files (*.tex), e.g. the paper's."),
+    out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding tex/ (from render-tex)."),
+    rel_tol: float = typer.Option(0.1, "--rel-tol", help="Relative tolerance; the tolerance is max(2 sd, rel_tol |ref|)."),
+    fmt: str = typer.Option("markdown", "--format", help="markdown or csv."),
+):
+    """Compare outputs/tex/ with reference numbers files macro by macro (value, difference, within tolerance)."""
+    from .report.compare import compare as cmp_rows, read_numbers, to_csv, to_markdown
+
+    for d in (reference, out / "tex"):
+        if not d.is_dir():
+            _fail(f"error: {d}: not a folder of numbers files")
+    if fmt not in ("markdown", "csv"):
+        _fail(f"error: --format: got {fmt!r}; expected markdown or csv")
+    rows = cmp_rows(read_numbers(reference), read_numbers(out / "tex"), rel_tol)
+    typer.echo((to_csv if fmt == "csv" else to_markdown)(rows), nl=False)
+
+
 def main():  # console-script entry point
     app()
 
