@@ -15,6 +15,11 @@ class CfarConfig(Strict):
     threshold_mode : "empirical" (multiplier ``10^(offset_db/10)`` alone, the paper's tracking
     operating point), "closed_form" (analytic alpha for ``pfa``) or "calibrated" (analytic
     alpha times ``10^(offset_db/10)``, an offset learned on target-absent data).
+
+    calibration_seeds : provenance of ``offset_db``: the target-absent seeds it was learned on
+    (paper Appendix Detector characterization). In a target-absent campaign the
+    ``detector_pfa`` metric family treats these runs as the learning set and every other seed
+    as held out; elsewhere it only records where the offset came from.
     """
 
     kind: str = "os"
@@ -24,6 +29,7 @@ class CfarConfig(Strict):
     pfa: float = Field(1e-4, gt=0, lt=1)
     threshold_mode: str = Field("empirical", pattern="^(empirical|closed_form|calibrated)$")
     offset_db: float = 0.0
+    calibration_seeds: list[int] = []
 
 
 class SensingConfig(Strict):
@@ -45,6 +51,10 @@ class SensingConfig(Strict):
     max_detections: int = Field(16, ge=0, le=MAX_REPORTED_DETECTIONS)
     gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
     export_margins: bool = False  # histogram of 10 log10(P / statistic) over every gated cell
+    # per CPI and pair, the N gated cells of largest raw CFAR margin 10 log10(P / statistic) (before
+    # alpha), as cpi.parquet list columns cand_range_bin / cand_doppler_bin / cand_margin_db: every
+    # threshold of a ROC sweep is then evaluated from one pass (paper App. Detector characterization)
+    export_candidates: int = Field(0, ge=0, le=65536)
     subbin: str = Field("none", pattern="^(none|parabolic)$")  # range/Doppler peak interpolation
     rd_snapshot_cpis: list[int] = []  # CPIs whose range-Doppler power map is stored (figures)
 

@@ -84,3 +84,4 @@ def compute_family(name: str, run: RunData) -> FamilyResult:
 
 # the built-in families register on import
 from . import families  # noqa: E402,F401
+from . import detector  # noqa: E402,F401  (detector characterization: detector_pfa, detector_pd, cfar_compare)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from numpy.lib.stride_tricks import sliding_window_view
 from scipy.special import gammaincinv
 
 from ..config import Numerology, SensingConfig
@@ -84,16 +85,63 @@ class SensingPipeline:
 
     MARGIN_EDGES_DB = np.arange(-60.0, 60.0001, 0.05)
 
-    def margin_histogram(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    def gated_statistic(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """The CFAR statistic (before alpha) of every cell of ``rows``: float64 [len(rows), doppler].
+
+        OS-CFAR: the exact k-th smallest ring value of each cell from one strided view of the
+        circular slab (no index arithmetic per cell; the same values as
+        :meth:`~isac_cli.phy.cfar.OsCfar.statistic`, about ten times faster). Other kinds: the
+        detector's own (summed-area-table) statistic.
+        """
+        if self.detector.kind != "os":
+            return np.asarray(self.detector.statistic(p, rows), np.float64)
+        w = self.window
+        rows = np.asarray(rows)
+        nr, nd = p.shape
+        slab = p[np.ix_(np.arange(rows[0] - w.train_r, rows[-1] + w.train_r + 1) % nr,
+                        np.arange(-w.train_d, nd + w.train_d) % nd)]  # circular, rows consecutive
+        win = sliding_window_view(slab, (2 * w.train_r + 1, 2 * w.train_d + 1))  # [rows, doppler, 2tr+1, 2td+1]
+        vals = win[:, :, w.ring()]  # [rows, doppler, N_ref], ring order of CfarWindow.ring
+        return np.partition(vals, self.k - 1, axis=-1)[..., self.k - 1].astype(np.float64)
+
+    def raw_margins_db(self, p: np.ndarray, rows: np.ndarray, stat: np.ndarray | None = None) -> np.ndarray:
+        """Raw margin ``10 log10(P / statistic)`` (before alpha) of every cell of ``rows``:
+        float64 [len(rows), doppler]; cells outside the Doppler gate are NaN."""
+        stat = self.gated_statistic(p, rows) if stat is None else stat
+        m = 10 * np.log10(p[rows] / stat)
+        m[:, ~self.dopp_ok] = np.nan
+        return m
+
+    def margin_histogram(self, p: np.ndarray, rows: np.ndarray, stat: np.ndarray | None = None) -> np.ndarray:
         """Counts of the raw margin ``10 log10(P / statistic)`` (before alpha) over all gated cells.
 
         With it the realized false-alarm rate of any multiplier alpha is the fraction of cells
         above ``10 log10 alpha`` (see :func:`realized_pfa`). Exact statistic for every cell.
         """
-        stat = self.detector.statistic(p, rows)
+        stat = self.gated_statistic(p, rows) if stat is None else stat
         ok = self.dopp_ok[None, :] & np.ones((len(rows), 1), bool)
         m = 10 * np.log10(p[rows][ok] / stat[ok])
         return np.histogram(np.clip(m, -60, 60), self.MARGIN_EDGES_DB)[0]
+
+    def candidates(self, p: np.ndarray, rows: np.ndarray, to_abs: np.ndarray,
+                   stat: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """The ``export_candidates`` gated cells of largest raw margin, strongest first.
+
+        Returns ``cand_range_bin`` (absolute range bin), ``cand_doppler_bin`` (int64) and
+        ``cand_margin_db`` (float64, before alpha). Ties break by cell index, so the list is a
+        pure function of the map. Whether a cell is on target, and the detection decision at
+        any threshold, are left to the metrics (App. Detector characterization, CFAR
+        comparison): a threshold sweep needs no second pass over the map.
+        """
+        n = self.cfg.export_candidates
+        m = self.raw_margins_db(p, rows, stat).ravel()
+        ok = np.flatnonzero(np.isfinite(m))
+        n = min(n, len(ok))
+        top = ok[np.argpartition(-m[ok], n - 1)[:n]] if n < len(ok) else ok
+        top = top[np.lexsort((top, -m[top]))]  # margin descending, then cell index
+        ri, di = np.divmod(top, p.shape[1])
+        return {"cand_range_bin": to_abs[rows[ri]].astype(np.int64), "cand_doppler_bin": di.astype(np.int64),
+                "cand_margin_db": m[top]}
 
     def noise_estimate(self, p: np.ndarray, r: np.ndarray, d: np.ndarray, num_looks: int) -> np.ndarray:
         """Local noise mean from the ring median (robust to target leakage) [power]."""
@@ -153,8 +201,12 @@ class SensingPipeline:
                     range_bin=int(to_abs[r_k[i]]), doppler_bin=int(d_k[i])))
         report = DetectionReport(int(round(t_s * 1e6)), pair, tuple(dets))
         diag = {"cfo_phase_step_rad": step, "num_cfar_cells": int(det.sum())}
-        if self.cfg.export_margins:
-            diag["_margin_hist"] = self.margin_histogram(p, rows)
+        if self.cfg.export_margins or self.cfg.export_candidates:
+            stat = self.gated_statistic(p, rows)  # once per CPI, shared by both exports
+            if self.cfg.export_margins:
+                diag["_margin_hist"] = self.margin_histogram(p, rows, stat)
+            if self.cfg.export_candidates:
+                diag.update(self.candidates(p, rows, to_abs, stat))
         if keep_maps:
             return report, diag, {"power": p}
         return report, diag

@@ -1,0 +1,495 @@
+"""Detector-characterization metric families (paper Appendix "Detector characterization" and
+its "Comparison of CFAR estimators").
+
+* ``detector_pfa`` (target-absent runs, ``margins.parquet`` + ``cpi.parquet``): realized
+  false-alarm probability, with Wilson intervals, at (a) the empirical operating point
+  ``alpha = 1`` (raw margin 0 dB), (b) the single-look closed-form ``alpha_OS`` at the nominal
+  ``pfa``, (c) the calibrated threshold (closed form plus ``sensing.cfar.offset_db``), and the
+  exact ``Gamma(L)`` OS threshold of :mod:`isac_cli.phy.cfar_theory`. Runs whose seed is in
+  ``sensing.cfar.calibration_seeds`` form the learning set (metric prefix ``learn_``), the others
+  the held-out set (``heldout_``). Every count is emitted so pooled rates are sums over runs.
+* ``detector_pd`` (target-present runs, ``truth`` + ``detections``): detection probability over
+  observable CPIs from the *reported* detections (a CPI is detected when a detection lies within
+  the run's on-target gates, :class:`~isac_cli.metrics.run_metrics.Gates`), with Wilson
+  intervals; the echo-cell SNR of the on-target detection; P_D in the nearest and farthest
+  excess-range bins (bins one range resolution cell ``c / B_SRS`` wide); the mean bistatic RCS
+  of the rendered echo (radar equation inverted on the emulator's echo taps).
+* ``cfar_compare`` (``truth`` + ``cpi`` + ``margins``): per run, the realized P_FA at the
+  closed-form thresholds of nominal 1e-2, 1e-3, 1e-4 (target-absent) and P_D there
+  (target-present, from the exported top-N raw-margin candidates); the pooled family traces the
+  ROC (P_D vs realized P_FA for every histogram edge, one vectorised pass) and reads P_D at
+  matched realized P_FA.
+
+Thresholds are applied at the margin histogram's edges (``SensingPipeline.MARGIN_EDGES_DB``,
+0.05 dB): a threshold ``t`` counts the cells whose raw margin is at least the edge nearest to
+``t`` (at most 0.025 dB away). The exact count at the run's own configured threshold is also
+reported (``*_configured``, from the CFAR decisions in ``cpi.parquet``).
+
+Wilson intervals treat every cell test as an independent Bernoulli trial. Neighbouring cells of
+the zero-padded range IDFT (4096 bins for 624 tones) and the Hann-windowed Doppler DFT are
+correlated, so the intervals of the false-alarm rates are narrower than the true sampling
+uncertainty; the seed-to-seed spread of the per-run rates shows the real one.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+
+from ..phy import cfar as cf
+from ..phy.cfar_theory import alpha_ca_gamma, alpha_os_gamma, pfa_os_gamma
+from ..phy.pipeline import SensingPipeline
+from .pooled import pooled_family
+from .registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
+from .run_metrics import Gates
+from .stats import wilson_interval
+
+EDGES_DB = SensingPipeline.MARGIN_EDGES_DB
+STEP_DB = float(EDGES_DB[1] - EDGES_DB[0])
+NOMINAL_PFAS = {"em2": 1e-2, "em3": 1e-3, "em4": 1e-4}  # the paper's ROC markers / table columns
+
+
+# -- histogram arithmetic ----------------------------------------------------------------------
+
+def margin_counts(margins: pd.DataFrame) -> np.ndarray:
+    """Margin-histogram counts per bin ``[len(EDGES_DB) - 1]`` summed over pairs."""
+    counts = np.zeros(len(EDGES_DB) - 1, np.int64)
+    if len(margins):
+        idx = np.rint((margins.margin_lo_db.to_numpy(float) - EDGES_DB[0]) / STEP_DB).astype(np.int64)
+        np.add.at(counts, idx, margins["count"].to_numpy(np.int64))
+    return counts
+
+
+def edge_index(threshold_db: float) -> int:
+    """Index of the histogram edge nearest to ``threshold_db`` (clipped to the edges)."""
+    return int(np.clip(np.rint((threshold_db - EDGES_DB[0]) / STEP_DB), 0, len(EDGES_DB) - 1))
+
+
+def tail_counts(counts: np.ndarray) -> np.ndarray:
+    """``tail[i]`` = number of cells with raw margin >= ``EDGES_DB[i]``: int [len(EDGES_DB)]."""
+    return np.concatenate([np.cumsum(counts[::-1])[::-1], [0]]).astype(np.int64)
+
+
+def learned_edge_index(counts: np.ndarray, pfa: float) -> int:
+    """Smallest edge whose exceedance count is at most ``pfa`` times the cells (the rule of
+    :func:`isac_cli.phy.pipeline.calibration_offset_db`)."""
+    tail = tail_counts(counts)
+    return int(np.argmax(tail <= pfa * counts.sum()))
+
+
+def rate(k: int, n: int) -> dict[str, float]:
+    """Proportion ``k/n`` with its 95 % Wilson score interval."""
+    if n <= 0:
+        return {"p": float("nan"), "lo": float("nan"), "hi": float("nan")}
+    lo, hi = wilson_interval(int(k), int(n))
+    return {"p": float(k) / n, "lo": lo, "hi": hi}
+
+
+# -- detector and thresholds of a run ----------------------------------------------------------
+
+def detector_of(cfg) -> cf.CfarDetector:
+    """The CFAR detector of a run configuration (``sensing.cfar``)."""
+    c = cfg.sensing.cfar
+    w = cf.CfarWindow(c.guard_cells[0], c.guard_cells[1], c.training_cells[0], c.training_cells[1])
+    return cf.make_detector(c.kind, w, c.percentile)
+
+
+def num_looks(cfg, pair: int = 0) -> int:
+    """Looks ``L`` of a map cell: receive elements times the UE's transmit ports (eq. nc_combine)."""
+    a = cfg.gnb.array
+    return int(a.num_rows * a.num_cols * cfg.ues[pair].num_tx_ports)
+
+
+@lru_cache(maxsize=64)
+def _alpha_gamma(kind: str, pfa: float, n: int, k: int, looks: int) -> float:
+    if kind == "os":
+        return alpha_os_gamma(pfa, n, k, looks)
+    if kind == "ca":
+        return alpha_ca_gamma(pfa, n, looks)
+    return float("nan")  # no Gamma(L) form implemented for GO
+
+
+def alpha_gamma_exact(cfg, pfa: float | None = None) -> float:
+    """Multiplier attaining ``pfa`` (default ``sensing.cfar.pfa``) on i.i.d. ``Gamma(L)`` cells."""
+    det = detector_of(cfg)
+    pfa = cfg.sensing.cfar.pfa if pfa is None else pfa
+    k = cf.os_rank(det.window, det.percentile)
+    return _alpha_gamma(det.kind, float(pfa), det.window.num_ref, k, num_looks(cfg))
+
+
+def thresholds_db(cfg) -> dict[str, float]:
+    """Raw-margin thresholds [dB] of the characterization: empirical (alpha = 1, the tracking
+    operating point), closed_form (single-look alpha for the nominal pfa), calibrated (closed
+    form plus ``offset_db``), gamma_exact (exact alpha for ``Gamma(L)`` cells)."""
+    c = cfg.sensing.cfar
+    det = detector_of(cfg)
+    a_cf = det.alpha_closed_form(c.pfa)
+    return {"empirical": 10 * np.log10(det.scale_factor("empirical", c.pfa, 0.0)),
+            "closed_form": 10 * np.log10(a_cf),
+            "calibrated": 10 * np.log10(a_cf) + c.offset_db,
+            "gamma_exact": 10 * np.log10(alpha_gamma_exact(cfg))}
+
+
+def calibration_role(run: RunData) -> str:
+    """``learn`` when the run's seed is in ``sensing.cfar.calibration_seeds``, else ``heldout``."""
+    return "learn" if int(run.record["seed"]) in run.config.sensing.cfar.calibration_seeds else "heldout"
+
+
+# -- detector_pfa ------------------------------------------------------------------------------
+
+@metric_family("detector_pfa", reads=("margins", "cpi"))
+def detector_pfa_family(run: RunData) -> FamilyResult:
+    """Realized P_FA of a target-absent run at the empirical, closed-form, calibrated and exact
+    Gamma(L) thresholds (App. Detector characterization, "Realized false-alarm rate")."""
+    cfg, res = run.config, FamilyResult()
+    if cfg.targets:
+        return res  # false alarms are measured on target-absent runs only
+    counts = margin_counts(run.table("margins"))
+    n = int(counts.sum())
+    if n == 0:
+        return res
+    role = calibration_role(run)
+    thr = thresholds_db(cfg)
+    tail = tail_counts(counts)
+    c = cfg.sensing.cfar
+    det = detector_of(cfg)
+    k_os = cf.os_rank(det.window, det.percentile)
+    hits = {name: int(tail[edge_index(t)]) for name, t in thr.items() if np.isfinite(t)}
+    hits["cal_below"] = int(tail[max(edge_index(thr["calibrated"]) - 1, 0)])  # one edge below
+    cpi = run.table("cpi")
+    hits["configured"] = int(cpi.num_cfar_cells.fillna(0).sum())  # exact decisions at the run's alpha
+    m = {f"{role}_runs": 1.0, f"{role}_cells": float(n)}
+    for name, k in hits.items():
+        r = rate(k, n)
+        m.update({f"{role}_fa_{name}": float(k), f"{role}_pfa_{name}": r["p"],
+                  f"{role}_pfa_{name}_lo": r["lo"], f"{role}_pfa_{name}_hi": r["hi"]})
+    m.update({f"threshold_{name}_db": float(t) for name, t in thr.items()})
+    m["configured_threshold_db"] = float(10 * np.log10(det.scale_factor(c.threshold_mode, c.pfa, c.offset_db)))
+    m["offset_db"] = float(c.offset_db)
+    m["gamma_exact_offset_db"] = float(thr["gamma_exact"] - thr["closed_form"])
+    m["run_learned_offset_db"] = float(EDGES_DB[learned_edge_index(counts, c.pfa)] - thr["closed_form"])
+    m["looks"] = float(num_looks(cfg))
+    m["pfa_nominal"] = float(c.pfa)
+    if det.kind == "os":
+        n_ref, L = det.window.num_ref, num_looks(cfg)
+        for name in ("empirical", "closed_form", "calibrated"):
+            m[f"theory_gamma_pfa_{name}"] = pfa_os_gamma(10 ** (thr[name] / 10), n_ref, k_os, L)
+            m[f"theory_single_look_pfa_{name}"] = cf.pfa_os(10 ** (thr[name] / 10), n_ref, k_os)
+    res.add(m)
+    return res
+
+
+@pooled_family("detector_pfa")
+def detector_pfa_pooled(runs: list[RunData]) -> FamilyResult:
+    """Pooled learning/held-out result: the offset learned on the pooled learning histogram, the
+    held-out P_FA at each threshold (Wilson), and whether the manifests' offset is the learned one."""
+    res = FamilyResult()
+    absent = [r for r in runs if not r.config.targets and r.has("margins")]
+    if not absent:
+        return res
+    cfg = absent[0].config
+    thr = thresholds_db(cfg)
+    pfa = cfg.sensing.cfar.pfa
+    sets = {role: [r for r in absent if calibration_role(r) == role] for role in ("learn", "heldout")}
+    counts = {role: sum((margin_counts(r.table("margins")) for r in rs), np.zeros(len(EDGES_DB) - 1, np.int64))
+              for role, rs in sets.items()}
+    m: dict[str, float] = {}
+    if counts["learn"].sum():
+        i = learned_edge_index(counts["learn"], pfa)
+        m["learned_offset_db"] = float(EDGES_DB[i] - thr["closed_form"])
+        m["learned_threshold_db"] = float(EDGES_DB[i])
+        m["manifest_offset_db"] = float(cfg.sensing.cfar.offset_db)
+        m["offset_matches_manifest"] = float(edge_index(thr["calibrated"]) == i)
+        thr = {**thr, "learned": float(EDGES_DB[i])}
+    for role, cnt in counts.items():
+        n = int(cnt.sum())
+        m[f"{role}_runs"] = float(len(sets[role]))
+        m[f"{role}_cells"] = float(n)
+        if not n:
+            continue
+        tail = tail_counts(cnt)
+        for name, t in thr.items():
+            if np.isfinite(t):
+                r = rate(int(tail[edge_index(t)]), n)
+                m.update({f"{role}_pfa_{name}": r["p"], f"{role}_pfa_{name}_lo": r["lo"],
+                          f"{role}_pfa_{name}_hi": r["hi"]})
+    res.add(m)
+    return res
+
+
+# -- detector_pd -------------------------------------------------------------------------------
+
+def _on_target(range_m, rate_mps, true_range_m, true_rate_mps, gates: Gates) -> np.ndarray:
+    return (np.abs(np.asarray(range_m) - np.asarray(true_range_m)) <= gates.on_target_range_m) & \
+        (np.abs(np.asarray(rate_mps) - np.asarray(true_rate_mps)) <= gates.on_target_rate_mps)
+
+
+def detection_table(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates) -> pd.DataFrame:
+    """One row per observable (CPI, pair, target): truth excess range / range rate, whether a
+    reported detection lies on target, and the largest SNR among the on-target detections."""
+    obs = truth[truth.observable][["cpi", "pair", "target", "excess_range_m", "range_rate_mps", "y_m"]]
+    d = det[["cpi", "pair", "excess_range_m", "range_rate_mps", "snr_db"]].merge(
+        obs, on=["cpi", "pair"], suffixes=("", "_true"))
+    d = d[_on_target(d.excess_range_m, d.range_rate_mps, d.excess_range_m_true, d.range_rate_mps_true, gates)]
+    best = d.groupby(["cpi", "pair", "target"], as_index=False).snr_db.max().rename(columns={"snr_db": "echo_snr_db"})
+    out = obs.merge(best, on=["cpi", "pair", "target"], how="left")
+    out["detected"] = out.echo_snr_db.notna()
+    return out.sort_values(["target", "pair", "cpi"], kind="stable").reset_index(drop=True)
+
+
+def pd_metrics(t: pd.DataFrame, range_cell_m: float) -> dict[str, float]:
+    """P_D (Wilson), echo-cell SNR and near/far excess-range bins of a :func:`detection_table`.
+
+    Range bins are ``[b, b+1) * range_cell_m`` of the true excess range; "near" is the lowest
+    occupied bin, "far" the highest.
+    """
+    n, k = len(t), int(t.detected.sum())
+    r = rate(k, n)
+    out = {"observable_cpi": float(n), "detected_cpi": float(k), "pd": r["p"], "pd_lo": r["lo"], "pd_hi": r["hi"]}
+    snr = t.echo_snr_db[t.detected]
+    out["echo_snr_db"] = float(snr.median()) if len(snr) else float("nan")
+    out["echo_snr_n"] = float(len(snr))
+    if n:
+        b = np.floor(t.excess_range_m.to_numpy() / range_cell_m).astype(int)
+        for name, bb in (("near", b.min()), ("far", b.max())):
+            sel = b == bb
+            out[f"range_{name}_cpi"] = float(sel.sum())
+            out[f"range_{name}_detected"] = float(t.detected.to_numpy()[sel].sum())
+            out[f"pd_range_{name}"] = float(t.detected.to_numpy()[sel].mean())
+            out[f"range_{name}_lo_m"] = float(bb * range_cell_m)
+            out[f"range_{name}_hi_m"] = float((bb + 1) * range_cell_m)
+    return out
+
+
+def rendered_rcs_dbsm(emulator, target: int = 0, pair: int = 0, times_s: np.ndarray | None = None) -> float:
+    """Mean bistatic RCS [dBsm] of the echo the emulator renders, from its echo taps.
+
+    The tracer's echo tap gains ``g`` per (time, rx element, tx element) are the ones
+    :meth:`~isac_cli.channel.emulator.ChannelEmulator.true_channel` adds to the channel; the
+    received echo power is ``P_t |g|^2`` and the bistatic radar equation
+    (:func:`~isac_cli.channel.link_budget.rcs_for_echo_power_dbm`) is inverted per element pair
+    with its own leg lengths ``R_T, R_R``. Returns the linear mean over visible samples (every
+    SRS occasion of the run by default) in dBsm (App. Detector characterization, "Detection
+    probability versus echo SNR").
+    """
+    from ..channel.link_budget import rcs_for_echo_power_dbm
+
+    em = emulator
+    if times_s is None:
+        times_s = np.concatenate([em.occasion_times(c) for c in range(em.num_cpi)])
+    pc = em.pairs[pair]
+    pos, _ = em.trajectories[target].state(times_s)
+    e = em.tracer.echo_paths(pc.tx.positions_m, em.rx.positions_m, pc.tx.centre_m, em.rx.centre_m, pos,
+                             em.rcs_m2[target])
+    vis = e.visible
+    if not vis.any():
+        return float("nan")
+    r_rx = np.linalg.norm(pos[:, None, :] - em.rx.positions_m[None], axis=-1)[:, :, None]  # [T, rx, 1]
+    r_tx = np.linalg.norm(pos[:, None, :] - pc.tx.positions_m[None], axis=-1)[:, None, :]  # [T, 1, tx]
+    p_tx_dbm = em.cfg.radio.ue_tx_power_dbm
+    p_echo_dbm = p_tx_dbm + 10 * np.log10(np.abs(e.gain[vis]) ** 2)
+    rcs = rcs_for_echo_power_dbm(p_echo_dbm, p_tx_dbm, r_tx[vis], r_rx[vis], em.carrier_hz)
+    return float(10 * np.log10(np.mean(10 ** (rcs / 10))))
+
+
+def echo_scale_for_rcs(emulator, requested_dbsm: float, target: int = 0, pair: int = 0) -> float:
+    """Amplitude factor ``g`` that moves the rendered echo's mean bistatic RCS onto
+    ``requested_dbsm``: the echo power scales by ``g^2``, i.e. the RCS by ``g^2``."""
+    return float(10 ** ((requested_dbsm - rendered_rcs_dbsm(emulator, target, pair)) / 20))
+
+
+def _emulator(run: RunData):
+    from ..channel.emulator import ChannelEmulator
+    from ..channel.scene import Scene
+
+    return ChannelEmulator(run.config.scenario(), Scene.model_validate(run.record["scene"]))
+
+
+def _speed_mps(tcfg) -> float:
+    return float(getattr(tcfg.trajectory, "speed_mps", float("nan")))
+
+
+@metric_family("detector_pd", reads=("truth", "detections"))
+def detector_pd_family(run: RunData) -> FamilyResult:
+    """P_D over observable CPIs from the reported detections (Wilson), echo-cell SNR, near/far
+    range bins and the rendered mean bistatic RCS (App. Detector characterization)."""
+    truth, det = run.table("truth"), run.table("detections")
+    cfg, res = run.config, FamilyResult()
+    if not len(truth):
+        return res
+    gates = Gates.from_config(cfg)
+    cell_m = cfg.numerology().range_resolution_m
+    t = detection_table(truth, det, gates)
+    em = _emulator(run)
+    names = [tc.name for tc in cfg.targets]
+    common = {"clutter_rank": float(cfg.sensing.clutter_rank), "range_cell_m": float(cell_m)}
+    for (pair, target), g in t.groupby(["pair", "target"], sort=True):
+        i = names.index(target)
+        m = pd_metrics(g, cell_m)
+        m.update(common, rcs_dbsm=10 * np.log10(em.rcs_m2[i]), rendered_rcs_dbsm=rendered_rcs_dbsm(em, i, int(pair)),
+                 speed_mps=_speed_mps(cfg.targets[i]))
+        res.add(m, int(pair), target)
+    m = pd_metrics(t, cell_m)
+    m.update(common)
+    if len(cfg.targets) == 1:
+        m.update(rcs_dbsm=10 * np.log10(em.rcs_m2[0]), speed_mps=_speed_mps(cfg.targets[0]),
+                 rendered_rcs_dbsm=float(np.mean([r["value"] for r in res.rows if r["metric"] == "rendered_rcs_dbsm"])))
+    res.add(m)
+    res.tables["pd_cpi"] = t
+    return res
+
+
+# -- cfar_compare ------------------------------------------------------------------------------
+
+CANDIDATE_COLUMNS = ("cand_range_bin", "cand_doppler_bin", "cand_margin_db")
+
+
+def candidate_frame(cpi: pd.DataFrame) -> pd.DataFrame:
+    """The exported top-N raw-margin cells (``sensing.export_candidates``) as a long table:
+    cpi, pair, range_bin, doppler_bin, margin_db, plus ``censor_db`` = the smallest exported
+    margin of that (cpi, pair) (every cell not listed lies below it)."""
+    if "cand_margin_db" not in cpi:
+        return pd.DataFrame(columns=["cpi", "pair", "range_bin", "doppler_bin", "margin_db", "censor_db"])
+    c = cpi[[isinstance(v, (list, np.ndarray)) and len(v) > 0 for v in cpi.cand_margin_db]]
+    lens = np.array([len(v) for v in c.cand_margin_db], int)
+    margin = np.concatenate([np.asarray(v, float) for v in c.cand_margin_db]) if len(c) else np.zeros(0)
+    censor = np.repeat([np.min(v) for v in c.cand_margin_db], lens) if len(c) else np.zeros(0)
+    return pd.DataFrame({"cpi": np.repeat(c.cpi.to_numpy(), lens), "pair": np.repeat(c.pair.to_numpy(), lens),
+                         "range_bin": np.concatenate([np.asarray(v, np.int64) for v in c.cand_range_bin]) if len(c)
+                         else np.zeros(0, np.int64),
+                         "doppler_bin": np.concatenate([np.asarray(v, np.int64) for v in c.cand_doppler_bin]) if len(c)
+                         else np.zeros(0, np.int64),
+                         "margin_db": margin, "censor_db": censor})
+
+
+def roc_table(truth: pd.DataFrame, cpi: pd.DataFrame, cfg) -> pd.DataFrame:
+    """One row per observable (CPI, pair, target): ``onmax_db``, the largest raw margin of an
+    exported cell on target (``-inf`` when none is listed), and ``censor_db``. At a threshold
+    ``t`` the CPI is detected iff ``onmax_db >= t``; it is *censored* (undecidable) iff no
+    on-target cell is listed and ``t <= censor_db``."""
+    gates = Gates.from_config(cfg)
+    num = cfg.numerology()
+    nd = cfg.sensing.num_doppler_bins
+    obs = truth[truth.observable][["cpi", "pair", "target", "excess_range_m", "range_rate_mps"]]
+    c = candidate_frame(cpi)
+    d = c.merge(obs, on=["cpi", "pair"])
+    on = _on_target(d.range_bin * num.range_bin_m, (d.doppler_bin - nd // 2) * num.doppler_bin_mps,
+                    d.excess_range_m, d.range_rate_mps, gates)
+    best = d[on].groupby(["cpi", "pair", "target"], as_index=False).margin_db.max().rename(
+        columns={"margin_db": "onmax_db"})
+    cens = c.groupby(["cpi", "pair"], as_index=False).censor_db.first()
+    out = obs.merge(best, on=["cpi", "pair", "target"], how="left").merge(cens, on=["cpi", "pair"], how="left")
+    out["onmax_db"] = out.onmax_db.fillna(-np.inf)
+    out["censor_db"] = out.censor_db.fillna(np.inf)  # no candidates exported: every threshold undecidable
+    return out.sort_values(["target", "pair", "cpi"], kind="stable").reset_index(drop=True)
+
+
+def pd_at_edges(roc: pd.DataFrame, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(detected count, censored count) at the histogram edges ``EDGES_DB[idx]``, one vectorised
+    pass over the sorted on-target maxima."""
+    e = EDGES_DB[np.asarray(idx)]
+    on = np.sort(roc.onmax_db.to_numpy())
+    det = len(on) - np.searchsorted(on, e, side="left")  # onmax >= e
+    miss = roc.censor_db.to_numpy()[~np.isfinite(roc.onmax_db.to_numpy())]
+    miss = np.sort(miss)
+    cens = len(miss) - np.searchsorted(miss, e, side="left")  # censor >= e: undecided
+    return det.astype(np.int64), cens.astype(np.int64)
+
+
+@metric_family("cfar_compare", reads=("truth", "cpi", "margins"))
+def cfar_compare_family(run: RunData) -> FamilyResult:
+    """Per run of the CFAR comparison: realized P_FA (target-absent) or P_D from the raw-margin
+    candidates (target-present) at the closed-form thresholds of nominal 1e-2, 1e-3, 1e-4."""
+    cfg, res = run.config, FamilyResult()
+    det = detector_of(cfg)
+    thr = {key: 10 * np.log10(det.alpha_closed_form(p)) for key, p in NOMINAL_PFAS.items()}
+    m: dict[str, float] = {f"threshold_nominal_{key}_db": float(t) for key, t in thr.items()}
+    if not cfg.targets:
+        counts = margin_counts(run.table("margins"))
+        n = int(counts.sum())
+        if not n:
+            return res
+        tail = tail_counts(counts)
+        m["cells"] = float(n)
+        for key, t in thr.items():
+            k = int(tail[edge_index(t)])
+            r = rate(k, n)
+            m.update({f"fa_nominal_{key}": float(k), f"pfa_nominal_{key}": r["p"], f"pfa_nominal_{key}_lo": r["lo"],
+                      f"pfa_nominal_{key}_hi": r["hi"], f"pfa_ratio_nominal_{key}": r["p"] / NOMINAL_PFAS[key]})
+        res.add(m)
+        return res
+    roc = roc_table(run.table("truth"), run.table("cpi"), cfg)
+    n = len(roc)
+    m["observable_cpi"] = float(n)
+    idx = np.array([edge_index(t) for t in thr.values()])
+    hits, cens = pd_at_edges(roc, idx)
+    for key, k, c in zip(thr, hits, cens):
+        r = rate(int(k), n)
+        m.update({f"detected_nominal_{key}": float(k), f"pd_nominal_{key}": r["p"], f"pd_nominal_{key}_lo": r["lo"],
+                  f"pd_nominal_{key}_hi": r["hi"], f"censored_nominal_{key}": float(c)})
+    res.add(m)
+    res.tables["roc_cpi"] = roc
+    return res
+
+
+def cfar_roc(runs: list[RunData]) -> tuple[dict[str, dict], pd.DataFrame]:
+    """ROC of every CFAR kind among ``runs``: pooled target-absent histogram (realized P_FA per
+    histogram edge) against the pooled on-target maxima of the target-present runs (P_D per
+    edge), both evaluated for all edges at once.
+
+    Returns ``(summary, curve)``: ``summary[kind]`` holds the realized-to-nominal ratio at each
+    nominal P_FA and P_D (Wilson) at matched realized P_FA 1e-2, 1e-3, 1e-4 (the smallest edge
+    whose pooled realized P_FA is at most the target); ``curve`` has columns kind, threshold_db,
+    pfa, pd, censored over the edges with at least one false alarm.
+    """
+    kinds = sorted({r.config.sensing.cfar.kind for r in runs})
+    summary, curves = {}, []
+    for kind in kinds:
+        absent = [r for r in runs if r.config.sensing.cfar.kind == kind and not r.config.targets]
+        present = [r for r in runs if r.config.sensing.cfar.kind == kind and r.config.targets]
+        if not absent or not present:
+            continue
+        counts = sum((margin_counts(r.table("margins")) for r in absent), np.zeros(len(EDGES_DB) - 1, np.int64))
+        n_cells = int(counts.sum())
+        roc = pd.concat([roc_table(r.table("truth"), r.table("cpi"), r.config) for r in present], ignore_index=True)
+        n_cpi = len(roc)
+        if not n_cells or not n_cpi:
+            continue
+        tail = tail_counts(counts)
+        all_idx = np.arange(len(EDGES_DB))
+        hits, cens = pd_at_edges(roc, all_idx)
+        keep = tail > 0
+        curves.append(pd.DataFrame({"kind": kind, "threshold_db": EDGES_DB[keep], "pfa": tail[keep] / n_cells,
+                                    "pd": hits[keep] / n_cpi, "censored": cens[keep]}))
+        det = detector_of(absent[0].config)
+        s = {"cells": float(n_cells), "observable_cpi": float(n_cpi), "absent_runs": float(len(absent)),
+             "present_runs": float(len(present))}
+        for key, p in NOMINAL_PFAS.items():
+            t = 10 * np.log10(det.alpha_closed_form(p))
+            i = edge_index(t)
+            r = rate(int(tail[i]), n_cells)
+            s.update({f"pfa_nominal_{key}": r["p"], f"pfa_nominal_{key}_lo": r["lo"], f"pfa_nominal_{key}_hi": r["hi"],
+                      f"pfa_ratio_nominal_{key}": r["p"] / p, f"threshold_nominal_{key}_db": float(t),
+                      f"pd_nominal_{key}": float(hits[i] / n_cpi)})
+            j = int(np.argmax(tail <= p * n_cells))  # matched: smallest edge with realized P_FA <= p
+            rd = rate(int(hits[j]), n_cpi)
+            s.update({f"pd_matched_{key}": rd["p"], f"pd_matched_{key}_lo": rd["lo"], f"pd_matched_{key}_hi": rd["hi"],
+                      f"threshold_matched_{key}_db": float(EDGES_DB[j]), f"pfa_matched_{key}": float(tail[j] / n_cells),
+                      f"censored_matched_{key}": float(cens[j])})
+        summary[kind] = s
+    curve = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(
+        columns=["kind", "threshold_db", "pfa", "pd", "censored"])
+    return summary, curve
+
+
+@pooled_family("cfar_compare")
+def cfar_compare_pooled(runs: list[RunData]) -> FamilyResult:
+    """Pooled CFAR comparison: per kind, the ratio at nominal and P_D at matched realized P_FA
+    (metric names prefixed by the kind, e.g. ``os_pd_matched_em4``)."""
+    res = FamilyResult()
+    summary, curve = cfar_roc(runs)
+    res.add({f"{kind}_{k}": v for kind, s in summary.items() for k, v in s.items()}, POOLED_PAIR, POOLED_TARGET)
+    res.tables["roc"] = curve
+    return res
