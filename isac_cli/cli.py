@@ -37,11 +37,40 @@ def _load(manifest: Path):
 
 
 @app.command()
-def validate(manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files.")):
-    """Check manifests; print one line per file, exit 2 on the first bad one."""
-    for m in manifests:
+def validate(
+    manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files."),
+    show: bool = typer.Option(False, "--show", help="Print each resolved manifest (extends merged) as YAML; "
+                                                    "the status lines become YAML comments."),
+):
+    """Check manifests; print an ok line and each run's cost estimate per file, exit 2 on the first bad one.
+
+    Estimate per configuration: CPIs, pairs, range-Doppler map size, peak memory and time of one
+    run on one core; then the campaign's total (before reuse of cached stages).
+    """
+    import yaml
+
+    from .campaign.checks import estimate_cost, format_bytes, format_seconds, machine_memory_bytes
+
+    for i, m in enumerate(manifests):
         c = _load(m)
-        typer.echo(f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {len(c.header.seeds)} seed(s)")
+        seeds = len(c.header.seeds)
+        lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
+        costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
+        for name, cost in costs.items():
+            lines.append(f"  estimate {name}: {cost.summary()}")
+        total_s = sum(cost.seconds for cost in costs.values()) * seeds
+        peak = max(cost.peak_bytes for cost in costs.values())
+        mem = machine_memory_bytes()
+        lines.append(f"  estimate total: {len(costs) * seeds} run(s), ~{format_seconds(total_s)} on one core "
+                     f"(before cached-stage reuse), peak ~{format_bytes(peak)} per run process"
+                     + (f" of {format_bytes(mem)}" if mem else ""))
+        if show:
+            if i:
+                typer.echo("---")
+            typer.echo("\n".join(f"# {ln}" for ln in lines))
+            typer.echo(yaml.safe_dump(c.raw, sort_keys=False, allow_unicode=True).rstrip("\n"))
+        else:
+            typer.echo("\n".join(lines))
 
 
 @app.command()

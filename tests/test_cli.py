@@ -32,6 +32,12 @@ def _manifest(tmp_path: Path, mutate) -> Path:
     (lambda d: d.update(seeds=[]), "seeds"),
     (lambda d: d["configurations"].update(abl={"sensing": {"cfar": {"kind": "xx"}}}), "configurations.abl.sensing.cfar.kind"),
     (lambda d: d.update(sensing={"range_gate_m": [0, 20000]}), "sensing"),
+    (lambda d: d.update(seeds=[7, 7]), "seeds.1"),
+    (lambda d: d.update(campaign=".."), "campaign"),
+    (lambda d: d["ues"].append({"name": "ue2", "position_m": [-20.0, 55.0, 1.5]}), "ues.1.comb_offset: got 0"),
+    (lambda d: d.update(sensing={"doppler_window": "nope"}), "sensing.doppler_window"),
+    (lambda d: d.update(sensing={"num_range_bins": 2**34}), "sensing.num_range_bins: got 17179869184"),
+    (lambda d: d["targets"][0]["trajectory"].update(end_m=[27.0, -40.0, 55.0]), "targets.0.trajectory"),
 ])
 def test_bad_manifest_one_line_exit_2(tmp_path, mutate, field):
     p = _manifest(tmp_path, mutate)

@@ -9,6 +9,7 @@ keys are errors everywhere.
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 from typing import Any
 
@@ -17,28 +18,55 @@ from pydantic import Field, ValidationError, field_validator
 
 from ..channel.scene import Scene
 from ..config import RunConfig, Strict
+from ..config.base import FieldError, Seed
+from . import checks
 
 
 class ManifestError(Exception):
     """A bad manifest: one line naming the file, field path, value and expectation."""
 
+    def __init__(self, msg: str):
+        super().__init__(" ".join(str(msg).split()))  # always one line, whatever the value held
+
+
+NAME_RULE = "a name of letters, digits, '_', '-', '.' not starting with '.' (it names a folder under --out)"
+
+
+def _check_name(v: str, loc: str = "") -> str:
+    if not (re.fullmatch(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}", v)):
+        raise FieldError(loc, v, NAME_RULE)
+    return v
+
 
 class CampaignHeader(Strict):
-    campaign: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    campaign: str
     description: str = ""
     scene: str
-    seeds: list[int] = Field(min_length=1)
+    seeds: list[Seed] = Field(min_length=1)
     configurations: dict[str, dict[str, Any] | None] = Field(min_length=1)
     notes: dict[str, str] = {}
+
+    @field_validator("campaign")
+    @classmethod
+    def _campaign_name(cls, v):
+        return _check_name(v)
 
     @field_validator("configurations")
     @classmethod
     def _names(cls, v):
-        import re
-
         for k in v:
-            if not re.fullmatch(r"[A-Za-z0-9_.-]+", k):
-                raise ValueError(f"configuration name {k!r} must be [A-Za-z0-9_.-]+")
+            _check_name(k)
+        return v
+
+    @field_validator("seeds")
+    @classmethod
+    def _distinct_seeds(cls, v):
+        first: dict[int, int] = {}
+        for j, s in enumerate(v):
+            if s in first:
+                raise FieldError(str(j), s, f"distinct seeds (seeds.{first[s]} is also {s}; a repeated seed "
+                                 "would run the same noise twice)")
+            first[s] = j
         return v
 
 
@@ -56,17 +84,35 @@ def deep_merge(base: dict, override: dict | None) -> dict:
     return out
 
 
+_UNION_TAGS = {"trajectory": {"transit", "hover"}}  # discriminated unions: pydantic puts the tag in loc
+
+
+def _loc(parts) -> list[str]:
+    out: list[str] = []
+    for p in parts:
+        p = str(p)
+        if p.startswith("function-after") or (out and p in _UNION_TAGS.get(out[-1], ())):
+            continue
+        out.append(p)
+    return out
+
+
 def _first_error(path: Path, exc: ValidationError, prefix: str = "") -> ManifestError:
     e = exc.errors()[0]
-    loc = ".".join(str(p) for p in e["loc"] if not str(p).startswith("function-after"))
-    field = prefix + loc if loc else prefix.rstrip(".") or "(top level)"
+    parts = _loc(e["loc"])
     value = e.get("input")
-    if isinstance(value, dict):
-        value = "{...}"
     msg = e["msg"]
-    if e["type"] == "extra_forbidden":
+    err = (e.get("ctx") or {}).get("error")
+    if isinstance(err, FieldError):
+        parts += [p for p in err.loc.split(".") if p]
+        value, msg = err.value, err.expected
+    elif e["type"] == "extra_forbidden":
         msg = "no such field (unknown key)"
-    return ManifestError(f"{path}: {field}: got {value!r}; expected: {msg}")
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    field = prefix + ".".join(parts) if parts else prefix.rstrip(".") or "(top level)"
+    shown = "{...}" if isinstance(value, dict) else repr(list(value) if isinstance(value, tuple) else value)
+    return ManifestError(f"{path}: {field}: got {shown}; expected: {msg}")
 
 
 class Campaign:
@@ -108,23 +154,60 @@ def read_yaml(path: Path, what: str = "manifest"):
     """Parse a YAML file; any problem is one :class:`ManifestError` line (with line and column)."""
     path = Path(path)
     if path.is_dir():
-        raise ManifestError(f"{path}: is a directory; expected a {what} file")
+        raise ManifestError(f"{path}: (file): got a directory; expected: a YAML {what} file (this path is a directory)")
     if not path.is_file():
-        raise ManifestError(f"{path}: file not found")
+        raise ManifestError(f"{path}: (file): got no such file; expected: an existing YAML {what} file")
     data = path.read_bytes()
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ManifestError(f"{path}: not UTF-8 text (byte {exc.start}); expected a YAML {what}") from None
+        raise ManifestError(f"{path}: (file): got bytes that are not UTF-8 text (byte {exc.start}: "
+                            f"{data[exc.start:exc.start + 1]!r}); expected: a UTF-8 YAML {what}") from None
     if "\x00" in text:
-        raise ManifestError(f"{path}: binary data (NUL byte); expected a YAML {what}")
+        raise ManifestError(f"{path}: (file): got binary data (a NUL byte at offset {text.index(chr(0))}); "
+                            f"expected: a UTF-8 YAML {what}")
+    loader = _UniqueKeyLoader(text)
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
+        node = loader.get_single_node()
+        dup = _duplicate_key(node)
+        if dup is not None:
+            where, mark, first = dup
+            raise ManifestError(f"{path}: {where}: got a second {where.rsplit('.', 1)[-1]!r} key at line "
+                                f"{mark.line + 1}, column {mark.column + 1} (the first is at line {first.line + 1}); "
+                                f"expected: unique keys (a repeated key would silently replace the first)")
+        return loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ManifestError(f"{path}: not valid YAML{where}: {problem}") from None
+        raise ManifestError(f"{path}: (file): got invalid YAML{where} ({problem}); expected: a YAML {what}") from None
+    finally:
+        loader.dispose()
+
+
+def _duplicate_key(node, path: tuple = (), seen_nodes: set | None = None):
+    """(dotted path, mark, first mark) of the first repeated mapping key under ``node``, else None."""
+    seen_nodes = set() if seen_nodes is None else seen_nodes
+    if node is None or id(node) in seen_nodes:
+        return None
+    seen_nodes.add(id(node))
+    if isinstance(node, yaml.MappingNode):
+        keys: dict = {}
+        for k, v in node.value:
+            key = k.value if isinstance(k, yaml.ScalarNode) else None
+            if key is not None:
+                if key in keys:
+                    return ".".join((*path, str(key))), k.start_mark, keys[key]
+                keys[key] = k.start_mark
+            found = _duplicate_key(v, (*path, str(key)), seen_nodes)
+            if found:
+                return found
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            found = _duplicate_key(v, (*path, str(i)), seen_nodes)
+            if found:
+                return found
+    return None
 
 
 def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
@@ -136,7 +219,8 @@ def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     """
     raw = read_yaml(path)
     if not isinstance(raw, dict):
-        raise ManifestError(f"{path}: (top level): got {type(raw).__name__}; expected a mapping")
+        got = "an empty document" if raw is None else f"a {type(raw).__name__}"
+        raise ManifestError(f"{path}: (top level): got {got}; expected: a mapping of manifest fields")
     raw = dict(raw)
     if isinstance(raw.get("scene"), str):
         raw["scene"] = str((path.parent / raw["scene"]).resolve())
@@ -144,16 +228,16 @@ def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     if ext is None:
         return raw
     if not isinstance(ext, str):
-        raise ManifestError(f"{path}: extends: got {ext!r}; expected the path of a base manifest")
+        raise ManifestError(f"{path}: extends: got {ext!r}; expected: the path of a base manifest")
     base_path = (path.parent / ext).resolve()
     if base_path in chain or base_path == path.resolve():
         cycle = " -> ".join(p.name for p in (*chain, path.resolve(), base_path))
-        raise ManifestError(f"{path}: extends: got {ext!r}; expected no cycle ({cycle})")
+        raise ManifestError(f"{path}: extends: got {ext!r}; expected: no cycle ({cycle})")
     if not base_path.is_file():
-        raise ManifestError(f"{path}: extends: got {ext!r}; expected an existing manifest (looked for {base_path})")
+        raise ManifestError(f"{path}: extends: got {ext!r}; expected: an existing manifest (looked for {base_path})")
     base = _resolve(base_path, (*chain, path.resolve()))
     if "campaign" not in raw:
-        raise ManifestError(f"{path}: campaign: missing; expected an extending manifest to name its own campaign")
+        raise ManifestError(f"{path}: campaign: missing; expected: an extending manifest to name its own campaign")
     merged = deep_merge(base, {k: v for k, v in raw.items() if k != "configurations"})
     if "configurations" in raw:
         merged["configurations"] = raw["configurations"]
@@ -166,9 +250,9 @@ def check_registries(cfg: RunConfig, path: Path, prefix: str) -> None:
     from ..metrics.registry import METRIC_FAMILIES
     from ..phy.cfar import DETECTORS
 
-    checks = [("channel.tracer", cfg.channel.tracer, TRACERS), ("sensing.cfar.kind", cfg.sensing.cfar.kind, DETECTORS)]
-    checks += [(f"metrics.families.{i}", f, METRIC_FAMILIES) for i, f in enumerate(cfg.metrics.families)]
-    for field, name, reg in checks:
+    checks_ = [("channel.tracer", cfg.channel.tracer, TRACERS), ("sensing.cfar.kind", cfg.sensing.cfar.kind, DETECTORS)]
+    checks_ += [(f"metrics.families.{i}", f, METRIC_FAMILIES) for i, f in enumerate(cfg.metrics.families)]
+    for field, name, reg in checks_:
         if name not in reg:
             raise ManifestError(f"{path}: {prefix}{field}: got {name!r}; expected one of {reg.names()}")
     if cfg.channel.tracer == "sionna":
@@ -179,8 +263,31 @@ def check_registries(cfg: RunConfig, path: Path, prefix: str) -> None:
             raise ManifestError(f"{path}: {prefix}channel.tracer: got 'sionna'; expected an installed backend ({why})")
 
 
-def load_campaign(path: str | Path) -> Campaign:
-    """Read, resolve (``extends:``) and validate a manifest; raise :class:`ManifestError` on any problem."""
+def _check_configs(path: Path, body: RunConfig, configs: dict[str, RunConfig], scene: Scene,
+                   memory_bytes: float | None = None) -> None:
+    """Semantic and feasibility checks (:mod:`isac_cli.campaign.checks`) of every configuration.
+
+    A problem the top-level values already have is reported at its top-level field; one the
+    configuration's override brings is reported under ``configurations.<name>.``.
+    """
+    body_issues = None
+    for name, cfg in configs.items():
+        issues = checks.config_issues(cfg, scene, memory_bytes)
+        if not issues:
+            continue
+        if body_issues is None:
+            body_issues = checks.config_issues(body, scene, memory_bytes) if body != cfg else issues
+        first = issues[0]
+        base = next((b for b in body_issues if b.field == first.field), None)
+        raise ManifestError(base.line(path) if base is not None else first.line(path, f"configurations.{name}."))
+
+
+def load_campaign(path: str | Path, memory_bytes: float | None = None) -> Campaign:
+    """Read, resolve (``extends:``) and validate a manifest; raise :class:`ManifestError` on any problem.
+
+    ``memory_bytes``: physical memory the feasibility check assumes (default: this machine's;
+    0 skips it).
+    """
     path = Path(path)
     raw = _resolve(path)
     head = {k: v for k, v in raw.items() if k in HEADER_KEYS}
@@ -190,15 +297,26 @@ def load_campaign(path: str | Path) -> Campaign:
     except ValidationError as exc:
         raise _first_error(path, exc) from None
     scene_path = Path(header.scene)
+    if scene_path.is_dir():
+        raise ManifestError(f"{path}: scene: got {header.scene!r}; expected: a scene file (that is a directory)")
     if not scene_path.is_file():
-        raise ManifestError(f"{path}: scene: got {header.scene!r}; expected an existing scene file")
-    scene_raw = read_yaml(scene_path, "scene")
+        raise ManifestError(f"{path}: scene: got {header.scene!r}; expected: an existing scene file")
+    # a scene problem names the manifest, its scene field, then the scene file's own line
     try:
-        scene = Scene.model_validate(scene_raw)
-    except ValidationError as exc:
-        raise _first_error(scene_path, exc) from None
+        scene_raw = read_yaml(scene_path, "scene")
+        if not isinstance(scene_raw, dict):
+            got = "an empty document" if scene_raw is None else f"a {type(scene_raw).__name__}"
+            raise ManifestError(f"{scene_path}: (top level): got {got}; expected: a mapping of scene fields")
+        try:
+            scene = Scene.model_validate(scene_raw)
+        except ValidationError as exc:
+            raise _first_error(scene_path, exc) from None
+        for issue in checks.scene_issues(scene):
+            raise ManifestError(issue.line(scene_path))
+    except ManifestError as exc:
+        raise ManifestError(f"{path}: scene: {exc}") from None
     try:
-        RunConfig.model_validate(body)
+        body_cfg = RunConfig.model_validate(body)
     except ValidationError as exc:
         raise _first_error(path, exc) from None
     configs = {}
@@ -208,4 +326,5 @@ def load_campaign(path: str | Path) -> Campaign:
         except ValidationError as exc:
             raise _first_error(path, exc, prefix=f"configurations.{name}.") from None
         check_registries(configs[name], path, "" if not override else f"configurations.{name}.")
+    _check_configs(path, body_cfg, configs, scene, memory_bytes)
     return Campaign(path, header, scene, scene_path, configs, raw)

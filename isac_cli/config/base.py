@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 # allow_inf_nan=False: NaN or inf in any float field is a manifest error, never a silent run.
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
@@ -13,3 +13,26 @@ Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class FieldError(ValueError):
+    """A model validator's error about one field, so the manifest error names that field.
+
+    ``loc`` is the dotted path relative to the model raising it (``"ues.1.comb_offset"``),
+    ``value`` the offending value, ``expected`` what would be accepted. The manifest loader
+    (``isac_cli.campaign.manifest``) prefixes the model's own position in the manifest.
+    """
+
+    def __init__(self, loc: str, value: Any, expected: str):
+        self.loc, self.value, self.expected = loc, value, expected
+        super().__init__(f"{loc}: got {value!r}; expected {expected}")
+
+
+def _seed(v: int) -> int:
+    if not 0 <= v < 2**32:
+        raise FieldError("", v, "a seed 0 <= s < 2**32 (numpy SeedSequence takes non-negative integers)")
+    return v
+
+
+# numpy.random.SeedSequence takes non-negative integers; 32 bits is what a manifest states
+Seed = Annotated[int, AfterValidator(_seed)]

@@ -28,7 +28,7 @@ class RadioConfig(Strict):
 
 
 class SrsConfig(Strict):
-    num_tones: int = Field(624, gt=0)
+    num_tones: int = Field(624, ge=36)  # Zadoff-Chu base sequences (TS 38.211 5.2.2.1)
     comb: Literal[2, 4] = 2
     period_s: float = Field(10e-3, gt=0)
     num_occasions: int = Field(64, gt=1)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pydantic import Field, model_validator
 
-from .base import Strict
+from ..constants import SC_PER_PRB
+from .base import FieldError, Strict
 from .radio import Numerology, RadioConfig, SrsConfig
 from .scenario import ChannelConfig, GnbConfig, ImpairmentConfig, TargetConfig, UeConfig
 from .sensing import SensingConfig
@@ -44,16 +45,40 @@ class ScenarioConfig(Strict):
         ph = self.impairments.rx_phase_offsets_deg
         n = self.gnb.array.num_rows * self.gnb.array.num_cols
         if ph is not None and len(ph) != n:
-            raise ValueError(f"impairments.rx_phase_offsets_deg has {len(ph)} entries; the gNB array has {n} elements")
+            raise FieldError("impairments.rx_phase_offsets_deg", ph, f"{n} entries, one per gNB array element")
+        return self
+
+    @model_validator(mode="after")
+    def _tones_fit_band(self):
+        s, nprb = self.srs, self.radio.num_prb
+        if s.num_tones * s.comb > nprb * SC_PER_PRB:
+            raise FieldError("srs.num_tones", s.num_tones, f"at most {nprb * SC_PER_PRB // s.comb} comb-{s.comb} tones "
+                             f"in radio.num_prb = {nprb} PRB")
         return self
 
     @model_validator(mode="after")
     def _distinct_combs(self):
-        offs = [u.comb_offset for u in self.ues]
-        if any(o >= self.srs.comb for o in offs):
-            raise ValueError(f"comb offsets {offs} must be below the comb size {self.srs.comb}")
-        if len(set(offs)) != len(offs):
-            raise ValueError(f"UEs share a comb offset {offs}; each pair needs its own comb")
+        first: dict[int, int] = {}
+        for j, u in enumerate(self.ues):
+            if u.comb_offset >= self.srs.comb:
+                raise FieldError(f"ues.{j}.comb_offset", u.comb_offset, f"an offset below the comb size srs.comb = "
+                                 f"{self.srs.comb}")
+            if u.comb_offset in first:
+                i = first[u.comb_offset]
+                raise FieldError(f"ues.{j}.comb_offset", u.comb_offset,
+                                 f"a comb offset no other UE uses (ues.{i} {self.ues[i].name!r} has it; "
+                                 "each pair needs its own comb)")
+            first[u.comb_offset] = j
+        return self
+
+    @model_validator(mode="after")
+    def _unique_names(self):
+        for key, items in (("ues", self.ues), ("targets", self.targets)):
+            seen: dict[str, int] = {}
+            for j, it in enumerate(items):
+                if it.name in seen:
+                    raise FieldError(f"{key}.{j}.name", it.name, f"a unique name ({key}.{seen[it.name]} has it)")
+                seen[it.name] = j
         return self
 
 

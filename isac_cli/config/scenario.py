@@ -6,7 +6,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field, model_validator
 
-from .base import Strict, Vec3
+from .base import FieldError, Seed, Strict, Vec3
 
 
 class ArrayConfig(Strict):
@@ -18,7 +18,7 @@ class ArrayConfig(Strict):
     @model_validator(mode="after")
     def _shape(self):
         if self.kind == "ula" and self.num_rows != 1:
-            raise ValueError("a ULA has num_rows = 1; use kind: upa for a planar array")
+            raise FieldError("num_rows", self.num_rows, "1 for kind: ula (use kind: upa for a planar array)")
         return self
 
 
@@ -41,6 +41,13 @@ class TransitConfig(Strict):
     end_m: Vec3
     speed_mps: float = Field(gt=0)
 
+    @model_validator(mode="after")
+    def _has_length(self):
+        if self.start_m == self.end_m:
+            raise FieldError("end_m", list(self.end_m), "an end point other than start_m (a zero-length transit "
+                             "has no direction and no duration)")
+        return self
+
 
 class HoverConfig(Strict):
     kind: Literal["hover"] = "hover"
@@ -48,7 +55,7 @@ class HoverConfig(Strict):
     sigma_v_mps: float = Field(0.3, ge=0)
     tau_s: float = Field(2.0, gt=0)
     duration_s: float = Field(gt=0)
-    seed: int = 0
+    seed: Seed = 0
 
 
 class RcsConfig(Strict):
@@ -63,9 +70,9 @@ class RcsConfig(Strict):
     @model_validator(mode="after")
     def _complete(self):
         if self.kind == "explicit" and self.rcs_dbsm is None:
-            raise ValueError("kind: explicit needs rcs_dbsm")
+            raise FieldError("rcs_dbsm", None, "a value [dBsm] for kind: explicit")
         if self.kind == "sphere" and self.radius_m is None:
-            raise ValueError("kind: sphere needs radius_m")
+            raise FieldError("radius_m", None, "a sphere radius [m] for kind: sphere")
         return self
 
 

@@ -1,0 +1,478 @@
+"""Semantic and feasibility checks of a validated run configuration, and its cost estimate.
+
+The pydantic models (``isac_cli.config``) check each field and the invariants within one
+model. What needs the scene (a UE inside a building, a target below the ground or flying
+through a building), several stages at once (a CFAR window against the map size, a
+trajectory against the CPI length) or this machine (peak memory) is checked here, before
+anything is written. Each problem is an :class:`Issue` naming the manifest field to change;
+the manifest loader turns the first into the one-line ``ManifestError``.
+
+:func:`estimate_cost` is a pure function of the configuration: CPIs, map size, peak memory
+and a rough run time (see its docstring for the model and its calibration).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+from ..channel.scene import Scene
+from ..config import RunConfig
+from ..constants import SPEED_OF_LIGHT
+
+MIN_CLEARANCE_M = 1.0  # closest a target's path may pass the gNB or a UE, and the shortest baseline
+MEMORY_FRACTION = 0.8  # of physical memory a single run may plan to use
+DEFAULTS = {"num_range_bins": 4096, "num_doppler_bins": 128, "num_occasions": 64, "num_tones": 624,
+            "array_elements": 4, "range_gate_span_m": 85.0, "num_cpi": 64}
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One problem: ``field`` (dotted manifest path), the value found, what would be accepted."""
+
+    field: str
+    value: str
+    expected: str
+
+    def line(self, file, prefix: str = "") -> str:
+        return f"{file}: {prefix}{self.field}: got {self.value}; expected: {self.expected}"
+
+
+def _v(x: Any) -> str:
+    """Display of a value in an issue (floats short, tuples as lists)."""
+    if isinstance(x, tuple):
+        x = list(x)
+    if isinstance(x, list):
+        return "[" + ", ".join(_v(e) for e in x) + "]"
+    if isinstance(x, float):
+        return f"{x:.6g}"
+    return repr(x)
+
+
+# -- formatting ---------------------------------------------------------------------------
+
+def _scaled(x: float, units) -> str:
+    for unit, scale in units:
+        if x >= scale:
+            v = x / scale
+            return f"{v:.3g} {unit}" if v < 1000 else f"{v:.0f} {unit}"
+    return ""
+
+
+def format_bytes(n: float) -> str:
+    units = (("EiB", 2**60), ("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10))
+    return _scaled(n, units) or f"{n:.0f} B"
+
+
+def format_seconds(s: float) -> str:
+    units = (("years", 365.25 * 86400), ("days", 86400), ("h", 3600), ("min", 60), ("s", 1))
+    return _scaled(s, units) or f"{s * 1e3:.3g} ms"
+
+
+def machine_memory_bytes() -> int:
+    """Physical memory of this machine (0 if unknown)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+# -- trajectories and CPIs -----------------------------------------------------------------
+
+def trajectory_duration_s(traj) -> float:
+    if traj.kind == "transit":
+        return float(np.linalg.norm(np.subtract(traj.end_m, traj.start_m)) / traj.speed_mps)
+    return float(traj.duration_s)
+
+
+def num_cpis(cfg: RunConfig) -> int:
+    """CPIs of a run: ``num_cpi`` if given, else the shortest trajectory over the CPI length
+    (the channel emulator's rule)."""
+    if cfg.num_cpi is not None:
+        return cfg.num_cpi
+    if not cfg.targets:
+        return 0
+    dur = min(trajectory_duration_s(t.trajectory) for t in cfg.targets)
+    return int(math.floor(dur / cfg.numerology().cpi_s + 1e-9))
+
+
+def _shortest_target(cfg: RunConfig) -> int:
+    return int(np.argmin([trajectory_duration_s(t.trajectory) for t in cfg.targets]))
+
+
+def _describe_trajectory(traj) -> str:
+    if traj.kind == "transit":
+        length = float(np.linalg.norm(np.subtract(traj.end_m, traj.start_m)))
+        return f"a {trajectory_duration_s(traj):.4g} s transit ({length:.4g} m at {traj.speed_mps:.4g} m/s)"
+    return f"a {traj.duration_s:.4g} s hover"
+
+
+# -- cost estimate -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MemoryTerm:
+    """One array (or group) held at the peak: ``drivers`` are (field, value, growth over default)."""
+
+    name: str
+    bytes: float
+    drivers: tuple[tuple[str, Any, float], ...] = ()
+
+    def driver(self) -> tuple[str, Any] | None:
+        if not self.drivers:
+            return None
+        f, v, _ = max(self.drivers, key=lambda d: d[2])
+        return f, v
+
+
+@dataclass(frozen=True)
+class Cost:
+    num_cpi: int
+    num_pairs: int
+    map_shape: tuple[int, int, int]  # (ports, range bins, Doppler bins) of the largest pair's map
+    terms: tuple[MemoryTerm, ...] = field(default=())
+    seconds: float = 0.0  # one run, one process
+
+    @property
+    def map_bytes(self) -> int:
+        p, r, d = self.map_shape
+        return p * r * d * 8  # complex64
+
+    @property
+    def peak_bytes(self) -> float:
+        return sum(t.bytes for t in self.terms)
+
+    def largest(self) -> MemoryTerm:
+        return max(self.terms, key=lambda t: t.bytes)
+
+    def summary(self) -> str:
+        p, r, d = self.map_shape
+        pairs = f"{self.num_pairs} pair{'s' if self.num_pairs != 1 else ''}"
+        return (f"{self.num_cpi} CPIs x {pairs}, map {p} x {r} x {d} complex64 ({format_bytes(self.map_bytes)}), "
+                f"peak ~{format_bytes(self.peak_bytes)}, ~{format_seconds(self.seconds)} per run")
+
+
+# Time model, fitted on the default flat_los configuration (4 rx ports, 64 occasions, 624 tones,
+# 4096 x 128 map, 126 gated range bins), one thread: channel 8.5 ms per CPI and pair at
+# estimate fidelity (+31 ms at waveform), sensing 16.3 ms gated and 26.7 ms with the full map.
+MS_PER_H_ELEMENT = 5.3e-5      # channel synthesis per element of H [rx*tx, occ, tone] per (1 + targets) / 2
+MS_PER_OFDM_SAMPLE = 7.3e-5    # waveform fidelity per sample of the OFDM grid [rx, occ, fft + cp]
+MS_PER_IDFT_ELEMENT = 1.52e-5  # range IDFT (and the per-tone work before it) per output element
+MS_PER_MAP_CELL = 5.1e-6       # Doppler DFT, power, CFAR per complex map cell
+MS_PER_CPI_TRACKER = 0.5       # EKF tracker per CPI
+
+
+def _gate_rows(cfg: RunConfig) -> int:
+    """Range bins inside the range gate (the CFAR-tested rows), as SensingPipeline computes them."""
+    s = cfg.sensing
+    bin_m = cfg.numerology().range_bin_m
+    lo, hi = s.range_gate_m
+    return max(0, math.floor(hi / bin_m) - math.ceil(lo / bin_m) + 1)
+
+
+def estimate_cost(cfg: RunConfig) -> Cost:
+    """CPIs, map size, peak memory and run time of one run of ``cfg`` (a rough model).
+
+    Peak memory is the sum of what one CPI holds (each array at its largest pair) plus what
+    grows with the run: the channel estimates ``H`` of every pair (complex64) and the complex128
+    true channel, echo and noise they are synthesised from; the sensing stage's working copies
+    of ``H`` [rx*tx, occasions, tones]; the range IDFT output [ports, occasions, num_range_bins]
+    complex64 and its zero-padded input; the range-Doppler map [ports, gated bins,
+    num_doppler_bins] complex64 (the full ``num_range_bins`` rows when ``sensing.gated_map`` is
+    false) with its padded input; four float32 power maps (power, statistic, margins); at
+    waveform fidelity six complex128 OFDM grids [rx, occasions, fft_size + cp]; the per-CPI
+    tables (~2 KiB per CPI and pair plus ~1 KiB per target truth row); hover trajectory grids
+    (10 ms steps); and ~300 MiB for the interpreter and libraries.
+
+    Time: per CPI and pair, channel synthesis and sensing scaled from the default sizes by the
+    element counts above (constants ``MS_PER_*``, measured on one core), plus the tracker.
+    """
+    num = cfg.numerology()
+    s, srs = cfg.sensing, cfg.srs
+    n_rx = cfg.gnb.array.num_rows * cfg.gnb.array.num_cols
+    ports = [n_rx * u.num_tx_ports for u in cfg.ues]
+    pmax = max(ports)
+    occ, tones, nr, nd = srs.num_occasions, srs.num_tones, s.num_range_bins, s.num_doppler_bins
+    n_pairs, n_tgt = len(cfg.ues), len(cfg.targets)
+    c = num_cpis(cfg)
+    rows = _gate_rows(cfg)
+    train_r = max(s.cfar.training_cells[0], 0)
+    g = rows + 2 * train_r if s.gated_map else nr  # Doppler-transformed range rows
+    ofdm = num.fft_size + num.cp_length
+    D = DEFAULTS
+    span = s.range_gate_m[1] - s.range_gate_m[0]
+    arr_field = "gnb.array.num_cols" if cfg.gnb.array.num_cols >= cfg.gnb.array.num_rows else "gnb.array.num_rows"
+    h_drivers = (("srs.num_occasions", occ, occ / D["num_occasions"]),
+                 ("srs.num_tones", tones, tones / D["num_tones"]),
+                 (arr_field, getattr(cfg.gnb.array, arr_field.rsplit(".", 1)[1]), n_rx / D["array_elements"]))
+    map_drivers = (("sensing.num_doppler_bins", nd, nd / D["num_doppler_bins"]),
+                   ("sensing.num_range_bins", nr, nr / D["num_range_bins"]))
+    map_drivers += ((("sensing.range_gate_m", list(s.range_gate_m), span / D["range_gate_span_m"]),) if s.gated_map
+                    else (("sensing.gated_map", False, nr / max(rows + 2 * train_r, 1)),))
+    if cfg.num_cpi is not None or not cfg.targets:
+        cpi_driver = ("num_cpi", cfg.num_cpi, c / D["num_cpi"])
+    else:
+        k = _shortest_target(cfg)
+        cpi_driver = (f"targets.{k}.trajectory", _describe_trajectory(cfg.targets[k].trajectory), c / D["num_cpi"])
+    terms = [
+        MemoryTerm("channel estimates H of every pair [rx*tx, occasions, tones] complex64",
+                   sum(ports) * occ * tones * 8.0, h_drivers),
+        MemoryTerm("channel synthesis (complex128 true channel, echo, noise)", pmax * occ * tones * 16.0 * 3,
+                   h_drivers),
+        MemoryTerm("sensing working copies of H [rx*tx, occasions, tones] complex64", pmax * occ * tones * 8.0 * 3,
+                   h_drivers),
+        MemoryTerm(f"range IDFT output [{pmax}, {occ}, {nr}] complex64 and its padded input",
+                   pmax * occ * nr * 8.0 * 2,
+                   (("sensing.num_range_bins", nr, nr / D["num_range_bins"]),
+                    ("srs.num_occasions", occ, occ / D["num_occasions"]))),
+        MemoryTerm(f"range-Doppler map [{pmax}, {g}, {nd}] complex64 and its padded input",
+                   pmax * g * (2.0 * nd + occ) * 8.0, map_drivers),
+        MemoryTerm(f"power maps [{g}, {nd}] float32", g * nd * 4.0 * 4, map_drivers),
+        MemoryTerm("per-CPI tables", c * n_pairs * (2048.0 + 1024.0 * n_tgt), (cpi_driver,)),
+        MemoryTerm("interpreter and libraries", 300.0 * 2**20),
+    ]
+    if cfg.channel.fidelity == "waveform":
+        terms.append(MemoryTerm(f"waveform OFDM grids [{n_rx}, {occ}, {ofdm}] complex128", n_rx * occ * ofdm * 16.0 * 6,
+                                (("srs.num_occasions", occ, occ / D["num_occasions"]),
+                                 ("channel.fidelity", "waveform", 1.0))))
+    for i, t in enumerate(cfg.targets):
+        if t.trajectory.kind == "hover":
+            steps = t.trajectory.duration_s / 0.01 + 2
+            terms.append(MemoryTerm(f"hover grid of targets.{i} (10 ms steps)", steps * 3 * 8.0 * 5,
+                                    ((f"targets.{i}.trajectory.duration_s", t.trajectory.duration_s, 1.0),)))
+    per_cpi_ms = MS_PER_CPI_TRACKER
+    for p in ports:
+        ms = MS_PER_H_ELEMENT * p * occ * tones * (1 + n_tgt) / 2
+        if cfg.channel.fidelity == "waveform":
+            ms += MS_PER_OFDM_SAMPLE * n_rx * occ * ofdm
+        ms += MS_PER_IDFT_ELEMENT * p * occ * nr + MS_PER_MAP_CELL * p * g * nd
+        per_cpi_ms += ms
+    return Cost(c, n_pairs, (pmax, g, nd), tuple(terms), c * per_cpi_ms / 1e3)
+
+
+# -- the checks ----------------------------------------------------------------------------
+
+def _nonfinite(obj, path: str = "") -> Iterable[tuple[str, float]]:
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _nonfinite(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            yield from _nonfinite(v, f"{path}.{i}")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        yield path, obj
+
+
+def scene_issues(scene: Scene) -> list[Issue]:
+    """Problems of the scene file itself (reported against the scene file)."""
+    return [Issue(p, _v(v), "a finite number") for p, v in _nonfinite(scene.model_dump())]
+
+
+def _inside(p, lo, hi) -> np.ndarray:
+    """Which boxes strictly contain point ``p``."""
+    p = np.asarray(p, float)
+    return np.all((p > lo) & (p < hi), axis=1)
+
+
+def _segment_point_distance(a, b, p) -> float:
+    a, b, p = (np.asarray(x, float) for x in (a, b, p))
+    d = b - a
+    t = np.clip(np.dot(p - a, d) / np.dot(d, d), 0.0, 1.0) if np.dot(d, d) > 0 else 0.0
+    return float(np.linalg.norm(a + t * d - p))
+
+
+def _segment_enters_box(a, b, lo, hi) -> float | None:
+    """Parameter in [0, 1] where segment a -> b first enters the open box (lo, hi), else None."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = b - a
+    t0, t1 = 0.0, 1.0
+    for k in range(3):
+        if d[k] == 0.0:
+            if not lo[k] < a[k] < hi[k]:
+                return None
+            continue
+        u0, u1 = (lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]
+        t0, t1 = max(t0, min(u0, u1)), min(t1, max(u0, u1))
+    return t0 if t0 < t1 else None
+
+
+def _geometry_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
+    z_g = scene.ground.z_m
+    lo, hi = scene.box_arrays()
+    names = [b.name for b in scene.buildings]
+    gnb = np.asarray(cfg.gnb.position_m, float)
+
+    def placed(field_, p, what):
+        if p[2] < z_g:
+            yield Issue(field_, _v(list(p)), f"{what} above the ground (z >= {z_g:g} m)")
+        hit = np.nonzero(_inside(p, lo, hi))[0] if len(names) else []
+        if len(hit):
+            b = scene.buildings[hit[0]]
+            yield Issue(field_, _v(list(p)), f"{what} outside building {b.name!r} (x {_v(b.x_m)}, y {_v(b.y_m)}, "
+                        f"height {b.height_m:g} m)")
+
+    yield from placed("gnb.position_m", cfg.gnb.position_m, "a gNB")
+    for i, u in enumerate(cfg.ues):
+        yield from placed(f"ues.{i}.position_m", u.position_m, "a UE")
+        base = float(np.linalg.norm(np.asarray(u.position_m) - gnb))
+        if base < MIN_CLEARANCE_M:
+            yield Issue(f"ues.{i}.position_m", _v(list(u.position_m)),
+                        f"a UE at least {MIN_CLEARANCE_M:g} m from the gNB at gnb.position_m {_v(cfg.gnb.position_m)} "
+                        f"(bistatic baseline {base:.3g} m)")
+    nodes = [("the gNB", cfg.gnb.position_m)] + [(f"UE {u.name!r}", u.position_m) for u in cfg.ues]
+    for i, t in enumerate(cfg.targets):
+        tr = t.trajectory
+        f = f"targets.{i}.trajectory"
+        if tr.kind == "transit":
+            for end in ("start_m", "end_m"):
+                p = getattr(tr, end)
+                if p[2] < z_g:
+                    yield Issue(f"{f}.{end}", _v(list(p)), f"a target above the ground (z >= {z_g:g} m)")
+            path = f"transit {_v(tr.start_m)} -> {_v(tr.end_m)}"
+            for what, p in nodes:
+                d = _segment_point_distance(tr.start_m, tr.end_m, p)
+                if d < MIN_CLEARANCE_M:
+                    yield Issue(f, path, f"a path at least {MIN_CLEARANCE_M:g} m from {what} at {_v(p)} "
+                                f"(it passes {d:.3g} m away)")
+            for k, b in enumerate(scene.buildings):
+                s = _segment_enters_box(tr.start_m, tr.end_m, lo[k], hi[k])
+                if s is not None:
+                    at = np.asarray(tr.start_m) + s * np.subtract(tr.end_m, tr.start_m)
+                    yield Issue(f, path, f"a path clear of building {b.name!r} (it enters the box at {_v(list(at))})")
+        else:
+            c = tr.centre_m
+            if c[2] < z_g:
+                yield Issue(f"{f}.centre_m", _v(list(c)), f"a hover centre above the ground (z >= {z_g:g} m)")
+            for what, p in nodes:
+                d = float(np.linalg.norm(np.subtract(c, p)))
+                if d < MIN_CLEARANCE_M:
+                    yield Issue(f"{f}.centre_m", _v(list(c)), f"a hover centre at least {MIN_CLEARANCE_M:g} m from "
+                                f"{what} at {_v(p)}")
+            hit = np.nonzero(_inside(c, lo, hi))[0] if len(names) else []
+            if len(hit):
+                yield Issue(f"{f}.centre_m", _v(list(c)), f"a hover centre outside building {names[hit[0]]!r}")
+
+
+def _trajectory_issues(cfg: RunConfig) -> Iterable[Issue]:
+    cpi_s = cfg.numerology().cpi_s
+    for i, t in enumerate(cfg.targets):
+        dur = trajectory_duration_s(t.trajectory)
+        if not dur >= cpi_s:
+            yield Issue(f"targets.{i}.trajectory", _describe_trajectory(t.trajectory),
+                        f"a trajectory lasting at least one CPI ({cpi_s:.4g} s = srs.period_s x srs.num_occasions)")
+    if cfg.num_cpi is None and not cfg.targets:
+        yield Issue("num_cpi", "None", "a CPI count (there is no target trajectory to take it from)")
+    n = num_cpis(cfg)
+    for j, c in enumerate(cfg.sensing.rd_snapshot_cpis):
+        if not 0 <= c < max(n, 1):
+            yield Issue(f"sensing.rd_snapshot_cpis.{j}", _v(c), f"a CPI index in 0..{n - 1} (the run has {n} CPIs)")
+
+
+def _radio_issues(cfg: RunConfig) -> Iterable[Issue]:
+    if cfg.channel.fidelity == "waveform":
+        for i, u in enumerate(cfg.ues):
+            if u.num_tx_ports != 1:
+                yield Issue(f"ues.{i}.num_tx_ports", _v(u.num_tx_ports), "1 at channel.fidelity: waveform "
+                            "(one SRS port per UE)")
+
+
+def _window_ok(name: str) -> bool:
+    if name in ("none", "rect"):
+        return True
+    from scipy.signal.windows import get_window  # the function scipy.signal.get_window is
+
+    try:
+        w = get_window(name, 16, fftbins=False)
+    except Exception:  # noqa: BLE001 - any refusal by scipy means the name is unusable
+        return False
+    return bool(np.all(np.isfinite(w)))
+
+
+def _sensing_issues(cfg: RunConfig) -> Iterable[Issue]:
+    s, srs = cfg.sensing, cfg.srs
+    num = cfg.numerology()
+    for f, name in (("sensing.range_window", s.range_window), ("sensing.doppler_window", s.doppler_window)):
+        if not _window_ok(name):
+            yield Issue(f, _v(name), "'none', 'rect' or a window scipy.signal.get_window knows by name alone "
+                        "(hann, hamming, blackman, blackmanharris, bartlett, ...)")
+    if s.num_range_bins < srs.num_tones:
+        yield Issue("sensing.num_range_bins", _v(s.num_range_bins),
+                    f"at least srs.num_tones = {srs.num_tones} (the range IDFT zero-pads the tones)")
+    if s.num_doppler_bins < srs.num_occasions:
+        yield Issue("sensing.num_doppler_bins", _v(s.num_doppler_bins),
+                    f"at least srs.num_occasions = {srs.num_occasions} (the Doppler DFT zero-pads the occasions)")
+    (gr, gd), (tr, td) = s.cfar.guard_cells, s.cfar.training_cells
+    if min(gr, gd) < 0:
+        yield Issue("sensing.cfar.guard_cells", _v([gr, gd]), "non-negative guard half-sizes (range, Doppler)")
+    elif min(tr, td) < 0 or tr < gr or td < gd:
+        yield Issue("sensing.cfar.training_cells", _v([tr, td]),
+                    f"training half-sizes enclosing sensing.cfar.guard_cells {_v([gr, gd])} (>= in each axis)")
+    else:
+        num_ref = (2 * tr + 1) * (2 * td + 1) - (2 * gr + 1) * (2 * gd + 1)
+        num_half = tr * (2 * td + 1) - gr * (2 * gd + 1)
+        if num_ref < 1 or (s.cfar.kind == "go" and num_half < 1):
+            yield Issue("sensing.cfar.training_cells", _v([tr, td]),
+                        f"a training ring with cells outside sensing.cfar.guard_cells {_v([gr, gd])}")
+        if 2 * td + 1 > s.num_doppler_bins:
+            yield Issue("sensing.cfar.training_cells", _v([tr, td]),
+                        f"a window no wider than the map: 2 x {td} + 1 Doppler cells > sensing.num_doppler_bins "
+                        f"= {s.num_doppler_bins}")
+        if 2 * tr + 1 > s.num_range_bins:
+            yield Issue("sensing.cfar.training_cells", _v([tr, td]),
+                        f"a window no wider than the map: 2 x {tr} + 1 range cells > sensing.num_range_bins "
+                        f"= {s.num_range_bins}")
+    amb = SPEED_OF_LIGHT / num.tone_spacing_hz
+    if _gate_rows(cfg) < 1:
+        yield Issue("sensing.range_gate_m", _v(s.range_gate_m),
+                    f"a gate holding at least one range bin of {num.range_bin_m:.4g} m")
+    elif s.range_gate_m[1] >= amb:
+        yield Issue("sensing.range_gate_m", _v(s.range_gate_m),
+                    f"a maximum below the unambiguous excess range {amb:.5g} m (c / (srs.comb x radio.scs_hz))")
+    nyq = num.range_rate_nyquist_mps
+    if s.doppler_gate_mps[0] >= nyq:
+        yield Issue("sensing.doppler_gate_mps", _v(s.doppler_gate_mps),
+                    f"a minimum below the unambiguous range rate {nyq:.4g} m/s (lambda PRF / 2)")
+
+
+def _tracker_issues(cfg: RunConfig) -> Iterable[Issue]:
+    t = cfg.tracker
+    if t.confirm_m > t.confirm_n:
+        yield Issue("tracker.confirm_m", _v(t.confirm_m), f"at most tracker.confirm_n = {t.confirm_n} "
+                    "(M-of-N confirmation; more would never confirm a track)")
+
+
+def memory_issue(cost: Cost, limit_bytes: float, physical_bytes: float | None = None) -> Issue | None:
+    """The issue if the estimated peak exceeds ``limit_bytes``, naming the field driving the largest term."""
+    if limit_bytes <= 0 or cost.peak_bytes <= limit_bytes:
+        return None
+    big = cost.largest()
+    drv = big.driver() or ("(top level)", None)
+    have = f"have {format_bytes(limit_bytes)} usable"
+    if physical_bytes:
+        have += f" of {format_bytes(physical_bytes)}"
+    value = drv[1] if isinstance(drv[1], str) and drv[0].startswith("targets.") else _v(drv[1])
+    return Issue(drv[0], value, f"a run that fits in memory (needs ~{format_bytes(cost.peak_bytes)} at peak, "
+                 f"mostly the {big.name}; {have})")
+
+
+def config_issues(cfg: RunConfig, scene: Scene, memory_bytes: float | None = None) -> list[Issue]:
+    """Problems of one resolved configuration, the first group that has any: geometry, radio,
+    sensing, tracker, then memory (before the trajectory checks, so a CPI made enormous by
+    ``srs.num_occasions`` is blamed on that field), then trajectories and CPI counts.
+    ``memory_bytes``: physical memory to check against (default: this machine's; 0 skips the
+    memory check). Registered names are the manifest loader's check."""
+    phys = machine_memory_bytes() if memory_bytes is None else memory_bytes
+
+    def memory(c):
+        m = memory_issue(estimate_cost(c), MEMORY_FRACTION * phys, phys) if phys else None
+        return [m] if m is not None else []
+
+    for gen in (lambda c: _geometry_issues(c, scene), _radio_issues, _sensing_issues, _tracker_issues, memory,
+                _trajectory_issues):
+        out = list(gen(cfg))
+        if out:
+            return out  # later checks may assume the earlier ones passed
+    return []
