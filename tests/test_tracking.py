@@ -1,12 +1,23 @@
+from dataclasses import astuple
+
 import numpy as np
 import pandas as pd
 import pytest
 from scipy.stats import chi2
 
-from isac_cli.tracking.ekf import BistaticEKF, cv_process_noise, cv_transition
+from isac_cli.phy.pipeline import detections_frame
+from isac_cli.phy.sm_sens import Detection, DetectionReport, ReportLimits, decode, encode
+from isac_cli.tracking.associator import NO_ASSOCIATION_COST, GatedHungarianAssociator, StrongestInCellClusterer
+from isac_cli.tracking.bridging import TimeDrivenBridger
+from isac_cli.tracking.deleter import CoastLimitDeleter, FailedConfirmationDeleter
+from isac_cli.tracking.ekf import BistaticEKF, ConstantVelocityPredictor, cv_process_noise, cv_transition
 from isac_cli.tracking.harness import cv_truth, measurements_from_truth
+from isac_cli.tracking.initiator import MeasurementInversionInitiator
+from isac_cli.tracking.manager import MahalanobisMerger, MofNConfirmer, PoolIdPolicy, TrackManager, UniqueIdPolicy
 from isac_cli.tracking.models import BistaticModel
-from isac_cli.tracking.xapp import TrackerConfig, track_detections
+from isac_cli.tracking.types import PairMeasurements, Track
+from isac_cli.tracking.updater import BistaticEKFUpdater
+from isac_cli.tracking.xapp import Tracker, TrackerConfig, reports_from_detections, track_detections
 from conftest import P_GNB, P_UE
 
 DT = 0.64
@@ -202,3 +213,231 @@ def test_id_pool_is_bounded_and_reuses_slots():
     unique = _run(both, n, TrackerConfig(coast_limit=1, id_policy="unique"))
     assert pool.track.max() <= 2 and pool.groupby("cpi").track.nunique().max() <= 3
     assert unique.track.nunique() > pool.track.nunique()
+
+
+# -- role components ------------------------------------------------------------------------
+R3 = np.diag([4.0, 0.3**2, np.radians(3.0) ** 2])
+M2 = BistaticModel(P_GNB, P_UE, 2, 55.0, False)
+
+
+def _track(tid, x, P, **kw):
+    return Track(tid, BistaticEKF(np.array(x, float), np.array(P, float), 0.5, 2 if len(x) == 4 else 3),
+                 kw.pop("born_cpi", 0), **kw)
+
+
+def _meas(zs, snr=None):
+    zs = np.array(zs, float)
+    snr = np.full(len(zs), 20.0) if snr is None else np.array(snr, float)
+    return PairMeasurements(0, M2, zs, snr, np.arange(len(zs)))
+
+
+def test_associator_takes_nearest_gated_detection_and_leaves_the_rest():
+    x = np.array([27.0, -30.0, 0.0, 2.0])
+    P = np.diag([4.0, 4.0, 0.25, 0.25])
+    near, mid, far = (M2.hx(x) + np.array(o) for o in ([1.0, 0.05, 0.01], [4.0, 0.4, 0.04], [40.0, 3.0, 0.5]))
+    meas = _meas([far, near, mid])
+    a, b = _track(0, x, P), _track(1, [27.0, 40.0, 0.0, -2.0], P)  # b: nothing within its gate
+    assoc = GatedHungarianAssociator(gate=16.0, snr_weight=0.0, snr_std_db=6.0)
+    cost = assoc.cost_matrix([a, b], meas, R3)
+    # in-gate cost is y^T S^-1 y with S = H P H^T + R, written out
+    H = M2.jacobian_numeric(x)
+    y = near - M2.hx(x)
+    assert cost[0, 1] == pytest.approx(y @ np.linalg.solve(H @ P @ H.T + R3, y), rel=1e-12)
+    assert cost[0, 1] < cost[0, 2] < 16.0
+    assert cost[0, 0] == NO_ASSOCIATION_COST and (cost[1] == NO_ASSOCIATION_COST).all()
+    assert assoc.associate([a, b], meas, R3) == [(0, 1)]
+
+
+def test_associator_snr_term_breaks_a_near_tie():
+    x = np.array([27.0, -30.0, 0.0, 2.0])
+    P = np.diag([4.0, 4.0, 0.25, 0.25])
+    z_a, z_b = M2.hx(x) + [1.0, 0.05, 0.0], M2.hx(x) + [1.5, 0.05, 0.0]
+    meas = _meas([z_a, z_b], snr=[8.0, 30.0])
+    tr = _track(0, x, P, snr_db=30.0)
+    geometric = GatedHungarianAssociator(16.0, 0.0, 6.0)
+    with_snr = GatedHungarianAssociator(16.0, 1.0, 6.0)
+    assert geometric.associate([tr], meas, R3) == [(0, 0)]  # A is closer in Mahalanobis distance
+    c = with_snr.cost_matrix([tr], meas, R3)
+    g = geometric.cost_matrix([tr], meas, R3)
+    assert c[0, 0] == pytest.approx(g[0, 0] + (22.0 / 6.0) ** 2) and c[0, 1] == pytest.approx(g[0, 1])
+    assert with_snr.associate([tr], meas, R3) == [(0, 1)]  # B matches the track's 30 dB
+
+
+def test_clusterer_keeps_the_strongest_of_each_cell():
+    base = M2.hx(np.array([27.0, -30.0, 0.0, 2.0]))
+    zs = [base, base + [3.0, 0.1, 0.0], base + [30.0, 0.0, 0.0], base + [2.0, 1.0, 0.0]]
+    meas = _meas(zs, snr=[20.0, 26.0, 10.0, 15.0])
+    # 0 lies within (8 m, 0.5 m/s) of the stronger 1; 2 is 27 m away; 3 differs by 0.9 m/s
+    assert StrongestInCellClusterer(8.0, 0.5).cluster(meas).tolist() == [1, 3, 2]
+
+
+def test_initiator_inverts_the_measurement():
+    x = np.array([27.0, -30.0, 0.0, 0.0])
+    init = MeasurementInversionInitiator(R3, 2, 55.0, 20.0, 3.0)
+    x0, P0 = init.initiate(M2.hx(x), M2)
+    assert np.allclose(x0, x, atol=1e-6)
+    assert P0[2, 2] == P0[3, 3] == 9.0 and (P0[:2, 2:] == 0).all()
+    # position covariance ~ J R J^T: std along the bistatic ellipse (azimuth 3 deg at ~102 m
+    # from the gNB) of several metres, and positive definite
+    assert np.all(np.linalg.eigvalsh(P0[:2, :2]) > 0) and 1.0 < np.sqrt(np.trace(P0[:2, :2])) < 20.0
+    # dR = 0 puts the target on the gNB-UE segment, which never reaches the 55 m height prior
+    assert init.initiate(np.array([M2.baseline_m, 0.0, 0.0]), M2) is None
+
+
+def test_updater_is_the_ekf_update_plus_bookkeeping():
+    x = np.array([27.0, -30.0, 0.0, 2.0])
+    P = np.diag([4.0, 4.0, 0.25, 0.25])
+    z = M2.hx(x) + [1.0, 0.05, 0.01]
+    tr, ref = _track(3, x, P, snr_db=20.0), BistaticEKF(x, P, 0.5, 2)
+    nis = BistaticEKFUpdater().update(tr, PairMeasurements(1, M2, z[None], np.array([30.0]), np.array([0])), 0, R3,
+                                      7.5)
+    assert nis == ref.update(z, M2, R3) and np.array_equal(tr.ekf.x, ref.x) and np.array_equal(tr.ekf.P, ref.P)
+    assert tr.snr_db == pytest.approx(23.0) and tr.updated_now and (tr.pair, tr.detection) == (1, 0)
+    assert (tr.num_updates, tr.last_update_t) == (1, 7.5)
+
+
+def test_coast_limit_deletes_at_the_limit_plus_one_miss():
+    x, P = [27.0, -30.0, 0.0, 2.0], np.eye(4)
+    mgr = TrackManager(MofNConfirmer(1, 1), CoastLimitDeleter(2), PoolIdPolicy(3))
+    tr = _track(0, x, P, updated_now=True)
+    tracks = mgr.manage([tr])
+    assert tr.confirmed
+    alive = []
+    for _ in range(4):
+        tr.updated_now = False
+        tracks = mgr.manage(tracks)
+        alive.append(len(tracks))
+    assert alive == [1, 1, 0, 0]  # misses 1 and 2 coast, miss 3 deletes
+    adaptive = CoastLimitDeleter(2, adaptive=True)
+    assert adaptive.limit(_track(0, x, P, confirmed=True, num_updates=25)) == 4
+    assert adaptive.limit(_track(0, x, P, confirmed=True, num_updates=90)) == 4  # capped at 2 L
+    assert adaptive.limit(_track(0, x, P, confirmed=False, num_updates=25)) == 2
+
+
+def test_m_of_n_confirms_or_deletes_when_the_window_closes():
+    conf, dele = MofNConfirmer(2, 3), FailedConfirmationDeleter(3)
+    for hits, confirmed, deleted in (([1, 0, 1], True, False), ([1, 0, 0], False, True), ([1, 1], True, False),
+                                     ([1, 0], False, False)):
+        tr = _track(0, [0.0, 0.0, 0.0, 0.0], np.eye(4))
+        for h in hits:
+            tr.updated_now = bool(h)
+            conf.record(tr)
+        assert (tr.confirmed, dele.check_for_deletion(tr)) == (confirmed, deleted), hits
+    assert tr.misses == 1
+
+
+def test_id_pool_returns_the_lowest_free_slot():
+    pool = PoolIdPolicy(3)
+    assert pool.new_id([]) == 0 and pool.new_id([0, 2]) == 1 and pool.new_id([1, 2]) == 0
+    assert pool.new_id([2, 0, 1]) is None
+    unique = UniqueIdPolicy()
+    assert [unique.new_id([]), unique.new_id([0]), unique.new_id([])] == [0, 1, 2]
+
+
+def test_merger_drops_the_younger_duplicate():
+    P = np.diag([4.0, 4.0, 1.0, 1.0])
+    old = _track(0, [27.0, -30.0, 0.0, 2.0], P, num_updates=10)
+    dup = _track(1, [28.0, -30.5, 0.0, 2.0], P, num_updates=2, born_cpi=8)  # d2 = 1.25 / 8
+    other = _track(2, [27.0, 10.0, 0.0, 2.0], P, num_updates=1)
+    assert [t.id for t in MahalanobisMerger(4.0).merge([dup, old, other])] == [0, 2]
+
+
+def test_bridged_prediction_has_process_noise():
+    """Bridged P = F(a) P_u F(a)^T + Q(a), Q the DWNA noise (here a = 1.5 s, sigma_a = 0.5 m/s^2)."""
+    P_u = np.diag([4.0, 9.0, 1.0, 0.25])
+    x_u = np.array([27.0, -30.0, 0.5, 2.0])
+    tr = _track(4, x_u, P_u, confirmed=True, updated_now=True)
+    bridge = TimeDrivenBridger(1.0, 8.0, ConstantVelocityPredictor(0.5, 2), 2, 55.0)
+    assert bridge.bridge(0, 0.0, [tr]) == []  # stores the posterior; no tick yet
+    rows = bridge.bridge(1, 1.5, [])
+    assert len(rows) == 1 and rows[0]["track"] == 4 and rows[0]["bridged"]
+    Pb = np.array(rows[0]["cov"]).reshape(4, 4)
+    # per axis [[p + a^2 v, a v], [a v, v]] + 0.25 [[a^4/4, a^3/2], [a^3/2, a^2]], written out
+    expect = np.array([[6.25 + 0.31640625, 0, 1.5 + 0.421875, 0],
+                       [0, 9.5625 + 0.31640625, 0, 0.375 + 0.421875],
+                       [1.5 + 0.421875, 0, 1.0 + 0.5625, 0],
+                       [0, 0.375 + 0.421875, 0, 0.25 + 0.5625]])
+    assert np.allclose(Pb, expect, rtol=1e-14, atol=0)
+    F = cv_transition(1.5, 2)
+    assert np.all(np.diag(Pb) > np.diag(F @ P_u @ F.T))
+    assert np.allclose([rows[0]["x_m"], rows[0]["y_m"]], [27.75, -27.0])
+    assert bridge.bridge(2, 9.6, []) == []  # beyond the 8 s horizon: forgotten
+
+
+def test_bridged_rows_carry_process_noise_in_the_tracks_table():
+    rng = np.random.default_rng(7)
+    n = 40
+    pos, vel = cv_truth([27.0, -25.0, 55.0], [0.0, 2.0, 0.0], n, DT)
+    det = measurements_from_truth(pos, vel, np.arange(n) * DT, [(P_GNB, P_UE)], rng, 1.0, 0.1, 2.0)
+    det = det[(det.cpi < 15) | (det.cpi > 27)]
+    cfg = TrackerConfig(sigma_range_m=2.0, sigma_range_rate_mps=0.3, sigma_azimuth_deg=3.0, id_policy="unique",
+                        bridging={"enabled": True})
+    out = _run(det, n, cfg)
+    br = out[out.bridged]
+    assert len(br) > 0
+    for _, row in br.iterrows():
+        src = out[(out.track == row.track) & (out.status == "confirmed") & (out.t_s < row.t_s)].iloc[-1]
+        age = row.t_s - src.t_s
+        F = cv_transition(age, 2)
+        FPF = F @ np.array(src["cov"]).reshape(4, 4) @ F.T
+        Pb = np.array(row["cov"]).reshape(4, 4)
+        assert np.allclose(Pb, FPF + cv_process_noise(age, cfg.sigma_a_mps2, 2), rtol=1e-12, atol=1e-12)
+        assert np.all(np.diag(Pb) > np.diag(FPF))
+
+
+def _reports_from_truth(n, pairs, seed):
+    """Per CPI, one SM-SENS report per pair (two targets), through encode/decode as on E2."""
+    rng = np.random.default_rng(seed)
+    pa, va = cv_truth([27.0, -30.0, 55.0], [0.0, 2.0, 0.0], n, DT)
+    pb, vb = cv_truth([27.0, 25.0, 55.0], [0.0, -2.0, 0.0], n, DT)
+    out = []
+    for c in range(n):
+        reps = []
+        for k, (g, u) in enumerate(pairs):
+            m = BistaticModel(g, u, 2, 55.0, False)
+            dets = []
+            for it, (p, v) in enumerate(((pa[c], va[c]), (pb[c], vb[c]))):
+                if c in (9, 10) and it == 1:
+                    continue  # a fade of target B
+                z = m.hx(np.r_[p[:2], v[:2]]) + rng.normal(0, [1.0, 0.1, np.radians(2.0)])
+                dets.append(Detection(z[0] - m.baseline_m, z[1], np.degrees(z[2]), np.nan, 25.0 - k, 10.0, 3, 4))
+            rep = DetectionReport(int(round(c * DT * 1e6)), k, tuple(dets), limits=ReportLimits(200.0, 4.52))
+            reps.append(decode(encode(rep)))
+        out.append(reps)
+    return out
+
+
+def test_step_on_reports_equals_track_detections_on_the_table():
+    pairs = [(P_GNB, P_UE), (P_GNB, UE2)]
+    n = 25
+    per_cpi = _reports_from_truth(n, pairs, 11)
+    cfg = TrackerConfig(sigma_range_m=2.0, sigma_range_rate_mps=0.3, sigma_azimuth_deg=3.0, id_policy="unique",
+                        bridging={"enabled": True, "period_s": 0.5})
+    live = Tracker(cfg, pairs, False)
+    rows = []
+    for c, reps in enumerate(per_cpi):
+        rows.extend(live.step(c, c * DT, reps[::-1]))  # pair order on the wire does not matter
+    table = detections_frame((c, r) for c, reps in enumerate(per_cpi) for r in reps)
+    batch = track_detections(cfg, pairs, False, table, pd.DataFrame({"cpi": np.arange(n), "t_s": np.arange(n) * DT}))
+    tracks = batch["tracks"]
+    pd.testing.assert_frame_equal(pd.DataFrame(rows, columns=tracks.columns), tracks, check_exact=True)
+    assert tracks.track.nunique() == 2 and tracks.bridged.sum() == 2 and (tracks.status == "coasted").sum() == 4
+    assert batch["tracker_cpi"].num_tracks.tolist() == [2] * n
+    # the table round-trips to the reports the live plane decoded (fields and order; the table
+    # carries no declared limits)
+    back, sent = reports_from_detections(table[table.cpi == 9]), per_cpi[9]
+    assert [(r.cpi_timestamp_us, r.pair, len(r)) for r in back] == [(5760000, 0, 1), (5760000, 1, 1)]
+    for a, b in zip(back, sent):
+        assert np.array_equal([astuple(d) for d in a.detections], [astuple(d) for d in b.detections], equal_nan=True)
+
+
+def test_step_rejects_malformed_input():
+    tr = Tracker(TrackerConfig(), [(P_GNB, P_UE)], False)
+    rep = DetectionReport(0, 0, (Detection(60.0, 1.0, 10.0, np.nan, 20.0, 10.0, 0, 0),))
+    with pytest.raises(ValueError, match="two reports for pair 0"):
+        tr.step(0, 0.0, [rep, rep])
+    with pytest.raises(ValueError, match="pair 1"):
+        tr.step(0, 0.0, [DetectionReport(0, 1, ())])
+    gap = detections_frame([(0, DetectionReport(0, 0, rep.detections * 2))]).assign(rank=[0, 2])
+    with pytest.raises(ValueError, match="not 0..1"):
+        reports_from_detections(gap)

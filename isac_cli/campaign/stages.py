@@ -19,7 +19,7 @@ from .store import canonical_hash
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 3, "sensing": 5, "tracking": 2}  # bump when a stage changes
+STAGE_VERSION = {"truth": 3, "sensing": 5, "tracking": 3}  # bump when a stage changes
 
 
 @dataclass(frozen=True)
