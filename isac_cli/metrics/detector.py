@@ -269,12 +269,12 @@ def rendered_rcs_dbsm(emulator, target: int = 0, pair: int = 0, times_s: np.ndar
     The tracer's echo tap gains ``g`` per (time, rx element, tx element) are the ones
     :meth:`~isac_cli.channel.emulator.ChannelEmulator.true_channel` adds to the channel; the
     received echo power is ``P_t |g|^2`` and the bistatic radar equation
-    (:func:`~isac_cli.channel.link_budget.rcs_for_echo_power_dbm`) is inverted per element pair
+    (:func:`~isac_cli.channel.link_budget.rcs_for_echo_power_dbsm`) is inverted per element pair
     with its own leg lengths ``R_T, R_R``. Returns the linear mean over visible samples (every
     SRS occasion of the run by default) in dBsm (App. Detector characterization, "Detection
     probability versus echo SNR").
     """
-    from ..channel.link_budget import rcs_for_echo_power_dbm
+    from ..channel.link_budget import rcs_for_echo_power_dbsm
 
     em = emulator
     if times_s is None:
@@ -290,7 +290,7 @@ def rendered_rcs_dbsm(emulator, target: int = 0, pair: int = 0, times_s: np.ndar
     r_tx = np.linalg.norm(pos[:, None, :] - pc.tx.positions_m[None], axis=-1)[:, None, :]  # [T, 1, tx]
     p_tx_dbm = em.cfg.radio.ue_tx_power_dbm
     p_echo_dbm = p_tx_dbm + 10 * np.log10(np.abs(e.gain[vis]) ** 2)
-    rcs = rcs_for_echo_power_dbm(p_echo_dbm, p_tx_dbm, r_tx[vis], r_rx[vis], em.carrier_hz)
+    rcs = rcs_for_echo_power_dbsm(p_echo_dbm, p_tx_dbm, r_tx[vis], r_rx[vis], em.carrier_hz)
     return float(10 * np.log10(np.mean(10 ** (rcs / 10))))
 
 
@@ -333,6 +333,14 @@ def detector_pd_family(run: RunData) -> FamilyResult:
         res.add(m, int(pair), target)
     m = pd_metrics(t, cell_m)
     m.update(common)
+    cpi = run.table("cpi") if run.has("cpi") else pd.DataFrame()
+    if has_candidates(cpi):
+        # echo-cell SNR from the exported candidates: defined even where no detection is reported
+        roc = roc_table(truth, cpi, cfg)
+        snr = roc.onsnr_db.to_numpy()
+        m["cell_snr_db"] = float(np.median(snr)) if np.mean(np.isfinite(snr)) > 0.5 else float("nan")
+        m["cell_snr_unlisted_cpi"] = float(np.sum(~np.isfinite(snr)))  # no on-target cell among the top N
+        res.tables["cell_snr"] = roc
     if len(cfg.targets) == 1:
         m.update(rcs_dbsm=10 * np.log10(em.rcs_m2[0]), speed_mps=_speed_mps(cfg.targets[0]),
                  rendered_rcs_dbsm=float(np.mean([r["value"] for r in res.rows if r["metric"] == "rendered_rcs_dbsm"])))
@@ -343,32 +351,40 @@ def detector_pd_family(run: RunData) -> FamilyResult:
 
 # -- cfar_compare ------------------------------------------------------------------------------
 
-CANDIDATE_COLUMNS = ("cand_range_bin", "cand_doppler_bin", "cand_margin_db")
+CANDIDATE_COLUMNS = {"cand_range_bin": ("range_bin", np.int64), "cand_doppler_bin": ("doppler_bin", np.int64),
+                     "cand_margin_db": ("margin_db", np.float64), "cand_snr_db": ("snr_db", np.float64)}
+
+
+def has_candidates(cpi: pd.DataFrame) -> bool:
+    """Whether a run exported raw-margin candidates (``sensing.export_candidates``)."""
+    return "cand_margin_db" in cpi and any(isinstance(v, (list, np.ndarray)) and len(v) for v in cpi.cand_margin_db)
 
 
 def candidate_frame(cpi: pd.DataFrame) -> pd.DataFrame:
     """The exported top-N raw-margin cells (``sensing.export_candidates``) as a long table:
-    cpi, pair, range_bin, doppler_bin, margin_db, plus ``censor_db`` = the smallest exported
-    margin of that (cpi, pair) (every cell not listed lies below it)."""
+    cpi, pair, range_bin, doppler_bin, margin_db, snr_db, plus ``censor_db`` = the smallest
+    exported margin of that (cpi, pair) (every cell not listed lies below it)."""
+    cols = ["cpi", "pair"] + [n for n, _ in CANDIDATE_COLUMNS.values()] + ["censor_db"]
     if "cand_margin_db" not in cpi:
-        return pd.DataFrame(columns=["cpi", "pair", "range_bin", "doppler_bin", "margin_db", "censor_db"])
+        return pd.DataFrame(columns=cols)
     c = cpi[[isinstance(v, (list, np.ndarray)) and len(v) > 0 for v in cpi.cand_margin_db]]
+    if not len(c):
+        return pd.DataFrame(columns=cols)
     lens = np.array([len(v) for v in c.cand_margin_db], int)
-    margin = np.concatenate([np.asarray(v, float) for v in c.cand_margin_db]) if len(c) else np.zeros(0)
-    censor = np.repeat([np.min(v) for v in c.cand_margin_db], lens) if len(c) else np.zeros(0)
-    return pd.DataFrame({"cpi": np.repeat(c.cpi.to_numpy(), lens), "pair": np.repeat(c.pair.to_numpy(), lens),
-                         "range_bin": np.concatenate([np.asarray(v, np.int64) for v in c.cand_range_bin]) if len(c)
-                         else np.zeros(0, np.int64),
-                         "doppler_bin": np.concatenate([np.asarray(v, np.int64) for v in c.cand_doppler_bin]) if len(c)
-                         else np.zeros(0, np.int64),
-                         "margin_db": margin, "censor_db": censor})
+    out = {"cpi": np.repeat(c.cpi.to_numpy(), lens), "pair": np.repeat(c.pair.to_numpy(), lens)}
+    for col, (name, dt) in CANDIDATE_COLUMNS.items():
+        if col in c:
+            out[name] = np.concatenate([np.asarray(v, dt) for v in c[col]])
+    out["censor_db"] = np.repeat([np.min(v) for v in c.cand_margin_db], lens)
+    return pd.DataFrame(out)
 
 
 def roc_table(truth: pd.DataFrame, cpi: pd.DataFrame, cfg) -> pd.DataFrame:
     """One row per observable (CPI, pair, target): ``onmax_db``, the largest raw margin of an
-    exported cell on target (``-inf`` when none is listed), and ``censor_db``. At a threshold
-    ``t`` the CPI is detected iff ``onmax_db >= t``; it is *censored* (undecidable) iff no
-    on-target cell is listed and ``t <= censor_db``."""
+    exported cell on target (``-inf`` when none is listed), ``onsnr_db``, the largest SNR among
+    them (the echo-cell SNR, independent of NMS and of any threshold), and ``censor_db``. At a
+    threshold ``t`` the CPI is detected iff ``onmax_db >= t``; it is *censored* (undecidable)
+    iff no on-target cell is listed and ``t <= censor_db``."""
     gates = Gates.from_config(cfg)
     num = cfg.numerology()
     nd = cfg.sensing.num_doppler_bins
@@ -377,11 +393,12 @@ def roc_table(truth: pd.DataFrame, cpi: pd.DataFrame, cfg) -> pd.DataFrame:
     d = c.merge(obs, on=["cpi", "pair"])
     on = _on_target(d.range_bin * num.range_bin_m, (d.doppler_bin - nd // 2) * num.doppler_bin_mps,
                     d.excess_range_m, d.range_rate_mps, gates)
-    best = d[on].groupby(["cpi", "pair", "target"], as_index=False).margin_db.max().rename(
-        columns={"margin_db": "onmax_db"})
+    best = d[on].groupby(["cpi", "pair", "target"], as_index=False).agg(onmax_db=("margin_db", "max"),
+                                                                        onsnr_db=("snr_db", "max"))
     cens = c.groupby(["cpi", "pair"], as_index=False).censor_db.first()
     out = obs.merge(best, on=["cpi", "pair", "target"], how="left").merge(cens, on=["cpi", "pair"], how="left")
     out["onmax_db"] = out.onmax_db.fillna(-np.inf)
+    out["onsnr_db"] = out.onsnr_db.fillna(-np.inf)
     out["censor_db"] = out.censor_db.fillna(np.inf)  # no candidates exported: every threshold undecidable
     return out.sort_values(["target", "pair", "cpi"], kind="stable").reset_index(drop=True)
 

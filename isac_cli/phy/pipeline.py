@@ -123,12 +123,13 @@ class SensingPipeline:
         m = 10 * np.log10(p[rows][ok] / stat[ok])
         return np.histogram(np.clip(m, -60, 60), self.MARGIN_EDGES_DB)[0]
 
-    def candidates(self, p: np.ndarray, rows: np.ndarray, to_abs: np.ndarray,
+    def candidates(self, p: np.ndarray, rows: np.ndarray, to_abs: np.ndarray, num_looks: int,
                    stat: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """The ``export_candidates`` gated cells of largest raw margin, strongest first.
 
-        Returns ``cand_range_bin`` (absolute range bin), ``cand_doppler_bin`` (int64) and
-        ``cand_margin_db`` (float64, before alpha). Ties break by cell index, so the list is a
+        Returns ``cand_range_bin`` (absolute range bin), ``cand_doppler_bin`` (int64),
+        ``cand_margin_db`` (float64, before alpha) and ``cand_snr_db`` (power over the ring-median
+        noise estimate, the detections' ``snr_db``). Ties break by cell index, so the list is a
         pure function of the map. Whether a cell is on target, and the detection decision at
         any threshold, are left to the metrics (App. Detector characterization, CFAR
         comparison): a threshold sweep needs no second pass over the map.
@@ -140,8 +141,10 @@ class SensingPipeline:
         top = ok[np.argpartition(-m[ok], n - 1)[:n]] if n < len(ok) else ok
         top = top[np.lexsort((top, -m[top]))]  # margin descending, then cell index
         ri, di = np.divmod(top, p.shape[1])
-        return {"cand_range_bin": to_abs[rows[ri]].astype(np.int64), "cand_doppler_bin": di.astype(np.int64),
-                "cand_margin_db": m[top]}
+        r = rows[ri]
+        snr = 10 * np.log10(p[r, di] / self.noise_estimate(p, r, di, num_looks)) if n else np.zeros(0)
+        return {"cand_range_bin": to_abs[r].astype(np.int64), "cand_doppler_bin": di.astype(np.int64),
+                "cand_margin_db": m[top], "cand_snr_db": snr.astype(np.float64)}
 
     def noise_estimate(self, p: np.ndarray, r: np.ndarray, d: np.ndarray, num_looks: int) -> np.ndarray:
         """Local noise mean from the ring median (robust to target leakage) [power]."""
@@ -206,7 +209,7 @@ class SensingPipeline:
             if self.cfg.export_margins:
                 diag["_margin_hist"] = self.margin_histogram(p, rows, stat)
             if self.cfg.export_candidates:
-                diag.update(self.candidates(p, rows, to_abs, stat))
+                diag.update(self.candidates(p, rows, to_abs, x.shape[0], stat))
         if keep_maps:
             return report, diag, {"power": p}
         return report, diag
