@@ -71,3 +71,6 @@ configurations:
     tracker: {bridging: {enabled: true}}
   subbin:               # parabolic (log-power) sub-bin peak interpolation in range and Doppler
     sensing: {subbin: parabolic}
+  calibrated:           # tracker on the calibrated OS-CFAR (paper App. Detector characterization): alpha_OS(1e-4)
+    sensing:            # times the offset learned on the target-absent seeds 2001-2004 of detector_pfa.yaml
+      cfar: {threshold_mode: calibrated, offset_db: -2.820, calibration_seeds: [2001, 2002, 2003, 2004]}

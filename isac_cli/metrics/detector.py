@@ -488,7 +488,8 @@ def cfar_roc(runs: list[RunData]) -> tuple[dict[str, dict], pd.DataFrame]:
             i = edge_index(t)
             r = rate(int(tail[i]), n_cells)
             s.update({f"pfa_nominal_{key}": r["p"], f"pfa_nominal_{key}_lo": r["lo"], f"pfa_nominal_{key}_hi": r["hi"],
-                      f"pfa_ratio_nominal_{key}": r["p"] / p, f"threshold_nominal_{key}_db": float(t),
+                      f"pfa_ratio_nominal_{key}": r["p"] / p, f"pfa_ratio_nominal_{key}_lo": r["lo"] / p,
+                      f"pfa_ratio_nominal_{key}_hi": r["hi"] / p, f"threshold_nominal_{key}_db": float(t),
                       f"pd_nominal_{key}": float(hits[i] / n_cpi)})
             j = int(np.argmax(tail <= p * n_cells))  # matched: smallest edge with realized P_FA <= p
             rd = rate(int(hits[j]), n_cpi)

@@ -268,3 +268,6 @@ def make_figures(out: Path, names: list[str] | None = None, log=None) -> list[Pa
         files.extend(_save(fig, fig_dir, name))
         plt.close("all")
     return files
+
+
+from . import figures_detector  # noqa: E402,F401  (detector characterization figures register on import)

@@ -1,0 +1,257 @@
+"""Figures of the paper's Appendix "Detector characterization" (registered in ``FIGURES``), drawn
+only from run artifacts through the metric families of :mod:`isac_cli.metrics.detector`.
+
+* ``detector_pd``: (a) P_D versus the rendered mean bistatic RCS, (b) P_D versus excess bistatic
+  range at the operating point and pooled over the levels above it (Fig. detpd);
+* ``detector_speed``: P_D versus crossing speed (Fig. detspeed);
+* ``cfar_roc``: P_D versus realized P_FA for CA / OS / GO with the nominal and matched
+  operating points (Fig. cfarroc);
+* ``detector_margins``: the held-out raw-margin histogram with the empirical, closed-form and
+  calibrated thresholds, and its survival function against the single-look and Gamma(L)
+  theories.
+
+Error bars are 95 % Wilson score intervals of the pooled counts.
+
+``python -m isac_cli.report.figures_detector calibrate [OUT]`` prints the offset learned on the
+pooled learning seeds of ``detector_pfa`` (step 1 of the two-step calibration, see
+``campaigns/detector_pfa.yaml``); ``... summary [OUT]`` prints the pooled results.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..metrics import detector as dm
+from ..metrics.stats import wilson_interval
+from .aggregate import load_run
+from .figures import COL_W, figure
+
+
+def _runs(out: Path, campaign: str) -> list:
+    base = Path(out) / "runs" / campaign
+    return [load_run(d) for d in sorted(base.glob("*/seed-*")) if (d / "run.yaml").exists()]
+
+
+def _db(v: float) -> str:
+    """Signed whole-dB label (no "-0")."""
+    s = f"{v:+.0f}"
+    return "+0" if s == "-0" else s
+
+
+def _wilson_bars(k: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Point estimates and asymmetric (2, m) error bars of proportions k/n."""
+    p = np.where(n > 0, k / np.maximum(n, 1), np.nan)
+    ci = np.array([wilson_interval(int(a), int(b)) if b else (np.nan, np.nan) for a, b in zip(k, n)]).T
+    return p, np.vstack([p - ci[0], ci[1] - p])
+
+
+def pd_by_configuration(runs: list) -> pd.DataFrame:
+    """Per configuration: pooled detected / observable CPIs, rendered RCS, speed, rank, and the
+    per-CPI table of all its seeds (``cpi`` column of DataFrames)."""
+    rows = []
+    for r in runs:
+        res = dm.detector_pd_family(r)
+        m = {x["metric"]: x["value"] for x in res.rows if x["pair"] == -1 and x["target"] == "*"}
+        if not m:
+            continue
+        rows.append({"configuration": r.record["configuration"], "seed": r.record["seed"], **m,
+                     "table": res.tables["pd_cpi"]})
+    if not rows:
+        return pd.DataFrame()
+    df = pd.DataFrame(rows)
+    g = df.groupby("configuration", sort=False)
+    out = g.agg(k=("detected_cpi", "sum"), n=("observable_cpi", "sum"), rcs_dbsm=("rendered_rcs_dbsm", "mean"),
+                speed_mps=("speed_mps", "mean"), clutter_rank=("clutter_rank", "first"),
+                range_cell_m=("range_cell_m", "first")).reset_index()
+    out["cpi"] = [pd.concat(list(g.get_group(c).table), ignore_index=True) for c in out.configuration]
+    return out
+
+
+@figure("detector_pd", "detector_pd", "rcs_0")
+def fig_detector_pd(out: Path, plt):
+    """(a) P_D vs rendered mean bistatic RCS; (b) P_D vs excess bistatic range (bins of one range
+    resolution cell) at the operating point and pooled over the levels above it."""
+    t = pd_by_configuration(_runs(out, "detector_pd"))
+    op = t[t.configuration == "rcs_0"].iloc[0]
+    ladder = t[t.clutter_rank == op.clutter_rank].sort_values("rcs_dbsm")
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.4))
+    ax = axes[0]
+    ax.axvspan(-20, -10, color="0.9", label="small-UAV regime")
+    p, err = _wilson_bars(ladder.k.to_numpy(), ladder.n.to_numpy())
+    ax.errorbar(ladder.rcs_dbsm, p, yerr=err, fmt="o-", color="tab:blue", ms=4, capsize=2)
+    ax.set_xlabel("rendered mean bistatic RCS [dBsm]")
+    ax.set_ylabel("$P_D$ (observable CPIs)")
+    ax.set_ylim(min(0.0, np.nanmin(p - err[0]) - 0.05), 1.05)
+    ax.set_title(f"(a) {len(ladder)} levels, {int(op.n)} CPIs per level")
+    ax.legend(loc="lower right")
+    ax = axes[1]
+    cell = float(op.range_cell_m)
+    high = ladder[ladder.rcs_dbsm > op.rcs_dbsm]
+    for lab, frames, style in ((f"{_db(op.rcs_dbsm)} dBsm (operating point)", [op.cpi], "o-"),
+                               (f"pooled {', '.join(_db(v) for v in high.rcs_dbsm)} dBsm", list(high.cpi), "s--")):
+        if not frames:
+            continue
+        c = pd.concat(frames, ignore_index=True)
+        b = np.floor(c.excess_range_m / cell).astype(int)
+        g = c.groupby(b).detected.agg(["sum", "count"])
+        p, err = _wilson_bars(g["sum"].to_numpy(), g["count"].to_numpy())
+        ax.errorbar((g.index.to_numpy() + 0.5) * cell, p, yerr=err, fmt=style, ms=4, capsize=2, label=lab)
+    ax.set_xlabel(f"true excess bistatic range [m] (bins of {cell:.1f} m)")
+    ax.set_ylabel("$P_D$")
+    ax.set_ylim(axes[0].get_ylim())
+    ax.set_title("(b) versus range")
+    ax.legend(loc="lower right")
+    fig.subplots_adjust(wspace=0.3)
+    return fig
+
+
+@figure("detector_speed", "detector_speed", "v2")
+def fig_detector_speed(out: Path, plt):
+    """P_D versus crossing speed v_y (pooled over seeds, Wilson intervals)."""
+    t = pd_by_configuration(_runs(out, "detector_speed")).sort_values("speed_mps")
+    fig, ax = plt.subplots(figsize=(COL_W, 2.2))
+    p, err = _wilson_bars(t.k.to_numpy(), t.n.to_numpy())
+    ax.errorbar(t.speed_mps, p, yerr=err, fmt="o-", ms=4, capsize=2)
+    for v, n in zip(t.speed_mps, t.n):
+        ax.annotate(f"{int(n)}", (v, 1.0), textcoords="offset points", xytext=(0, 6), ha="center", fontsize=6)
+    ax.set_xlabel("crossing speed $v_y$ [m/s]")
+    ax.set_ylabel("$P_D$ (observable CPIs)")
+    ax.set_ylim(min(0.0, np.nanmin(p - err[0]) - 0.05), 1.08)
+    ax.set_title("CPIs per speed (all seeds) above the points", fontsize=7)
+    return fig
+
+
+@figure("cfar_roc", "cfar_compare", "present_os")
+def fig_cfar_roc(out: Path, plt):
+    """ROC of CA / OS / GO: P_D vs realized P_FA over every histogram edge; triangles: the
+    closed-form thresholds of nominal 1e-2, 1e-3, 1e-4 (at the axis floor when no false alarm
+    was observed); circles: matched realized P_FA."""
+    summary, curve = dm.cfar_roc(_runs(out, "cfar_compare"))
+    fig, ax = plt.subplots(figsize=(COL_W, 2.6))
+    colors = {"ca": "tab:blue", "os": "tab:orange", "go": "tab:green"}
+    floor = 0.5 * curve.pfa[curve.pfa > 0].min() if len(curve) else 1e-7
+    for kind, c in curve.groupby("kind"):
+        s = summary[kind]
+        ax.plot(c.pfa, c.pd, "-", color=colors.get(kind), label=f"{kind.upper()}")
+        for key in dm.NOMINAL_PFAS:
+            x = s[f"pfa_nominal_{key}"]
+            ax.plot(max(x, floor), s[f"pd_nominal_{key}"], "<" if x == 0 else "^", color=colors.get(kind), ms=5)
+            ax.plot(s[f"pfa_matched_{key}"], s[f"pd_matched_{key}"], "o", mfc="none", color=colors.get(kind), ms=5)
+    ax.set_xscale("log")
+    ax.set_xlim(floor * 0.8, 1.0)
+    ax.set_ylim(min(0.0, float(curve.pd.min()) - 0.05) if len(curve) else 0.0, 1.05)
+    ax.set_xlabel("realized $P_{FA}$ (target-absent cell tests)")
+    ax.set_ylabel("$P_D$ (observable CPIs)")
+    n_cpi = int(next(iter(summary.values()))["observable_cpi"]) if summary else 0
+    ax.set_title(f"{n_cpi} CPIs; triangles: nominal $10^{{-2,-3,-4}}$; circles: matched", fontsize=7)
+    ax.legend(loc="lower right")
+    return fig
+
+
+@figure("detector_margins", "detector_pfa")
+def fig_detector_margins(out: Path, plt):
+    """Held-out target-absent raw-margin histogram with the three thresholds, and its survival
+    function (realized P_FA vs threshold) against the single-look and Gamma(L) theories."""
+    from ..phy import cfar as cf
+    from ..phy.cfar_theory import pfa_os_gamma
+
+    runs = [r for r in _runs(out, "detector_pfa") if not r.config.targets]
+    held = [r for r in runs if dm.calibration_role(r) == "heldout"] or runs
+    counts = sum((dm.margin_counts(r.table("margins")) for r in held), np.zeros(len(dm.EDGES_DB) - 1, np.int64))
+    cfg = held[0].config
+    thr = dm.thresholds_db(cfg)
+    det = dm.detector_of(cfg)
+    n_ref, k = det.window.num_ref, cf.os_rank(det.window, det.percentile)
+    looks = dm.num_looks(cfg)
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.4))
+    lo = dm.EDGES_DB[:-1]
+    nz = np.flatnonzero(counts)
+    sl = slice(max(nz[0] - 20, 0), min(nz[-1] + 40, len(counts)))
+    axes[0].step(lo[sl], counts[sl], where="post", color="0.3", lw=0.8)
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("raw CFAR margin $10\\log_{10}(P/X_{(k)})$ [dB]")
+    axes[0].set_ylabel(f"cells per 0.05 dB ({len(held)} seeds)")
+    marks = (("empirical", "empirical $\\alpha=1$", "tab:red"), ("closed_form", "closed-form $\\alpha_{OS}$", "tab:blue"),
+             ("calibrated", "calibrated", "tab:green"))
+    for ax in axes:
+        for key, lab, col in marks:
+            ax.axvline(thr[key], color=col, lw=1, label=f"{lab}: {thr[key]:.2f} dB")
+    axes[0].legend(loc="upper right", fontsize=6)
+    tail = dm.tail_counts(counts) / counts.sum()
+    e = dm.EDGES_DB
+    keep = (tail > 0) & (e > lo[sl][0])
+    axes[1].semilogy(e[keep], tail[keep], "-", color="0.2", label="realized (held out)")
+    grid = np.linspace(max(lo[sl][0], -3.0), thr["closed_form"] + 1.0, 60)
+    axes[1].semilogy(grid, [cf.pfa_os(10 ** (g / 10), n_ref, k) for g in grid], ":", color="tab:blue",
+                     label="single-look theory")
+    axes[1].semilogy(grid, [pfa_os_gamma(10 ** (g / 10), n_ref, k, looks) for g in grid], "--", color="tab:purple",
+                     label=f"Gamma({looks}) i.i.d. theory")
+    axes[1].axhline(cfg.sensing.cfar.pfa, color="0.6", lw=0.8)
+    axes[1].set_ylim(max(0.3 / counts.sum(), 1e-9), 1.0)
+    axes[1].set_xlim(grid[0], grid[-1])
+    axes[1].set_xlabel("threshold $10\\log_{10}\\alpha$ [dB]")
+    axes[1].set_ylabel("$P_{FA}$")
+    axes[1].legend(loc="lower left", fontsize=6)
+    fig.subplots_adjust(wspace=0.3)
+    return fig
+
+
+# -- command line: the two-step calibration and a printed summary ------------------------------
+
+def learned_offset(out: Path) -> dict:
+    """Pooled learning / held-out result of ``detector_pfa`` under ``out`` (the pooled family)."""
+    res = dm.detector_pfa_pooled(_runs(out, "detector_pfa"))
+    return {r["metric"]: r["value"] for r in res.rows}
+
+
+def summary(out: Path) -> str:
+    """Pooled results of the four detector campaigns with Wilson intervals (text)."""
+    lines = []
+    m = learned_offset(out)
+    if m:
+        lines.append(f"detector_pfa: learned offset {m.get('learned_offset_db', float('nan')):+.3f} dB "
+                     f"(manifest {m.get('manifest_offset_db', float('nan')):+.3f}); held-out cells "
+                     f"{m.get('heldout_cells', 0):.0f} over {m.get('heldout_runs', 0):.0f} seeds")
+        for name in ("empirical", "closed_form", "gamma_exact", "calibrated"):
+            lines.append(f"  held-out P_FA {name:12s} {m.get(f'heldout_pfa_{name}', np.nan):.3e} "
+                         f"[{m.get(f'heldout_pfa_{name}_lo', np.nan):.3e}, {m.get(f'heldout_pfa_{name}_hi', np.nan):.3e}]")
+    for camp in ("detector_pd", "detector_speed"):
+        t = pd_by_configuration(_runs(out, camp))
+        for _, r in t.iterrows():
+            lo, hi = wilson_interval(int(r.k), int(r.n))
+            lines.append(f"{camp}/{r.configuration}: P_D {r.k / r.n:.3f} [{lo:.3f}, {hi:.3f}] ({int(r.k)}/{int(r.n)}), "
+                         f"RCS {r.rcs_dbsm:+.2f} dBsm, v {r.speed_mps:.1f} m/s, K_c {int(r.clutter_rank)}")
+    s, _ = dm.cfar_roc(_runs(out, "cfar_compare"))
+    for kind, v in s.items():
+        lines.append(f"cfar_compare/{kind}: ratio at nominal 1e-4 {v['pfa_ratio_nominal_em4']:.3g} "
+                     f"[{v['pfa_ratio_nominal_em4_lo']:.3g}, {v['pfa_ratio_nominal_em4_hi']:.3g}]; ratio at nominal 1e-2 "
+                     f"{v['pfa_ratio_nominal_em2']:.3g}; P_D matched 1e-2/1e-3/1e-4 {v['pd_matched_em2']:.3f} / "
+                     f"{v['pd_matched_em3']:.3f} / {v['pd_matched_em4']:.3f} (lower bound at 1e-4 "
+                     f"{v['pd_matched_em4_lo']:.3f}), {int(v['observable_cpi'])} CPIs")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] not in ("calibrate", "summary"):
+        print("usage: python -m isac_cli.report.figures_detector calibrate|summary [OUT=outputs]", file=sys.stderr)
+        return 2
+    out = Path(argv[1] if len(argv) > 1 else "outputs")
+    if argv[0] == "calibrate":
+        m = learned_offset(out)
+        if "learned_offset_db" not in m:
+            print(f"{out}/runs/detector_pfa: no learning runs (sensing.cfar.calibration_seeds)", file=sys.stderr)
+            return 1
+        print(f"offset_db: {m['learned_offset_db']:.3f}   # threshold {m['learned_threshold_db']:.2f} dB; "
+              f"manifest has {m['manifest_offset_db']:.3f} ({'matches' if m['offset_matches_manifest'] else 'differs'})")
+        return 0
+    print(summary(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
