@@ -1,4 +1,23 @@
-"""Benchmarks of the sensing stage (run with ``isac bench``; never a timed test)."""
+"""Benchmarks of the sensing stage (run with ``isac bench``; never a timed test).
+
+Each sensing stage is compared with the floor of the *same* work, i.e. with the transforms it
+cannot avoid, timed alone on the same CPI:
+
+* full-map stage (``keep_maps=True``): 4096 x 128 map of every port. Floor: the range IDFT
+  (4096 points over the 624 tones of 64 occasions x 4 ports) plus the Doppler DFT (128 points)
+  of all 4096 range bins, by ``scipy.fft`` as the stage does them.
+* gated stage (the default, ``sensing.gated_map: true``): only the range bins the detector
+  reads (the range gate plus the CFAR training margin, ~126 of 4096). Floor: the minimum
+  transform work for those bins as the stage itself computes it, the pruned range DFT (one
+  ``[tone x gated bins]`` complex64 matrix product, matrix precomputed) plus the 128-point
+  Doppler DFT of the gated bins. No FFT-based or zoom transform we tried is cheaper for ~126
+  bins, so this is the floor; a faster pruned transform would lower the floor too. For
+  reference only the bench also times the same bins by the full 4096-point IFFT followed by
+  the gated Doppler DFT (the transforms of the stage before the pruned DFT; not a floor).
+
+The target is "gated stage <= 2 x its own floor", judged on the median ratio (the min is
+printed alongside). Stage and floor are timed in alternation so machine drift hits both.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +25,33 @@ import time
 
 import numpy as np
 
+TARGET_RATIO = 2.0
 
-def _best(f, repeat: int) -> float:
-    f()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+
+def _timings(fns: dict, repeat: int) -> dict[str, np.ndarray]:
+    """Per-function wall times [s] over ``repeat`` rounds, the functions run in turn each round."""
+    for f in fns.values():  # warm-up (caches, DFT matrices, allocator)
         f()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
+    ts = {name: [] for name in fns}
+    for _ in range(repeat):
+        for name, f in fns.items():
+            t0 = time.perf_counter()
+            f()
+            ts[name].append(time.perf_counter() - t0)
+    return {name: np.asarray(v) for name, v in ts.items()}
+
+
+def _stats(t: np.ndarray) -> dict[str, float]:
+    return {"min_ms": float(t.min() * 1e3), "median_ms": float(np.median(t) * 1e3)}
+
+
+def _ratio(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
+    return {"min": float(a.min() / b.min()), "median": float(np.median(a) / np.median(b))}
 
 
 def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
-    """Time one 4-port 4096 x 128 CPI: full sensing vs the two transforms; OS-CFAR vs ndimage."""
+    """Time one 4-port 4096 x 128 CPI: each sensing stage vs the floor of its own work;
+    OS-CFAR vs ndimage. See the module docstring for what each floor is."""
     import scipy.fft as sfft
 
     from ..config import RunConfig
@@ -26,7 +59,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     from ..channel.scene import Scene
     from ..phy import cfar as cf
     from ..phy.pipeline import SensingPipeline
-    from ..phy.rdmap import noncoherent_sum
+    from ..phy.rdmap import noncoherent_sum, range_dft_matrix
 
     cfg = RunConfig.model_validate({
         "ues": [{"name": "ue1", "position_m": [55, 0, 1.5]}], "num_cpi": 1,
@@ -36,28 +69,70 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     })
     em = ChannelEmulator(cfg, Scene(name="flat"))
     phy = SensingPipeline.from_config(cfg)
+    if not phy.cfg.gated_map:
+        raise RuntimeError("the default sensing config no longer gates the map; the bench compares against it")
     h = em.cpi(0, seed)[0][0]
-    x = h.reshape(-1, *h.shape[2:]).astype(np.complex64)
+    x = h.reshape(-1, *h.shape[2:]).astype(np.complex64)  # [port, occasion, tone]
+    nr, nd = phy.cfg.num_range_bins, phy.cfg.num_doppler_bins
+    bins = phy.map_bins
+    f_range = range_dft_matrix(x.shape[2], nr, bins)
 
-    def transforms():
-        r = sfft.ifft(x, n=4096, axis=2, norm="forward", workers=1)
-        sfft.fft(r, n=128, axis=1, workers=1, overwrite_x=True)
+    def full_floor():
+        r = sfft.ifft(x, n=nr, axis=2, norm="forward", workers=1)
+        sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
 
-    t_full = _best(lambda: phy.process(h, 0, 0, 0.0), repeat)
-    t_fullmap = _best(lambda: phy.process(h, 0, 0, 0.0, keep_maps=True), repeat)
-    t_floor = _best(transforms, repeat)
+    def gated_floor():
+        r = np.matmul(x, f_range)
+        sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
+
+    def gated_fft():  # for reference only: the same bins by the full IFFT (not a floor)
+        r = sfft.ifft(x, n=nr, axis=2, norm="forward", workers=1)[:, :, bins]
+        sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
+
     xc, _ = phy.clean(h)
-    p = noncoherent_sum(phy.rd_map(xc))
+    pg = noncoherent_sum(phy.rd_map(xc, gated=True))
+    t = _timings({
+        "full_floor": full_floor,
+        "full_stage": lambda: phy.process(h, 0, 0, 0.0, keep_maps=True),
+        "gated_floor": gated_floor,
+        "gated_fft": gated_fft,
+        "gated_stage": lambda: phy.process(h, 0, 0, 0.0),
+        "clean": lambda: phy.clean(h),
+        "gated_map": lambda: noncoherent_sum(phy.rd_map(xc, gated=True)),
+        "gated_cfar": lambda: phy.statistic_and_detect(pg, phy.local_rows),
+    }, repeat)
+
+    # the gated report must be the full-map report (same cells; values to float32 rounding)
+    rep_g, _ = phy.process(h, 0, 0, 0.0)
+    rep_f, _, maps = phy.process(h, 0, 0, 0.0, keep_maps=True)
+    same_cells = [(d.range_bin, d.doppler_bin) for d in rep_g.detections] == \
+        [(d.range_bin, d.doppler_bin) for d in rep_f.detections]
+
+    p = maps["power"]
     rows, w, k, alpha = phy.rows, phy.window, phy.k, phy.alpha
     # ndimage over the same cells: the gated rows plus the training margin it needs (circular)
     pad = np.take(p, np.arange(rows[0] - w.train_r, rows[-1] + w.train_r + 1), axis=0, mode="wrap")
 
-    def nd():
+    def nd_os():
         return cf.os_statistic_ndimage(pad, w, k)[w.train_r:-w.train_r] * alpha
 
-    t_os = _best(lambda: cf.os_detect(p, rows, w, k, alpha), repeat)
-    t_nd = _best(nd, max(3, repeat // 4))
-    same = bool(np.array_equal(cf.os_detect(p, rows, w, k, alpha), p[rows] > nd()))
-    return {"sensing_fullmap_ms": t_fullmap * 1e3, "fullmap_over_floor": t_fullmap / t_floor, "sensing_ms": t_full * 1e3, "transform_floor_ms": t_floor * 1e3, "os_cfar_ms": t_os * 1e3,
-            "ndimage_os_ms": t_nd * 1e3, "sensing_over_floor": t_full / t_floor, "ndimage_over_os": t_nd / t_os,
-            "identical_detections": same, "cells": int(len(rows) * p.shape[1])}
+    t_os = _timings({"os": lambda: cf.os_detect(p, rows, w, k, alpha)}, repeat)["os"]
+    t_nd = _timings({"nd": nd_os}, max(3, repeat // 4))["nd"]
+    same = bool(np.array_equal(cf.os_detect(p, rows, w, k, alpha), p[rows] > nd_os()))
+    gated_ratio = _ratio(t["gated_stage"], t["gated_floor"])
+    return {
+        "repeat": repeat,
+        "full_floor": _stats(t["full_floor"]), "full_stage": _stats(t["full_stage"]),
+        "full_ratio": _ratio(t["full_stage"], t["full_floor"]),
+        "gated_floor": _stats(t["gated_floor"]), "gated_stage": _stats(t["gated_stage"]),
+        "gated_ratio": gated_ratio, "gated_fft": _stats(t["gated_fft"]),
+        "gated_stage_over_gated_fft": _ratio(t["gated_stage"], t["gated_fft"]),
+        "target_ratio": TARGET_RATIO, "target_met": gated_ratio["median"] <= TARGET_RATIO,
+        "gated_bins": int(len(bins)), "num_range_bins": nr, "num_doppler_bins": nd,
+        "num_ports": int(x.shape[0]), "num_occasions": int(x.shape[1]), "num_tones": int(x.shape[2]),
+        "parts": {name: _stats(t[name]) for name in ("clean", "gated_map", "gated_cfar")},
+        "gated_same_cells_as_full": bool(same_cells), "num_detections": len(rep_g.detections),
+        "os_cfar": _stats(t_os), "ndimage_os": _stats(t_nd),
+        "ndimage_over_os": float(np.median(t_nd) / np.median(t_os)),
+        "identical_detections": same, "cells": int(len(rows) * p.shape[1]),
+    }

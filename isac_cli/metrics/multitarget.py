@@ -11,7 +11,6 @@ term of the p-th power sum).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 
 def _dist(est: np.ndarray, truth: np.ndarray) -> np.ndarray:
@@ -27,6 +26,8 @@ def ospa(est: np.ndarray, truth: np.ndarray, c: float = 20.0, p: float = 2.0) ->
     if m == 0 or n == 0:
         return float(c)
     d = np.minimum(_dist(est, truth), c) ** p
+    from scipy.optimize import linear_sum_assignment  # lazy: keeps `isac validate` start-up light
+
     r, k = linear_sum_assignment(d)
     big = max(m, n)
     return float(((d[r, k].sum() + c**p * abs(m - n)) / big) ** (1 / p))
@@ -38,6 +39,8 @@ def gospa(est: np.ndarray, truth: np.ndarray, c: float = 20.0, p: float = 2.0) -
     out = {"localisation": 0.0, "missed": 0.0, "false": 0.0}
     if m and n:
         d = _dist(est, truth)
+        from scipy.optimize import linear_sum_assignment
+
         r, k = linear_sum_assignment(np.minimum(d, c) ** p)
         ok = d[r, k] < c
         out["localisation"] = float(np.sum(d[r, k][ok] ** p))

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import binomtest, chi2
 
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval of a proportion ``k/n`` (scipy's binomtest)."""
+    from scipy.stats import binomtest  # lazy: scipy.stats costs ~0.25 s to import
+
     ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)
 
@@ -18,6 +19,8 @@ def chi2_mean_verdict(mean: float, n: float, dof: int, confidence: float = 0.95)
     "over-confident". The one verdict rule of the project (metrics and render-tex)."""
     if not n or not np.isfinite(mean):
         return "undetermined", (float("nan"), float("nan"))
+    from scipy.stats import chi2
+
     a = 1 - confidence
     lo, hi = chi2.ppf([a / 2, 1 - a / 2], n * dof) / n
     verdict = "conservative" if mean < lo else ("over-confident" if mean > hi else "consistent")

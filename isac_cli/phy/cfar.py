@@ -20,13 +20,15 @@ count for the few left undecided; it never sorts a window.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.special import gammaln
 
 from ..registry import Registry
+
+# scipy.optimize / scipy.special are imported inside the functions that need them: this module
+# is pulled in by manifest validation (the detector registry), which must start fast.
 
 CfarKind = str  # a name in DETECTORS
 ThresholdMode = Literal["empirical", "closed_form", "calibrated"]
@@ -79,10 +81,14 @@ def pfa_os(alpha: float, n: int, k: int) -> float:
 
 
 def alpha_os(pfa: float, n: int, k: int) -> float:
+    from scipy.optimize import brentq
+
     return float(brentq(lambda a: log_pfa_os(a, n, k) - np.log(pfa), 1e-9, 1e9, xtol=1e-12, rtol=1e-12))
 
 
 def pfa_go(alpha: float, n: int) -> float:
+    from scipy.special import gammaln
+
     t = alpha / n
     i = np.arange(n)
     logc = gammaln(n + i) - gammaln(i + 1) - gammaln(n)
@@ -91,6 +97,8 @@ def pfa_go(alpha: float, n: int) -> float:
 
 
 def alpha_go(pfa: float, n: int) -> float:
+    from scipy.optimize import brentq
+
     return float(brentq(lambda a: np.log(max(pfa_go(a, n), 1e-300)) - np.log(pfa), 1e-6, 1e7, xtol=1e-10))
 
 
@@ -152,14 +160,55 @@ def go_statistic(p, rows, w: CfarWindow) -> np.ndarray:
     return np.maximum(*halves)
 
 
-def _ring_values(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow) -> np.ndarray:
-    """Ring values of cells (r, d): float64 [num_cells, N_ref] (circular)."""
-    fp = w.ring()
-    dr, dd = np.nonzero(fp)
+@lru_cache(maxsize=64)
+def _ring_offsets(w: CfarWindow, width: int) -> np.ndarray:
+    """Flat offsets of the ring cells from a window's top-left corner in a C-ordered array of
+    row length ``width``, in the order of ``np.nonzero(w.ring())`` (read-only int [N_ref])."""
+    dr, dd = np.nonzero(w.ring())
+    off = (dr * width + dd).astype(np.intp)
+    off.flags.writeable = False
+    return off
+
+
+def _gather_ring(slab: np.ndarray, top: np.ndarray, left: np.ndarray, w: CfarWindow) -> np.ndarray:
+    """Ring values of the windows whose top-left corners are ``(top, left)`` in ``slab``.
+
+    ``slab`` is C-contiguous and already padded (no wrapping here); one flat gather with the
+    precomputed offsets of :func:`_ring_offsets`. Returns ``slab.dtype`` [num_cells, N_ref].
+    """
+    off = _ring_offsets(w, slab.shape[1])
+    base = np.asarray(top, np.intp) * slab.shape[1] + np.asarray(left, np.intp)
+    return slab.reshape(-1)[base[:, None] + off[None, :]]
+
+
+def _ring_values_2d(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow) -> np.ndarray:
+    """Reference ring gather by 2-D fancy indexing (circular): float64 [num_cells, N_ref]."""
+    dr, dd = np.nonzero(w.ring())
     dr = dr - w.train_r
     dd = dd - w.train_d
     nr, nd = p.shape
     return p[(r[:, None] + dr[None]) % nr, (d[:, None] + dd[None]) % nd].astype(np.float64)
+
+
+def _ring_values(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow) -> np.ndarray:
+    """Ring values of cells (r, d): float64 [num_cells, N_ref] (circular), in ring order.
+
+    Copies the circular slab of rows ``min(r) - t_r .. max(r) + t_r`` (all Doppler bins plus
+    ``t_d`` each side) once and gathers every cell's ring with flat offsets; falls back to the
+    2-D gather when that slab would be much larger than the values gathered.
+    """
+    r = np.asarray(r)
+    d = np.asarray(d)
+    nr, nd = p.shape
+    if r.size == 0:
+        return np.empty((0, w.num_ref))
+    r = r % nr
+    lo, hi = int(r.min()), int(r.max())
+    width = nd + 2 * w.train_d
+    if (hi - lo + 2 * w.train_r + 1) * width > 4 * r.size * w.num_ref:
+        return _ring_values_2d(p, r, d, w)
+    slab = p[np.ix_(np.arange(lo - w.train_r, hi + w.train_r + 1) % nr, np.arange(-w.train_d, nd + w.train_d) % nd)]
+    return _gather_ring(slab, r - lo, d % nd, w).astype(np.float64)
 
 
 def statistic_at(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindow, kind: CfarKind, k: int) -> np.ndarray:
@@ -178,16 +227,44 @@ def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindo
     return np.partition(vals, k - 1, axis=1)[:, k - 1]
 
 
+def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, nd: int) -> np.ndarray:
+    """Ring counts ``#(ring < L_j)`` of the ``n x nd`` cells of a padded slab: [n, nd, L].
+
+    One summed-area table of the indicators ``slab < L_j`` with the level axis last (so every
+    step of the running sums is one contiguous add over ``[Doppler, L]`` or ``[range, L]``)
+    in uint16: counts are exact even if the table wraps modulo 2^16, since every box holds at
+    most ``(2t_r+1)(2t_d+1) < 2^16`` cells (int64 otherwise).
+    """
+    big = (2 * w.train_r + 1) * (2 * w.train_d + 1) >= 2 ** 16
+    rr, dd = slab.shape
+    s = np.zeros((rr + 1, dd + 1, len(levels)), np.int64 if big else np.uint16)
+    s[1:, 1:] = slab[:, :, None] < levels.astype(slab.dtype)
+    for i in range(2, rr + 1):  # running sum over range
+        np.add(s[i], s[i - 1], out=s[i])
+    for j in range(2, dd + 1):  # then over Doppler
+        np.add(s[:, j], s[:, j - 1], out=s[:, j])
+
+    def box(hr, hd):  # cell (i, j) is centred at slab cell (t_r + i, t_d + j)
+        r0, r1 = w.train_r - hr, w.train_r + hr + 1
+        c0, c1 = w.train_d - hd, w.train_d + hd + 1
+        return (s[r1:r1 + n, c1:c1 + nd] - s[r0:r0 + n, c1:c1 + nd]
+                - s[r1:r1 + n, c0:c0 + nd] + s[r0:r0 + n, c0:c0 + nd])
+
+    return box(w.train_r, w.train_d) - box(w.guard_r, w.guard_d)
+
+
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
               num_levels: int = 32, step_db: float = 0.5) -> np.ndarray:
     """Exact OS-CFAR decisions ``P > alpha X_(k)`` for cells in ``rows``: bool [len(rows), nd].
 
-    ``P > alpha X_(k)`` iff at least ``k`` ring cells lie below ``t = P / alpha``. For a ladder
-    of global levels ``L_j`` the ring count ``n_j = #(ring < L_j)`` of every cell comes from one
-    batched summed-area table; counts grow with ``L``, so the largest level with ``n_j < k``
+    ``rows`` is a run of consecutive range bins. ``P > alpha X_(k)`` iff at least ``k`` ring
+    cells lie below ``t = P / alpha``. For a ladder of global levels ``L_j`` the ring count
+    ``n_j = #(ring < L_j)`` of every cell comes from one batched summed-area table
+    (:func:`_level_counts`); counts grow with ``L``, so the largest level with ``n_j < k``
     bounds ``X_(k)`` from below and the smallest with ``n_j >= k`` from above. A cell with ``t``
     at or below the first is not detected, at or above the second it is; only cells between
-    two adjacent levels are counted exactly.
+    two adjacent levels are counted exactly (flat-offset ring gathers from the same slab).
+    The ladder only decides how much work is exact counting: decisions never depend on it.
     """
     rows = np.asarray(rows)
     slab = _slab(p, rows, w)
@@ -198,11 +275,8 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
         return t > 0
     lo_db = 10 * np.log10(np.percentile(pos, 40.0))
     levels = 10 ** ((lo_db + step_db * np.arange(num_levels)) / 10)  # [L]
-    ind = slab[None, :, :] < levels[:, None, None].astype(slab.dtype)
-    sat = _sat(ind, np.int32)
-    counts = (_box_sums(sat, w.train_r, w.train_d, n, nd, w.train_r, w.train_d)
-              - _box_sums(sat, w.guard_r, w.guard_d, n, nd, w.train_r, w.train_d))  # [L, n, nd]
-    idx = np.count_nonzero(counts < k, axis=0)  # levels strictly below X_(k)
+    counts = _level_counts(slab, levels, w, n, nd)  # [n, nd, L]
+    idx = np.count_nonzero(counts < k, axis=2)  # levels strictly below X_(k)
     ext = np.concatenate([[-np.inf], levels, [np.inf]])
     lower = ext[idx]  # X_(k) >= lower
     upper = ext[idx + 1]  # X_(k) < upper
@@ -210,7 +284,7 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
     und = (t > lower) & ~det
     if np.any(und):
         ri, di = np.nonzero(und)
-        vals = _ring_values(p, rows[ri], di, w)
+        vals = _gather_ring(slab, ri, di, w)  # slab row ri is the window top of rows[ri]
         det[ri, di] = np.count_nonzero(vals < t[ri, di][:, None], axis=1) >= k
     return det
 

@@ -31,19 +31,17 @@ def compensate_cfo(h: np.ndarray, phase_step_rad: float) -> np.ndarray:
     return h * np.exp(-1j * phase_step_rad * l).astype(h.dtype)[None, :, None]
 
 
-def dominant_left_vector(h: np.ndarray, num_iter: int = 100, tol: float = 1e-12) -> np.ndarray:
-    """Dominant left singular vector of each ``H[p]`` ``[occ, tone]`` by power iteration.
-
-    Iterates ``u <- H (H^H u) / ||.||`` without forming ``H H^H`` (paper eq. defl_u).
-    h : complex [port, occasion, tone]; returns complex [port, occasion] with unit norm.
-    """
+def _power_iteration(h: np.ndarray, num_iter: int, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`dominant_left_vector` and ``h`` in the working precision (the dtype ``u`` and
+    ``h`` promote to, cast once here instead of inside every product): (u, h_work)."""
     # Start from the slow-time mean direction (the static subspace) plus a fixed perturbation,
     # so the start is never orthogonal to the dominant vector.
     u = h.sum(axis=2) + 1e-3 * np.linalg.norm(h, axis=(1, 2))[:, None] / np.sqrt(h.shape[1])
     u /= np.linalg.norm(u, axis=1, keepdims=True)
+    hw = h.astype(np.result_type(u.dtype, h.dtype), copy=False)
     for _ in range(num_iter):
-        v = np.matmul(u.conj()[:, None, :], h)  # u^H H -> [port, 1, tone]
-        u_new = np.matmul(h, v.conj().transpose(0, 2, 1))[:, :, 0]  # H (H^H u) -> [port, occ]
+        v = np.matmul(u.conj()[:, None, :], hw)  # u^H H -> [port, 1, tone]
+        u_new = np.matmul(hw, v.conj().transpose(0, 2, 1))[:, :, 0]  # H (H^H u) -> [port, occ]
         u_new /= np.linalg.norm(u_new, axis=1, keepdims=True)
         # Fix the phase ambiguity so convergence is measured on the subspace.
         ph = np.sum(u_new * u.conj(), axis=1)
@@ -52,7 +50,16 @@ def dominant_left_vector(h: np.ndarray, num_iter: int = 100, tol: float = 1e-12)
         u = u_new
         if done:
             break
-    return u
+    return u, hw
+
+
+def dominant_left_vector(h: np.ndarray, num_iter: int = 100, tol: float = 1e-12) -> np.ndarray:
+    """Dominant left singular vector of each ``H[p]`` ``[occ, tone]`` by power iteration.
+
+    Iterates ``u <- H (H^H u) / ||.||`` without forming ``H H^H`` (paper eq. defl_u).
+    h : complex [port, occasion, tone]; returns complex [port, occasion] with unit norm.
+    """
+    return _power_iteration(h, num_iter, tol)[0]
 
 
 def deflate(h: np.ndarray, rank: int, num_iter: int = 100) -> np.ndarray:
@@ -62,7 +69,9 @@ def deflate(h: np.ndarray, rank: int, num_iter: int = 100) -> np.ndarray:
     """
     out = h.copy()
     for _ in range(rank):
-        u = dominant_left_vector(out, num_iter)
-        proj = np.matmul(u.conj()[:, None, :], out)  # [port, 1, tone]
-        out -= u[:, :, None] * proj
+        u, hw = _power_iteration(out, num_iter, 1e-12)
+        proj = np.matmul(u.conj()[:, None, :], hw)  # [port, 1, tone]
+        # the rank-one update u proj is formed in the working precision (into hw's buffer
+        # when hw is a private cast copy) and subtracted in place
+        out -= np.multiply(u[:, :, None], proj, out=hw if hw is not out and hw.dtype == proj.dtype else None)
     return out

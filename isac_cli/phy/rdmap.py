@@ -2,15 +2,53 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
-import scipy.fft as sfft
-from scipy.signal import get_window
+
+# scipy.fft / scipy.signal are imported where used: importing scipy.signal pulls in most of scipy
+# (stats, optimize, ...), and this module is reachable from start-up paths such as validation.
 
 
 def _window(kind: str | None, n: int, dtype) -> np.ndarray | None:
+    """Symmetric window ``kind`` of ``n`` points (None for none/rect), cached read-only: a
+    ``get_window`` call costs far more than the multiply it feeds."""
     if kind in (None, "none", "rect"):
         return None
-    return get_window(kind, n, fftbins=False).astype(dtype)
+    return _window_cached(kind, n, np.dtype(dtype).str)
+
+
+@lru_cache(maxsize=32)
+def _window_cached(kind: str, n: int, dtype: str) -> np.ndarray:
+    from scipy.signal import get_window
+
+    w = get_window(kind, n, fftbins=False).astype(dtype)
+    w.flags.writeable = False
+    return w
+
+
+def range_dft_matrix(num_tones: int, num_range: int, range_bins: np.ndarray, dtype=np.complex64) -> np.ndarray:
+    """Pruned inverse DFT matrix ``F[k, m] = e^{+j 2 pi k b_m / K}`` [tone, len(range_bins)].
+
+    ``h @ F`` are the bins ``range_bins`` of the ``K``-point zero-padded inverse DFT over tones
+    (without 1/K), i.e. of ``ifft(h, n=K, norm="forward")``. The phase ``k b_m mod K`` is reduced
+    in integers and evaluated in float64 before the cast, so each entry is accurate to the
+    rounding of ``dtype``. Cached per (tones, K, bins, dtype), read-only.
+    """
+    key = (num_tones, num_range, np.dtype(dtype).str, np.asarray(range_bins, np.int64).tobytes())
+    f = _DFT_CACHE.get(key)
+    if f is None:
+        b = np.asarray(range_bins, np.int64) % num_range
+        f = np.exp(2j * np.pi * ((np.arange(num_tones, dtype=np.int64)[:, None] * b[None, :]) % num_range)
+                   / num_range).astype(dtype)
+        f.flags.writeable = False
+        if len(_DFT_CACHE) >= 16:
+            _DFT_CACHE.pop(next(iter(_DFT_CACHE)))
+        _DFT_CACHE[key] = f
+    return f
+
+
+_DFT_CACHE: dict[tuple, np.ndarray] = {}
 
 
 def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
@@ -18,8 +56,11 @@ def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
                   workers: int = 1, range_bins: np.ndarray | None = None) -> np.ndarray:
     """Complex range-Doppler cells per port.
 
-    ``range_bins`` (optional int array) restricts the Doppler transform to those range bins of
-    the zero-padded profile; the result then has ``len(range_bins)`` range rows.
+    ``range_bins`` (optional int array) restricts the map to those range bins of the
+    zero-padded profile; the result then has ``len(range_bins)`` range rows. They are computed
+    by a pruned range DFT, the matrix product ``h @ F`` with ``F`` :func:`range_dft_matrix`
+    ``[tone, len(range_bins)]`` (for ~126 of 4096 bins, cheaper than the full IFFT; equal to
+    the IFFT's bins up to float32 rounding, not bit for bit).
 
     ``X[p, m, n] = sum_l w_l (sum_k w_k H[p, l, k] e^{+j 2 pi m k / K}) e^{-j 2 pi (n - N/2) l / N}``:
     range by a zero-padded inverse DFT over tones, Doppler by a zero-padded DFT over occasions,
@@ -28,19 +69,29 @@ def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
 
     h : complex [port, occasion, tone]; returns complex64 [port, range_bin, doppler_bin].
     """
+    import scipy.fft as sfft
+
     n_occ = h.shape[1]
     mod = np.exp(1j * np.pi * np.arange(n_occ) * (2 * (num_doppler // 2) / num_doppler)).astype(np.complex64)
     wd = _window(doppler_window, n_occ, np.float32)
     if wd is not None:
         mod = mod * wd
     wr = _window(range_window, h.shape[2], np.float32)
-    h = h.astype(np.complex64, copy=False) * mod[None, :, None]
-    if wr is not None:
-        h = h * wr[None, None, :]
-    # Inverse DFT without the 1/K factor (norm="forward" scales only the forward transform).
-    r = sfft.ifft(h, n=num_range, axis=2, norm="forward", workers=workers)  # [p, occ, range]
+    h = h.astype(np.complex64, copy=False)
     if range_bins is not None:
-        r = r[:, :, range_bins]
+        # pruned range DFT; the slow-time factor (per occasion) commutes with it, so it is
+        # applied to the len(range_bins) outputs, the tone window is folded into the matrix
+        f = range_dft_matrix(h.shape[2], num_range, range_bins)
+        if wr is not None:
+            f = wr[:, None] * f
+        r = np.matmul(h, f)  # [p, occ, range]
+        r *= mod[None, :, None]
+    else:
+        h = h * mod[None, :, None]
+        if wr is not None:
+            h = h * wr[None, None, :]
+        # Inverse DFT without the 1/K factor (norm="forward" scales only the forward transform).
+        r = sfft.ifft(h, n=num_range, axis=2, norm="forward", workers=workers)  # [p, occ, range]
     x = sfft.fft(r, n=num_doppler, axis=1, workers=workers, overwrite_x=True)  # [p, doppler, range]
     return x.transpose(0, 2, 1)  # a view: [p, range, doppler]
 

@@ -1,0 +1,170 @@
+"""Known answers for the rewritten sensing numerics (issue 9): pruned range DFT, flat-offset ring
+gathers, the levels-last ring-count table of OS-CFAR, and the single-cast power iteration.
+No timing here: timing lives in ``isac bench`` and benchmarks/."""
+
+import numpy as np
+import pytest
+import scipy.fft as sfft
+
+from isac_cli.phy import cfar as cf
+from isac_cli.phy.preprocess import deflate, dominant_left_vector
+from isac_cli.phy.rdmap import range_dft_matrix, range_doppler
+
+
+def _cplx(rng, shape, dtype=np.complex64):
+    return (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)).astype(dtype)
+
+
+# -- pruned range DFT -------------------------------------------------------------------------
+
+def test_range_dft_matrix_known_entries():
+    b = np.array([0, 1, 1024, 4095, 4096 + 7, -1])
+    f = range_dft_matrix(624, 4096, b, np.complex128)
+    k = np.arange(624)
+    assert np.array_equal(f[:, 0], np.ones(624))  # bin 0: all ones
+    assert np.allclose(f[:, 2], 1j ** k, atol=1e-12)  # bin K/4: e^{j pi k / 2}
+    assert np.allclose(f[:, 1], np.exp(2j * np.pi * k / 4096), atol=1e-12)
+    assert np.allclose(f[:, 3], np.exp(-2j * np.pi * k / 4096), atol=1e-12)  # bin K-1 = bin -1
+    assert np.array_equal(f[:, 4], range_dft_matrix(624, 4096, [7], np.complex128)[:, 0])  # wraps mod K
+    assert np.array_equal(f[:, 5], f[:, 3])
+
+
+def test_pruned_range_dft_puts_a_tone_ramp_in_its_bin():
+    """H_k = e^{-j 2 pi k m0 / K} (a scatterer on bin m0): the pruned DFT gives 624 on m0."""
+    k = np.arange(624)
+    for m0 in (0, 37, 4090):
+        h = np.exp(-2j * np.pi * k * m0 / 4096)[None, None, :]
+        r = h @ range_dft_matrix(624, 4096, [m0], np.complex128)
+        assert r[0, 0, 0] == pytest.approx(624.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("range_window,doppler_window", [(None, "hann"), ("hann", None), ("hamming", "hann")])
+def test_pruned_range_dft_equals_the_fft_bins(range_window, doppler_window):
+    rng = np.random.default_rng(5)
+    h = _cplx(rng, (4, 64, 624))
+    h += 30 * np.exp(-2j * np.pi * np.arange(624) * 40 / 4096).astype(np.complex64)  # a strong bin
+    bins = np.arange(4068, 4068 + 126) % 4096  # the gate wraps through bin 0, as in the pipeline
+    full = range_doppler(h, 4096, 128, range_window, doppler_window)
+    pruned = range_doppler(h, 4096, 128, range_window, doppler_window, range_bins=bins)
+    ref = full[:, bins]
+    assert pruned.shape == ref.shape == (4, 126, 128) and pruned.dtype == np.complex64
+    assert np.max(np.abs(pruned - ref)) <= 1e-5 * np.max(np.abs(ref))
+    # the range transform alone, against the zero-padded IFFT bin by bin
+    r_fft = sfft.ifft(h, n=4096, axis=2, norm="forward")[:, :, bins]
+    r_dft = h @ range_dft_matrix(624, 4096, bins)
+    assert np.max(np.abs(r_dft - r_fft)) <= 1e-5 * np.max(np.abs(r_fft))
+
+
+# -- ring gathers ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("window", [cf.CfarWindow(), cf.CfarWindow(3, 2, 7, 4), cf.CfarWindow(0, 0, 1, 1)])
+def test_flat_offset_ring_gather_equals_the_2d_gather(window):
+    rng = np.random.default_rng(2)
+    p = rng.exponential(size=(300, 128)).astype(np.float32)
+    for r, d in [(rng.integers(0, 300, 500), rng.integers(0, 128, 500)),  # scattered cells
+                 (rng.integers(100, 170, 400), rng.integers(0, 128, 400)),  # a gate-like band
+                 (np.array([0, 299, 1, 298]), np.array([0, 127, 127, 0])),  # edges: both wraps
+                 (np.array([-3, 305, 150]), np.array([-1, 130, 64])),  # out of range: circular
+                 (np.array([42]), np.array([7]))]:  # one cell (the 2-D fallback)
+        ref = cf._ring_values_2d(p, r, d, window)
+        got = cf._ring_values(p, r, d, window)
+        assert got.dtype == np.float64 and np.array_equal(got, ref)
+        assert ref.shape == (len(r), window.num_ref)
+    # from a padded slab directly (what os_detect uses)
+    rows = np.arange(120, 190)
+    slab = cf._slab(p, rows, window)
+    ri, di = rng.integers(0, len(rows), 300), rng.integers(0, 128, 300)
+    assert np.array_equal(cf._gather_ring(slab, ri, di, window).astype(np.float64),
+                          cf._ring_values_2d(p, rows[ri], di, window))
+    assert cf._ring_values(p, np.array([], int), np.array([], int), window).shape == (0, window.num_ref)
+
+
+# -- OS-CFAR ring counts --------------------------------------------------------------------------
+
+def test_level_counts_equal_brute_force_counts():
+    w = cf.CfarWindow(3, 2, 7, 4)
+    rng = np.random.default_rng(4)
+    p = rng.exponential(size=(60, 32)).astype(np.float32)
+    rows = np.arange(10, 40)
+    slab = cf._slab(p, rows, w)
+    levels = np.array([0.1, 0.5, 1.0, 2.0, 5.0])
+    counts = cf._level_counts(slab, levels, w, len(rows), 32)
+    vals = cf._ring_values_2d(p, np.repeat(rows, 32), np.tile(np.arange(32), len(rows)), w)
+    ref = (vals[:, :, None] < levels.astype(np.float32)).sum(axis=1).reshape(len(rows), 32, len(levels))
+    assert counts.shape == ref.shape and np.array_equal(counts.astype(np.int64), ref)
+
+
+@pytest.mark.parametrize("num_levels,step_db", [(32, 0.5), (4, 3.0), (1, 0.5), (64, 0.1)])
+def test_os_detect_is_exact_whatever_the_level_ladder(num_levels, step_db):
+    w = cf.CfarWindow(14, 5, 28, 8)
+    k = cf.os_rank(w)
+    rng = np.random.default_rng(num_levels)
+    p = rng.exponential(size=(300, 128)).astype(np.float32)
+    p[100:103, 40] *= 1e3
+    p[5, 3] *= 50
+    ref_stat = cf.os_statistic_ndimage(p, w, k)
+    for rows in (np.arange(0, 70), np.arange(200, 300), np.arange(0, 300)):
+        for alpha in (1.0, 2.5):
+            got = cf.os_detect(p, rows, w, k, alpha, num_levels, step_db)
+            assert np.array_equal(got, p[rows] > alpha * ref_stat[rows])
+
+
+def test_os_detect_exact_when_the_uint16_count_table_wraps():
+    """A slab of more than 2^16 cells: the running sums wrap modulo 2^16, the box counts do not."""
+    w = cf.CfarWindow(14, 5, 28, 8)
+    k = cf.os_rank(w)
+    rng = np.random.default_rng(13)
+    p = rng.exponential(size=(600, 128)).astype(np.float32)
+    rows = np.arange(600)
+    assert cf._slab(p, rows, w).size > 2 ** 16
+    assert np.array_equal(cf.os_detect(p, rows, w, k, 1.5), p > 1.5 * cf.os_statistic_ndimage(p, w, k))
+
+
+# -- power iteration / deflation ------------------------------------------------------------------
+
+def _power_iteration_reference(h, num_iter=100, tol=1e-12):
+    """The pre-issue-9 loop, letting numpy cast h inside each product."""
+    u = h.sum(axis=2) + 1e-3 * np.linalg.norm(h, axis=(1, 2))[:, None] / np.sqrt(h.shape[1])
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    for _ in range(num_iter):
+        v = np.matmul(u.conj()[:, None, :], h)
+        u_new = np.matmul(h, v.conj().transpose(0, 2, 1))[:, :, 0]
+        u_new /= np.linalg.norm(u_new, axis=1, keepdims=True)
+        ph = np.sum(u_new * u.conj(), axis=1)
+        u_new *= (np.abs(ph) / np.where(ph == 0, 1, ph))[:, None]
+        done = np.max(np.linalg.norm(u_new - u, axis=1)) < tol
+        u = u_new
+        if done:
+            break
+    return u
+
+
+@pytest.mark.parametrize("dtype", [np.complex64, np.complex128])
+def test_single_cast_power_iteration_and_deflation_are_bit_identical(dtype):
+    rng = np.random.default_rng(8)
+    h = _cplx(rng, (4, 64, 624), dtype)
+    h += (20 * np.exp(1j * rng.uniform(0, 6, (4, 1, 624))) * np.exp(0.02j * np.arange(64))[None, :, None]).astype(dtype)
+    u = dominant_left_vector(h)
+    assert np.array_equal(u, _power_iteration_reference(h))
+    out = h.copy()
+    for _ in range(2):
+        ur = _power_iteration_reference(out)
+        out -= ur[:, :, None] * np.matmul(ur.conj()[:, None, :], out)
+    got = deflate(h, 2)
+    assert got.dtype == h.dtype and np.array_equal(got, out)
+    assert np.array_equal(deflate(h, 0), h)
+
+
+# -- the bench's bookkeeping (no timing assertions) ------------------------------------------------
+
+def test_bench_compares_each_stage_with_its_own_floor():
+    from isac_cli.bench import TARGET_RATIO, sensing_bench
+
+    r = sensing_bench(repeat=1)
+    for k in ("full_floor", "full_stage", "gated_floor", "gated_stage", "gated_fft", "os_cfar", "ndimage_os"):
+        assert set(r[k]) == {"min_ms", "median_ms"} and 0 < r[k]["min_ms"] <= r[k]["median_ms"]
+    assert r["gated_ratio"]["median"] == pytest.approx(r["gated_stage"]["median_ms"] / r["gated_floor"]["median_ms"])
+    assert r["full_ratio"]["min"] == pytest.approx(r["full_stage"]["min_ms"] / r["full_floor"]["min_ms"])
+    assert r["target_met"] == (r["gated_ratio"]["median"] <= TARGET_RATIO)
+    assert r["gated_bins"] == 126 and r["num_range_bins"] == 4096
+    assert r["gated_same_cells_as_full"] and r["identical_detections"]
