@@ -171,19 +171,41 @@ def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hol
 
 
 @app.command()
-def bench(repeat: int = typer.Option(20, help="Timed repetitions (median reported).")):
-    """Time the per-CPI sensing stage against the transform floor and OS-CFAR against ndimage."""
+def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median reported).")):
+    """Time each sensing stage against the floor of its own transforms, and OS-CFAR against ndimage."""
     from .bench import sensing_bench
 
     r = sensing_bench(repeat)
-    typer.echo(f"transform floor (range IDFT + Doppler DFT, 4 ports, 4096 x 128): {r['transform_floor_ms']:.1f} ms")
-    typer.echo(f"sensing stage, full 4096 x 128 map: {r['sensing_fullmap_ms']:.1f} ms per CPI "
-               f"(ratio to floor {r['fullmap_over_floor']:.2f})")
-    typer.echo(f"sensing stage, Doppler DFT on gated range bins only (default): {r['sensing_ms']:.1f} ms per CPI "
-               f"(ratio to floor {r['sensing_over_floor']:.2f}; target <= 2)")
-    typer.echo(f"OS-CFAR on {r['cells']} gated cells: {r['os_cfar_ms']:.2f} ms; "
-               f"scipy.ndimage rank filter: {r['ndimage_os_ms']:.1f} ms")
-    typer.echo(f"  ratio ndimage / OS-CFAR: {r['ndimage_over_os']:.1f} (target >= 10); "
+
+    def ms(s):
+        return f"min {s['min_ms']:.2f} / median {s['median_ms']:.2f} ms"
+
+    def ratio(q):
+        return f"min {q['min']:.2f} / median {q['median']:.2f}"
+
+    shape = f"{r['num_ports']} ports x {r['num_occasions']} occasions x {r['num_tones']} tones"
+    typer.echo(f"per-CPI times over {r['repeat']} repeats ({shape}):")
+    typer.echo(f"full map   floor (range IDFT {r['num_range_bins']} + Doppler DFT {r['num_doppler_bins']} "
+               f"on all {r['num_range_bins']} bins): {ms(r['full_floor'])}")
+    typer.echo(f"full map   stage ({r['num_range_bins']} x {r['num_doppler_bins']} map): {ms(r['full_stage'])}; "
+               f"ratio to its floor {ratio(r['full_ratio'])}")
+    typer.echo(f"gated map  floor (pruned range DFT [tone x {r['gated_bins']} bins] matrix product + Doppler DFT "
+               f"{r['num_doppler_bins']} on those {r['gated_bins']} bins): {ms(r['gated_floor'])}")
+    typer.echo(f"gated map  stage (default, sensing.gated_map): {ms(r['gated_stage'])}; "
+               f"ratio to its floor {ratio(r['gated_ratio'])}")
+    typer.echo(f"  (reference, not a floor: the same bins by the {r['num_range_bins']}-point IFFT + gated Doppler DFT "
+               f"{ms(r['gated_fft'])}; stage / that {ratio(r['gated_stage_over_gated_fft'])})")
+    parts = r["parts"]
+    typer.echo(f"  of which: CFO + deflation {ms(parts['clean'])}; gated map {ms(parts['gated_map'])}; "
+               f"OS-CFAR {ms(parts['gated_cfar'])}")
+    verdict = "MET" if r["target_met"] else "NOT MET"
+    typer.echo(f"target: gated stage <= {r['target_ratio']:g} x its own floor (median ratio): {verdict} "
+               f"(median {r['gated_ratio']['median']:.2f}, min {r['gated_ratio']['min']:.2f})")
+    typer.echo(f"gated report = full-map report (same cells, {r['num_detections']} detection(s)): "
+               f"{r['gated_same_cells_as_full']}")
+    typer.echo(f"OS-CFAR on {r['cells']} gated cells: {ms(r['os_cfar'])}; "
+               f"scipy.ndimage rank filter: {ms(r['ndimage_os'])}")
+    typer.echo(f"  ratio ndimage / OS-CFAR (medians): {r['ndimage_over_os']:.1f} (target >= 10); "
                f"identical detections: {r['identical_detections']}")
 
 
