@@ -16,6 +16,7 @@ import numpy as np
 from ..config import Numerology, ScenarioConfig, TargetConfig, rng_for
 from ..constants import SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions
+from . import impairments
 from .kinematics import make_trajectory
 from .link_budget import sphere_rcs_m2, thermal_noise_dbm, wavelength_m
 from .scene import Scene
@@ -162,6 +163,9 @@ class ChannelEmulator:
             if cfg.impairments.rx_phase_offsets_deg is not None:
                 rx_ph = np.exp(1j * np.radians(np.asarray(cfg.impairments.rx_phase_offsets_deg)))
                 h_true[k] = h_true[k] * rx_ph[:, None, None, None]
+            # timing jitter/drift, phase noise, residual-CFO walk, chain mismatch (a no-op when off)
+            h_true[k] = impairments.impair(h_true[k], cfg.impairments, seed, k, c, t, self.t_srs,
+                                           self.pairs[k].tone_hz)
         if cfg.channel.fidelity == "estimate":
             for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
                 rng = rng_for(seed, "channel", f"noise{k}", c)

@@ -107,6 +107,15 @@ class ImpairmentConfig(Strict):
     rx_phase_offsets_deg : static phase of each gNB receive chain (uncalibrated array) [deg]
     cpi_drop_probability : probability that a CPI's SRS estimates never reach the sensing
         stage (the whole CPI is lost), drawn per CPI from the run seed
+    timing_cpi_sigma_s : std of a per-CPI timing-reference error, held over the CPI [s]
+    timing_jitter_sigma_s : std of white per-occasion timing jitter [s]
+    sampling_clock_offset_ppm : sampling-clock offset: the reference drifts by
+        ``1e-6 ppm (t - t_mid)`` within each CPI [ppm]
+    phase_noise_sigma_deg : std of a white common phase error per occasion [deg]
+    cfo_jitter_sigma_hz : std of a residual CFO redrawn per occasion (random-walk phase) [Hz]
+    rx_gain_sigma_db, rx_phase_sigma_deg : std of each receive chain's static gain [dB] and
+        phase [deg] error, drawn once per run
+    (mechanisms and closed forms: :mod:`isac_cli.channel.impairments`)
     """
 
     profile: str = "ideal"
@@ -115,3 +124,10 @@ class ImpairmentConfig(Strict):
     timing_offset_s: float = 0.0
     rx_phase_offsets_deg: list[float] | None = None
     cpi_drop_probability: float = Field(0.0, ge=0.0, lt=1.0)
+    timing_cpi_sigma_s: float = Field(0.0, ge=0.0)
+    timing_jitter_sigma_s: float = Field(0.0, ge=0.0)
+    sampling_clock_offset_ppm: float = 0.0
+    phase_noise_sigma_deg: float = Field(0.0, ge=0.0)
+    cfo_jitter_sigma_hz: float = Field(0.0, ge=0.0)
+    rx_gain_sigma_db: float = Field(0.0, ge=0.0)
+    rx_phase_sigma_deg: float = Field(0.0, ge=0.0)

@@ -1,0 +1,176 @@
+"""Each impairment mechanism against its closed form on a synthetic case (isac_cli.channel.impairments)."""
+
+import numpy as np
+import pytest
+from conftest import run_config
+
+from isac_cli.channel import impairments as imp
+from isac_cli.channel.emulator import ChannelEmulator
+from isac_cli.channel.scene import Scene
+from isac_cli.config import ImpairmentConfig
+from isac_cli.constants import SPEED_OF_LIGHT
+from isac_cli.phy.aoa import interferometric_ula
+from isac_cli.phy.pipeline import SensingPipeline
+from isac_cli.phy.preprocess import deflate
+
+N_OCC, T_SRS = 64, 0.01
+
+
+def _emulator(**impairments):
+    cfg = run_config(impairments=dict(cfo_hz=0.0, cfo_random_phase=False, **impairments))
+    return ChannelEmulator(cfg, Scene(name="flat")), cfg
+
+
+@pytest.fixture(scope="module")
+def static():
+    """The flat-LOS static return of one element pair on the SRS tones: (a_k, f_k)."""
+    em, _ = _emulator()
+    pc = em.pairs[0]
+    return pc.h_static[0, 0], pc.tone_hz
+
+
+def _occasions():
+    return np.arange(N_OCC) * T_SRS
+
+
+def _static_over_cpi(a, tone_hz, delta_s):
+    """Static return with per-occasion timing error: H[l, k] = a_k exp(j 2 pi f_k delta_l)."""
+    return a[None, :] * np.exp(2j * np.pi * np.asarray(delta_s)[:, None] * tone_hz[None, :])
+
+
+# -- timing-reference error -> excess-range shift ------------------------------------------------
+
+def test_timing_bias_and_per_cpi_error_shift_the_excess_range():
+    """A late reference by tau reads every excess range c tau short (one range bin of tolerance)."""
+    bias = 8.0 / SPEED_OF_LIGHT
+    em0, cfg = _emulator()
+    em1, _ = _emulator(timing_offset_s=bias, timing_cpi_sigma_s=5e-9)
+    phy = SensingPipeline.from_config(cfg)
+    for c in (5, 30):
+        d0 = phy.process(em0.true_channel(c)[0], 0, c, 0.0)[0].detections[0]
+        d1 = phy.process(em1.cpi(c, 7)[0][0].astype(complex), 0, c, 0.0)[0].detections[0]
+        tau = bias + imp.timing_error_s(em1.cfg.impairments, 7, 0, c, em1.occasion_times(c))
+        assert np.ptp(tau) == 0  # held over the CPI
+        expect = float(imp.excess_range_shift_m(tau[0]))
+        assert d1.excess_range_m - d0.excess_range_m == pytest.approx(expect, abs=phy.range_bin_m)
+    assert imp.excess_range_shift_m(bias) == pytest.approx(-8.0)
+
+
+def test_per_cpi_timing_error_statistics():
+    cfg = ImpairmentConfig(timing_cpi_sigma_s=3e-9)
+    d = np.array([imp.timing_error_s(cfg, 11, 0, c, _occasions())[0] for c in range(2000)])
+    assert d.std() == pytest.approx(3e-9, rel=4 / np.sqrt(2 * 2000))
+    assert abs(d.mean()) < 4 * 3e-9 / np.sqrt(2000)
+
+
+# -- delay drift -> rank of the static return ----------------------------------------------------
+
+def test_delay_drift_makes_the_static_return_rank_two(static):
+    a, f = static
+    cfg = ImpairmentConfig(sampling_clock_offset_ppm=2e-3)
+    delta = imp.timing_error_s(cfg, 1, 0, 0, _occasions())
+    s = np.linalg.svd(_static_over_cpi(a, f, delta), compute_uv=False)
+    expect = imp.drift_singular_value_ratio(2e-3, T_SRS, N_OCC, f, np.abs(a) ** 2)
+    assert s[1] / s[0] == pytest.approx(expect, rel=0.01)
+    assert s[2] / s[0] < (s[1] / s[0]) ** 2  # the third is second order in the phase
+    # without drift the static return is rank 1 to rounding
+    s_ideal = np.linalg.svd(_static_over_cpi(a, f, np.zeros(N_OCC)), compute_uv=False)
+    assert s_ideal[1] / s_ideal[0] < 1e-12
+
+
+# -- jitter -> residual power after rank-1 deflation ----------------------------------------------
+
+@pytest.mark.parametrize("sigma_s", [1e-10, 4e-10])
+def test_jitter_residual_after_deflation_matches_small_angle(static, sigma_s):
+    a, f = static
+    cfg = ImpairmentConfig(timing_jitter_sigma_s=sigma_s)
+    w = np.abs(a) ** 2
+    rho, rho_cf = [], []
+    for c in range(20):
+        delta = imp.timing_error_s(cfg, 3, 0, c, _occasions())
+        h = _static_over_cpi(a, f, delta)
+        res = deflate(h[None], 1)[0]
+        rho.append(np.sum(np.abs(res) ** 2) / np.sum(np.abs(h) ** 2))
+        rho_cf.append(imp.jitter_residual_fraction(delta, f, w))
+    # realisation by realisation (the closed form uses the drawn delta_l), small-angle error ~ rho
+    np.testing.assert_allclose(rho, rho_cf, rtol=0.02 + 2 * max(rho_cf))
+    # and the expectation (2 pi sigma)^2 (N - 1)/N Var_w(f): chi-square(N - 1) spread over 20 CPIs
+    expect = (2 * np.pi * sigma_s) ** 2 * (N_OCC - 1) / N_OCC * imp.weighted_tone_variance_hz2(f, w)
+    assert np.mean(rho) == pytest.approx(expect, rel=4 * np.sqrt(2 / (20 * (N_OCC - 1))) + 0.02)
+
+
+def test_flat_band_tone_variance_is_bandwidth_squared_over_twelve(static):
+    _, f = static
+    df = f[1] - f[0]
+    assert imp.weighted_tone_variance_hz2(f) == pytest.approx((len(f) ** 2 - 1) / 12 * df**2)
+
+
+# -- phase noise / residual CFO: common phase, static stays rank 1, echo peak loss ----------------
+
+def test_common_phase_noise_keeps_static_rank_one_and_costs_the_echo_exp_minus_sigma2(static):
+    a, f = static
+    sigma_deg = 15.0
+    cfg = ImpairmentConfig(phase_noise_sigma_deg=sigma_deg)
+    st = imp.occasion_state(cfg, 5, 0, 0, _occasions(), T_SRS)
+    h = a[None, :] * np.exp(1j * st.phase_rad)[:, None]
+    s = np.linalg.svd(h, compute_uv=False)
+    assert s[1] / s[0] < 1e-12
+    # coherent slow-time peak of a return: E|mean exp(j psi)|^2 = exp(-s^2) + (1 - exp(-s^2)) / N
+    gains = [np.abs(np.mean(np.exp(1j * imp.common_phase_rad(cfg, 5, 0, c, N_OCC, T_SRS)))) ** 2 for c in range(400)]
+    s2 = np.radians(sigma_deg) ** 2
+    expect = np.exp(-s2) + (1 - np.exp(-s2)) / N_OCC
+    assert np.mean(gains) == pytest.approx(expect, rel=0.01)
+    assert imp.phase_noise_peak_loss_db(sigma_deg) == pytest.approx(-10 * np.log10(np.exp(-s2)))
+
+
+def test_residual_cfo_per_occasion_is_a_random_walk():
+    cfg = ImpairmentConfig(cfo_jitter_sigma_hz=0.5)
+    phi = np.array([imp.common_phase_rad(cfg, 2, 0, c, N_OCC, T_SRS) for c in range(300)])
+    assert np.all(phi[:, 0] == 0)
+    inc = np.diff(phi, axis=1)
+    assert inc.std() == pytest.approx(2 * np.pi * T_SRS * 0.5, rel=4 / np.sqrt(2 * inc.size))
+    # variance grows linearly with the occasion index
+    var_end = phi[:, -1].var()
+    assert var_end == pytest.approx((N_OCC - 1) * (2 * np.pi * T_SRS * 0.5) ** 2, rel=4 * np.sqrt(2 / 300))
+
+
+# -- receive chains: a phase ramp biases the bearing, gain mismatch does not ------------------------
+
+def test_chain_phase_ramp_biases_bearing_by_closed_form_and_gain_mismatch_does_not():
+    az, el = np.radians(23.0), np.radians(21.0)
+    p = np.arange(4)
+    a = np.exp(1j * np.pi * p * np.sin(az) * np.cos(el))
+    ramp = np.radians(12.0)
+    got = interferometric_ula(a * np.exp(1j * ramp * p))
+    assert got == pytest.approx(imp.ula_bearing_with_phase_ramp(az, el, ramp), abs=1e-12)
+    g = imp.chain_response(ImpairmentConfig(rx_gain_sigma_db=2.0), 9, 4)
+    assert np.allclose(np.angle(g), 0) and np.std(20 * np.log10(np.abs(g))) > 0
+    assert interferometric_ula(a * g) == pytest.approx(interferometric_ula(a), abs=1e-12)
+    gp = imp.chain_response(ImpairmentConfig(rx_phase_sigma_deg=5.0), 9, 4)
+    assert np.allclose(np.abs(gp), 1) and not np.allclose(np.angle(gp), 0)
+    assert np.array_equal(gp, imp.chain_response(ImpairmentConfig(rx_phase_sigma_deg=5.0), 9, 4))
+
+
+# -- the emulator applies them; ideal is untouched; draws are deterministic ------------------------
+
+def test_ideal_is_a_no_op_and_draws_are_deterministic():
+    h = np.ones((4, 1, N_OCC, 8), complex)
+    f = np.linspace(-1e7, 1e7, 8)
+    assert imp.impair(h, ImpairmentConfig(), 1, 0, 0, _occasions(), T_SRS, f) is h
+    cfg = ImpairmentConfig(timing_jitter_sigma_s=1e-10, phase_noise_sigma_deg=1.0, cfo_jitter_sigma_hz=0.1,
+                           rx_gain_sigma_db=0.5, rx_phase_sigma_deg=1.0, sampling_clock_offset_ppm=1e-3)
+    one = imp.impair(h, cfg, 1, 0, 3, _occasions(), T_SRS, f)
+    assert np.array_equal(one, imp.impair(h, cfg, 1, 0, 3, _occasions(), T_SRS, f))
+    assert not np.array_equal(one, imp.impair(h, cfg, 1, 0, 4, _occasions(), T_SRS, f))
+    assert not np.array_equal(one, imp.impair(h, cfg, 1, 1, 3, _occasions(), T_SRS, f))
+
+
+def test_emulator_applies_the_mechanisms_before_noise():
+    em0, _ = _emulator()
+    em1, _ = _emulator(timing_jitter_sigma_s=2e-10)
+    c = 4
+    h0, h1 = em0.true_channel(c)[0], em1.cpi(c, 5)[0][0]
+    st = imp.occasion_state(em1.cfg.impairments, 5, 0, c, em1.occasion_times(c), em1.t_srs)
+    expect = imp.apply_occasion_state(h0, st, em1.pairs[0].tone_hz)
+    noise = h1 - expect
+    assert np.mean(np.abs(noise) ** 2) == pytest.approx(em1.tone_noise_var(), rel=0.05)
