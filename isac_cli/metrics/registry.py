@@ -85,3 +85,4 @@ def compute_family(name: str, run: RunData) -> FamilyResult:
 # the built-in families register on import
 from . import families  # noqa: E402,F401
 from . import detector  # noqa: E402,F401  (detector characterization: detector_pfa, detector_pd, cfar_compare)
+from ..studies import upa, multistatic  # noqa: E402,F401  (altitude studies: upa_angles, upa_coherence, altitude, ...)

@@ -64,3 +64,4 @@ macro_family("CAMPcfarCA", "cfar_compare", "present_ca", doc="CA-CFAR, +0 dBsm o
 macro_family("CAMPcfarOS", "cfar_compare", "present_os", doc="OS-CFAR, +0 dBsm operating transit")
 macro_family("CAMPcfarGO", "cfar_compare", "present_go", doc="GO-CFAR, +0 dBsm operating transit")
 macro_family("CAMPcfarPooled", "cfar_compare", "_pooled", doc="pooled ROC: P_D at matched realized P_FA")
+from ..studies import reporting  # noqa: E402,F401  (altitude studies: UPA*, MS* macro families and figures)

@@ -1,0 +1,221 @@
+"""Planar-array (UPA) elevation study (paper Appendix "Elevation sensing with a planar array").
+
+Metric families
+---------------
+``upa_angles``
+    Per-CPI azimuth and elevation error of the strongest on-target detection against the truth at
+    the gNB phase centre, per pair and pooled over pairs, and split into the endfire and broadside
+    segments of the transit (:data:`ANGLE_SPLIT`).
+``upa_coherence``
+    The ground-truth-free inter-row phase-ramp coherence of every reported detection: the
+    detection's array snapshot is recomputed from the run's configuration and seed (the channel
+    and the gNB transforms are deterministic functions of both) and checked against the reported
+    angles before it is used.
+``upa_ideal``
+    The ideal-channel observability harness (:mod:`isac_cli.tracking.harness`): the clean
+    per-CPI echo, no noise, CFAR or CFO; angles by the same separable estimator; the 3-D EKF
+    initialised at a deliberately wrong altitude. Computed from the run's configuration only.
+
+Macro families and figures: :mod:`.reporting` (the report registries import it themselves, so
+this module imports nothing from :mod:`isac_cli.report`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numpy as np
+import pandas as pd
+
+from ..metrics.registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
+from ..metrics.run_metrics import Gates
+from . import altitude  # noqa: F401  (registers the altitude family)
+
+
+@dataclass(frozen=True)
+class AngleSplit:
+    """Endfire / broadside segments of a transit by the true azimuth at the gNB [deg].
+
+    Broadside: ``|az| < broadside_max_abs_az_deg`` (the array's boresight, where the bistatic
+    range rate of a crossing target goes through zero); endfire: ``|az| >=
+    endfire_min_abs_az_deg`` (towards the array axis: the transit ends). The manifest's
+    ``notes.split`` states the same bounds; the metrics configuration has no field for family
+    parameters.
+    """
+
+    broadside_max_abs_az_deg: float = 5.0
+    endfire_min_abs_az_deg: float = 15.0
+
+    def segment(self, az_true_deg) -> np.ndarray:
+        a = np.abs(np.asarray(az_true_deg, float))
+        return np.where(a < self.broadside_max_abs_az_deg, "broadside",
+                        np.where(a >= self.endfire_min_abs_az_deg, "endfire", "middle"))
+
+
+ANGLE_SPLIT = AngleSplit()
+
+
+def _rms(e) -> float:
+    e = np.asarray(e, float)
+    e = e[np.isfinite(e)]
+    return float(np.sqrt(np.mean(e**2))) if len(e) else float("nan")
+
+
+def angle_errors(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates, split: AngleSplit = ANGLE_SPLIT) -> pd.DataFrame:
+    """Strongest on-target detection of each observable CPI x pair x target against the truth.
+
+    Columns: cpi, pair, target, y_m, azimuth_true_deg, elevation_true_deg, azimuth_deg,
+    elevation_deg, azimuth_err_deg, elevation_err_deg (NaN without a vertical aperture), segment.
+    On target: within the metrics' range and range-rate gates (:class:`Gates`) of that pair's truth.
+    """
+    obs = truth[truth.observable]
+    d0 = det[det["rank"] == 0]
+    m = obs.merge(d0, on=["cpi", "pair"], suffixes=("_true", ""))
+    on = ((m.excess_range_m - m.excess_range_m_true).abs() <= gates.on_target_range_m) & \
+        ((m.range_rate_mps - m.range_rate_mps_true).abs() <= gates.on_target_rate_mps)
+    m = m[on]
+    return pd.DataFrame({
+        "cpi": m.cpi, "pair": m.pair, "target": m.target, "y_m": m.y_m,
+        "azimuth_true_deg": m.azimuth_deg_true, "elevation_true_deg": m.elevation_deg_true,
+        "azimuth_deg": m.azimuth_deg, "elevation_deg": m.elevation_deg,
+        "azimuth_err_deg": m.azimuth_deg - m.azimuth_deg_true, "elevation_err_deg": m.elevation_deg - m.elevation_deg_true,
+        "segment": split.segment(m.azimuth_deg_true),
+    }).reset_index(drop=True)
+
+
+def angle_metrics(e: pd.DataFrame) -> dict:
+    """RMSE and bias of azimuth and elevation, whole transit and per segment [deg]."""
+    out = {"num_scored": float(len(e)), "azimuth_rmse_deg": _rms(e.azimuth_err_deg),
+           "elevation_rmse_deg": _rms(e.elevation_err_deg),
+           "azimuth_bias_deg": float(e.azimuth_err_deg.mean()) if len(e) else float("nan"),
+           "elevation_bias_deg": float(e.elevation_err_deg.mean()) if len(e) else float("nan")}
+    for seg in ("endfire", "broadside"):
+        s = e[e.segment == seg]
+        out[f"{seg}_num_scored"] = float(len(s))
+        out[f"{seg}_azimuth_rmse_deg"] = _rms(s.azimuth_err_deg)
+        out[f"{seg}_elevation_rmse_deg"] = _rms(s.elevation_err_deg)
+    return out
+
+
+@metric_family("upa_angles", reads=("truth", "detections"))
+def upa_angles_family(run: RunData) -> FamilyResult:
+    """Per-CPI azimuth / elevation RMSE and bias, whole transit, endfire and broadside."""
+    truth, det = run.table("truth"), run.table("detections")
+    res = FamilyResult()
+    if not len(truth):
+        return res
+    e = angle_errors(truth, det, Gates.from_config(run.config))
+    for (pair, target), g in e.groupby(["pair", "target"]):
+        res.add(angle_metrics(g), int(pair), target)
+    res.add(angle_metrics(e), POOLED_PAIR, POOLED_TARGET)
+    res.tables["angles"] = e
+    return res
+
+
+# -- inter-row phase-ramp coherence ----------------------------------------------------------------
+def phase_ramp_coherence(a: np.ndarray, num_rows: int, num_cols: int) -> tuple[np.ndarray, np.ndarray]:
+    """Inter-row and inter-column phase-ramp coherence of snapshots ``a : complex [..., row * num_cols + col]``.
+
+    With ``z_rc = a[r+1, c] a[r, c]^*`` over every adjacent row pair and column, the inter-row
+    coherence is ``|sum z| / sum |z|`` in [0, 1]: 1 when every column sees the same row-to-row
+    phase step (one plane wave, what the separable estimator of :func:`isac_cli.phy.aoa.dual_phase_ramp_upa`
+    assumes), lower when several arrivals or noise mix in the cell. It needs no truth. The
+    inter-column coherence is the same along the rows. NaN where the array has one row (column).
+    """
+    g = a.reshape(*a.shape[:-1], num_rows, num_cols)
+
+    def coh(z):
+        den = np.sum(np.abs(z), axis=(-2, -1))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.abs(np.sum(z, axis=(-2, -1))) / den
+
+    rows = coh(g[..., 1:, :] * np.conj(g[..., :-1, :])) if num_rows > 1 else np.full(a.shape[:-1], np.nan)
+    cols = coh(g[..., :, 1:] * np.conj(g[..., :, :-1])) if num_cols > 1 else np.full(a.shape[:-1], np.nan)
+    return rows, cols
+
+
+def detection_snapshots(run: RunData) -> pd.DataFrame:
+    """Array snapshot of every reported detection, recomputed from the run's configuration and seed.
+
+    The channel estimates of a CPI are a deterministic function of (configuration, scene, seed,
+    CPI) (:class:`isac_cli.channel.emulator.ChannelEmulator`, streams from ``rng_for``) and so are
+    the gNB's CFO compensation, deflation and transforms (:class:`isac_cli.phy.pipeline.SensingPipeline`);
+    the cell of a detection's (range bin, Doppler bin) is therefore the one its angles were
+    estimated from. Each snapshot's separable estimate is compared with the reported (float32)
+    angles: ``recompute_err_deg`` is the larger of the two differences.
+
+    Returns the detections table with ``snapshot`` (complex [element], transmit ports summed) and
+    ``recompute_err_deg``.
+    """
+    from ..channel.emulator import ChannelEmulator
+    from ..channel.scene import Scene
+    from ..phy.aoa import dual_phase_ramp_upa
+    from ..phy.pipeline import SensingPipeline
+
+    cfg, det = run.config, run.table("detections").sort_values(["cpi", "pair", "rank"]).reset_index(drop=True)
+    seed = int(run.record["seed"])
+    em = ChannelEmulator(cfg.scenario(), Scene.model_validate(run.record["scene"]))
+    phy = SensingPipeline.from_config(cfg)
+    a = cfg.gnb.array
+    n_rx = a.num_rows * a.num_cols
+    snaps = np.zeros((len(det), n_rx), complex)
+    nbins = cfg.sensing.num_range_bins
+    for c, g in det.groupby("cpi", sort=True):
+        hs, _ = em.cpi(int(c), seed)
+        for k, gk in g.groupby("pair"):
+            x, _ = phy.clean(hs[int(k)])
+            X = phy.rd_map(x, gated=cfg.sensing.gated_map)
+            rb = gk.range_bin.to_numpy()
+            rows = (rb - phy.map_bins[0]) % nbins if cfg.sensing.gated_map else rb
+            cells = X[:, rows, gk.doppler_bin.to_numpy()].T  # [det, port]
+            n_tx = x.shape[0] // n_rx
+            cells = cells.reshape(len(gk), n_rx, n_tx)
+            snaps[gk.index.to_numpy()] = cells.sum(axis=2) if n_tx > 1 else cells[:, :, 0]
+    az, el = dual_phase_ramp_upa(snaps, a.num_rows, a.num_cols, a.spacing_wavelengths)
+    err = np.abs(np.degrees(az) - det.azimuth_deg.to_numpy())
+    if a.num_rows > 1:
+        err = np.maximum(err, np.abs(np.degrees(el) - det.elevation_deg.to_numpy()))
+    return det.assign(snapshot=list(snaps), recompute_err_deg=err)
+
+
+@metric_family("upa_coherence", reads=("truth", "detections"))
+def upa_coherence_family(run: RunData) -> FamilyResult:
+    """Inter-row phase-ramp coherence of every detection (ground-truth free) and its floor.
+
+    Metrics (pooled over pairs): ``coherence_floor`` (minimum over every detection),
+    ``coherence_floor_rank0`` (over the strongest detection of each CPI and pair; ground-truth
+    free; ``coherence_loss_max_rank0`` is ``1 -`` it, whose maximum over runs gives the floor of
+    all runs together),
+    ``coherence_floor_on_target`` (over detections on target, which needs truth: a diagnostic
+    only), the medians, ``col_coherence_floor_rank0`` along the rows, and
+    ``recompute_max_err_deg`` (the integrity check of :func:`detection_snapshots`).
+    """
+    res = FamilyResult()
+    det = run.table("detections")
+    a = run.config.gnb.array
+    if not len(det) or a.num_rows < 2:
+        return res
+    d = detection_snapshots(run)
+    rows, cols = phase_ramp_coherence(np.stack(d.snapshot.to_numpy()), a.num_rows, a.num_cols)
+    d = d.assign(row_coherence=rows, col_coherence=cols).drop(columns=["snapshot"])
+    truth = run.table("truth")
+    gates = Gates.from_config(run.config)
+    j = d.merge(truth[["cpi", "pair", "excess_range_m", "range_rate_mps"]].drop_duplicates(["cpi", "pair"]),
+                on=["cpi", "pair"], how="left", suffixes=("", "_true"))
+    on = ((j.excess_range_m - j.excess_range_m_true).abs() <= gates.on_target_range_m) & \
+        ((j.range_rate_mps - j.range_rate_mps_true).abs() <= gates.on_target_rate_mps)
+    d = d.assign(on_target=on.to_numpy())
+    r0 = d[d["rank"] == 0]
+    ot = d[d.on_target]
+    res.add({"num_detections": float(len(d)), "coherence_floor": float(d.row_coherence.min()),
+             "coherence_median": float(d.row_coherence.median()),
+             "coherence_floor_rank0": float(r0.row_coherence.min()) if len(r0) else float("nan"),
+             # 1 - floor: its maximum over runs is the loss of the pooled floor (templates read maxima)
+             "coherence_loss_max_rank0": float(1.0 - r0.row_coherence.min()) if len(r0) else float("nan"),
+             "coherence_median_rank0": float(r0.row_coherence.median()) if len(r0) else float("nan"),
+             "coherence_floor_on_target": float(ot.row_coherence.min()) if len(ot) else float("nan"),
+             "coherence_floor_off_target": float(d[~d.on_target].row_coherence.min()) if (~d.on_target).any()
+             else float("nan"),
+             "col_coherence_floor_rank0": float(r0.col_coherence.min()) if len(r0) else float("nan"),
+             "recompute_max_err_deg": float(d.recompute_err_deg.max())})
+    res.tables["coherence"] = d
+    return res
