@@ -228,6 +228,62 @@ def compare(
     typer.echo((to_csv if fmt == "csv" else to_markdown)(rows), nl=False)
 
 
+@app.command()
+def live(
+    manifest: Path = typer.Argument(..., help="Campaign manifest YAML file."),
+    configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
+    seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
+    out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ goes below it, as for `isac run`)."),
+    pace: str = typer.Option("radio", "--pace", help="radio (one CPI per T_CPI = 640 ms), max, or a period [s]."),
+    transport: str = typer.Option("e2", "--transport", help="e2 (RIC INDICATIONs via the RIC), queue (direct "
+                                                            "gNB -> xApp path) or both (tracker fed by E2)."),
+    payload: str = typer.Option("plain", "--payload", help="E2SM-SENS payload: plain (SM-SENS report) or asn1."),
+    store: str = typer.Option("sqlite", "--store", help="Track store: sqlite (run dir) or redis://HOST:PORT/DB."),
+    dashboard: Optional[str] = typer.Option(None, "--dashboard", help="Also serve the dashboard at HOST:PORT "
+                                                                      "(kept up after the run until Ctrl-C)."),
+):
+    """Run the live sensing plane: gNB, RIC relay and xApp processes on loopback sockets (extra `live`).
+
+    Each selected (configuration, seed) runs in turn and lands where `isac run` puts it, with the
+    same artifacts plus latency.parquet; a configuration named e2, queue or both must be run with
+    that --transport.
+    """
+    try:
+        from .live.supervisor import LiveError, check_options, parse_listen, run_live
+        from .live import e2ap
+
+        e2ap.spec()
+    except ImportError as exc:
+        _fail(f"error: isac live needs the live extra: pip install 'isac[live]' ({exc.name} missing)")
+    try:
+        check_options(transport, pace, payload, store)
+        if dashboard:
+            parse_listen(dashboard)
+    except LiveError as exc:
+        _fail(f"error: {exc}")
+    c = _load(manifest)
+    runs = [(conf, s) for conf, s in c.runs() if (not configuration or conf in configuration)
+            and (not seed or s in seed)]
+    if not runs:
+        _fail("error: no runs selected (check --config / --seed)")
+    if dashboard and len(runs) > 1:
+        _fail(f"error: --dashboard shows one run; {len(runs)} selected (pick one with -c and -s)")
+    from .live.proc import TRANSPORTS
+
+    for conf, _ in runs:
+        if conf in TRANSPORTS and conf != transport:
+            _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {conf} "
+                  f"(got --transport {transport})")
+    for conf, s in runs:
+        try:
+            run_live(c, conf, s, out, transport=transport, pace=pace, payload=payload, store=store,
+                     dashboard=dashboard, info=lambda m: typer.echo(m, err=True))
+        except LiveError as exc:
+            _fail(f"error: live: {exc}", 1)
+        except KeyboardInterrupt:
+            raise typer.Exit(130)
+
+
 def main():  # console-script entry point
     app()
 

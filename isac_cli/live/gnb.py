@@ -1,0 +1,494 @@
+"""The gNB process: channel emulation and sensing CPI by CPI, its E2 agent, the direct queue.
+
+:class:`SensingSource` is the batch sensing stage (:func:`isac_cli.campaign.stages.compute_sensing`)
+taken one CPI at a time: the same :class:`~isac_cli.channel.emulator.ChannelEmulator`, the same
+:class:`~isac_cli.phy.pipeline.SensingPipeline`, the same SM-SENS limits and codec round trip, and
+the same rows, so its tables are those of the batch stage (a test compares them byte for byte).
+
+Per CPI: the channel estimates are emulated (the radio's SRS accumulation), the process waits for
+the CPI's end in radio time (``--pace radio``: the first CPI ends one T_CPI after the first
+subscriber; ``--pace max``: no wait), then per pair: sensing pipeline (stage 2, timed), the
+gNB-side timestamp (CLOCK_MONOTONIC, ``gnb_ns``), and the report goes out on every transport:
+one RIC INDICATION per subscription (:class:`E2Agent`) and one frame per queue client
+(:class:`QueueServer`), both carrying the same header and timestamp. With both transports the
+order alternates by CPI so neither path always pays for the other's send. A CPI lost whole
+(``impairments.cpi_drop_probability``) is sent as an empty report flagged ``dropped``: the xApp
+steps its tracker through it, as the batch tracker does.
+
+The stream starts when the transports have a receiver (an E2 subscription, a queue client, or
+both); a subscriber that goes away is dropped and the gNB carries on at its pace; one that comes
+back resubscribes and receives from the next CPI on.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import e2ap, e2sm
+from .e2ap import E2apError, E2Message
+from .framing import Closed, FrameError, frame, recv_frame
+from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
+
+log = Log("gnb")
+
+
+class SensingSource:
+    """The batch sensing stage, one CPI at a time (see the module docstring)."""
+
+    def __init__(self, cfg, scene, seed: int):
+        from ..channel.emulator import ChannelEmulator
+        from ..phy.pipeline import SensingPipeline
+        from ..phy.sm_sens import ReportLimits
+
+        self.scenario, self.sensing, self.seed = cfg.scenario(), cfg.sensing, int(seed)
+        self.em = ChannelEmulator(self.scenario, scene)
+        self.phy = SensingPipeline.from_config(self.scenario, self.sensing)
+        range_max_m, rate_max_mps = self.phy.report_limits_m
+        # as compute_sensing: the range gate and +-lambda PRF / 2 with 1 ppm headroom
+        self.limits = ReportLimits(range_max_m, rate_max_mps * (1 + 1e-6))
+        self.num_pairs = len(self.em.pairs)
+        self.num_cpi = int(self.em.num_cpi)
+        self.t_cpi = float(self.em.t_cpi)
+        self.rows, self.dets, self.timing, self.snaps = [], [], [], []
+        self.margin_hist: dict[int, np.ndarray] = {}
+        self.snapshot_cpis = set(self.sensing.rd_snapshot_cpis)
+
+    def t_s(self, c: int) -> float:
+        return float(self.em.cpi_centre(c))
+
+    def channel(self, c: int):
+        """``(hs, diag, channel_ms)`` of CPI ``c``, or None when the CPI is lost whole."""
+        t0 = time.perf_counter()
+        if self.em.dropped(c, self.seed):
+            ms = (time.perf_counter() - t0) * 1e3
+            for k in range(self.num_pairs):
+                self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": True, "num_detections": 0})
+                self.timing.append({"cpi": c, "pair": k, "channel_ms": ms})
+            return None
+        hs, diag = self.em.cpi(c, self.seed)
+        return hs, diag, (time.perf_counter() - t0) * 1e3
+
+    def sense(self, c: int, k: int, h):
+        """Sensing pipeline of one pair: ``(report, sdiag, sensing_ms)`` (stage 2)."""
+        ts = time.perf_counter()
+        report, sdiag = self.phy.process(h, k, c, self.t_s(c))
+        return report, sdiag, (time.perf_counter() - ts) * 1e3
+
+    def record(self, c: int, k: int, h, decoded, sdiag: dict, diag: dict, payload_len: int, channel_ms: float,
+               sensing_ms: float, codec_ms: float) -> None:
+        """The batch stage's rows of one (CPI, pair), from the report as the wire carries it."""
+        self.timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
+                            "codec_ms": codec_ms})
+        self.dets.append((c, decoded))
+        hist = sdiag.pop("_margin_hist", None)
+        if hist is not None:
+            self.margin_hist[k] = hist if k not in self.margin_hist else self.margin_hist[k] + hist
+        row = {"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": False, "num_detections": len(decoded),
+               "report_bytes": payload_len}
+        row.update(sdiag)
+        row.update(diag["cpi"])
+        row.update(diag["pairs"][k])
+        self.rows.append(row)
+        if c in self.snapshot_cpis:
+            from ..campaign.stages import _snapshot_frame
+
+            for name, pm in self.phy.snapshot(h).items():
+                self.snaps.append(_snapshot_frame(c, k, name, pm, self.phy))
+
+    def tables(self) -> dict[str, pd.DataFrame]:
+        """The sensing stage's artifacts (what compute_sensing returns)."""
+        from ..campaign.stages import SNAPSHOT_COLUMNS
+        from ..phy.pipeline import SensingPipeline, detections_frame
+
+        edges = SensingPipeline.MARGIN_EDGES_DB
+        margins = pd.DataFrame([{"pair": k, "margin_lo_db": lo, "count": int(n)}
+                                for k, h in sorted(self.margin_hist.items()) for lo, n in zip(edges[:-1], h) if n],
+                               columns=["pair", "margin_lo_db", "count"])
+        snapshot = pd.concat(self.snaps, ignore_index=True) if self.snaps else pd.DataFrame(columns=SNAPSHOT_COLUMNS)
+        return {"detections": detections_frame(self.dets), "cpi": pd.DataFrame(self.rows),
+                "timing": pd.DataFrame(self.timing), "margins": margins, "rd_snapshot": snapshot}
+
+
+@dataclass
+class Subscription:
+    request_id: tuple[int, int]
+    action_id: int
+    fmt: str
+    sn: int = 0
+
+
+class E2Agent:
+    """The gNB's E2 agent: E2 SETUP with the RIC, then RIC SUBSCRIPTION / DELETE for SM-SENS, and
+    one RIC INDICATION per report for every subscription."""
+
+    def __init__(self, host: str, port: int, ran_function_definition: bytes, on_change, timeout_s: float):
+        self.subs: dict[tuple[int, int], Subscription] = {}
+        self.lock = threading.Lock()
+        self.send_lock = threading.Lock()
+        self.on_change = on_change
+        self.setup_done = threading.Event()
+        self.closed = threading.Event()
+        self.sent = 0
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                self.sock = socket.create_connection((host, port), timeout=5.0)
+                break
+            except OSError as exc:
+                if time.monotonic() > deadline:
+                    raise ConnectionError(f"cannot reach the RIC at {host}:{port} ({exc.strerror or exc})") from None
+                time.sleep(0.1)
+        self.sock.settimeout(None)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.reader = threading.Thread(target=self._read, daemon=True, name="e2-agent")
+        self.reader.start()
+        self._send(E2Message("E2setupRequest", {
+            "TransactionID": 1, "GlobalE2node-ID": e2ap.global_gnb_id(0xE2),
+            "RANfunctionsAdded": [{"ranFunctionID": e2sm.RAN_FUNCTION_ID, "ranFunctionDefinition": ran_function_definition,
+                                   "ranFunctionRevision": e2sm.RAN_FUNCTION_REVISION,
+                                   "ranFunctionOID": e2sm.RAN_FUNCTION_OID}]}))
+        if not self.setup_done.wait(timeout_s):
+            raise TimeoutError(f"no E2 SETUP RESPONSE from the RIC within {timeout_s:g} s")
+
+    def _send(self, msg: E2Message) -> None:
+        data = frame(e2ap.encode(msg))
+        with self.send_lock:
+            self.sock.sendall(data)
+
+    def _read(self) -> None:
+        while True:
+            try:
+                data = recv_frame(self.sock)
+            except Closed:
+                log("the RIC closed the E2 connection")
+                break
+            except (FrameError, OSError) as exc:
+                log(f"E2 connection to the RIC lost: {exc}")
+                break
+            try:
+                self._handle(e2ap.decode(data))
+            except E2apError as exc:
+                log(f"rejected a frame from the RIC: {exc}")
+        self.closed.set()
+        self.on_change()
+
+    def _handle(self, msg: E2Message) -> None:
+        if msg.name == "E2setupResponse":
+            accepted = [f["ranFunctionID"] for f in msg.get("RANfunctionsAccepted", [])]
+            if e2sm.RAN_FUNCTION_ID not in accepted:
+                log(f"E2 SETUP: the RIC did not accept RAN function {e2sm.RAN_FUNCTION_ID} (accepted {accepted})")
+            self.setup_done.set()
+        elif msg.name == "E2setupFailure":
+            log(f"E2 SETUP FAILURE: cause {msg.get('Cause')}")
+        elif msg.name == "RICsubscriptionRequest":
+            self._subscribe(msg)
+        elif msg.name == "RICsubscriptionDeleteRequest":
+            rid, fn = msg.request_id, msg.get("RANfunctionID")
+            with self.lock:
+                gone = self.subs.pop(rid, None)
+            if gone is None:
+                self._send(E2Message("RICsubscriptionDeleteFailure", {
+                    "RICrequestID": msg.get("RICrequestID"), "RANfunctionID": fn,
+                    "Cause": e2ap.cause("ricRequest", "request-id-unknown")}))
+                return
+            self._send(E2Message("RICsubscriptionDeleteResponse", {"RICrequestID": msg.get("RICrequestID"),
+                                                                   "RANfunctionID": fn}))
+            log(f"subscription {rid} deleted after {gone.sn} indication(s)")
+            self.on_change()
+        else:
+            log(f"ignored an unexpected {msg.name} from the RIC")
+
+    def _subscribe(self, msg: E2Message) -> None:
+        rid, fn = msg.request_id, msg.get("RANfunctionID")
+        head = {"RICrequestID": msg.get("RICrequestID"), "RANfunctionID": fn}
+        if fn != e2sm.RAN_FUNCTION_ID:
+            self._send(E2Message("RICsubscriptionFailure", {**head, "Cause": e2ap.cause("ricRequest",
+                                                                                        "ran-function-id-invalid")}))
+            return
+        details = msg.get("RICsubscriptionDetails")
+        admitted, not_admitted, sub = [], [], None
+        try:
+            periods = e2sm.decode_event_trigger(details["ricEventTriggerDefinition"])
+        except ValueError:
+            periods = 0
+        for a in details["ricAction-ToBeSetup-List"]:
+            ok = a["ricActionType"] == "report" and periods == 1 and sub is None
+            fmt = None
+            if ok:
+                try:
+                    fmt = e2sm.decode_action_definition(a.get("ricActionDefinition", e2sm.action_definition("plain")))
+                except ValueError:
+                    ok = False
+            if ok:
+                sub = Subscription(rid, a["ricActionID"], fmt)
+                admitted.append({"ricActionID": a["ricActionID"]})
+            else:
+                not_admitted.append({"ricActionID": a["ricActionID"],
+                                     "cause": e2ap.cause("ricRequest", "action-not-supported")})
+        with self.lock:
+            dup = rid in self.subs
+        if sub is None or dup:
+            cause = "duplicate-action" if dup else "action-not-supported"
+            self._send(E2Message("RICsubscriptionFailure", {**head, "Cause": e2ap.cause("ricRequest", cause)}))
+            return
+        ies = {**head, "RICactions-Admitted": admitted}
+        if not_admitted:
+            ies["RICactions-NotAdmitted"] = not_admitted
+        with self.lock:
+            self.subs[rid] = sub
+        self._send(E2Message("RICsubscriptionResponse", ies))
+        log(f"subscription {rid} admitted (action {sub.action_id}, payload {sub.fmt})")
+        self.on_change()
+
+    @property
+    def num_subscriptions(self) -> int:
+        with self.lock:
+            return len(self.subs)
+
+    def indicate(self, report, header: e2sm.IndicationHeader, limits, plain: bytes) -> None:
+        """One RIC INDICATION per subscription (encoded in its payload format)."""
+        with self.lock:
+            subs = list(self.subs.values())
+        cache: dict[str, tuple[bytes, bytes]] = {"plain": (e2sm.encode_header(header, "plain"), plain)}
+        for s in subs:
+            if s.fmt not in cache:
+                cache[s.fmt] = (e2sm.encode_header(header, s.fmt), e2sm.encode_report(report, limits, s.fmt))
+            h, m = cache[s.fmt]
+            s.sn = (s.sn + 1) % 65536
+            try:
+                self._send(E2Message("RICindication", {
+                    "RICrequestID": e2ap.request_id(*s.request_id), "RANfunctionID": e2sm.RAN_FUNCTION_ID,
+                    "RICactionID": s.action_id, "RICindicationSN": s.sn, "RICindicationType": "report",
+                    "RICindicationHeader": h, "RICindicationMessage": m}))
+                self.sent += 1
+            except OSError as exc:
+                raise ConnectionError(f"E2 connection to the RIC lost while sending ({exc.strerror or exc})") from None
+
+    def close(self) -> None:
+        try:
+            self.sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+        self.sock.close()
+
+
+class QueueServer:
+    """The direct path: a loopback listener; each connected xApp gets every report as one frame
+    (plain indication header + SM-SENS report), no E2AP and no RIC hop."""
+
+    def __init__(self, host: str, port: int, on_change, fd: int | None = None):
+        # a listening socket the supervisor bound and handed over, or our own
+        self.srv = socket.socket(fileno=fd) if fd is not None else socket.create_server((host, port))
+        self.port = self.srv.getsockname()[1]
+        self.clients: list[socket.socket] = []
+        self.lock = threading.Lock()
+        self.on_change = on_change
+        self.sent = 0
+        threading.Thread(target=self._accept, daemon=True, name="queue-accept").start()
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                c, addr = self.srv.accept()
+            except OSError:
+                return
+            c.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            with self.lock:
+                self.clients.append(c)
+            log(f"queue client {addr[0]}:{addr[1]} connected")
+            threading.Thread(target=self._watch, args=(c, addr), daemon=True).start()
+            self.on_change()
+
+    def _watch(self, c: socket.socket, addr) -> None:
+        # the queue is one-way: anything the client sends is rejected; EOF means it left
+        while True:
+            try:
+                recv_frame(c)
+                log(f"rejected a frame from queue client {addr[0]}:{addr[1]}: the queue path is gNB -> xApp only")
+            except (Closed, FrameError, OSError):
+                break
+        with self.lock:
+            if c in self.clients:
+                self.clients.remove(c)
+        log(f"queue client {addr[0]}:{addr[1]} left")
+        self.on_change()
+
+    @property
+    def num_clients(self) -> int:
+        with self.lock:
+            return len(self.clients)
+
+    def send(self, header: e2sm.IndicationHeader, plain: bytes) -> None:
+        data = frame(e2sm.encode_header(header, "plain") + plain)
+        with self.lock:
+            clients = list(self.clients)
+        for c in clients:
+            try:
+                c.sendall(data)
+                self.sent += 1
+            except OSError:
+                with self.lock:
+                    if c in self.clients:
+                        self.clients.remove(c)
+
+    def close(self) -> None:
+        self.srv.close()
+        with self.lock:
+            for c in self.clients:
+                c.close()
+
+
+def truth_rows(truth: pd.DataFrame, c: int) -> list[dict]:
+    """The store's truth rows of CPI ``c``: one per target (the first pair's row)."""
+    t = truth[truth.cpi == c].drop_duplicates("target")
+    return [{k: r[k] for k in ("cpi", "t_s", "target", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "observable")}
+            for r in t.to_dict("records")]
+
+
+def run_meta(spec: Spec, camp, cfg, num_cpi: int, t_cpi: float) -> dict:
+    return {"run_id": f"{camp.name}/{spec.configuration}/seed-{spec.seed}", "campaign": camp.name,
+            "configuration": spec.configuration, "seed": spec.seed, "num_cpi": num_cpi, "t_cpi_s": t_cpi,
+            "transport": spec.transport, "pace": spec.pace, "payload": spec.payload,
+            "gnb_m": list(cfg.gnb.position_m), "ues": [{"name": u.name, "position_m": list(u.position_m)} for u in cfg.ues],
+            "targets": [t.name for t in cfg.targets], "scene": None, "config": cfg.model_dump(mode="json")}
+
+
+def main(spec: Spec) -> int:
+    stop = install_signals()
+    agent = queue = store = None
+    try:
+        camp, cfg = load_run(spec)
+        src = SensingSource(cfg, camp.scene, spec.seed)
+        from ..channel.emulator import ChannelEmulator
+        from .store import open_store
+
+        truth = ChannelEmulator(src.scenario, camp.scene).truth()  # the truth stage, as compute_truth
+        run_id = f"{camp.name}/{spec.configuration}/seed-{spec.seed}"
+        store = open_store(spec.store, Path(spec.run_dir), run_id)
+        meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)
+        meta["scene"] = _scene(camp.scene)
+        store.put_meta(meta)
+        changed = threading.Event()
+        if spec.uses_queue:
+            queue = QueueServer(spec.host, spec.gnb_queue_port, changed.set, spec.extra.get("fds", {}).get("queue"))
+        if spec.ric_e2_port:
+            agent = E2Agent(spec.host, spec.ric_e2_port, e2sm.ran_function_definition(
+                src.num_pairs, src.t_cpi, src.num_cpi), changed.set, spec.start_timeout_s)
+        say(f"ready queue={queue.port if queue else 0}")
+
+        def receivers_ready() -> bool:
+            return ((not spec.uses_e2 or (agent is not None and agent.num_subscriptions > 0)) and
+                    (not spec.uses_queue or queue.num_clients > 0))
+
+        deadline = time.monotonic() + spec.start_timeout_s
+        while not receivers_ready():
+            if stop.is_set():
+                raise Stop()
+            if agent is not None and agent.closed.is_set():
+                raise ConnectionError("the RIC closed the E2 connection before any subscription")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no receiver for transport {spec.transport!r} within {spec.start_timeout_s:g} s")
+            changed.wait(0.1)
+            changed.clear()
+        log(f"stream starts: {src.num_cpi} CPI(s) x {src.num_pairs} pair(s), transport {spec.transport}, "
+            f"pace {spec.pace}")
+        period = spec.period_s(src.t_cpi)
+        t_start = time.monotonic()
+        for c in range(src.num_cpi):
+            if stop.is_set():
+                raise Stop()
+            if agent is not None and agent.closed.is_set():
+                raise ConnectionError(f"the RIC closed the E2 connection at CPI {c}")
+            t_s = src.t_s(c)
+            got = src.channel(c)
+            _wait_until(t_start + (c + 1) * period, stop)
+            if got is None:  # lost whole: an empty report per pair, flagged
+                from ..phy.sm_sens import DetectionReport
+
+                for k in range(src.num_pairs):
+                    rep = DetectionReport(int(round(t_s * 1e6)), k, ())
+                    _emit(spec, agent, queue, src, rep, e2sm.IndicationHeader(c, t_s, time.monotonic_ns(), 0.0,
+                                                                              src.num_pairs, True), c)
+            else:
+                hs, diag, channel_ms = got
+                for k, h in enumerate(hs):
+                    report, sdiag, sensing_ms = src.sense(c, k, h)
+                    hdr = e2sm.IndicationHeader(c, t_s, time.monotonic_ns(), sensing_ms, src.num_pairs, False)
+                    plain, enc_ms = _emit(spec, agent, queue, src, report, hdr, c)
+                    from ..phy.sm_sens import decode
+
+                    td = time.perf_counter()
+                    decoded = decode(plain)  # what the xApp decodes, as in the batch stage
+                    codec_ms = enc_ms + (time.perf_counter() - td) * 1e3
+                    src.record(c, k, h, decoded, sdiag, diag, len(plain), channel_ms, sensing_ms, codec_ms)
+            store.put_truth(c, truth_rows(truth, c))
+        log(f"stream done: {src.num_cpi} CPI(s); {agent.sent if agent else 0} RIC INDICATION(s), "
+            f"{queue.sent if queue else 0} queue frame(s) sent")
+        if spec.write_artifacts:
+            _write_artifacts(Path(spec.run_dir), {"truth": truth, **src.tables()})
+        say(f"done sent_e2={agent.sent if agent else 0} sent_queue={queue.sent if queue else 0}")
+        # keep serving E2 (the xApp's SUBSCRIPTION DELETE) until the supervisor stops us
+        while not stop.is_set():
+            stop.wait(0.2)
+        return 0
+    except Stop:
+        log("stopped")
+        return 0
+    except Exception as exc:  # one line, then the supervisor stops the others
+        return fatal(log, exc)
+    finally:
+        for x in (agent, queue, store):
+            if x is not None:
+                try:
+                    x.close()
+                except Exception:
+                    pass
+
+
+def _emit(spec: Spec, agent, queue, src: SensingSource, report, hdr: e2sm.IndicationHeader, c: int):
+    """Encode once and send on the run's transports (alternating order for both); returns
+    (plain payload, its encoding time [ms])."""
+    from ..phy.sm_sens import encode
+
+    te = time.perf_counter()
+    plain = encode(report, src.limits)
+    enc_ms = (time.perf_counter() - te) * 1e3
+    sends = []
+    if spec.uses_e2 and agent is not None:
+        sends.append(lambda: agent.indicate(report, hdr, src.limits, plain))
+    if spec.uses_queue and queue is not None:
+        sends.append(lambda: queue.send(hdr, plain))
+    if c % 2:
+        sends.reverse()
+    for s in sends:
+        s()
+    return plain, enc_ms
+
+
+def _wait_until(t: float, stop: threading.Event) -> None:
+    while True:
+        dt = t - time.monotonic()
+        if dt <= 0 or stop.is_set():
+            return
+        stop.wait(min(dt, 0.2))
+
+
+def _scene(scene) -> dict:
+    """What the dashboard draws of the scene: boundary and building footprints [m]."""
+    return {"x_m": list(scene.boundary_x_m), "y_m": list(scene.boundary_y_m),
+            "buildings": [{"name": b.name, "x_m": list(b.x_m), "y_m": list(b.y_m), "height_m": b.height_m}
+                          for b in scene.buildings]}
+
+
+def _write_artifacts(d: Path, tables: dict[str, pd.DataFrame]) -> None:
+    from ..campaign.store import parquet_bytes, write_bytes
+
+    for name, df in tables.items():
+        write_bytes(parquet_bytes(df), d / f"{name}.parquet")

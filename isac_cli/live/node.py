@@ -1,0 +1,40 @@
+"""Entry point of one live process: ``python -m isac_cli.live.node ROLE SPEC_JSON``.
+
+ROLE is ``ric``, ``gnb``, ``xapp`` or ``dashboard``; SPEC_JSON is a :class:`~.proc.Spec`. The
+exit status is 0 for a clean end (including SIGTERM), 1 after a one-line error on stderr.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# as the batch CLI: one BLAS/OpenMP thread, so the sensing arithmetic (hence the artifacts) is
+# the batch run's whatever the machine
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+ROLES = ("ric", "gnb", "xapp", "dashboard")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 2 or argv[0] not in ROLES:
+        print(f"usage: python -m isac_cli.live.node {{{','.join(ROLES)}}} SPEC_JSON", file=sys.stderr)
+        return 2
+    from .proc import Spec
+
+    spec = Spec.from_json(argv[1])
+    if argv[0] == "ric":
+        from .ric import main as run
+    elif argv[0] == "gnb":
+        from .gnb import main as run
+    elif argv[0] == "xapp":
+        from .xapp import main as run
+    else:
+        from .dashboard import serve_main as run
+    return run(spec)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

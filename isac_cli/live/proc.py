@@ -1,0 +1,154 @@
+"""What every live process shares: its spec, one-line logging, signals, the parent watch.
+
+A process is started as ``python -m isac_cli.live.node ROLE SPEC_JSON``. It writes exactly one
+line to stdout when it is ready (``ready key=value ...``; the supervisor waits for it) and, for
+the gNB and xApp, ``done`` when its stream is over; everything else is one line per event on
+stderr, prefixed with the role. SIGINT is ignored (Ctrl-C is the supervisor's: it stops the
+processes with SIGTERM); SIGTERM ends the process cleanly; a process whose parent died exits.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+TRANSPORTS = ("e2", "queue", "both")
+PACES = ("radio", "max")
+
+
+@dataclass
+class Spec:
+    """Everything a live process needs (JSON on its command line)."""
+
+    manifest: str
+    configuration: str
+    seed: int
+    run_dir: str
+    transport: str = "e2"
+    pace: str = "radio"          # "radio" (one CPI per T_CPI), "max", or a period in seconds
+    payload: str = "plain"       # E2SM-SENS payload format: plain | asn1
+    store: str = "sqlite"        # "sqlite" (run_dir/live.sqlite), "sqlite:///path", "redis://host:port/db"
+    host: str = "127.0.0.1"
+    ric_e2_port: int = 0
+    ric_xapp_port: int = 0
+    gnb_queue_port: int = 0
+    xapp_id: int = 1
+    start_timeout_s: float = 60.0
+    write_artifacts: bool = True
+    campaign: str = ""
+    config: dict | None = None   # the resolved RunConfig (the supervisor validated the manifest once)
+    scene: dict | None = None    # the resolved Scene
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def for_run(cls, camp, configuration: str, seed: int, run_dir, **kw) -> "Spec":
+        """The spec of one run of a loaded campaign, its configuration and scene resolved."""
+        return cls(manifest=str(Path(camp.path).resolve()), configuration=configuration, seed=int(seed),
+                   run_dir=str(Path(run_dir).resolve()), campaign=camp.name,
+                   config=camp.configs[configuration].model_dump(mode="json"),
+                   scene=camp.scene.model_dump(mode="json"), **kw)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> "Spec":
+        return cls(**json.loads(text))
+
+    @property
+    def uses_e2(self) -> bool:
+        return self.transport in ("e2", "both")
+
+    @property
+    def uses_queue(self) -> bool:
+        return self.transport in ("queue", "both")
+
+    def period_s(self, t_cpi: float) -> float:
+        """Seconds between CPIs: T_CPI at radio pace, 0 at max pace, or the given period."""
+        if self.pace == "radio":
+            return t_cpi
+        if self.pace == "max":
+            return 0.0
+        return float(self.pace)
+
+
+class Log:
+    """One line per event on stderr, prefixed with the role."""
+
+    def __init__(self, role: str):
+        self.role = role
+        self._lock = threading.Lock()
+
+    def __call__(self, msg: str) -> None:
+        line = " ".join(str(msg).split())
+        with self._lock:
+            print(f"{self.role}: {line}", file=sys.stderr, flush=True)
+
+
+def say(line: str) -> None:
+    """The supervisor protocol line on stdout (``ready ...`` / ``done``)."""
+    print(line, flush=True)
+
+
+class Stop(Exception):
+    """Raised in the main thread by SIGTERM."""
+
+
+def install_signals(on_term=None) -> threading.Event:
+    """SIGINT ignored, SIGTERM sets the returned event (and calls ``on_term``); exit if orphaned."""
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def term(signum, frame):
+        stop.set()
+        if on_term:
+            on_term()
+
+    signal.signal(signal.SIGTERM, term)
+    parent = os.getppid()
+
+    def watch():
+        while not stop.is_set():
+            time.sleep(0.25)
+            if os.getppid() != parent:  # the launcher died: nobody will stop us
+                stop.set()
+                if on_term:
+                    on_term()
+                time.sleep(3.0)
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
+    return stop
+
+
+@dataclass
+class RunInfo:
+    name: str
+    scene: object
+
+
+def load_run(spec: Spec):
+    """(campaign name and scene, run config): from the spec's resolved configuration, else from
+    its manifest (validated here)."""
+    if spec.config is not None and spec.scene is not None:
+        from ..channel.scene import Scene
+        from ..config import RunConfig
+
+        return RunInfo(spec.campaign, Scene.model_validate(spec.scene)), RunConfig.model_validate(spec.config)
+    from ..campaign.manifest import load_campaign
+
+    camp = load_campaign(Path(spec.manifest))
+    if spec.configuration not in camp.configs:
+        raise ValueError(f"{spec.manifest}: no configuration {spec.configuration!r} (has {', '.join(camp.configs)})")
+    return RunInfo(camp.name, camp.scene), camp.configs[spec.configuration]
+
+
+def fatal(log: Log, exc: BaseException) -> int:
+    log(f"error: {type(exc).__name__}: {exc}")
+    return 1

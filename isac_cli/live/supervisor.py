@@ -1,0 +1,339 @@
+"""``isac live``: start the plane's processes for one run, watch them, record the run.
+
+Start order (each waits for the previous one's ``ready`` line): RIC relay (its two listening
+ports), gNB (E2 SETUP done; its queue port), xApp (subscribed), and the dashboard if asked. The
+gNB starts streaming once its transports have a receiver. The run ends when the xApp has tracked
+the last CPI and exited, and the gNB has written its tables; then the gNB and the RIC are stopped
+(SIGTERM) and ``run.yaml`` is written last, in the batch layout
+(``<out>/runs/<campaign>/<configuration>/seed-<seed>/``) with the batch stage keys and artifact
+hashes, plus a ``live`` section (transport, pace, payload, store, delivery counts).
+
+A process that exits on its own before that (a crash, a kill) stops the others: one line says
+which, with its exit status and its last message. Ctrl-C stops all of them (SIGTERM, then SIGKILL
+after 5 s) and leaves the run incomplete (no run.yaml).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue as queue_mod
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from .proc import PACES, TRANSPORTS, Spec
+
+ROLE_ORDER = ("ric", "gnb", "xapp", "dashboard")
+READY_TIMEOUT_S = 60.0
+
+
+class LiveError(Exception):
+    """A live run that could not start or did not finish (one line)."""
+
+
+@dataclass(eq=False)
+class Child:
+    role: str
+    proc: subprocess.Popen
+    lines: queue_mod.Queue = field(default_factory=queue_mod.Queue)
+    last_err: str = ""
+    done: bool = False
+    stopping: bool = False
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+
+def _status(code: int) -> str:
+    if code < 0:
+        try:
+            return f"was killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"was killed by signal {-code}"
+    return f"exited with status {code}"
+
+
+class Supervisor:
+    def __init__(self, err=None):
+        self.children: dict[str, Child] = {}
+        self.err = err or (lambda m: print(m, file=sys.stderr, flush=True))
+
+    def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = ()) -> Child:
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+            env.setdefault(var, "1")
+        p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+                             bufsize=1, env=env, pass_fds=pass_fds)
+        ch = Child(role, p)
+        self.children[role] = ch
+
+        def out():
+            for line in p.stdout:
+                ch.lines.put(line.strip())
+            ch.lines.put(None)
+
+        def err():
+            for line in p.stderr:
+                line = line.rstrip("\n")
+                if line:
+                    ch.last_err = line
+                    self.err(line)
+
+        threading.Thread(target=out, daemon=True).start()
+        threading.Thread(target=err, daemon=True).start()
+        return ch
+
+    def wait_ready(self, ch: Child, timeout_s: float = READY_TIMEOUT_S) -> dict[str, str]:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.check()
+            try:
+                line = ch.lines.get(timeout=0.05)
+            except queue_mod.Empty:
+                if time.monotonic() > deadline:
+                    raise LiveError(f"{ch.role} (pid {ch.pid}) not ready within {timeout_s:g} s")
+                continue
+            if line is None:
+                time.sleep(0.2)  # its exit status is about to show
+                self.check()
+                raise LiveError(f"{ch.role} (pid {ch.pid}) closed its output before it was ready")
+            if line.startswith("ready"):
+                return dict(kv.split("=", 1) for kv in line.split()[1:])
+
+    def poll_lines(self) -> None:
+        for ch in self.children.values():
+            while True:
+                try:
+                    line = ch.lines.get_nowait()
+                except queue_mod.Empty:
+                    break
+                if line is not None and line.split()[:1] == ["done"]:
+                    ch.done = True
+                    ch.summary = dict(kv.split("=", 1) for kv in line.split()[1:])
+
+    def check(self) -> None:
+        """Raise :class:`LiveError` naming the first process that ended on its own badly."""
+        for ch in self.children.values():
+            code = ch.proc.poll()
+            if code is None or ch.stopping:
+                continue
+            if ch.role == "xapp" and code == 0 and ch.done:
+                continue
+            time.sleep(0.1)  # let its last stderr line arrive
+            # its own one-line error, if it wrote one (a killed process writes none)
+            why = f": {ch.last_err}" if f"{ch.role}: error:" in ch.last_err else ""
+            others = [r for r, c in self.children.items() if c is not ch and c.proc.poll() is None]
+            raise LiveError(f"{ch.role} (pid {ch.pid}) {_status(code)}{why}"
+                            + (f"; stopping {', '.join(others)}" if others else ""))
+
+    def stop(self, roles=None, grace_s: float = 5.0) -> dict[str, int]:
+        chs = [self.children[r] for r in (roles or list(self.children)) if r in self.children]
+        for ch in chs:
+            ch.stopping = True
+            if ch.proc.poll() is None:
+                try:
+                    ch.proc.send_signal(signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + grace_s
+        codes = {}
+        for ch in chs:
+            try:
+                codes[ch.role] = ch.proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                ch.proc.kill()
+                codes[ch.role] = ch.proc.wait()
+        return codes
+
+
+def _run_dir(out: Path, campaign: str, configuration: str, seed: int) -> Path:
+    return Path(out) / "runs" / campaign / configuration / f"seed-{seed}"
+
+
+def check_options(transport: str, pace: str, payload: str, store: str) -> None:
+    from .e2sm import FORMATS
+    from .store import check_url
+
+    if transport not in TRANSPORTS:
+        raise LiveError(f"--transport {transport!r}: expected one of {', '.join(TRANSPORTS)}")
+    if pace not in PACES:
+        try:
+            if float(pace) < 0:
+                raise ValueError
+        except ValueError:
+            raise LiveError(f"--pace {pace!r}: expected radio, max or a period in seconds >= 0") from None
+    if payload not in FORMATS:
+        raise LiveError(f"--payload {payload!r}: expected one of {', '.join(FORMATS)}")
+    try:
+        check_url(store)
+    except Exception as exc:
+        raise LiveError(str(exc)) from None
+
+
+def parse_listen(addr: str) -> tuple[str, int]:
+    host, sep, port = addr.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) < 65536:
+        raise LiveError(f"--dashboard {addr!r}: expected HOST:PORT, e.g. 127.0.0.1:8000")
+    return host, int(port)
+
+
+def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e2", pace: str = "radio",
+             payload: str = "plain", store: str = "sqlite", dashboard: str | None = None, info=None,
+             keep_dashboard: bool = True) -> Path:
+    """Run one (configuration, seed) of ``camp`` live; returns the run directory.
+
+    Raises :class:`LiveError` (one line) when a process fails; KeyboardInterrupt after stopping
+    every process (the run is then incomplete).
+    """
+    from ..campaign.store import file_lock
+
+    info = info or (lambda m: print(m, file=sys.stderr, flush=True))
+    check_options(transport, pace, payload, store)
+    listen = parse_listen(dashboard) if dashboard else None
+    run_dir = _run_dir(out, camp.name, configuration, seed)
+    run_id = f"{camp.name}/{configuration}/seed-{seed}"
+    spec = Spec.for_run(camp, configuration, seed, run_dir, transport=transport, pace=pace, payload=payload,
+                        store=store)
+
+    def waiting():
+        info(f"run {run_id}: being computed by another process; waiting")
+
+    sup = Supervisor()
+    with file_lock(run_dir / ".lock", on_wait=waiting):
+        (run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until rewritten
+        for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
+            p.unlink(missing_ok=True)
+        if store == "sqlite":
+            for suffix in ("", "-wal", "-shm"):
+                (run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
+        else:
+            _reset_store(store, run_dir, run_id)
+        t0 = time.perf_counter()
+        try:
+            # the listening sockets are bound here and handed to their processes, so all of them
+            # start at once and every port is known before anyone connects
+            socks = {"e2": socket.create_server((spec.host, 0)), "xapp": socket.create_server((spec.host, 0))}
+            if spec.uses_queue:
+                socks["queue"] = socket.create_server((spec.host, 0))
+            ports = {k: s.getsockname()[1] for k, s in socks.items()}
+            spec = replace(spec, ric_e2_port=ports["e2"], ric_xapp_port=ports["xapp"],
+                           gnb_queue_port=ports.get("queue", 0))
+            fds = {k: s.fileno() for k, s in socks.items()}
+            try:
+                sup.start("ric", replace(spec, extra={"fds": {"e2": fds["e2"], "xapp": fds["xapp"]}}),
+                          (fds["e2"], fds["xapp"]))
+                sup.start("gnb", replace(spec, extra={"fds": {"queue": fds["queue"]}} if "queue" in fds else {}),
+                          (fds["queue"],) if "queue" in fds else ())
+                sup.start("xapp", spec)
+                url = None
+                if listen:
+                    dspec = replace(spec, extra={"listen": f"{listen[0]}:{listen[1]}", "live": True})
+                    sup.start("dashboard", dspec)
+            finally:
+                for s in socks.values():
+                    s.close()
+            for role in ("ric", "gnb", "xapp", "dashboard"):
+                if role in sup.children:
+                    ready = sup.wait_ready(sup.children[role])
+                    if role == "dashboard":
+                        url = ready.get("url")
+                        info(f"live: dashboard at {url}")
+            info(f"live: {run_id}: RIC, gNB and xApp up (transport {transport}, pace {pace}, payload {payload}, "
+                 f"store {store})")
+            while True:
+                sup.check()
+                sup.poll_lines()
+                x, g = sup.children["xapp"], sup.children["gnb"]
+                if x.done and g.done and x.proc.poll() is not None:
+                    break
+                time.sleep(0.05)
+            codes = sup.stop(["gnb", "ric"])
+            bad = {r: c for r, c in codes.items() if c != 0}
+            if bad:
+                raise LiveError("; ".join(f"{r} (pid {sup.children[r].pid}) {_status(c)} when stopped"
+                                          for r, c in bad.items()))
+            counts = _read_counts(run_dir)
+            counts.update({f"gnb_{k}": int(v) for k, v in sup.children["gnb"].summary.items()})
+            _write_record(camp, configuration, seed, run_dir, {
+                "transport": transport, "pace": pace, "payload": payload, "store": store,
+                "framing": "TCP loopback, 4-byte length prefix (no SCTP on this host)", **counts,
+                "wall_s": round(time.perf_counter() - t0, 3)})
+            info(f"live: {run_id} complete in {time.perf_counter() - t0:.1f} s: {counts.get('cpis_tracked')} CPI(s) "
+                 f"tracked, {counts.get('indications_received')} RIC INDICATION(s) and "
+                 f"{counts.get('queue_received')} queue report(s) received; artifacts in {run_dir}")
+            if listen and keep_dashboard:
+                info(f"live: dashboard still serving at {url}; Ctrl-C to stop it")
+                try:
+                    while True:
+                        sup.check()
+                        time.sleep(0.2)
+                except KeyboardInterrupt:
+                    info("live: dashboard stopped")
+            return run_dir
+        except LiveError:
+            sup.stop()
+            raise
+        except KeyboardInterrupt:
+            running = [r for r, c in sup.children.items() if c.proc.poll() is None]
+            sup.stop()
+            info(f"interrupted: stopped {', '.join(running) or 'nothing (all had ended)'}; run {run_id} left "
+                 "incomplete (no run.yaml)")
+            raise
+        finally:
+            sup.stop()
+
+
+def _reset_store(url: str, run_dir: Path, run_id: str) -> None:
+    from .store import StoreError, open_store
+
+    try:
+        s = open_store(url, run_dir, run_id)
+    except StoreError as exc:
+        raise LiveError(str(exc)) from None
+    s.reset()
+    s.close()
+
+
+def _read_counts(run_dir: Path) -> dict:
+    p = run_dir / ".xapp_counts.json"
+    try:
+        counts = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return {}
+    p.unlink(missing_ok=True)
+    return counts
+
+
+def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict) -> None:
+    """run.yaml as the batch executor writes it (stage keys, artifact hashes, resolved config,
+    scene), plus ``driver: live`` and the ``live`` section; written last."""
+    from .. import __version__
+    from ..campaign.stages import STAGES, TIMING_ARTIFACTS, stage_keys
+    from ..campaign.store import RECORD_HASH, file_hash, record_digest, write_yaml
+
+    cfg = camp.configs[configuration]
+    hashes = {}
+    for st in STAGES:
+        for name in st.outputs:
+            p = run_dir / f"{name}.parquet"
+            if not p.exists():
+                raise LiveError(f"{p}: missing after the live run")
+            if name not in TIMING_ARTIFACTS:
+                hashes[name] = file_hash(p)
+    if not (run_dir / "latency.parquet").exists():
+        raise LiveError(f"{run_dir / 'latency.parquet'}: missing after the live run")
+    rec = {"campaign": camp.name, "configuration": configuration, "seed": int(seed), "isac_version": __version__,
+           "stage_keys": stage_keys(cfg, camp.scene, seed), "artifacts": hashes,
+           "config": cfg.model_dump(mode="json"), "scene": camp.scene.model_dump(mode="json"),
+           "driver": "live", "live": live}
+    rec[RECORD_HASH] = record_digest(rec)
+    write_yaml(rec, run_dir / "run.yaml")

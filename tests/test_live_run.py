@@ -1,0 +1,343 @@
+"""The live plane as real processes on loopback sockets (isac live; ric / gnb / xapp processes).
+
+No test asserts a duration: timing figures come from the latency campaign. Runs use --pace max,
+or a short fixed period where a test must act mid-run.
+"""
+
+import json
+import os
+import queue
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+pytest.importorskip("asn1tools", reason="the live extra (asn1tools) is not installed")
+
+from isac_cli.campaign.executor import execute, plan  # noqa: E402
+from isac_cli.campaign.manifest import load_campaign  # noqa: E402
+from isac_cli.live import e2ap, e2sm  # noqa: E402
+from isac_cli.live.framing import frame  # noqa: E402
+from isac_cli.live.proc import Spec  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "tests" / "data" / "smoke.yaml"
+ISAC = [sys.executable, "-m", "isac_cli.cli"]
+HASHED = ["truth", "detections", "cpi", "margins", "rd_snapshot", "tracks", "tracker_cpi"]
+
+
+def _isac(*args, timeout=120, **kw):
+    return subprocess.run([*ISAC, *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=ROOT, **kw)
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory):
+    out = tmp_path_factory.mktemp("batch")
+    job = plan(load_campaign(SMOKE), out)[0]
+    assert execute(job) == "done"
+    return job.run_dir
+
+
+@pytest.fixture(scope="module")
+def live_e2(tmp_path_factory):
+    out = tmp_path_factory.mktemp("live_e2")
+    r = _isac("live", SMOKE, "--pace", "max", "--transport", "e2", "--out", out)
+    assert r.returncode == 0, r.stderr
+    return out / "runs" / "smoke" / "baseline" / "seed-7", r
+
+
+def _record(d: Path) -> dict:
+    return yaml.safe_load((d / "run.yaml").read_text())
+
+
+def test_live_equals_batch(batch, live_e2):
+    d, _ = live_e2
+    a, b = _record(batch), _record(d)
+    assert b["driver"] == "live" and b["stage_keys"] == a["stage_keys"]
+    # every hashed artifact is byte-identical: truth, detections, per-CPI rows and the tracks
+    assert {k: b["artifacts"][k] for k in HASHED} == {k: a["artifacts"][k] for k in HASHED}
+    pd.testing.assert_frame_equal(pd.read_parquet(d / "tracks.parquet"), pd.read_parquet(batch / "tracks.parquet"))
+    assert len(pd.read_parquet(d / "tracks.parquet")) > 0  # the smoke transit is tracked at all
+    # the batch executor accepts the live run as this run, complete and verified
+    job = plan(load_campaign(SMOKE), d.parents[3])[0]
+    assert execute(job) == "skipped"
+
+
+def test_one_for_one_delivery_with_the_queue_off(batch, live_e2):
+    d, _ = live_e2
+    live = _record(d)["live"]
+    det = pd.read_parquet(d / "detections.parquet")
+    num_cpi = pd.read_parquet(d / "cpi.parquet").cpi.nunique()
+    assert live["queue_received"] == 0 and live["gnb_sent_queue"] == 0
+    # every RIC INDICATION the gNB sent arrived, one per CPI (one pair), and those carrying
+    # detections are exactly the CPIs the gNB detected in
+    assert live["gnb_sent_e2"] == live["indications_received"] == num_cpi == 3
+    assert live["reports_with_detections"] == det.cpi.nunique()
+    lat = pd.read_parquet(d / "latency.parquet")
+    assert sorted(lat[lat.stage == "tx"].cpi) == [0, 1, 2] and (lat.stage == "queue").sum() == 0
+
+
+def test_latency_table(live_e2):
+    d, _ = live_e2
+    lat = pd.read_parquet(d / "latency.parquet")
+    assert list(lat.columns) == ["cpi", "t_s", "pair", "stage", "ms", "transport"]
+    counts = lat.groupby("stage").size().to_dict()
+    assert counts == {"pipe": 3, "tx": 3, "ekf": 3}
+    assert (lat.ms > 0).all() and set(lat.transport) == {"e2"}
+    # the pipeline stage the header carried is the gNB's own timing of the same CPIs
+    timing = pd.read_parquet(d / "timing.parquet")
+    pipe = lat[lat.stage == "pipe"].sort_values("cpi").ms.to_numpy()
+    assert pipe == pytest.approx(timing.sort_values("cpi").sensing_ms.to_numpy(), rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def redis_url(tmp_path_factory):
+    exe = shutil.which("redis-server")
+    if exe is None:
+        yield None
+        return
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    d = tmp_path_factory.mktemp("redis")
+    p = subprocess.Popen([exe, "--port", str(port), "--bind", "127.0.0.1", "--save", "", "--appendonly", "no",
+                          "--dir", str(d)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    import redis
+
+    r = redis.Redis(port=port)
+    for _ in range(100):
+        try:
+            r.ping()
+            break
+        except redis.ConnectionError:
+            time.sleep(0.05)
+    yield f"redis://127.0.0.1:{port}/0"
+    p.terminate()
+    p.wait(10)
+
+
+def test_both_transports_asn1_payload_store(batch, redis_url, tmp_path):
+    store = redis_url or "sqlite"
+    r = _isac("live", SMOKE, "--pace", "max", "--transport", "both", "--payload", "asn1", "--store", store,
+              "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    d = tmp_path / "runs" / "smoke" / "baseline" / "seed-7"
+    live = _record(d)["live"]
+    assert live["indications_received"] == live["queue_received"] == 3 and live["both_mismatches"] == 0
+    assert "3 report(s) arrived on both, 0 differ" in r.stderr
+    lat = pd.read_parquet(d / "latency.parquet")
+    # the same CPIs via both paths, each timed from the one gNB-side timestamp
+    assert sorted(lat[lat.stage == "tx"].cpi) == sorted(lat[lat.stage == "queue"].cpi) == [0, 1, 2]
+    # the ASN.1 payload decodes to the same reports: same tracks as the batch run
+    assert _record(d)["artifacts"]["tracks"] == _record(batch)["artifacts"]["tracks"]
+    # the store holds what the xApp published, CPI by CPI, and the truth for the dashboard
+    from isac_cli.live.store import open_store
+
+    s = open_store(store, d, "smoke/baseline/seed-7")
+    rows = s.state_rows(10)
+    tracks = pd.read_parquet(d / "tracks.parquet")
+    assert len(rows["tracks"]) == len(tracks) and [t["x_m"] for t in rows["tracks"]] == pytest.approx(list(tracks.x_m))
+    assert len(rows["truth"]) == 3 and s.last_cpi() == 2 and s.meta()["run_id"] == "smoke/baseline/seed-7"
+    s.close()
+    if redis_url is None:
+        pytest.skip("redis-server not installed: the store part ran on SQLite")
+
+
+# --- single processes -----------------------------------------------------------------------
+
+class Proc:
+    """One live process started directly (no supervisor), its stdout/stderr lines collected."""
+
+    def __init__(self, role: str, spec: Spec):
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.role = role
+        self.p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()], cwd=ROOT,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        self.out: queue.Queue = queue.Queue()
+        self.err: list[str] = []
+        threading.Thread(target=lambda: [self.out.put(x.strip()) for x in self.p.stdout], daemon=True).start()
+        threading.Thread(target=lambda: [self.err.append(x.rstrip()) for x in self.p.stderr], daemon=True).start()
+
+    def ready(self, timeout=60) -> dict:
+        line = self.out.get(timeout=timeout)
+        assert line.startswith("ready"), (line, self.err)
+        return dict(kv.split("=", 1) for kv in line.split()[1:])
+
+    def wait_err(self, text: str, timeout=60) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for ln in list(self.err):
+                if text in ln:
+                    return ln
+            assert self.p.poll() is None or text in " ".join(self.err), (self.role, self.err)
+            time.sleep(0.05)
+        raise AssertionError(f"{self.role}: no line with {text!r}: {self.err}")
+
+    def lines(self, text: str) -> list[str]:
+        return [ln for ln in self.err if text in ln]
+
+    def stop(self) -> int:
+        if self.p.poll() is None:
+            self.p.terminate()
+        return self.p.wait(20)
+
+
+def _long_manifest(tmp_path: Path, num_cpi: int) -> Path:
+    m = tmp_path / "long.yaml"
+    m.write_text(f"campaign: smoke_long\nextends: {SMOKE}\nnum_cpi: {num_cpi}\nconfigurations: {{baseline: {{}}}}\n")
+    return m
+
+
+def _spec(manifest: Path, run_dir: Path, **kw) -> Spec:
+    return Spec.for_run(load_campaign(manifest), "baseline", 7, run_dir, **kw)
+
+
+def test_malformed_frames_rejected_and_ric_keeps_serving(tmp_path):
+    spec = _spec(SMOKE, tmp_path, pace="max")
+    ric = Proc("ric", spec)
+    ports = ric.ready()
+    e2_port = int(ports["e2"])
+    try:
+        def conn():
+            return socket.create_connection(("127.0.0.1", e2_port))
+
+        # 1. garbage payload in a well-formed frame: rejected, the same connection keeps working
+        s = conn()
+        s.sendall(frame(b"\xff\x00garbage"))
+        s.sendall(frame(e2ap.encode(e2ap.E2Message("E2setupRequest", {
+            "TransactionID": 9, "GlobalE2node-ID": e2ap.global_gnb_id(7), "RANfunctionsAdded": [{
+                "ranFunctionID": 99, "ranFunctionDefinition": b"x", "ranFunctionRevision": 1,
+                "ranFunctionOID": "1.3.6.1.3"}]}))))
+        n = struct.unpack(">I", s.recv(4))[0]
+        resp = e2ap.decode(s.recv(n, socket.MSG_WAITALL))
+        assert resp.name == "E2setupResponse" and resp.get("TransactionID") == 9
+        # 2. a valid PDU this side may not send (an xApp's subscription request on the node port)
+        s.sendall(frame(e2ap.encode(e2ap.E2Message("RICsubscriptionDeleteRequest", {
+            "RICrequestID": e2ap.request_id(1, 1), "RANfunctionID": 200}))))
+        s.close()
+        # 3. an oversized length; 4. a frame truncated by the sender's close
+        s = conn()
+        s.sendall(struct.pack(">I", 1 << 30))
+        s.close()
+        s = conn()
+        s.sendall(struct.pack(">I", 100) + b"only this")
+        s.close()
+        ric.wait_err("payload bytes before the peer closed")
+        rejected = ric.lines("rejected")
+        assert len(rejected) == 4, ric.err  # one line per bad frame
+        assert all(len(ln.splitlines()) == 1 for ln in rejected)
+        assert ric.p.poll() is None
+        # ... and it still serves a whole run: gNB and xApp through the same RIC
+        spec = _spec(SMOKE, tmp_path, pace="max", ric_e2_port=e2_port, ric_xapp_port=int(ports["xapp"]))
+        gnb = Proc("gnb", spec)
+        xapp = Proc("xapp", spec)
+        assert xapp.p.wait(60) == 0, xapp.err
+        assert "done: 3 CPI(s) tracked" in " ".join(xapp.err)
+        assert len(pd.read_parquet(tmp_path / "tracks.parquet")) > 0
+        assert gnb.stop() == 0
+    finally:
+        assert ric.stop() == 0
+
+
+def test_killed_xapp_leaves_gnb_and_ric_running_and_a_new_one_resubscribes(tmp_path):
+    # 32 CPIs of 0.3 s: the stream outlasts a restart of the xApp process
+    m = _long_manifest(tmp_path, 32)
+    ric = Proc("ric", _spec(m, tmp_path))
+    ports = ric.ready()
+    spec = _spec(m, tmp_path, pace="0.3", ric_e2_port=int(ports["e2"]), ric_xapp_port=int(ports["xapp"]))
+    gnb = Proc("gnb", spec)
+    try:
+        gnb.ready()
+        first = Proc("xapp", spec)
+        first.ready()
+        gnb.wait_err("stream starts")
+        first.wait_err("subscribed")
+        time.sleep(0.7)  # a few CPIs reach it
+        first.p.send_signal(signal.SIGKILL)
+        assert first.p.wait(10) == -signal.SIGKILL
+        ric.wait_err("disconnected: deleting its 1 subscription(s)")
+        gnb.wait_err("subscription (1, 1) deleted")
+        assert gnb.p.poll() is None and ric.p.poll() is None  # both still running
+        second = Proc("xapp", spec)
+        second.ready()  # ready = subscribed again through the RIC
+        assert len(gnb.lines("subscription (1, 1) admitted")) == 2
+        assert second.p.wait(60) == 0, second.err
+        lat = pd.read_parquet(tmp_path / "latency.parquet")
+        got = sorted(lat[lat.stage == "tx"].cpi)
+        # the new xApp received the CPIs from its subscription to the end of the stream
+        assert got[-1] == 31 and got == list(range(got[0], 32)) and got[0] > 0
+        assert gnb.p.poll() is None
+    finally:
+        assert gnb.stop() == 0
+        assert ric.stop() == 0
+
+
+def _children(pid: int) -> dict[str, int]:
+    """{role: pid} of the live processes whose parent is ``pid`` (from /proc)."""
+    out = {}
+    for p in Path("/proc").iterdir():
+        if not p.name.isdigit():
+            continue
+        try:
+            stat = (p / "stat").read_text()
+            cmd = (p / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])
+        if ppid == pid and b"isac_cli.live.node" in cmd:
+            out[cmd[cmd.index(b"isac_cli.live.node") + 1].decode()] = int(p.name)
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    st = Path(f"/proc/{pid}/stat")
+    return st.exists() and st.read_text().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _start_supervised(tmp_path: Path):
+    m = _long_manifest(tmp_path, 40)
+    p = subprocess.Popen([*ISAC, "live", str(m), "--pace", "0.25", "--out", str(tmp_path / "out")], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    err: list[str] = []
+    threading.Thread(target=lambda: [err.append(x.rstrip()) for x in p.stderr], daemon=True).start()
+    deadline = time.monotonic() + 60
+    while not any("stream starts" in ln for ln in err):
+        assert p.poll() is None and time.monotonic() < deadline, err
+        time.sleep(0.05)
+    kids = _children(p.pid)
+    assert set(kids) == {"ric", "gnb", "xapp"}
+    return p, err, kids
+
+
+def test_crashed_process_stops_the_others_with_one_line(tmp_path):
+    p, err, kids = _start_supervised(tmp_path)
+    os.kill(kids["gnb"], signal.SIGKILL)
+    assert p.wait(30) == 1
+    time.sleep(0.2)
+    lines = [ln for ln in err if ln.startswith("error:")]
+    assert lines == [f"error: live: gnb (pid {kids['gnb']}) was killed by SIGKILL; stopping ric, xapp"], err
+    assert not any(_alive(pid) for pid in kids.values())
+    assert not (tmp_path / "out" / "runs" / "smoke_long" / "baseline" / "seed-7" / "run.yaml").exists()
+
+
+def test_ctrl_c_stops_every_process(tmp_path):
+    p, err, kids = _start_supervised(tmp_path)
+    p.send_signal(signal.SIGINT)
+    assert p.wait(30) == 130
+    time.sleep(0.2)
+    assert any(ln.startswith("interrupted: stopped ric, gnb, xapp") for ln in err), err
+    assert not any(_alive(pid) for pid in kids.values())
+    assert not any("Traceback" in ln for ln in err), err
