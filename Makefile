@@ -38,8 +38,16 @@ tex: aggregate
 figures: campaigns
 	$(call timed,$(ISAC) figures,figures)
 
-all: tex figures
+all: live tex figures
 	@echo "results: outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
+
+# the latency campaign (\CAMPlat*): live runs (isac live, real processes, radio-time pace) into
+# outputs/runs/latency/, before aggregate reads them
+LIVE_CAMPAIGN := campaigns/latency.yaml
+.PHONY: live
+live: venv
+	$(call timed,$(ISAC) live $(LIVE_CAMPAIGN) -c e2 --transport e2 && $(ISAC) live $(LIVE_CAMPAIGN) -c both --transport both,live)
+aggregate: live
 
 bench: venv
 	$(ISAC) bench

@@ -1,0 +1,62 @@
+"""The latency metric family and the CAMPlat* macros it feeds (no timing is measured here)."""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from isac_cli.campaign.manifest import load_campaign
+from isac_cli.metrics.registry import METRIC_FAMILIES, RunData, compute_family
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _table(transport: str, seed: int) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    rows = []
+    for c in range(20):
+        rows.append({"cpi": c, "t_s": 0.64 * c, "pair": 0, "stage": "pipe", "ms": 10 + c, "transport": transport})
+        if transport in ("e2", "both"):
+            rows.append({"cpi": c, "t_s": 0.64 * c, "pair": 0, "stage": "tx", "ms": 2.0 + 0.1 * c, "transport": transport})
+        if transport in ("queue", "both"):
+            rows.append({"cpi": c, "t_s": 0.64 * c, "pair": 0, "stage": "queue", "ms": 1.0 + rng.random(),
+                         "transport": transport})
+        rows.append({"cpi": c, "t_s": 0.64 * c, "pair": -1, "stage": "ekf", "ms": 0.5, "transport": transport})
+    return pd.DataFrame(rows)
+
+
+def _run(conf: str, seed: int, cfg) -> RunData:
+    t = _table(conf, seed)
+    return RunData({"campaign": "latency", "configuration": conf, "seed": seed}, cfg, {"latency": lambda: t})
+
+
+def test_latency_family_statistics():
+    cfg = load_campaign(ROOT / "campaigns" / "latency.yaml").configs["e2"]
+    assert "latency" in METRIC_FAMILIES and "latency" in cfg.metrics.families
+    m = {r["metric"]: r["value"] for r in compute_family("latency", _run("e2", 1, cfg)).rows}
+    ms = 10 + np.arange(20)
+    assert m["pipe_mean_ms"] == pytest.approx(ms.mean()) and m["pipe_std_ms"] == pytest.approx(ms.std(ddof=1))
+    assert m["pipe_p95_ms"] == pytest.approx(np.percentile(ms, 95)) and m["pipe_max_ms"] == 29 and m["pipe_n"] == 20
+    assert m["tx_n"] == 20 and "queue_n" not in m and "queue_over_tx" not in m
+    b = {r["metric"]: r["value"] for r in compute_family("latency", _run("both", 2, cfg)).rows}
+    # a both-transport run: the queue row, and its own E2 mean as the reference (not the E2 row)
+    assert "tx_n" not in b and b["queue_n"] == 20
+    assert b["queue_over_tx"] == pytest.approx(np.mean(2.0 + 0.1 * np.arange(20)))
+
+
+def test_every_camplat_macro_is_rendered(tmp_path):
+    from isac_cli.report.aggregate import tidy_rows
+    from isac_cli.report.render import render_all
+
+    cfg = load_campaign(ROOT / "campaigns" / "latency.yaml").configs["e2"]
+    rows = [r for conf in ("e2", "both") for s in (1001, 1002) for r in tidy_rows(_run(conf, s, cfg))]
+    written, missing = render_all(pd.DataFrame(rows), ROOT / "templates", tmp_path)
+    assert not [m for m in missing if m.startswith("CAMPlat")]
+    text = (tmp_path / "campaign_numbers.tex").read_text()
+    macros = dict(re.findall(r"\\newcommand\{\\(CAMPlat\w+)\}\{([^}]*)\}", text))
+    assert len(macros) == 21
+    # n is the pooled sample count: 2 runs x 20 CPIs for tx (e2 runs) and queue (both runs), 4 x 20 else
+    assert (macros["CAMPlattxN"], macros["CAMPlatqueueN"], macros["CAMPlatpipeN"]) == ("40", "40", "80")
+    assert macros["CAMPlatpipeM"] == "29.0" and macros["CAMPlatqRefTx"] == "2.95"
