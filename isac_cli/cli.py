@@ -284,6 +284,48 @@ def live(
             raise typer.Exit(130)
 
 
+@app.command()
+def dashboard(
+    run_dir: Path = typer.Option(..., "--run", help="A run directory (live or batch) to play back, or a live "
+                                                    "run to follow."),
+    listen: str = typer.Option("127.0.0.1:8000", "--listen", help="HOST:PORT to serve on (port 0: any free)."),
+    store: Optional[str] = typer.Option(None, "--store", help="Read this store (redis://HOST:PORT/DB) instead of "
+                                                              "the run directory's live.sqlite."),
+    follow: bool = typer.Option(False, "--follow", help="Follow the newest CPI (a run still being written)."),
+):
+    """Serve the dashboard of a run (extra `live`): map, error series, parameters, playback; Ctrl-C stops."""
+    try:
+        from .live.dashboard import open_source, serve
+        from .live.supervisor import LiveError, parse_listen
+        import fastapi  # noqa: F401
+        import uvicorn  # noqa: F401
+    except ImportError as exc:
+        _fail(f"error: isac dashboard needs the live extra: pip install 'isac[live]' ({exc.name} missing)")
+    try:
+        host, port = parse_listen(listen.replace("--dashboard", "--listen"))
+    except LiveError as exc:
+        _fail(f"error: {str(exc).replace('--dashboard', '--listen')}")
+    run_id = None
+    if store:
+        import yaml
+
+        rec = yaml.safe_load((run_dir / "run.yaml").read_text()) if (run_dir / "run.yaml").exists() else None
+        if rec is None:
+            _fail(f"error: {run_dir / 'run.yaml'}: needed to name the run in --store {store}")
+        run_id = f"{rec['campaign']}/{rec['configuration']}/seed-{rec['seed']}"
+    try:
+        src = open_source(run_dir, store, run_id, live=follow)
+    except (FileNotFoundError, OSError, ValueError) as exc:
+        _fail(f"error: {exc}")
+    except Exception as exc:  # StoreError: one line
+        _fail(f"error: {exc}")
+    try:
+        serve(src, host, port, on_ready=lambda url: typer.echo(f"dashboard of {run_dir} at {url} (Ctrl-C to stop)",
+                                                               err=True))
+    except OSError as exc:
+        _fail(f"error: --listen {listen}: {exc.strerror or exc}")
+
+
 def main():  # console-script entry point
     app()
 

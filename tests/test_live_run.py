@@ -125,15 +125,31 @@ def redis_url(tmp_path_factory):
     p.wait(10)
 
 
-def test_both_transports_asn1_payload_store(batch, redis_url, tmp_path):
+def test_both_transports_asn1_payload_store_dashboard(batch, redis_url, tmp_path):
+    """One run covering: both transports, the ASN.1 payload, the Redis store (where installed) and
+    the dashboard attached to the live run (it keeps serving after the run until Ctrl-C)."""
     store = redis_url or "sqlite"
-    r = _isac("live", SMOKE, "--pace", "max", "--transport", "both", "--payload", "asn1", "--store", store,
-              "--out", tmp_path)
-    assert r.returncode == 0, r.stderr
+    p = subprocess.Popen([*ISAC, "live", SMOKE, "--pace", "max", "--transport", "both", "--payload", "asn1", "--store",
+                          store, "--out", tmp_path, "--dashboard", "127.0.0.1:0"], cwd=ROOT, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    err: list[str] = []
+    threading.Thread(target=lambda: [err.append(x.rstrip()) for x in p.stderr], daemon=True).start()
+    deadline = time.monotonic() + 120
+    while not any("dashboard still serving at" in ln for ln in err):
+        assert p.poll() is None and time.monotonic() < deadline, err
+        time.sleep(0.05)
+    url = next(ln for ln in err if "dashboard still serving at" in ln).split(" at ", 1)[1].split(";")[0]
+    import urllib.request
+
+    with urllib.request.urlopen(url + "api/state?cpi=latest", timeout=10) as r:
+        state = json.loads(r.read())
+    p.send_signal(signal.SIGINT)
+    assert p.wait(30) == 0, err
+    assert state["cpi"] == state["last_cpi"] == 2 and len(state["tracks"]) >= 1
     d = tmp_path / "runs" / "smoke" / "baseline" / "seed-7"
     live = _record(d)["live"]
     assert live["indications_received"] == live["queue_received"] == 3 and live["both_mismatches"] == 0
-    assert "3 report(s) arrived on both, 0 differ" in r.stderr
+    assert any("3 report(s) arrived on both, 0 differ" in ln for ln in err)
     lat = pd.read_parquet(d / "latency.parquet")
     # the same CPIs via both paths, each timed from the one gNB-side timestamp
     assert sorted(lat[lat.stage == "tx"].cpi) == sorted(lat[lat.stage == "queue"].cpi) == [0, 1, 2]
@@ -147,6 +163,7 @@ def test_both_transports_asn1_payload_store(batch, redis_url, tmp_path):
     tracks = pd.read_parquet(d / "tracks.parquet")
     assert len(rows["tracks"]) == len(tracks) and [t["x_m"] for t in rows["tracks"]] == pytest.approx(list(tracks.x_m))
     assert len(rows["truth"]) == 3 and s.last_cpi() == 2 and s.meta()["run_id"] == "smoke/baseline/seed-7"
+    assert [t["x_m"] for t in state["tracks"]] == pytest.approx(list(tracks[tracks.cpi == 2].x_m))
     s.close()
     if redis_url is None:
         pytest.skip("redis-server not installed: the store part ran on SQLite")

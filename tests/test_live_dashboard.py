@@ -1,0 +1,115 @@
+"""The dashboard: JSON state endpoint, and the page in Debian's headless Chromium (Playwright).
+
+The browser test runs where /usr/bin/chromium and the playwright package are installed (.ci/run
+installs them) and is skipped elsewhere. Its screenshot is a test artifact under the test's tmp dir.
+"""
+
+import json
+import shutil
+import subprocess
+import sys
+import threading
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+pytest.importorskip("fastapi", reason="the live extra (fastapi) is not installed")
+pytest.importorskip("uvicorn", reason="the live extra (uvicorn) is not installed")
+
+from isac_cli.campaign.executor import execute, plan  # noqa: E402
+from isac_cli.campaign.manifest import load_campaign  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "tests" / "data" / "smoke.yaml"
+CHROMIUM = "/usr/bin/chromium"
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """A recorded run (batch, 12 CPIs) and a dashboard serving it."""
+    d = tmp_path_factory.mktemp("dash")
+    m = d / "run12.yaml"
+    m.write_text(f"campaign: dash12\nextends: {SMOKE}\nnum_cpi: 12\nconfigurations: {{baseline: {{}}}}\n")
+    job = plan(load_campaign(m), d / "out")[0]
+    execute(job)
+    p = subprocess.Popen([sys.executable, "-m", "isac_cli.cli", "dashboard", "--run", str(job.run_dir), "--listen",
+                          "127.0.0.1:0"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    url = None
+    deadline = time.monotonic() + 60
+    for line in p.stderr:
+        if " at http://" in line:
+            url = line.split(" at ", 1)[1].split()[0]
+            break
+        assert time.monotonic() < deadline
+    assert url, "the dashboard did not start"
+    threading.Thread(target=lambda: [None for _ in p.stderr], daemon=True).start()
+    yield job.run_dir, url
+    p.terminate()
+    p.wait(10)
+
+
+def _get(url: str):
+    with urllib.request.urlopen(url, timeout=10) as r:
+        return json.loads(r.read())
+
+
+def test_state_endpoint_is_a_function_of_the_store(recorded):
+    d, url = recorded
+    a, b = _get(url + "api/state?cpi=5"), _get(url + "api/state?cpi=5")
+    assert a == b and a["cpi"] == 5 and a["last_cpi"] == 11
+    tracks = pd.read_parquet(d / "tracks.parquet")
+    assert len(a["tracks"]) == (tracks.cpi == 5).sum()
+    assert [t["cpi"] for t in a["truth"]] == list(range(6))  # the truth path up to the CPI
+    assert _get(url + "api/state")["cpi"] == 11  # no cpi: the newest
+    with pytest.raises(urllib.error.HTTPError) as ei:
+        _get(url + "api/state?cpi=five")
+    assert ei.value.code == 400
+    meta = _get(url + "api/meta")
+    assert meta["run_id"] == "dash12/baseline/seed-7" and ["UE", "ue1", "(55, 0, 1.5)"] in meta["params"]
+
+
+def _expected_error_points(d: Path) -> int:
+    """CPIs with a confirmed or coasted track (one target): computed here from the Parquet tables."""
+    t = pd.read_parquet(d / "tracks.parquet")
+    return int(t[t.status.isin(["confirmed", "coasted"])].cpi.nunique())
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)")
+def test_dashboard_in_headless_chromium(recorded, tmp_path):
+    sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
+    d, url = recorded
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 760})
+        page.goto(url + "?play=1&interval=250")
+        page.wait_for_function("window.__isac.polls >= 1 && window.__isac.markers.length > 0", timeout=30000)
+        first = page.evaluate("({cpi: window.__isac.cpi, polls: window.__isac.polls, m: window.__isac.markers[0]})")
+        page.wait_for_function(f"window.__isac.polls > {first['polls']} && window.__isac.cpi !== {first['cpi']} "
+                               "&& window.__isac.markers.length > 0", timeout=30000)
+        second = page.evaluate("({cpi: window.__isac.cpi, m: window.__isac.markers[0]})")
+        # the track marker moved on the canvas between the two polls ...
+        moved = ((second["m"]["x_px"] - first["m"]["x_px"]) ** 2 + (second["m"]["y_px"] - first["m"]["y_px"]) ** 2) ** 0.5
+        assert moved > 0.5, (first, second)
+        # ... and is drawn there, in its track's colour
+        rgb = page.evaluate(f"Array.from(document.getElementById('map').getContext('2d')"
+                            f".getImageData({int(second['m']['x_px'])}, {int(second['m']['y_px'])}, 1, 1).data)")
+        want = second["m"]["color"].lstrip("#")
+        assert rgb[:3] == [int(want[i:i + 2], 16) for i in (0, 2, 4)]
+        # seek to the last CPI: the error series holds one point per CPI with a track
+        page.click("#play")  # pause
+        page.eval_on_selector("#seek", "el => { el.value = el.max; el.dispatchEvent(new Event('input')); }")
+        page.wait_for_function("window.__isac.cpi === 11", timeout=30000)
+        n_dx = page.locator("#errors circle.pt-dx").count()
+        n_dy = page.locator("#errors circle.pt-dy").count()
+        expected = _expected_error_points(d)
+        assert n_dx == n_dy == expected == page.evaluate("window.__isac.errorPoints") and expected > 5
+        assert page.locator("#params tr").count() > 10
+        shot = tmp_path / "dashboard.png"
+        page.screenshot(path=str(shot))
+        browser.close()
+    assert shot.stat().st_size > 10_000
+    print(f"screenshot: {shot}")
