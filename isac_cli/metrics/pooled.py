@@ -18,17 +18,19 @@ Wiring (in ``report/aggregate.py``, function ``tidy``, after the per-run loop)::
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from ..registry import Registry
-from .registry import FamilyResult, RunData
+
+if TYPE_CHECKING:  # no runtime import: metric modules imported by .registry import this one
+    from .registry import FamilyResult, RunData
 
 POOLED_CONFIGURATION = "_pooled"
 POOLED_SEED = -1
 
-POOLED_FAMILIES: Registry[Callable[[list[RunData]], FamilyResult]] = Registry("pooled metric family")
+POOLED_FAMILIES: Registry[Callable[[list["RunData"]], "FamilyResult"]] = Registry("pooled metric family")
 
 
 def pooled_family(name: str):
