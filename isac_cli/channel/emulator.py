@@ -20,8 +20,10 @@ from . import impairments
 from .kinematics import make_trajectory
 from .link_budget import sphere_rcs_m2, thermal_noise_dbm, wavelength_m
 from .scene import Scene
+from .scheduler import UplinkScheduler
 from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_estimates
 from .tracer import TRACERS, truncate_static
+from .uplink import UplinkFrame
 
 
 def target_rcs_m2(t: TargetConfig) -> float:
@@ -184,7 +186,59 @@ class ChannelEmulator:
                 fft_size=self.numerology.fft_size, cp_len=self.numerology.cp_length, num_prb=cfg.radio.num_prb)
             out = [e[:, None].astype(np.complex64) for e in est]
         diag = {"cpi": {"output_gain_db": gain_db, "clipped_samples": clipped}, "pairs": self.pair_diagnostics}
+        if cfg.channel.uplink is not None:
+            diag["cpi"].update(self.link_trace(seed).cpi_summary(c))
         return out, diag
+
+    # -- the loaded link (channel.uplink) ----------------------------------------------------------
+    @cached_property
+    def uplink_frame(self):
+        """Slot structure of the loaded link (:class:`isac_cli.channel.uplink.UplinkFrame`)."""
+        ul = self.cfg.channel.uplink
+        return UplinkFrame(ul.tdd_pattern, self.cfg.radio.scs_hz, self.t_srs, ul.srs_slot, ul.srs_symbol,
+                           ul.dmrs_additional_position, ul.dmrs_type_a_position)
+
+    @cached_property
+    def _all_tone_hz(self) -> np.ndarray:
+        r = self.cfg.radio
+        return tone_offsets_hz(np.arange(self.numerology.num_subcarriers), r.scs_hz, r.num_prb)
+
+    @cached_property
+    def flow_static(self) -> np.ndarray:
+        """Static channel of the flow UE (``ues[0]``) on every subcarrier ``[rx, 12 num_prb]``:
+        the PUSCH's channel (:mod:`isac_cli.channel.scheduler`)."""
+        pc = self.pairs[0]
+        paths = self.tracer.static_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m, self.rx.centre_m)
+        kept, _ = truncate_static(paths, self.cfg.channel.num_static_taps)
+        if not kept.num_paths:
+            return np.zeros((self.rx.num_elements, len(self._all_tone_hz)), complex)
+        return channel_on_tones(kept.delay_s, kept.gain, self.carrier_hz, self._all_tone_hz, pc.ref_delay_s)[:, 0]
+
+    def flow_channel(self, c: int) -> np.ndarray:
+        """Channel of the flow UE on every subcarrier at the SRS occasions of CPI ``c``,
+        static paths plus echoes ``[rx, occasion, 12 num_prb]`` (single transmit port)."""
+        pc = self.pairs[0]
+        h = np.broadcast_to(self.flow_static[:, None, :], (self.rx.num_elements, self.n_occ,
+                                                           self.flow_static.shape[-1])).copy()
+        t = self.occasion_times(c)
+        for traj, rcs in zip(self.trajectories, self.rcs_m2):
+            pos, _ = traj.state(t)
+            e = self.tracer.echo_paths(pc.tx.positions_m[:1], self.rx.positions_m, pc.tx.centre_m,
+                                       self.rx.centre_m, pos, rcs)
+            h += channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], e.gain.transpose(1, 2, 0)[None],
+                                  self.carrier_hz, self._all_tone_hz, pc.ref_delay_s)[:, 0]
+        return h
+
+    def link_trace(self, seed: int):
+        """The run's uplink slots (:class:`isac_cli.channel.scheduler.LinkTrace`), computed once
+        per seed for all CPIs in time order (buffer, outer loop and HARQ state carry over)."""
+        cache = self.__dict__.setdefault("_link_traces", {})
+        if seed not in cache:
+            ul = self.cfg.channel.uplink
+            sch = UplinkScheduler(ul, self.uplink_frame, self.cfg.radio.num_prb, self.tone_power_mw, self.noise_sc_mw,
+                                  self.numerology.fft_size)
+            cache[seed] = sch.run(self.flow_static, self.num_cpi, self.n_occ, seed)
+        return cache[seed]
 
     @cached_property
     def pair_diagnostics(self) -> list[dict]:

@@ -88,6 +88,53 @@ class OutputStageConfig(Strict):
     gain_db: float = 0.0
 
 
+class UplinkConfig(Strict):
+    """The loaded link: TDD slot grid, PUSCH beside the SRS, scheduler and link adaptation.
+
+    Carried by the first UE (``ues[0]``); see :mod:`isac_cli.channel.scheduler`.
+
+    tdd_pattern : slots of one TDD periodicity (``D``/``S``/``U``); the paper's Table params
+        "DDDDDDSUU (7+2 per 5 ms)" read as 7 D + 1 S + 2 U = 10 slots of 0.5 ms
+    srs_slot : slot of the 10 ms SRS period carrying the SRS (None: its last ``U`` slot)
+    srs_symbol : SRS symbol ``l0 = 13 - l_offset`` (TS 38.211 clause 6.4.1.4.1)
+    dmrs_additional_position, dmrs_type_a_position : PUSCH DM-RS (TS 38.211 Table
+        6.4.1.1.3-3); pos2 is TS 38.331's value when dmrs-AdditionalPosition is absent
+    mcs_table : ``qam64`` (TS 38.214 Table 5.1.3.1-1, mcs-Table absent) or ``qam256`` (-2)
+    offered_rate_mbps : constant-bit-rate user-plane flow (0: idle link) [Mbit/s]
+    packet_bytes : its packet size [byte]
+    prb_policy : ``full_band`` (all PRBs, lowest sufficient MCS) or ``buffer`` (outer-loop
+        MCS, fewest PRBs)
+    max_prb : PRBs a data grant may use (None: every PRB of the carrier)
+    bler_target, olla_step_db : outer-loop link adaptation target and NACK step [dB]
+    min_grant_prb, min_grant_mcs, min_grant_period_s : minimum grant after this long without
+        one (OpenAirInterface defaults: 5 PRB, ulsch_max_frame_inactivity 10 frames; MCS 0
+        as the paper reports for the idle link)
+    signalling_bits : MAC control per TB (short BSR + subheader, TS 38.321 6.1.2 / 6.1.3.1)
+    pusch_samples : ``model`` (peak of the PUSCH symbols drawn from the Gaussian law) or
+        ``exact`` (the PUSCH symbols generated, QAM payload from the seeded stream; slow)
+    """
+
+    tdd_pattern: str = Field("DDDDDDDSUU", pattern=r"^[DSU]+$")
+    srs_slot: int | None = Field(None, ge=0)
+    srs_symbol: int = Field(13, ge=8, le=13)
+    dmrs_additional_position: int = Field(2, ge=0, le=3)
+    dmrs_type_a_position: Literal[2, 3] = 2
+    mcs_table: Literal["qam64", "qam256"] = "qam64"
+    offered_rate_mbps: float = Field(0.0, ge=0)
+    packet_bytes: int = Field(1500, gt=0)
+    prb_policy: Literal["full_band", "buffer"] = "full_band"
+    max_prb: int | None = Field(None, gt=0)
+    bler_target: float = Field(0.1, gt=0, lt=1)
+    olla_step_db: float = Field(0.5, gt=0)
+    min_grant_prb: int = Field(5, gt=0)
+    min_grant_mcs: int = Field(0, ge=0)
+    min_grant_period_s: float = Field(0.1, gt=0)
+    signalling_bits: int = Field(16, ge=0, le=24)
+    pusch_samples: Literal["model", "exact"] = "model"
+
+
+
+
 class ChannelConfig(Strict):
     # a name in the tracer registry (isac_cli.channel.tracer.TRACERS); checked at manifest load.
     # "sionna" is the optional extra isac[sionna].
@@ -95,6 +142,7 @@ class ChannelConfig(Strict):
     fidelity: Literal["estimate", "waveform"] = "estimate"
     num_static_taps: int = Field(2, ge=0)
     output_stage: OutputStageConfig = OutputStageConfig()
+    uplink: UplinkConfig | None = None  # None: SRS only (no PUSCH, no link)
 
 
 class ImpairmentConfig(Strict):
