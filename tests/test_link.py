@@ -13,7 +13,7 @@ from scipy.integrate import quad
 from conftest import run_config
 from isac_cli.channel.emulator import ChannelEmulator
 from isac_cli.channel.link_abstraction import bicm_information, block_error_rate, code_blocks, code_blocks_array
-from isac_cli.channel.srs import srs_subcarriers
+from isac_cli.channel.srs import OutputStage, output_stage_detail, srs_subcarriers
 from isac_cli.channel.uplink import (DATA, DMRS, EMPTY, SRS, UplinkFrame, array_peak, coherent_peak,
                                      dmrs_symbols_type_a, gaussian_peak, mcs_params, ofdm_symbol_peaks,
                                      pam_labels, pusch_grid, qam_map, transport_block_size)
@@ -264,3 +264,76 @@ def test_pusch_channel_leaves_out_a_negligible_echo(flat_scene):
     worst = max(10 * np.log10(np.mean(np.abs(em.flow_channel(c) - st[:, None]) ** 2, axis=(0, 2)).max()
                              / np.mean(np.abs(st) ** 2)) for c in range(0, em.num_cpi))
     assert worst < -30.0
+
+
+# -- output stage --------------------------------------------------------------------------------
+
+def test_16bit_quantisation_noise_of_full_scale_gaussian():
+    """Pinned gain of 1 LSB per unit, a Gaussian input filling the 16-bit range (sigma = FS / 6
+    per component: P(|x| > FS) = 2e-9, so no sample clips): the rounding error per component is
+    uniform on one LSB, Delta^2 / 12 (a single clipped sample would dominate the mean)."""
+    rng = np.random.default_rng(3)
+    st = OutputStage("pinned", gain_db=0.0, bits=16)
+    sigma = st.full_scale / 6
+    n = 2**20
+    x = sigma * (rng.standard_normal((1, 4, n // 4)) + 1j * rng.standard_normal((1, 4, n // 4)))
+    r = output_stage_detail(x, st)
+    assert r.clipped == 0 and np.max(np.abs(x.real)) > 0.75 * st.full_scale
+    q_per_component = r.quant_noise_mw / 2
+    # var(e^2) for e ~ U(-1/2, 1/2) is 1/80 - 1/144; 5 sigma over 2n components
+    tol = 5 * math.sqrt((1 / 80 - 1 / 144) / (2 * n))
+    assert q_per_component == pytest.approx(1 / 12, abs=tol)
+    # in physical units the step is 1 / g: at gain 2^k the noise drops by 4^k
+    r2 = output_stage_detail(x / 8, OutputStage("pinned", gain_db=20 * math.log10(8), bits=16))
+    assert r2.quant_noise_mw / 2 == pytest.approx(1 / 12 / 64, rel=5 * tol * 12)
+
+
+def test_quantisation_noise_in_the_srs_estimate(flat_scene):
+    """The estimate's extra noise equals the closed form Delta^2 / 6 per complex RE."""
+    # an 8-bit wire pinned 12.7 dB below where the SRS peak would reach full scale
+    cfg = run_config(num_cpi=2, channel=dict(fidelity="waveform", output_stage=dict(kind="pinned", gain_db=116.0, bits=8)),
+                     impairments=dict(cfo_hz=0.0, cfo_random_phase=False))
+    em = ChannelEmulator(cfg, flat_scene)
+    _, d = em.cpi(0, 4)
+    assert d["cpi"]["clipped_samples"] == 0
+    q_rel = 10 ** (d["cpi"]["quant_noise_rel_db"] / 10)
+    g = 10 ** (116.0 / 20)
+    # step 1 / g: Delta^2 / 12 per component, Delta^2 / 6 per complex sample
+    assert q_rel * em.noise_sc_mw == pytest.approx(1 / (6 * g**2), rel=0.01)
+    snr_th, snr_eff = d["pairs"][0]["srs_snr_thermal_db"], d["pairs"][0]["srs_snr_eff_db"]
+    expected = snr_th - 10 * np.log10(1 + q_rel)
+    assert snr_eff == pytest.approx(expected, abs=0.1)
+
+
+def _arms(flat_scene, kind, gain_db=0.0):
+    out = {}
+    for rate in (0.0, 10.0):
+        cfg = run_config(num_cpi=1, channel=dict(fidelity="waveform", output_stage=dict(kind=kind, gain_db=gain_db),
+                                                uplink=dict(offered_rate_mbps=rate)))
+        out[rate] = ChannelEmulator(cfg, flat_scene).cpi(0, 11)[1]
+    return out
+
+
+def test_pinned_arms_share_the_quantiser_gain_and_do_not_clip(flat_scene):
+    d = _arms(flat_scene, "pinned", 150.0)
+    assert d[0.0]["cpi"]["output_gain_db"] == d[10.0]["cpi"]["output_gain_db"] == pytest.approx(150.0)
+    assert d[0.0]["cpi"]["clipped_samples"] == d[10.0]["cpi"]["clipped_samples"] == 0
+    assert d[0.0]["cpi"]["quant_noise_rel_db"] == pytest.approx(d[10.0]["cpi"]["quant_noise_rel_db"], abs=1e-3)
+
+
+def test_agc_arms_do_not_share_the_gain(flat_scene):
+    """The trap: the loaded stream's PUSCH peaks (CP-OFDM QAM, +3 dB power over the low-crest
+    Zadoff-Chu SRS symbol) lower the running-peak AGC gain by ~11 dB."""
+    d = _arms(flat_scene, "agc")
+    gi, gl = d[0.0]["cpi"]["output_gain_db"], d[10.0]["cpi"]["output_gain_db"]
+    assert gi - gl > 8.0
+    assert d[10.0]["cpi"]["quant_noise_rel_db"] - d[0.0]["cpi"]["quant_noise_rel_db"] == pytest.approx(gi - gl, abs=0.5)
+    assert d[0.0]["cpi"]["clipped_samples"] == d[10.0]["cpi"]["clipped_samples"] == 0
+
+
+def test_pinned_gain_too_hot_clips_the_pusch(flat_scene):
+    """A gain that puts the PUSCH peaks past full scale is counted (model draw) even when the
+    SRS symbol itself stays inside."""
+    d = _arms(flat_scene, "pinned", 166.0)
+    assert d[0.0]["cpi"]["clipped_srs_samples"] == 0
+    assert d[10.0]["cpi"]["clipped_samples"] > d[10.0]["cpi"]["clipped_srs_samples"]

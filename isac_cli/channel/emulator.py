@@ -23,7 +23,7 @@ from .scene import Scene
 from .scheduler import UplinkScheduler
 from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_estimates
 from .tracer import TRACERS, truncate_static
-from .uplink import UplinkFrame
+from .uplink import UplinkFrame, array_peak, gaussian_clip_count, pusch_grid
 
 
 def target_rcs_m2(t: TargetConfig) -> float:
@@ -176,21 +176,62 @@ class ChannelEmulator:
                 out.append((h + w).astype(np.complex64))
             gain_db, clipped = 0.0, 0
         else:
-            if any(pc.tx.num_elements != 1 for pc in self.pairs):
-                raise ValueError("waveform fidelity supports one SRS port per UE")
-            st = OutputStage(cfg.channel.output_stage.kind, cfg.channel.output_stage.headroom_db,
-                             cfg.channel.output_stage.gain_db)
-            est, gain_db, clipped = waveform_estimates(
-                [h[:, 0] for h in h_true], [pc.sequence for pc in self.pairs], [pc.subcarriers for pc in self.pairs],
-                self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c), st,
-                fft_size=self.numerology.fft_size, cp_len=self.numerology.cp_length, num_prb=cfg.radio.num_prb)
-            out = [e[:, None].astype(np.complex64) for e in est]
+            out, wdiag, pair_diag = self._waveform_cpi(c, seed, h_true)
+            gain_db, clipped = wdiag.pop("output_gain_db"), wdiag.pop("clipped_samples")
         diag = {"cpi": {"output_gain_db": gain_db, "clipped_samples": clipped}, "pairs": self.pair_diagnostics}
+        if cfg.channel.fidelity != "estimate":
+            diag["cpi"].update(wdiag)
+            diag["pairs"] = pair_diag
         if cfg.channel.uplink is not None:
             diag["cpi"].update(self.link_trace(seed).cpi_summary(c))
         return out, diag
 
-    # -- the loaded link (channel.uplink) ----------------------------------------------------------
+    # -- waveform level and the loaded link (channel.fidelity: waveform, channel.uplink) --------
+    def _waveform_cpi(self, c: int, seed: int, h_true: list[np.ndarray]):
+        """SRS symbols generated exactly, the PUSCH symbols of the same stretch of the uplink
+        stream seen by the output stage through their peak law (or generated, ``pusch_samples:
+        exact``), quantised, demodulated and LS-estimated. Returns the estimates, the per-CPI
+        output-stage diagnostics and per-pair diagnostics with the estimate's effective SNR."""
+        cfg = self.cfg
+        if any(pc.tx.num_elements != 1 for pc in self.pairs):
+            raise ValueError("waveform fidelity supports one SRS port per UE")
+        os_ = cfg.channel.output_stage
+        st = OutputStage(os_.kind, os_.headroom_db, os_.gain_db, os_.bits)
+        num = self.numerology
+        other = None
+        if cfg.channel.uplink is not None:
+            cov, n_samples, coherent = self.link_trace(seed).window_groups(c, self.noise_sc_mw, num.fft_size)
+            if cfg.channel.uplink.pusch_samples == "exact":
+                peaks = self._exact_window_peaks(c, seed).max(axis=-1)  # [occ, G]
+            else:
+                peaks = array_peak(rng_for(seed, "channel", "pusch_peak", c), cov, n_samples, coherent)
+            other = peaks.max(axis=1)  # [occ]
+        est, res = waveform_estimates(
+            [h[:, 0] for h in h_true], [pc.sequence for pc in self.pairs], [pc.subcarriers for pc in self.pairs],
+            self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c), st,
+            fft_size=num.fft_size, cp_len=num.cp_length, num_prb=cfg.radio.num_prb, other_peak=other, detail=True)
+        d = {"output_gain_db": res.gain_db, "clipped_samples": res.clipped, "clipped_srs_samples": res.clipped,
+             "quant_noise_rel_db": float(10 * np.log10(res.quant_noise_mw / self.noise_sc_mw))
+             if res.quant_noise_mw > 0 else float("-inf")}
+        if other is not None:
+            d["pusch_peak_over_srs_db"] = float(20 * np.log10(np.max(other) / np.max(res.peak)))
+            if st.kind != "none":
+                lim = (st.full_scale + 0.5) / res.gain[:, None, None]  # [occ, 1, 1]
+                # beyond the peak itself, components past full scale from each element's marginal law
+                power = np.real(np.diagonal(cov, axis1=-2, axis2=-1))  # [occ, G, rx]
+                n_clip = gaussian_clip_count(rng_for(seed, "channel", "pusch_clip", c), power, n_samples[..., None],
+                                             peaks[..., None], lim) if cfg.channel.uplink.pusch_samples == "model" else 0
+                d["clipped_samples"] = int(res.clipped + np.sum(n_clip))
+        pair_diag = []
+        for k, (pc, h, e) in enumerate(zip(self.pairs, h_true, est)):
+            sig = float(np.mean(np.abs(h[:, 0]) ** 2))
+            err = float(np.mean(np.abs(e - h[:, 0]) ** 2))
+            pd_ = dict(self.pair_diagnostics[k])
+            pd_["srs_snr_eff_db"] = float(10 * np.log10(sig / err)) if err > 0 else float("inf")
+            pd_["srs_snr_thermal_db"] = float(10 * np.log10(sig / self.tone_noise_var(pc.tx.num_elements)))
+            pair_diag.append(pd_)
+        return [e[:, None].astype(np.complex64) for e in est], d, pair_diag
+
     @cached_property
     def uplink_frame(self):
         """Slot structure of the loaded link (:class:`isac_cli.channel.uplink.UplinkFrame`)."""
@@ -239,6 +280,49 @@ class ChannelEmulator:
                                   self.numerology.fft_size)
             cache[seed] = sch.run(self.flow_static, self.num_cpi, self.n_occ, seed)
         return cache[seed]
+
+    def _exact_window_peaks(self, c: int, seed: int) -> np.ndarray:
+        """Exact peaks of the PUSCH and idle uplink symbols of each occasion window of CPI ``c``:
+        QAM payload from the seeded ``payload`` stream on the grant's REs (:func:`pusch_grid`),
+        through the channel, OFDM (N_FFT samples, orthonormal), thermal noise. ``[occ, G, rx]``
+        with the groups of :meth:`LinkTrace.window_groups` (slow: validation use)."""
+        tr = self.link_trace(seed)
+        fr = self.uplink_frame
+        num = self.numerology
+        n_prb = self.cfg.radio.num_prb
+        h = self.flow_static  # [rx, sc]: the PUSCH's channel (module docstring of .scheduler)
+        rng = rng_for(seed, "channel", "payload", c)
+        rows = tr.rows(c)
+        n_w = len(tr.window)
+        n_rx = h.shape[0]
+        out = np.zeros((self.n_occ, 2 * n_w + 1, n_rx))
+        sc = np.sqrt(self.noise_sc_mw / 2)
+        for l in range(self.n_occ):
+            idle = 0
+            for j, off in enumerate(tr.window):
+                r = rows[l * n_w + j]
+                n_sym = int(tr.slots["n_symbols"][r])
+                if tr.slots["kind"][r] == 0:
+                    idle += 14 - (off == 0)
+                    continue
+                idle += 14 - n_sym - (off == 0)
+                g = fr.resource_grid(int(off), n_prb, (0, int(tr.slots["n_prb"][r])), self.pairs[0].subcarriers)
+                x = pusch_grid(rng, g, int(tr.slots["qm"][r]), self.tone_power_mw)[:n_sym]  # [sym, sc]
+                f = h[:, None, :] * x[None]  # [rx, sym, sc]
+                nb = (np.arange(f.shape[-1]) - f.shape[-1] // 2) % num.fft_size
+                grid = np.zeros((n_rx, n_sym, num.fft_size), complex)
+                grid[..., nb] = f
+                y = np.fft.ifft(grid, axis=-1, norm="ortho")
+                y += sc * (rng.standard_normal(y.shape) + 1j * rng.standard_normal(y.shape))
+                pk = np.maximum(np.abs(y.real), np.abs(y.imag)).max(axis=-1)  # [rx, sym]
+                dm = np.zeros(n_sym, bool)
+                dm[list(fr.dmrs_symbols(n_sym))] = True
+                out[l, 2 * j] = pk[:, ~dm].max(axis=1)
+                out[l, 2 * j + 1] = pk[:, dm].max(axis=1)
+            if idle:
+                w = sc * (rng.standard_normal((n_rx, idle * num.fft_size)) + 1j * rng.standard_normal((n_rx, idle * num.fft_size)))
+                out[l, -1] = np.maximum(np.abs(w.real), np.abs(w.imag)).max(axis=1)
+        return out
 
     @cached_property
     def pair_diagnostics(self) -> list[dict]:

@@ -84,46 +84,93 @@ def channel_on_tones(delay_s: np.ndarray, gain: np.ndarray, carrier_hz: float, t
 
 @dataclass(frozen=True)
 class OutputStage:
-    """Output stage before the int16 wire format.
+    """Output stage before the wire's fixed-point I/Q format (paper Sec. Sionna RT Channel
+    Emulation: "applies a headroom-safe automatic gain, and quantizes to the wire's
+    fixed-point (16-bit) in-phase/quadrature (IQ) format"; Appendix Sensing on a Loaded Link:
+    "that gain is capped by a running estimate of the signal peak").
 
-    kind: "none" (no quantisation), "agc" (running-peak gain keeping ``headroom_db`` below full
-    scale, never clipping), "pinned" (fixed ``gain_db`` in LSB per sqrt(mW)).
+    kind: "none" (no quantisation), "agc" (gain placing the running peak ``headroom_db`` below
+    full scale: ``g_l = FS 10^(-headroom/20) / max_{l' <= l} peak_l'``, so it never clips),
+    "pinned" (fixed ``gain_db`` in LSB per sqrt(mW)). ``bits``: word length, full scale
+    ``FS = 2^(bits-1) - 1`` (32767 at 16 bits); quantisation rounds to the nearest LSB and
+    clips to ``[-FS - 1, FS]``.
     """
 
     kind: str = "agc"
     headroom_db: float = 12.0
     gain_db: float = 0.0
-    full_scale: float = 32767.0
+    bits: int = 16
+
+    @property
+    def full_scale(self) -> float:
+        return float(2 ** (self.bits - 1) - 1)
+
+
+@dataclass
+class OutputResult:
+    """What :func:`output_stage_detail` returns.
+
+    y : rescaled quantised signal (same units as the input); gain : linear gain per occasion
+    [LSB per sqrt(mW)]; clipped : components beyond full scale; quant_noise_mw : mean
+    ``|Q(g x) / g - x|^2`` per sample (rounding and clipping error, input units);
+    peak : per-occasion peak of the generated samples (input units).
+    """
+
+    y: np.ndarray
+    gain: np.ndarray
+    clipped: int
+    quant_noise_mw: float
+    peak: np.ndarray
+
+    @property
+    def gain_db(self) -> float:
+        return float(20 * np.log10(np.mean(self.gain))) if self.gain.size else 0.0
+
+
+def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarray | None = None) -> OutputResult:
+    """Gain and fixed-point quantisation of ``x : complex [rx, occasion, sample]`` (sqrt(mW)).
+
+    The running peak is taken per occasion in time order, so the gain at an occasion never
+    depends on later occasions. ``other_peak [occasion]`` is the peak of samples the AGC sees in
+    the occasion's stretch of the uplink stream but that are not generated here (the PUSCH
+    symbols, :func:`isac_cli.channel.uplink.gaussian_peak`); it enters the running peak.
+    """
+    peak = np.max(np.maximum(np.abs(x.real), np.abs(x.imag)), axis=(0, 2))  # [occ]
+    n_occ = x.shape[1]
+    if stage.kind == "none":
+        return OutputResult(x, np.zeros(0), 0, 0.0, peak)
+    if stage.kind == "agc":
+        seen = peak if other_peak is None else np.maximum(peak, other_peak)
+        running = np.maximum.accumulate(seen)
+        g = stage.full_scale * 10 ** (-stage.headroom_db / 20) / running  # [occ]
+    elif stage.kind == "pinned":
+        g = np.full(n_occ, 10 ** (stage.gain_db / 20))
+    else:
+        raise ValueError(f"unknown output stage {stage.kind!r}")
+    gb = g[None, :, None]
+    xr, xi = x.real * gb, x.imag * gb
+    yr, yi = np.rint(xr), np.rint(xi)
+    lim = stage.full_scale
+    clipped = int(np.count_nonzero(np.abs(yr) > lim) + np.count_nonzero(np.abs(yi) > lim))
+    np.clip(yr, -lim - 1, lim, out=yr)
+    np.clip(yi, -lim - 1, lim, out=yi)
+    q = float(np.mean(((yr - xr) ** 2 + (yi - xi) ** 2) / gb**2))
+    return OutputResult((yr + 1j * yi) / gb, g, clipped, q, peak)
 
 
 def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, int]:
-    """Apply gain, quantise to int16 and return the rescaled signal, gain [dB] and clip count.
-
-    x : complex array [rx, occasion, sample] in sqrt(mW). The running peak is taken per
-    occasion in time order, so the gain at an occasion never depends on later samples.
-    """
+    """Apply gain, quantise and return the rescaled signal, gain [dB] and clip count
+    (:func:`output_stage_detail` without unseen samples)."""
     if stage.kind == "none":
         return x, 0.0, 0
-    if stage.kind == "agc":
-        peak = np.max(np.maximum(np.abs(x.real), np.abs(x.imag)), axis=(0, 2))  # [occ]
-        running = np.maximum.accumulate(peak)
-        g = stage.full_scale * 10 ** (-stage.headroom_db / 20) / running  # [occ]
-        g = g[None, :, None]
-    elif stage.kind == "pinned":
-        g = 10 ** (stage.gain_db / 20)
-    else:
-        raise ValueError(f"unknown output stage {stage.kind!r}")
-    yr, yi = np.rint(x.real * g), np.rint(x.imag * g)
-    lim = stage.full_scale
-    clipped = int(np.count_nonzero(np.abs(yr) > lim) + np.count_nonzero(np.abs(yi) > lim))
-    yq = np.clip(yr, -lim - 1, lim) + 1j * np.clip(yi, -lim - 1, lim)
-    g_mean = float(np.mean(g))
-    return yq / g, float(20 * np.log10(g_mean)), clipped
+    r = output_stage_detail(x, stage)
+    return r.y, r.gain_db, r.clipped
 
 
 def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
                        tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
-                       stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int):
+                       stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int,
+                       other_peak: np.ndarray | None = None, detail: bool = False):
     """Waveform-level SRS: RE mapping, OFDM with CP, noise, output stage, demodulation, LS.
 
     h_true : per UE, complex [rx, occasion, tone] (single SRS port per UE)
@@ -131,7 +178,9 @@ def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarr
     tone_power_mw : transmitted power per SRS tone [mW]; noise_sc_mw : thermal noise per
     subcarrier [mW]. With ortho FFTs the per-sample noise variance equals ``noise_sc_mw``.
     fft_size, cp_len, num_prb : OFDM numerology (:class:`isac_cli.config.Numerology`)
-    Returns per-UE LS estimates [rx, occasion, tone], output gain [dB], clip count.
+    other_peak : per-occasion peak of the ungenerated samples the AGC sees (PUSCH symbols)
+    Returns per-UE LS estimates [rx, occasion, tone], output gain [dB], clip count; with
+    ``detail`` the estimates and the :class:`OutputResult`.
     """
     n_rx, n_occ, _ = h_true[0].shape
     centre = num_prb * SC_PER_PRB // 2
@@ -148,9 +197,11 @@ def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarr
     x = np.concatenate([x[..., -cp_len:], x], axis=-1)  # cyclic prefix
     if rng is not None and noise_sc_mw > 0:
         x = x + np.sqrt(noise_sc_mw / 2) * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
-    y, gain_db, clipped = output_stage(x, stage)
-    yf = np.fft.fft(y[..., cp_len:], axis=-1, norm="ortho")
+    res = output_stage_detail(x, stage, other_peak)
+    yf = np.fft.fft(res.y[..., cp_len:], axis=-1, norm="ortho")
     from ..phy.preprocess import comb_ls
 
     est = [comb_ls(yf, amp * s, b) for b, s in zip(bins, seqs)]
-    return est, gain_db, clipped
+    if detail:
+        return est, res
+    return est, res.gain_db, res.clipped

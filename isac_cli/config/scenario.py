@@ -83,9 +83,19 @@ class TargetConfig(Strict):
 
 
 class OutputStageConfig(Strict):
+    """The emulator's analogue-to-wire step (paper Sec. Sionna RT Channel Emulation).
+
+    kind : ``agc`` (headroom-safe gain capped by the running peak), ``pinned`` (fixed gain),
+        ``none`` (no quantisation)
+    headroom_db : AGC: the running peak sits this far below full scale [dB]
+    gain_db : pinned gain [dB re 1 LSB per sqrt(mW) of the orthonormal-IFFT sample units]
+    bits : I/Q word length of the wire format (the paper's 16-bit)
+    """
+
     kind: Literal["none", "agc", "pinned"] = "agc"
     headroom_db: float = Field(12.0, ge=0)
     gain_db: float = 0.0
+    bits: int = Field(16, ge=2, le=16)
 
 
 class UplinkConfig(Strict):
