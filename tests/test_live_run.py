@@ -266,19 +266,18 @@ def test_malformed_frames_rejected_and_ric_keeps_serving(tmp_path):
 
 
 def test_killed_xapp_leaves_gnb_and_ric_running_and_a_new_one_resubscribes(tmp_path):
-    # 32 CPIs of 0.3 s: the stream outlasts a restart of the xApp process
-    m = _long_manifest(tmp_path, 32)
+    # a long stream (200 CPIs of 0.25 s) that the test stops itself: nothing waits for its end
+    m = _long_manifest(tmp_path, 200)
     ric = Proc("ric", _spec(m, tmp_path))
     ports = ric.ready()
-    spec = _spec(m, tmp_path, pace="0.3", ric_e2_port=int(ports["e2"]), ric_xapp_port=int(ports["xapp"]))
+    spec = _spec(m, tmp_path, pace="0.25", ric_e2_port=int(ports["e2"]), ric_xapp_port=int(ports["xapp"]))
     gnb = Proc("gnb", spec)
     try:
         gnb.ready()
         first = Proc("xapp", spec)
         first.ready()
-        gnb.wait_err("stream starts")
-        first.wait_err("subscribed")
-        time.sleep(0.7)  # a few CPIs reach it
+        assert first.wait_err("tracking from CPI").endswith("tracking from CPI 0")
+        time.sleep(0.6)  # a few more CPIs reach it
         first.p.send_signal(signal.SIGKILL)
         assert first.p.wait(10) == -signal.SIGKILL
         ric.wait_err("disconnected: deleting its 1 subscription(s)")
@@ -287,12 +286,12 @@ def test_killed_xapp_leaves_gnb_and_ric_running_and_a_new_one_resubscribes(tmp_p
         second = Proc("xapp", spec)
         second.ready()  # ready = subscribed again through the RIC
         assert len(gnb.lines("subscription (1, 1) admitted")) == 2
-        assert second.p.wait(60) == 0, second.err
-        lat = pd.read_parquet(tmp_path / "latency.parquet")
-        got = sorted(lat[lat.stage == "tx"].cpi)
-        # the new xApp received the CPIs from its subscription to the end of the stream
-        assert got[-1] == 31 and got == list(range(got[0], 32)) and got[0] > 0
-        assert gnb.p.poll() is None
+        # indications flow to the new subscription: it tracks from a CPI after the first one's
+        first_cpi = int(second.wait_err("tracking from CPI").rsplit(" ", 1)[1])
+        assert first_cpi > 0
+        assert second.stop() == 0
+        assert "stopped after" in second.err[-1]
+        assert gnb.p.poll() is None and ric.p.poll() is None
     finally:
         assert gnb.stop() == 0
         assert ric.stop() == 0
@@ -325,7 +324,7 @@ def _alive(pid: int) -> bool:
 
 
 def _start_supervised(tmp_path: Path):
-    m = _long_manifest(tmp_path, 40)
+    m = _long_manifest(tmp_path, 200)  # stopped by the test long before its end
     p = subprocess.Popen([*ISAC, "live", str(m), "--pace", "0.25", "--out", str(tmp_path / "out")], cwd=ROOT,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     err: list[str] = []

@@ -237,7 +237,7 @@ class LiveTracker:
 
 def main(spec: Spec) -> int:
     stop = install_signals()
-    ric = qc = store = None
+    ric = qc = store = live = None
     try:
         camp, cfg = load_run(spec)
         from ..channel.emulator import ChannelEmulator
@@ -311,6 +311,8 @@ def main(spec: Spec) -> int:
             if len(got) < h.pairs_in_cpi:
                 continue
             del pending[h.cpi]
+            if not live.stepped:
+                log(f"tracking from CPI {h.cpi}")
             ms = live.step(h.cpi, h.cpi_time_s, [g.report for g in got])
             latency.append({"cpi": h.cpi, "t_s": h.cpi_time_s, "pair": -1, "stage": "ekf", "ms": ms,
                             "transport": spec.transport})
@@ -338,7 +340,7 @@ def main(spec: Spec) -> int:
         say("done")
         return 0 if mismatches == 0 else 3
     except Stop:
-        log("stopped")
+        log(f"stopped after {len(live.stepped) if live else 0} CPI(s) tracked")
         return 0
     except Exception as exc:
         return fatal(log, exc)
