@@ -1,12 +1,19 @@
-"""xApp tracker configuration (paper Table params, EKF rows; Sec. EKF xApp Integration)."""
+"""xApp tracker configuration (paper Table params, EKF rows; Sec. EKF xApp Integration).
+
+The defaults are the paper's tracker (gated Hungarian assignment, 1-of-1 initiation, coast
+limit 5, a pool of three identifier slots). The fields after ``bridging`` select the
+components beyond it (issue 14 part 3; :mod:`isac_cli.tracking.jpda`,
+:mod:`isac_cli.tracking.stitching`): each is off by default, so a manifest that does not state
+them runs the paper's tracker exactly.
+"""
 
 from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from .base import Strict
+from .base import FieldError, Strict
 
 
 class BridgingConfig(Strict):
@@ -15,8 +22,48 @@ class BridgingConfig(Strict):
     horizon_s: float = Field(8.0, gt=0)
 
 
+class JPDAConfig(Strict):
+    """Joint probabilistic data association (``associator: jpda``).
+
+    detection_probability : ``P_D``, the probability that a track's target yields a detection
+        in a CPI (the pair's report) [-]
+    clutter_density : ``lambda``, false detections per unit measurement volume
+        [1 / (m * m/s * rad)]; None: non-parametric, the cluster's gated detections over its
+        tracks' gate volume (Bar-Shalom, Daum & Huang, IEEE CSM 2009, eq. 38)
+    """
+
+    detection_probability: float = Field(0.9, gt=0, lt=1)
+    clutter_density: float | None = Field(None, gt=0)
+
+
+class StitchingConfig(Strict):
+    """Fragment stitching: a newly confirmed track takes the identity of a coasting or recently
+    deleted confirmed track whose prediction it matches (:mod:`isac_cli.tracking.stitching`).
+
+    gate : threshold on the full-state squared Mahalanobis distance between the fragment and
+        the predicted old track; None: the 99 % point of chi-square with the state's dimension
+    horizon_s : how long a deleted track's identity stays available [s]
+    """
+
+    enabled: bool = False
+    gate: float | None = Field(None, gt=0)
+    horizon_s: float = Field(8.0, gt=0)
+
+
 class TrackerConfig(Strict):
-    """Tracker parameters (paper Table params, EKF rows; Sec. EKF xApp Integration)."""
+    """Tracker parameters (paper Table params, EKF rows; Sec. EKF xApp Integration).
+
+    Beyond the paper's tracker (all off by default):
+
+    associator : "hungarian" (the paper's gated GNN) or "jpda" (every gated detection of a
+        pair updates a track, weighted by its association probability; gated detections never
+        start tracks)
+    spawn_suppression : a detection inside the validation gate of a live track's prediction
+        (``d2 <= spawn_gate``) starts no track even when no track took it
+    spawn_gate : that gate on ``d2``; None: ``gate``
+    stitching : :class:`StitchingConfig` (requires ``id_policy: unique``: a pool slot is not an
+        identity)
+    """
 
     kind: Literal["2d", "3d"] = "2d"
     sigma_a_mps2: float = Field(0.5, gt=0)
@@ -45,3 +92,15 @@ class TrackerConfig(Strict):
     id_policy: Literal["pool", "unique"] = "pool"
     id_pool_size: int = Field(3, ge=1)
     bridging: BridgingConfig = BridgingConfig()
+    associator: Literal["hungarian", "jpda"] = "hungarian"
+    jpda: JPDAConfig = JPDAConfig()
+    spawn_suppression: bool = False
+    spawn_gate: float | None = Field(None, gt=0)
+    stitching: StitchingConfig = StitchingConfig()
+
+    @model_validator(mode="after")
+    def _stitching_needs_unique_ids(self):
+        if self.stitching.enabled and self.id_policy != "unique":
+            raise FieldError("id_policy", self.id_policy, "'unique' when stitching.enabled (a reused pool slot "
+                             "cannot carry an identity across a gap)")
+        return self

@@ -86,4 +86,5 @@ def compute_family(name: str, run: RunData) -> FamilyResult:
 from . import families  # noqa: E402,F401
 from . import detector  # noqa: E402,F401  (detector characterization: detector_pfa, detector_pd, cfar_compare)
 from ..studies import upa, multistatic  # noqa: E402,F401  (altitude studies: upa_angles, upa_coherence, altitude, ...)
+from . import identity  # noqa: E402,F401  (IDF1, CLEAR-MOT identity switches: identity)
 from ..live import metrics as _live_metrics  # noqa: E402,F401  (live plane: latency)

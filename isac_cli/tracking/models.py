@@ -78,7 +78,12 @@ class BistaticModel:
         return J
 
     def jacobian_analytic(self, x: np.ndarray) -> np.ndarray:
-        """Closed-form ``dh/dx`` (azimuth_model "azimuth")."""
+        """Closed-form ``dh/dx`` for either azimuth model.
+
+        "azimuth": ``d atan2(dy, dx)/dp = (-dy, dx, 0) / rho^2``; "cone": with ``u = d / r`` the
+        unit vector from the gNB and ``c = asin(u_y)``, ``d c/dp = (e_y - u_y u) / (r cos c)``
+        (``d u/dp = (I - u u^T) / r``), singular only at endfire ``|u_y| = 1``.
+        """
         p, v = self.position_velocity(x)
         dg, du = p - self.p_gnb_m, p - self.p_ue_m
         rg, ru = np.linalg.norm(dg), np.linalg.norm(du)
@@ -90,7 +95,11 @@ class BistaticModel:
         dv_dp = -(Mg + Mu) @ v
         dv_dv = -(ug + uu)
         rho2 = dg[0] ** 2 + dg[1] ** 2
-        daz_dp = np.array([-dg[1] / rho2, dg[0] / rho2, 0.0])
+        if self.azimuth_model == "cone":
+            cos_c = np.sqrt(max(1.0 - ug[1] ** 2, 1e-300))
+            daz_dp = (np.array([0.0, 1.0, 0.0]) - ug[1] * ug) / (rg * cos_c)
+        else:
+            daz_dp = np.array([-dg[1] / rho2, dg[0] / rho2, 0.0])
         rows = [(dR_dp, np.zeros(3)), (dv_dp, dv_dv), (daz_dp, np.zeros(3))]
         if self.use_elevation:
             rho = np.sqrt(rho2)
@@ -121,6 +130,8 @@ class BistaticModel:
             r = (R**2 - d @ d) / (2 * (R + u @ d))
             return g + r * u
         h = self.height_m if height_m is None else height_m
+        if self.azimuth_model == "cone":
+            return self._invert_cone(R, az, h)
         hor = np.array([np.cos(az), np.sin(az), 0.0])
 
         def path(rho):
@@ -134,3 +145,30 @@ class BistaticModel:
             return None  # the ellipsoid does not reach the prior's height on this bearing
         rho = brentq(path, rho_min, top, xtol=1e-9)
         return np.array([g[0], g[1], h]) + rho * hor
+
+    def _invert_cone(self, R: float, cone: float, h: float) -> np.ndarray | None:
+        """The point at height ``h`` on the cone ``asin(u_y) = cone`` in front of the array
+        (``dx > 0``) whose path sum equals ``R``; None when there is none.
+
+        Parametrised by the gNB range ``r``: ``dy = r sin c``, ``dz = h - z_G``,
+        ``dx = sqrt(r^2 cos^2 c - dz^2)`` (real for ``r >= |dz| / cos c``). The path
+        ``r + |p(r) - p_U|`` is searched beyond its minimum, as for the azimuth model.
+        """
+        g = self.p_gnb_m
+        s, cc = np.sin(cone), np.cos(cone)
+        dz = h - g[2]
+        if cc <= 1e-9:
+            return None
+        r0 = abs(dz) / cc
+
+        def point(r):
+            return g + np.array([np.sqrt(max(r * r * cc * cc - dz * dz, 0.0)), r * s, dz])
+
+        def path(r):
+            return r + np.linalg.norm(point(r) - self.p_ue_m) - R
+
+        top = r0 + 2 * max(R, 1.0)
+        r_min = minimize_scalar(path, bounds=(r0, top), method="bounded", options={"xatol": 1e-9}).x
+        if path(r_min) >= 0:
+            return None
+        return point(brentq(path, r_min, top, xtol=1e-9))

@@ -9,6 +9,12 @@ detections (:mod:`.initiator`, identifiers from :mod:`.manager`); finally confir
 merge (:mod:`.manager`, :mod:`.deleter`) and publish, plus the coast-bridge's rows
 (:mod:`.bridging`).
 
+Beyond the paper's tracker, selected by :class:`~isac_cli.config.TrackerConfig` fields (all off
+by default): ``associator: jpda`` (:mod:`.jpda`: every gated detection updates its tracks by
+PDA and starts none), ``spawn_suppression`` (a detection inside a predicted track's gate starts
+no track) and ``stitching`` (:mod:`.stitching`: the fragment that re-confirms continues the
+identity of the coasting or deleted track it matches).
+
 :func:`track_detections` is the batch driver over the ``detections.parquet`` table: it turns
 each CPI's rows back into one :class:`DetectionReport` per pair and calls :meth:`Tracker.step`,
 exactly what a live E2 plane does with the reports it decodes.
@@ -28,8 +34,10 @@ from .associator import Associator, Clusterer, GatedHungarianAssociator, NoClust
 from .bridging import Bridger, NoBridging, TimeDrivenBridger
 from .ekf import BistaticEKF, ConstantVelocityPredictor, Predictor
 from .initiator import Initiator, MeasurementInversionInitiator
+from .jpda import JPDAAssociator, PDAUpdater, SpawnSuppressor
 from .manager import TrackManager
 from .models import BistaticModel
+from .stitching import StitchingTrackManager
 from .types import TRACK_COLUMNS, PairMeasurements, Track, track_row
 from .updater import BistaticEKFUpdater, Updater
 
@@ -78,9 +86,23 @@ class Tracker:
         self.initiator = initiator or MeasurementInversionInitiator.from_config(cfg, self.R, self.dim)
         self.clusterer = clusterer or (StrongestInCellClusterer(cfg.cluster_range_m, cfg.cluster_range_rate_mps)
                                        if cfg.cluster else NoClustering())
-        self.associator = associator or GatedHungarianAssociator.from_config(cfg)
-        self.updater = updater or BistaticEKFUpdater()
-        self.manager = manager or TrackManager.from_config(cfg)
+        if cfg.azimuth_model == "cone" and use_el:
+            raise ValueError("azimuth_model 'cone' is the ULA's measurement; reports with elevation (a UPA) "
+                             "carry the azimuth itself")
+        if associator is None:
+            associator = (JPDAAssociator.from_config(cfg) if cfg.associator == "jpda"
+                          else GatedHungarianAssociator.from_config(cfg))
+        self.associator = associator
+        self.updater = updater or (PDAUpdater() if isinstance(associator, JPDAAssociator) else BistaticEKFUpdater())
+        # spawn suppression: a detection in the gate of a live track (spawn_suppression) or of a
+        # track another detection of the same report just started (also under JPDA, whose gated
+        # detections start nothing) starts no track
+        spawn_gate = cfg.spawn_gate if cfg.spawn_gate is not None else cfg.gate
+        self.spawn_suppressor = SpawnSuppressor(spawn_gate) if cfg.spawn_suppression else None
+        self.newborn_suppressor = (SpawnSuppressor(spawn_gate)
+                                   if cfg.spawn_suppression or isinstance(self.associator, JPDAAssociator) else None)
+        self.manager = manager or (StitchingTrackManager.from_config(cfg) if cfg.stitching.enabled
+                                   else TrackManager.from_config(cfg))
         self.bridger = bridger or (TimeDrivenBridger.from_config(cfg.bridging, cfg, self.dim) if cfg.bridging.enabled
                                    else NoBridging())
         self.tracks: list[Track] = []
@@ -134,11 +156,23 @@ class Tracker:
             # tracks an earlier pair started in this CPI
             live = list(self.tracks)
             assigned = set()
-            for i, j in self.associator.associate(live, meas, self.R):
-                self.updater.update(live[i], meas, j, self.R, t_s)
-                assigned.add(j)
+            # spawn suppression reads the predicted (not yet updated) tracks
+            blocked = self.spawn_suppressor.blocked(live, meas, self.R) if self.spawn_suppressor else set()
+            if isinstance(self.associator, JPDAAssociator):
+                # every gated detection updates its tracks (PDA) and starts none
+                hyps = self.associator.hypotheses(live, meas, self.R)
+                for tr, h in zip(live, hyps):
+                    self.updater.update_hypotheses(tr, meas, h, self.R, t_s)
+                assigned = self.associator.absorbed(hyps)
+            else:
+                for i, j in self.associator.associate(live, meas, self.R):
+                    self.updater.update(live[i], meas, j, self.R, t_s)
+                    assigned.add(j)
+            newborn: list[Track] = []
             for j in range(len(meas)):
-                if j in assigned:
+                if j in assigned or j in blocked:
+                    continue
+                if newborn and self.newborn_suppressor.blocked(newborn, meas.subset(np.array([j])), self.R):
                     continue
                 init = self.initiator.initiate(meas.z[j], meas.model)
                 # no identifier is drawn for a detection that cannot start a track
@@ -150,7 +184,12 @@ class Tracker:
                 tr.updated_now, tr.detection, tr.pair, tr.snr_db = True, int(meas.rank[j]), meas.pair, meas.snr_db[j]
                 tr.last_update_t, tr.num_updates = t_s, 1
                 self.tracks.append(tr)
-        self.tracks = self.manager.manage(self.tracks)
+                if self.newborn_suppressor is not None:
+                    newborn.append(tr)
+        if isinstance(self.manager, StitchingTrackManager):
+            self.tracks = self.manager.manage_at(self.tracks, t_s)
+        else:
+            self.tracks = self.manager.manage(self.tracks)
 
     def published(self, t_s: float) -> list[dict]:
         """Rows of the live tracks: tentative, confirmed (updated this CPI) or coasted."""
