@@ -10,10 +10,14 @@ that name in ``metrics.families`` it is called once with those runs and returns 
 ``configuration = POOLED_CONFIGURATION`` and ``seed = POOLED_SEED``, so a macro family reads them
 like any other (``macro_family(..., configuration="_pooled")``).
 
-Wiring (in ``report/aggregate.py``, function ``tidy``, after the per-run loop)::
+Wiring (``report/aggregate.py``, the loop over runs that builds the tidy rows)::
 
-    from ..metrics.pooled import pooled_rows
-    rows.extend(pooled_rows([load_run(d) for d in run_dirs(runs_root)]))
+    from ..metrics.pooled import pooled_rows, wants_pooled
+    ...
+        rows.extend(tidy_rows(run))
+        if wants_pooled(run):
+            pooled_runs.append(run)       # pooled_runs = [] before the loop
+    rows.extend(pooled_rows(pooled_runs))  # after the loop
 """
 
 from __future__ import annotations
@@ -43,7 +47,12 @@ def pooled_family(name: str):
     return deco
 
 
-def pooled_rows(runs: list[RunData]) -> list[dict]:
+def wants_pooled(run: "RunData") -> bool:
+    """Whether a run lists a family that has a pooled counterpart (only those are kept)."""
+    return any(f in POOLED_FAMILIES for f in run.config.metrics.families)
+
+
+def pooled_rows(runs: list["RunData"]) -> list[dict]:
     """Tidy rows of every pooled family over the runs of each campaign that lists it.
 
     Campaigns and families are visited in sorted order and runs in (configuration, seed) order,
