@@ -5,7 +5,6 @@ installs them) and is skipped elsewhere. Its screenshot is a test artifact under
 """
 
 import json
-import shutil
 import subprocess
 import sys
 import threading

@@ -25,7 +25,7 @@ pytest.importorskip("asn1tools", reason="the live extra (asn1tools) is not insta
 
 from isac_cli.campaign.executor import execute, plan  # noqa: E402
 from isac_cli.campaign.manifest import load_campaign  # noqa: E402
-from isac_cli.live import e2ap, e2sm  # noqa: E402
+from isac_cli.live import e2ap  # noqa: E402
 from isac_cli.live.framing import frame  # noqa: E402
 from isac_cli.live.proc import Spec  # noqa: E402
 

@@ -367,6 +367,7 @@ def main(spec: Spec) -> int:
         camp, cfg = load_run(spec)
         src = SensingSource(cfg, camp.scene, spec.seed)
         from ..channel.emulator import ChannelEmulator
+        from ..phy.sm_sens import DetectionReport, decode
         from .store import open_store
 
         truth = ChannelEmulator(src.scenario, camp.scene).truth()  # the truth stage, as compute_truth
@@ -410,8 +411,6 @@ def main(spec: Spec) -> int:
             got = src.channel(c)
             _wait_until(t_start + (c + 1) * period, stop)
             if got is None:  # lost whole: an empty report per pair, flagged
-                from ..phy.sm_sens import DetectionReport
-
                 for k in range(src.num_pairs):
                     rep = DetectionReport(int(round(t_s * 1e6)), k, ())
                     _emit(spec, agent, queue, src, rep, e2sm.IndicationHeader(c, t_s, time.monotonic_ns(), 0.0,
@@ -422,8 +421,6 @@ def main(spec: Spec) -> int:
                     report, sdiag, sensing_ms = src.sense(c, k, h)
                     hdr = e2sm.IndicationHeader(c, t_s, time.monotonic_ns(), sensing_ms, src.num_pairs, False)
                     plain, enc_ms = _emit(spec, agent, queue, src, report, hdr, c)
-                    from ..phy.sm_sens import decode
-
                     td = time.perf_counter()
                     decoded = decode(plain)  # what the xApp decodes, as in the batch stage
                     codec_ms = enc_ms + (time.perf_counter() - td) * 1e3

@@ -244,7 +244,6 @@ def main(spec: Spec) -> int:
         from .store import open_store
 
         num_cpi = int(ChannelEmulator(cfg.scenario(), camp.scene).num_cpi)
-        num_pairs = len(cfg.ues)
         store = open_store(spec.store, Path(spec.run_dir), f"{camp.name}/{spec.configuration}/seed-{spec.seed}")
         inbox: queue_mod.Queue = queue_mod.Queue()
         primary = "e2" if spec.uses_e2 else "queue"
@@ -337,8 +336,10 @@ def main(spec: Spec) -> int:
         _write_counts(Path(spec.run_dir), {"indications_received": n_e2, "queue_received": n_q,
                                            "cpis_tracked": len(live.stepped), "both_mismatches": mismatches,
                                            "reports_with_detections": with_detections})
+        if mismatches:
+            raise ValueError(f"both transports: {mismatches} report(s) differ between E2 and the queue")
         say("done")
-        return 0 if mismatches == 0 else 3
+        return 0
     except Stop:
         log(f"stopped after {len(live.stepped) if live else 0} CPI(s) tracked")
         return 0
