@@ -337,3 +337,55 @@ def test_pinned_gain_too_hot_clips_the_pusch(flat_scene):
     d = _arms(flat_scene, "pinned", 166.0)
     assert d[0.0]["cpi"]["clipped_srs_samples"] == 0
     assert d[10.0]["cpi"]["clipped_samples"] > d[10.0]["cpi"]["clipped_srs_samples"]
+
+
+# -- campaigns, metric family, paired comparison -------------------------------------------------
+
+def test_paired_summary_known_answer():
+    import pandas as pd
+
+    from isac_cli.studies.link import paired_summary, reference_of
+
+    assert reference_of("load", {"idle", "load"}) == "idle"
+    assert reference_of("load_q8", {"idle", "load", "idle_q8", "load_q8"}) == "idle_q8"
+    assert reference_of("idle_q8", {"idle", "idle_q8"}) is None
+    v_idle = np.array([1.0, 2.0, 3.0])
+    d = pd.DataFrame({"configuration": "load", "reference": "idle", "seed": [1, 2, 3], "metric": "m",
+                      "value": v_idle + [0.1, -0.1, 0.3], "reference_value": v_idle})
+    d["difference"] = d.value - d.reference_value
+    s = paired_summary(d).iloc[0]
+    assert s.diff_mean == pytest.approx(0.1) and s.diff_sd == pytest.approx(0.2)
+    assert s.seed_sd == pytest.approx(max(np.std(v_idle, ddof=1), np.std(d.value, ddof=1)))
+    assert s.within_spread and not s.identical
+    d2 = d.assign(value=d.reference_value, difference=0.0)
+    s2 = paired_summary(d2).iloc[0]
+    assert s2.identical and s2.within_spread
+    d3 = d.assign(value=d.reference_value + 5.0, difference=5.0)
+    assert not paired_summary(d3).iloc[0].within_spread
+
+
+def test_load_campaign_arms_through_the_sensing_stage():
+    """Two CPIs of both arms of campaigns/load.yaml: the link family reads what the emulator
+    wrote; with the gain pinned the SRS estimates - hence the detections - are identical."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    from isac_cli.campaign.manifest import load_campaign
+    from isac_cli.campaign.stages import compute_sensing
+    from isac_cli.metrics.registry import RunData, compute_family
+
+    camp = load_campaign(Path(__file__).resolve().parents[1] / "campaigns" / "load.yaml")
+    out = {}
+    for conf in ("idle", "load"):
+        cfg = camp.configs[conf].model_copy(update={"num_cpi": 2})
+        tables = compute_sensing(cfg.scenario(), cfg.sensing, camp.scene, 1001, {})
+        run = RunData({"campaign": "load", "configuration": conf, "seed": 1001}, cfg,
+                      {"cpi": lambda t=tables: t["cpi"]})
+        out[conf] = (tables, {r["metric"]: r["value"] for r in compute_family("link", run).rows})
+    (ti, li), (tl, ll) = out["idle"], out["load"]
+    assert li["output_gain_db"] == ll["output_gain_db"] == pytest.approx(150.0)
+    assert li["clipped_samples"] == ll["clipped_samples"] == 0
+    assert li["mcs"] == 0 and li["prb"] == 5 and li["throughput_mbps"] == 0
+    assert ll["prb"] == 106 and ll["throughput_mbps"] == pytest.approx(10.0, rel=0.02) and 0 < ll["mcs"] <= 28
+    pd.testing.assert_frame_equal(ti["detections"], tl["detections"])

@@ -88,3 +88,4 @@ from . import detector  # noqa: E402,F401  (detector characterization: detector_
 from ..studies import upa, multistatic  # noqa: E402,F401  (altitude studies: upa_angles, upa_coherence, altitude, ...)
 from . import identity  # noqa: E402,F401  (IDF1, CLEAR-MOT identity switches: identity)
 from ..live import metrics as _live_metrics  # noqa: E402,F401  (live plane: latency)
+from ..studies import link  # noqa: E402,F401  (loaded link: link family, paired idle/load differences)

@@ -272,3 +272,4 @@ def make_figures(out: Path, names: list[str] | None = None, log=None) -> list[Pa
 
 from . import figures_detector  # noqa: E402,F401  (detector characterization figures register on import)
 from ..studies import reporting  # noqa: E402,F401  (altitude studies: UPA*, MS* macro families and figures)
+from ..studies import link_figures  # noqa: E402,F401  (loaded link: communication KPIs, AGC trap, paired differences)
