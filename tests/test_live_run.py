@@ -86,6 +86,25 @@ def test_one_for_one_delivery_with_the_queue_off(batch, live_e2):
     assert sorted(lat[lat.stage == "tx"].cpi) == [0, 1, 2] and (lat.stage == "queue").sum() == 0
 
 
+def test_lost_cpis_reach_the_tracker_as_empty_reports(tmp_path):
+    # whole-CPI dropouts: the gNB sends an empty report flagged dropped, the xApp steps through it
+    m = tmp_path / "drops.yaml"
+    m.write_text(f"campaign: drops\nextends: {SMOKE}\nnum_cpi: 8\nimpairments: {{cpi_drop_probability: 0.4}}\n"
+                 "configurations: {baseline: {}}\n")
+    job = plan(load_campaign(m), tmp_path / "batch")[0]
+    execute(job)
+    r = _isac("live", m, "--pace", "max", "--out", tmp_path / "live")
+    assert r.returncode == 0, r.stderr
+    d = tmp_path / "live" / "runs" / "drops" / "baseline" / "seed-7"
+    cpi = pd.read_parquet(d / "cpi.parquet")
+    assert 0 < cpi.dropped.sum() < 8  # the seed drops some CPIs, not all
+    a, b = _record(job.run_dir), _record(d)
+    assert {k: b["artifacts"][k] for k in HASHED} == {k: a["artifacts"][k] for k in HASHED}
+    live = b["live"]
+    assert live["gnb_sent_e2"] == live["indications_received"] == live["cpis_tracked"] == 8
+    assert live["reports_with_detections"] == pd.read_parquet(d / "detections.parquet").cpi.nunique()
+
+
 def test_latency_table(live_e2):
     d, _ = live_e2
     lat = pd.read_parquet(d / "latency.parquet")

@@ -64,7 +64,13 @@ def _status(code: int) -> str:
 class Supervisor:
     def __init__(self, err=None):
         self.children: dict[str, Child] = {}
-        self.err = err or (lambda m: print(m, file=sys.stderr, flush=True))
+        lock = threading.Lock()  # one relay thread per process: whole lines, never interleaved
+
+        def emit(m: str) -> None:
+            with lock:
+                (err or (lambda x: print(x, file=sys.stderr, flush=True)))(m)
+
+        self.err = emit
 
     def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = ()) -> Child:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
