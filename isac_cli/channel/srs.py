@@ -151,11 +151,17 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
     xr, xi = x.real * gb, x.imag * gb
     yr, yi = np.rint(xr), np.rint(xi)
     lim = stage.full_scale
-    clipped = int(np.count_nonzero(np.abs(yr) > lim) + np.count_nonzero(np.abs(yi) > lim))
+    clipped = int(sum(np.count_nonzero(a > lim) + np.count_nonzero(a < -lim) for a in (yr, yi)))
     np.clip(yr, -lim - 1, lim, out=yr)
     np.clip(yi, -lim - 1, lim, out=yi)
-    q = float(np.mean(((yr - xr) ** 2 + (yi - xi) ** 2) / gb**2))
-    return OutputResult((yr + 1j * yi) / gb, g, clipped, q, peak)
+    np.subtract(xr, yr, out=xr)  # minus the rounding + clipping error [LSB]
+    np.subtract(xi, yi, out=xi)
+    err = np.einsum("ros,ros->o", xr, xr) + np.einsum("ros,ros->o", xi, xi)  # per occasion [LSB^2]
+    q = float(np.sum(err / g**2) / x.size)
+    y = np.empty(x.shape, complex)
+    np.divide(yr, gb, out=y.real)
+    np.divide(yi, gb, out=y.imag)
+    return OutputResult(y, g, clipped, q, peak)
 
 
 def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, int]:

@@ -377,12 +377,15 @@ def coherent_peak(rng: np.random.Generator, lam: np.ndarray, u: np.ndarray, n_sa
     with np.errstate(divide="ignore", invalid="ignore"):
         lq = np.log(-np.expm1(np.log(v) / np.maximum(n, 1)))  # log tail probability per sample
     t = -lq / inv.min(axis=-1)  # exp(-t / c_max^2) = q: an upper bound on the root
-    for _ in range(iters):  # log E exp(-t inv) is convex decreasing in t
+    for _ in range(iters):  # log E exp(-t inv) is convex decreasing in t: Newton from the right
         e = np.exp(-t[..., None] * inv)
         tail = e.mean(axis=-1)
         g = np.log(np.maximum(tail, 1e-300)) - lq
         dg = -(e * inv).mean(axis=-1) / np.maximum(tail, 1e-300)
-        t = np.maximum(t - g / dg, 0.0)
+        step = np.where(np.isfinite(g) & (dg < 0), g / dg, 0.0)
+        t = np.maximum(t - step, 0.0)
+        if np.all(np.abs(step) <= 1e-9 * np.maximum(t, 1e-30)):
+            break
     return np.where((n > 0) & (lam > 0), np.sqrt(lam * t), 0.0)
 
 

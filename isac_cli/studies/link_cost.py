@@ -1,0 +1,133 @@
+"""Per-CPI cost split of the loaded link's waveform level (README, "Loaded link: cost").
+
+``python -m isac_cli.studies.link_cost [campaigns/load.yaml] [--cpis N]`` times, in process CPU
+seconds on one core, each part of one CPI of every configuration: the channel on the SRS tones,
+the SRS symbols' OFDM synthesis, their thermal noise, the PUSCH peak law, the output stage,
+demodulation + comb LS, the estimate diagnostics, the gNB sensing stage and the SM-SENS codec,
+plus the run-long link trace (scheduler, outer loop, decoding) per CPI. The parts re-run the
+functions :meth:`isac_cli.channel.emulator.ChannelEmulator.cpi` calls, on the same arrays; the
+sum is checked against a timed ``cpi`` call.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one core, as isac run's workers
+    os.environ.setdefault(_var, "1")
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from ..campaign.manifest import load_campaign  # noqa: E402
+from ..channel.emulator import ChannelEmulator  # noqa: E402
+from ..channel.srs import OutputStage, output_stage_detail  # noqa: E402
+from ..channel.uplink import array_peak, gaussian_clip_count  # noqa: E402
+from ..config import rng_for  # noqa: E402
+from ..constants import SC_PER_PRB  # noqa: E402
+from ..phy.preprocess import comb_ls  # noqa: E402
+
+
+def _cpu(fn, reps: int):
+    t = time.process_time()
+    for _ in range(reps):
+        r = fn()
+    return (time.process_time() - t) / reps * 1e3, r
+
+
+def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
+    """Mean CPU milliseconds per CPI of each part (see module docstring)."""
+    from ..phy.pipeline import SensingPipeline
+    from ..phy.sm_sens import ReportLimits, decode, encode
+
+    em = ChannelEmulator(cfg, scene)
+    num = em.numerology
+    sc = cfg.scenario()
+    phy = SensingPipeline.from_config(sc, cfg.sensing)
+    limits = ReportLimits(*phy.report_limits_m)
+    t0 = time.process_time()
+    if cfg.channel.uplink is not None:
+        em.link_trace(seed)
+    link_ms = (time.process_time() - t0) * 1e3 / em.num_cpi
+    parts: dict[str, list[float]] = {}
+
+    def add(k, v):
+        parts.setdefault(k, []).append(v)
+
+    pc = em.pairs[0]
+    amp = np.sqrt(em.tone_power_mw)
+    n_sc = cfg.radio.num_prb * SC_PER_PRB
+    b = (pc.subcarriers - n_sc // 2) % num.fft_size
+    os_ = cfg.channel.output_stage
+    st = OutputStage(os_.kind, os_.headroom_db, os_.gain_db, os_.bits)
+    for c in range(cpis):
+        ms, h = _cpu(lambda: em.true_channel(c), 1)
+        add("channel on the SRS tones (static + echo)", ms)
+        h = h[0][:, 0]
+
+        def synth():
+            g = np.zeros((h.shape[0], h.shape[1], num.fft_size), complex)
+            g[..., b] = h * (amp * pc.sequence)
+            x = np.fft.ifft(g, axis=-1, norm="ortho")
+            return np.concatenate([x[..., -num.cp_length:], x], axis=-1)
+
+        ms, x = _cpu(synth, 1)
+        add("SRS OFDM synthesis (RE map, IFFT, CP)", ms)
+        rng = rng_for(seed, "channel", "noise", c)
+        s_ = np.sqrt(em.noise_sc_mw / 2)
+        ms, x = _cpu(lambda: x + s_ * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)), 1)
+        add("thermal noise on the SRS symbols", ms)
+        other = None
+        if cfg.channel.uplink is not None:
+            def peak():
+                cov, n, coh = em.link_trace(seed).window_groups(c, em.noise_sc_mw, num.fft_size)
+                pk = array_peak(rng_for(seed, "channel", "pusch_peak", c), cov, n, coh)
+                return cov, n, pk
+
+            ms, (cov, n, pk) = _cpu(peak, 1)
+            add("PUSCH peak law (window covariances, draws)", ms)
+            other = pk.max(axis=1)
+        ms, res = _cpu(lambda: output_stage_detail(x, st, other), 1)
+        if cfg.channel.uplink is not None:
+            def clips():
+                lim = (st.full_scale + 0.5) / res.gain[:, None, None]
+                power = np.real(np.diagonal(cov, axis1=-2, axis2=-1))
+                return gaussian_clip_count(rng_for(seed, "channel", "pusch_clip", c), power, n[..., None],
+                                           pk[..., None], lim)
+            ms += _cpu(clips, 1)[0]
+        add("output stage (gain, quantise, clip, error)", ms)
+        ms, est = _cpu(lambda: comb_ls(np.fft.fft(res.y[..., num.cp_length:], axis=-1, norm="ortho"),
+                                       amp * pc.sequence, b), 1)
+        add("demodulation + comb LS", ms)
+        ms, _ = _cpu(lambda: float(np.mean(np.abs(est - h) ** 2)), 1)
+        add("estimate diagnostics (effective SNR)", ms)
+        H = est[:, None].astype(np.complex64)
+        ms, (rep, _) = _cpu(lambda: phy.process(H, 0, c, float(em.cpi_centre(c))), 1)
+        add("gNB sensing stage", ms)
+        ms, _ = _cpu(lambda: decode(encode(rep, limits)), 1)
+        add("SM-SENS codec", ms)
+        add("link trace (run-long, per CPI)", link_ms)
+        ms, _ = _cpu(lambda: em.cpi(c, seed), 1)
+        add("_check: ChannelEmulator.cpi as called", ms)
+    return {k: float(np.mean(v)) for k, v in parts.items()}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("manifest", nargs="?", default="campaigns/load.yaml")
+    ap.add_argument("--cpis", type=int, default=8)
+    a = ap.parse_args(argv)
+    camp = load_campaign(a.manifest)
+    for name, cfg in camp.configs.items():
+        split = cost_split(cfg, camp.scene, a.cpis)
+        check = split.pop("_check: ChannelEmulator.cpi as called")
+        chan = sum(v for k, v in split.items() if k not in ("gNB sensing stage", "SM-SENS codec"))
+        print(f"{camp.name}/{name}: CPU ms per CPI (one core, mean of {a.cpis} CPIs)")
+        for k, v in split.items():
+            print(f"  {k:46s} {v:7.1f}")
+        print(f"  {'total':46s} {sum(split.values()):7.1f}   (channel parts {chan:.1f}; cpi() as called {check:.1f})")
+
+
+if __name__ == "__main__":
+    main()
