@@ -18,7 +18,9 @@ for a batch run, an in-memory SQLite store filled from its Parquet artifacts -- 
 from __future__ import annotations
 
 import math
+import os
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -226,6 +228,14 @@ def serve_main(spec) -> int:
     from .proc import Log, fatal, say
 
     log = Log("dashboard")
+    parent = os.getppid()
+
+    def watch():  # uvicorn owns SIGINT / SIGTERM; exit if the launcher died
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
     try:
         host, _, port = spec.extra["listen"].rpartition(":")
         run_id = f"{spec.campaign}/{spec.configuration}/seed-{spec.seed}"
