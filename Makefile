@@ -4,7 +4,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 ISAC := $(BIN)/isac
-CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/load.yaml campaigns/load_agc.yaml
+CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/load.yaml campaigns/load_agc.yaml
 STAMP := $(VENV)/.installed
 
 .PHONY: all test venv campaigns aggregate tex figures bench clean

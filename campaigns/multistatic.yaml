@@ -12,8 +12,9 @@ notes:
   ue2: >-
     UE2 at (-50, 0, 1.5) m: across the transit from UE1, 25 m in front of the gNB, so its
     bistatic ellipsoid's normal at the UAV (u_G + u_U2, close to 2 u_G) crosses UE1's (mostly
-    vertical) steeply; excess range 112-195 m along the transit, hence the 200 m gate. A UE2
-    literally behind the gNB (x < -75 m) needs >= 223 m of gate for this transit.
+    vertical) steeply; excess range 179-195 m along the transit, hence the 200 m gate. A UE2
+    literally behind the gNB (x < -75 m, inside the scene) needs a gate of at least 211 m for this
+    transit (223 m on the gNB-UE1 line).
   gate: >-
     200 m for every row: the rows differ only in the receive array and the number of
     transmitters (one gate per sensing stage; per-pair gates are not a configuration field).

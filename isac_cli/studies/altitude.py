@@ -95,3 +95,22 @@ def altitude_family(run: RunData) -> FamilyResult:
         frames.append(s.assign(target=target))
     res.tables["scored"] = pd.concat(frames, ignore_index=True)
     return res
+
+
+def harness_metrics(states: pd.DataFrame, num_cpi: int) -> dict:
+    """Altitude scalars of the offline harness's scored states (:func:`isac_cli.tracking.harness.closest_states`).
+
+    As :func:`altitude_metrics` (every CPI of the trajectory is observable: the harness has no
+    occlusion, no CFAR miss, no false detection), plus ``initial_height_error_m`` (the first
+    state's ``dz``: the deliberately wrong start), ``final_height_std_m`` (the filter's own
+    ``sqrt(P_zz)`` at the last state, to set against ``final_height_error_m``) and
+    ``num_tracks``.
+    """
+    s = states.sort_values("cpi", kind="stable").reset_index(drop=True)
+    out = altitude_metrics(s, num_cpi)
+    out["num_tracks"] = float(s.track.nunique()) if len(s) else 0.0
+    if len(s):
+        out["initial_height_error_m"] = float(s.dz.iloc[0])
+        P = np.asarray(s["cov"].iloc[-1], float)
+        out["final_height_std_m"] = float(np.sqrt(P.reshape(6, 6)[4, 4])) if P.size == 36 else float("nan")
+    return out

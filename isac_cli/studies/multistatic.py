@@ -14,3 +14,73 @@ from . import altitude  # noqa: F401  (registers the altitude family)
 # (macro family, configuration of campaign multistatic, row label) of the paper's table, and D
 CELLS = (("MSa", "ula_1ue", "ULA, 1 UE"), ("MSb", "ula_2ue", "ULA, 2 UE"), ("MSc", "upa_1ue", "UPA, 1 UE"),
          ("MSd", "upa_2ue", "UPA, 2 UE (hybrid)"))
+
+
+# -- offline fusion proof (paper App. Multistatic, "Fusion and Observability") ------------------------
+import numpy as np  # noqa: E402
+
+from ..config import rng_for  # noqa: E402
+from ..metrics.registry import FamilyResult, RunData, metric_family  # noqa: E402
+
+
+def snapshot_fix_errors(truth, det, pairs) -> np.ndarray:
+    """Per CPI, the height error [m] of the least-squares fix of every pair's bistatic ellipsoid
+    and the gNB azimuth (:func:`~isac_cli.tracking.harness.two_pair_intersection`), started at the
+    truth: the geometric conditioning of one CPI's measurements, no filter. Needs two pairs."""
+    from ..tracking.harness import two_pair_intersection
+
+    t = truth.drop_duplicates(["cpi", "pair"]).set_index(["cpi", "pair"])
+    base = np.array([np.linalg.norm(np.subtract(g, u)) for g, u in pairs])
+    out = []
+    for c, g in det.groupby("cpi"):
+        if g.pair.nunique() < 2:
+            continue
+        g = g.sort_values("pair")
+        tc = t.loc[(c, int(g.pair.iloc[0]))]
+        p0 = tc[["x_m", "y_m", "z_m"]].to_numpy(float)
+        R = g.excess_range_m.to_numpy() + base[g.pair.to_numpy()]
+        p = two_pair_intersection(R, [pairs[k] for k in g.pair], np.radians(g.azimuth_deg.iloc[0]), p0)
+        out.append(p[2] - p0[2])
+    return np.array(out)
+
+
+@metric_family("fusion", reads=())
+def fusion_family(run: RunData) -> FamilyResult:
+    """Offline fusion proof: the production 3-D EKF on analytic detections with white noise.
+
+    Per CPI and pair, the truth's excess range, range rate, azimuth (and, when the gNB array has
+    rows, elevation) plus Gaussian noise of exactly the tracker's measurement stds
+    (``tracker.sigma_*``: the filter's R, so a consistent filter has NEES 6), drawn from
+    ``rng_for(seed, "harness", "noise")``, over the whole trajectory
+    (:func:`~isac_cli.tracking.harness.analytic_detections`). Every track starts at
+    ``tracker.init_height_m`` with std ``init_height_std_m``
+    (:class:`~isac_cli.tracking.harness.AltitudeInitiator`), the elevation notwithstanding.
+    Metrics: :func:`~isac_cli.studies.altitude.harness_metrics` (height / horizontal / position
+    RMSE, 6-state NEES, final height error and the filter's own final height std), and with two
+    pairs ``snapshot_height_rmse_m``, the per-CPI least-squares fix without the filter
+    (:func:`snapshot_fix_errors`).
+    """
+    from ..channel.scene import Scene
+    from ..tracking.harness import analytic_detections, closest_states, harness_truth, run_tracker
+    from .altitude import harness_metrics
+    from .upa import run_pairs
+
+    cfg, seed = run.config, int(run.record["seed"])
+    tc = cfg.tracker
+    truth = harness_truth(cfg, Scene.model_validate(run.record["scene"]))
+    pairs = run_pairs(cfg)
+    sigma_el = tc.sigma_elevation_deg if (cfg.gnb.array.num_rows > 1 and tc.use_elevation) else None
+    det = analytic_detections(truth, pairs, rng_for(seed, "harness", "noise"), tc.sigma_range_m,
+                              tc.sigma_range_rate_mps, tc.sigma_azimuth_deg, sigma_el)
+    cpis = truth.drop_duplicates("cpi")[["cpi", "t_s"]]
+    st = closest_states(truth, run_tracker(tc, pairs, det, cpis, tc.init_height_m))
+    out = harness_metrics(st, len(cpis))
+    if len(pairs) > 1:
+        e = snapshot_fix_errors(truth, det, pairs)
+        out["snapshot_height_rmse_m"] = float(np.sqrt(np.mean(e**2))) if len(e) else float("nan")
+    res = FamilyResult()
+    res.add(out)
+    P = np.stack([np.asarray(c, float) for c in st["cov"]]) if len(st) else np.zeros((0, 36))
+    res.tables["states"] = st[["cpi", "t_s", "track", "dx", "dy", "dz"]].assign(
+        sigma_z_m=np.sqrt(P[:, 28]) if P.shape[1] == 36 else np.nan, seed=seed)
+    return res

@@ -38,19 +38,26 @@ macro_family("MSfusWeak", "fusion", "two_pair_colinear", doc="offline: two pairs
 macro_family("MSfusHybrid", "fusion", "hybrid", doc="offline: two pairs + UPA elevation")
 
 
-def _family_table(d: Path, family: str, table: str):
-    from ..report.aggregate import families_of_run, load_run
+def _family(d: Path, family: str):
+    """One metric family of one run directory (only that family is computed)."""
+    from ..metrics.registry import compute_family
+    from ..report.aggregate import load_run
 
-    return families_of_run(load_run(d))[family].tables[table]
+    return compute_family(family, load_run(d))
+
+
+def _family_table(d: Path, family: str, table: str):
+    return _family(d, family).tables[table]
 
 
 @figure("upa_angle_vs_geometry", "upa")
 def fig_upa_angle_vs_geometry(out: Path, plt):
     """Per-CPI azimuth and elevation error along the transit (first seed), segments shaded."""
-    from ..report.aggregate import families_of_run, load_run
+    from ..metrics.registry import compute_family
+    from ..report.aggregate import load_run
 
     run = load_run(_run_dir(out, "upa"))
-    e = families_of_run(run)["upa_angles"].tables["angles"]
+    e = compute_family("upa_angles", run).tables["angles"]
     e = e[e.pair == 0]
     t = run.table("truth")
     t = t[t.pair == 0]
@@ -75,11 +82,9 @@ def fig_upa_angle_vs_geometry(out: Path, plt):
 
 def _final_altitudes(out: Path, campaign: str, conf: str) -> np.ndarray:
     """Final altitude [m] of every run of one configuration (the ``altitude`` family)."""
-    from ..report.aggregate import families_of_run, load_run
-
     z = []
     for d in _seed_dirs(out, campaign, conf):
-        rows = [r for r in families_of_run(load_run(d))["altitude"].rows
+        rows = [r for r in _family(d, "altitude").rows
                 if r["metric"] == "final_altitude_m" and r["target"] == "*"]
         z.append(rows[0]["value"] if rows else np.nan)
     return np.array(z, float)
@@ -109,4 +114,61 @@ def fig_altitude_observability(out: Path, plt):
     ax.set_ylabel("final altitude estimate [m]")
     ax.set_title("final altitude per seed; bar: mean $\\pm$ 1 sd")
     ax.legend(loc="best")
+    return fig
+
+
+FUSION_PANELS = (("single_pair", "one pair, no vertical aperture"), ("two_pair", "two pairs, strong GDOP"),
+                 ("two_pair_colinear", "two pairs, near-colinear UE2"), ("hybrid", "hybrid: two pairs + UPA"))
+
+
+@figure("fusion_height_error", "fusion", "single_pair", extra=tuple(("fusion", c) for c, _ in FUSION_PANELS[1:]))
+def fig_fusion_height_error(out: Path, plt):
+    """Offline fusion proof: height error along the transit over the noise seeds, per configuration.
+
+    Median and 5-95 % band over seeds of the scored state's height error, and the filter's own
+    mean +-1 sigma_z: where the band leaves the filter's sigma the height has diverged.
+    """
+    import pandas as pd
+
+    fig, axes = plt.subplots(len(FUSION_PANELS), 1, figsize=(COL_W, 5.2), sharex=True)
+    for ax, (conf, title) in zip(axes, FUSION_PANELS):
+        st = pd.concat([_family_table(d, "fusion", "states") for d in _seed_dirs(out, "fusion", conf)], ignore_index=True)
+        g = st.groupby("t_s")
+        t = np.array(sorted(st.t_s.unique()))
+        q = g.dz.quantile([0.05, 0.5, 0.95]).unstack().reindex(t)
+        sz = g.sigma_z_m.mean().reindex(t)
+        ax.fill_between(t, q[0.05], q[0.95], color="tab:blue", alpha=0.25, lw=0, label="5-95 % of seeds")
+        ax.plot(t, q[0.5], color="tab:blue", lw=1, label="median")
+        ax.plot(t, sz, "k--", lw=0.7, label="filter $\\pm\\sigma_z$")
+        ax.plot(t, -sz, "k--", lw=0.7)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.set_title(f"{title} (N={st.seed.nunique()})", fontsize=7)
+        ax.set_ylabel("height error [m]")
+    axes[0].legend(loc="lower left", fontsize=6, ncol=3)
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+@figure("upa_ideal_observability", "upa_offline", "upa", extra=(("upa_offline", "transposed"), ("upa_offline", "climb")))
+def fig_upa_ideal(out: Path, plt):
+    """Ideal channel: height error of the 3-D EKF from the wrong start (2x4 and 4x2 arrays), and
+    the climbing target's tracked elevation against the truth."""
+    fig, axes = plt.subplots(2, 1, figsize=(COL_W, 3.6))
+    for conf, style in (("upa", "-"), ("transposed", "--")):
+        st = _family_table(_run_dir(out, "upa_offline", conf), "upa_ideal", "states")
+        axes[0].plot(st.t_s, st.dz, style, lw=1, label={"upa": "2x4", "transposed": "4x2 (transposed)"}[conf])
+    axes[0].axhline(0, color="0.6", lw=0.5)
+    axes[0].set_xlabel("time [s]")
+    axes[0].set_ylabel("height error [m]")
+    axes[0].legend(loc="lower right")
+    st = _family_table(_run_dir(out, "upa_offline", "climb"), "upa_ideal", "states")
+    det = _family_table(_run_dir(out, "upa_offline", "climb"), "upa_ideal", "detections")
+    axes[1].plot(st.t_s, st.elevation_true_deg, "-", color="tab:green", label="truth")
+    axes[1].plot(det.t_s, det.elevation_deg, "o", ms=2, color="tab:orange", label="per-CPI estimate")
+    axes[1].plot(st.t_s, st.elevation_track_deg, "-", color="tab:blue", lw=1, label="track")
+    axes[1].set_xlabel("time [s]")
+    axes[1].set_ylabel("elevation at the gNB [deg]")
+    axes[1].legend(loc="lower right")
+    fig.tight_layout()
     return fig

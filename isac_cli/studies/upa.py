@@ -219,3 +219,72 @@ def upa_coherence_family(run: RunData) -> FamilyResult:
              "recompute_max_err_deg": float(d.recompute_err_deg.max())})
     res.tables["coherence"] = d
     return res
+
+
+# -- ideal-channel observability (offline harness) --------------------------------------------------
+def _pearson(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok] - a[ok].mean(), b[ok] - b[ok].mean()
+    den = np.sqrt(np.sum(a * a) * np.sum(b * b))
+    return float(np.sum(a * b) / den) if den > 0 else float("nan")
+
+
+def run_pairs(cfg) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(p_gnb [3], p_ue [3]) of every pair of a run configuration, indexed like ``pair``."""
+    return [(np.array(cfg.gnb.position_m, float), np.array(u.position_m, float)) for u in cfg.ues]
+
+
+def track_elevation_deg(states: pd.DataFrame, p_gnb: np.ndarray) -> np.ndarray:
+    """Elevation [deg] of the tracked position seen from the gNB phase centre."""
+    d = states[["x_m", "y_m", "z_m"]].to_numpy() - p_gnb
+    return np.degrees(np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])))
+
+
+@metric_family("upa_ideal", reads=())
+def upa_ideal_family(run: RunData) -> FamilyResult:
+    """Ideal-channel observability (paper App. UPA, Observability), from the run's configuration.
+
+    The clean per-CPI echo over the whole trajectory (:func:`~isac_cli.tracking.harness.ideal_channel_detections`:
+    no noise, clutter, CFO or CFAR) gives per-CPI angles from the separable estimator; the
+    production 3-D EKF runs on those detections, started at ``tracker.init_height_m`` when it is
+    set (the deliberately wrong altitude, :class:`~isac_cli.tracking.harness.AltitudeInitiator`)
+    or by the production initiator when it is null.
+
+    Metrics: ``azimuth_rmse_deg``, ``elevation_rmse_deg``, ``range_rmse_m``,
+    ``range_rate_rmse_mps`` (per-CPI estimates against the truth at the CPI centre),
+    ``elevation_corr`` (of the per-CPI elevation estimates with the truth); the track's
+    altitude metrics (:func:`~isac_cli.studies.altitude.harness_metrics`); ``elevation_track_rmse_deg``
+    and ``elevation_track_corr``: the tracked position's elevation at the gNB against the truth.
+    The live run of the campaign (one CPI) is not read: the study needs no artifact.
+    """
+    from ..channel.scene import Scene
+    from ..tracking.harness import closest_states, harness_truth, ideal_channel_detections, run_tracker
+    from .altitude import harness_metrics
+
+    cfg = run.config
+    scene = Scene.model_validate(run.record["scene"])
+    truth = harness_truth(cfg, scene)
+    det = ideal_channel_detections(cfg, scene)
+    res = FamilyResult()
+    m = det.merge(truth, on=["cpi", "pair"], suffixes=("", "_true"))
+    out = {"num_detections": float(len(det)),
+           "azimuth_rmse_deg": _rms(m.azimuth_deg - m.azimuth_deg_true),
+           "elevation_rmse_deg": _rms(m.elevation_deg - m.elevation_deg_true),
+           "range_rmse_m": _rms(m.excess_range_m - m.excess_range_m_true),
+           "range_rate_rmse_mps": _rms(m.range_rate_mps - m.range_rate_mps_true),
+           "elevation_corr": _pearson(m.elevation_deg, m.elevation_deg_true)}
+    cpis = truth.drop_duplicates("cpi")[["cpi", "t_s"]]
+    tracks = run_tracker(cfg.tracker, run_pairs(cfg), det, cpis, cfg.tracker.init_height_m)
+    st = closest_states(truth, tracks)
+    out.update(harness_metrics(st, len(cpis)))
+    g = np.array(cfg.gnb.position_m, float)
+    el_true = np.degrees(np.arctan2(st.z_m_true - g[2], np.hypot(st.x_m_true - g[0], st.y_m_true - g[1])))
+    el_trk = track_elevation_deg(st, g)
+    out["elevation_track_rmse_deg"] = _rms(el_trk - el_true)
+    out["elevation_track_corr"] = _pearson(el_trk, el_true)
+    out["elevation_true_min_deg"], out["elevation_true_max_deg"] = float(np.min(el_true)), float(np.max(el_true))
+    res.add(out)
+    res.tables["detections"] = m
+    res.tables["states"] = st.assign(elevation_track_deg=el_trk, elevation_true_deg=el_true)
+    return res

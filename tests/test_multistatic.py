@@ -1,0 +1,179 @@
+"""Multistatic geometry (paper Appendix "Multistatic geometry") and the offline harness: the 3-D
+bistatic Jacobian, the two-pair fix, the schema-2 report through a two-UE sensing stage, the
+harness's detections, initiator and scoring, and the manifests. Known answers only."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from isac_cli.campaign.manifest import load_campaign
+from isac_cli.config import rng_for
+from isac_cli.geometry import excess_range
+from isac_cli.phy.sm_sens import Detection, DetectionReport, ReportLimits, decode, encode
+from isac_cli.tracking.harness import (AltitudeInitiator, analytic_detections, closest_states, harness_truth,
+                                       ideal_channel_detections, run_tracker, two_pair_intersection)
+from isac_cli.tracking.models import BistaticModel
+from conftest import P_GNB, P_UE, ROOT, run_config
+
+UE2 = np.array([-50.0, 0.0, 1.5])
+
+
+def _fd_jacobian(m: BistaticModel, x: np.ndarray, h: float = 1e-5) -> np.ndarray:
+    """Independent central differences of ``m.hx`` (angles wrapped), step ``h`` per state."""
+    J = np.zeros((m.dim_z, len(x)))
+    for i in range(len(x)):
+        e = np.zeros(len(x))
+        e[i] = h
+        d = m.hx(x + e) - m.hx(x - e)
+        d[2:] = (d[2:] + np.pi) % (2 * np.pi) - np.pi
+        J[:, i] = d / (2 * h)
+    return J
+
+
+@pytest.mark.parametrize("ue", [P_UE, UE2], ids=["ue1", "ue2"])
+@pytest.mark.parametrize("use_el", [False, True], ids=["no_el", "el"])
+def test_3d_bistatic_jacobian_matches_finite_differences(ue, use_el):
+    """h = [R_bi, v_bi, az(, el)] of a 3-D pair: the closed form and the filter's numerical
+    Jacobian against independent finite differences, over the transit's states."""
+    rng = np.random.default_rng(5)
+    m = BistaticModel(P_GNB, ue, 3, 55.0, use_el)
+    for y in np.linspace(-40, 42, 7):
+        x = np.array([27.0, y, 0.1, 2.0, 55.0, 0.0]) + rng.normal(0, [2, 2, 0.3, 0.3, 5, 0.3])
+        fd = _fd_jacobian(m, x)
+        assert np.allclose(m.jacobian_analytic(x), fd, rtol=1e-6, atol=1e-8)
+        # the filter's own central differences take a step 1e-6 max(1, |x_i|): coarser
+        assert np.allclose(m.jacobian_numeric(x), fd, rtol=1e-5, atol=1e-7)
+    # without elevation the altitude enters only through range and range rate
+    assert np.all(m.jacobian_analytic(x)[2, [4, 5]] == 0.0)
+
+
+def test_two_pair_least_squares_intersection_recovers_a_known_point():
+    rng = np.random.default_rng(7)
+    pairs = [(P_GNB, P_UE), (P_GNB, UE2)]
+    for _ in range(10):
+        p = np.array([27.0, 0.0, 55.0]) + rng.uniform([-10, -40, -20], [10, 40, 20])
+        R = [np.linalg.norm(p - P_GNB) + np.linalg.norm(p - u) for _, u in pairs]
+        az = np.arctan2(p[1] - P_GNB[1], p[0] - P_GNB[0])
+        x0 = p + rng.uniform(-8, 8, 3)
+        assert np.allclose(two_pair_intersection(R, pairs, az, x0), p, atol=1e-8)
+    # one pair and a bearing leave a curve: the 2 x 3 Jacobian of (R_bi, az) has rank 2
+    m = BistaticModel(P_GNB, P_UE, 3, 55.0, False)
+    J = m.jacobian_analytic(np.array([27.0, -10.0, 0.0, 2.0, 55.0, 0.0]))[[0, 2]][:, [0, 1, 4]]
+    assert np.linalg.matrix_rank(J) == 2
+
+
+def test_schema2_round_trips_200m_ranges_and_pair_ids():
+    lim = ReportLimits(200.0, 4.515 * (1 + 1e-6))
+    for pair in (0, 1, 7, 255):
+        dets = tuple(Detection(r, -4.5 + 0.9 * i, -20.0 + i, 22.0 - i, 30.0, 20.0, 163 - i, 64 + i)
+                     for i, r in enumerate((0.0, 84.99, 85.01, 150.0, 199.99, 200.0)))
+        rep = decode(encode(DetectionReport(1_234_567, pair, dets), lim))
+        assert rep.pair == pair and rep.schema_version == 2 and rep.limits == lim
+        assert [d.excess_range_m for d in rep.detections] == pytest.approx([0.0, 84.99, 85.01, 150.0, 199.99, 200.0])
+    with pytest.raises(Exception, match="excess_range_m"):
+        encode(DetectionReport(0, 1, dets), ReportLimits(85.0, 4.52))  # 200 m does not fit the old gate
+
+
+def test_two_ue_sensing_carries_ue2_beyond_85m_with_its_pair_id(flat_scene):
+    """UE2's echo (excess range ~180 m) goes through the 200 m schema-2 report with pair id 1,
+    and the 3-D tracker fuses both pairs' decoded reports."""
+    from isac_cli.campaign.stages import compute_sensing
+    from isac_cli.tracking.xapp import track_detections
+
+    cfg = run_config(ues=[dict(name="ue1", position_m=[55.0, 0.0, 1.5], comb_offset=0),
+                          dict(name="ue2", position_m=list(UE2), comb_offset=1, cyclic_shift=4)],
+                     num_cpi=3, sensing={"range_gate_m": [0.0, 200.0]}, tracker={"kind": "3d"})
+    sens = compute_sensing(cfg.scenario(), cfg.sensing, flat_scene, 3, None)
+    det, cpi = sens["detections"], sens["cpi"]
+    d0 = det[det["rank"] == 0]
+    true2 = excess_range(np.array([27.0, -40.0 + 2 * 0.315, 55.0]), P_GNB, UE2)
+    assert sorted(d0.pair.unique()) == [0, 1] and (d0[d0.pair == 1].excess_range_m - true2).abs().min() < 3.0
+    assert d0[d0.pair == 1].excess_range_m.min() > 85.0 and cpi.report_bytes.min() >= 25 + 28
+    pairs = [(P_GNB, P_UE), (P_GNB, UE2)]
+    tr = track_detections(cfg.tracker, pairs, False, det, cpi[["cpi", "t_s"]].drop_duplicates("cpi"))["tracks"]
+    assert set(tr.pair.unique()) <= {-1, 0, 1} and (tr.pair == 1).any()
+
+
+def _short(cfg_over=None, **over):
+    """A 6 m (3-CPI) stretch of the transit, for the harness tests."""
+    targets = [dict(name="uav1", trajectory=dict(kind="transit", start_m=[27, -40, 55], end_m=[27, -34, 55],
+                                                   speed_mps=2.0), rcs=dict(kind="explicit", rcs_dbsm=0.0))]
+    return run_config(targets=targets, **over)
+
+
+def test_ideal_channel_detections_are_the_noiseless_floor(flat_scene):
+    cfg = _short(gnb={"array": {"kind": "upa", "num_rows": 2, "num_cols": 4}}, num_cpi=1)
+    det = ideal_channel_detections(cfg, flat_scene)
+    truth = harness_truth(cfg, flat_scene)
+    assert len(det) == truth.cpi.nunique() == 4  # num_cpi ignored: the whole (short) trajectory
+    m = det.merge(truth, on=["cpi", "pair"], suffixes=("", "_true"))
+    num = cfg.numerology()
+    assert np.all(np.abs(m.excess_range_m - m.excess_range_m_true) <= num.range_bin_m / 2 + 0.05)
+    assert np.all(np.abs(m.range_rate_mps - m.range_rate_mps_true) <= num.doppler_bin_mps / 2 + 0.01)
+    assert np.max(np.abs(m.azimuth_deg - m.azimuth_deg_true)) < 0.01
+    assert np.max(np.abs(m.elevation_deg - m.elevation_deg_true)) < 0.01
+
+
+def test_analytic_detections_noise_has_the_stated_stds(flat_scene):
+    cfg = run_config(ues=[dict(name="ue1", position_m=[55.0, 0.0, 1.5]),
+                          dict(name="ue2", position_m=list(UE2), comb_offset=1)])
+    truth = harness_truth(cfg, flat_scene)
+    pairs = [(P_GNB, P_UE), (P_GNB, UE2)]
+    det = analytic_detections(truth, pairs, rng_for(1, "harness", "noise"), 8.0, 0.89, 9.0, 9.0)
+    m = det.merge(truth, on=["cpi", "pair"], suffixes=("", "_true"))
+    n = len(m)
+    assert n == 128 and set(m.pair) == {0, 1}
+    for col, sd in (("excess_range_m", 8.0), ("range_rate_mps", 0.89), ("azimuth_deg", 9.0), ("elevation_deg", 9.0)):
+        e = m[col] - m[f"{col}_true"]
+        # sample std of n normals: within 4 standard errors sd / sqrt(2 n)
+        assert abs(e.std(ddof=1) - sd) < 4 * sd / np.sqrt(2 * n) and abs(e.mean()) < 4 * sd / np.sqrt(n)
+    none = analytic_detections(truth, pairs, rng_for(1, "harness", "noise"), 8.0, 0.89, 9.0, None)
+    assert none.elevation_deg.isna().all() and np.allclose(none.excess_range_m, det.excess_range_m)
+
+
+def test_altitude_initiator_starts_at_the_stated_altitude():
+    from isac_cli.config import TrackerConfig
+
+    tc = TrackerConfig(kind="3d")
+    m = BistaticModel(P_GNB, P_UE, 3, 55.0, True)
+    z = m.hx(np.array([27.0, -20.0, 0.0, 2.0, 55.0, 0.0]))
+    R = np.diag([64.0, 0.89**2, np.radians(9) ** 2, np.radians(9) ** 2])
+    x0, P0 = AltitudeInitiator(R, 3, 40.0, 20.0, 3.0).initiate(z, m)
+    assert x0[4] == pytest.approx(40.0) and np.sqrt(P0[4, 4]) > 15.0  # the altitude's 20 m std, propagated
+    p = BistaticModel(P_GNB, P_UE, 3, 55.0, False).invert(z[:3], 40.0)
+    assert np.allclose(x0[[0, 1, 4]], p) and tc.init_height_m is None
+
+
+def test_harness_two_pairs_pin_the_height_one_pair_does_not(flat_scene):
+    """Near-noiseless analytic detections (1e-3 of the filter's stds), tracks started 15 m low:
+    with two pairs the height converges onto the truth, with one pair it stays where it started
+    (unobservable: no information pulls it)."""
+    out = {}
+    for name, ues in (("one", [dict(name="ue1", position_m=[55.0, 0.0, 1.5])]),
+                      ("two", [dict(name="ue1", position_m=[55.0, 0.0, 1.5]),
+                               dict(name="ue2", position_m=list(UE2), comb_offset=1)])):
+        cfg = run_config(ues=ues, tracker={"kind": "3d"})
+        truth = harness_truth(cfg, flat_scene)
+        pairs = [(P_GNB, np.array(u["position_m"])) for u in ues]
+        det = analytic_detections(truth, pairs, rng_for(2, "harness", "noise"), 8e-3, 8.9e-4, 9e-3, None)
+        st = closest_states(truth, run_tracker(cfg.tracker, pairs, det, truth.drop_duplicates("cpi")[["cpi", "t_s"]],
+                                               40.0))
+        out[name] = st.dz.to_numpy()
+    # started 15 m low; the second pair's report already updates the new track in its first CPI
+    assert out["one"][0] == pytest.approx(-15.0, abs=0.5) and -15.0 < out["two"][0] < 0.0
+    assert abs(out["two"][-1]) < 0.5 and abs(out["one"][-1]) > 5.0
+
+
+def test_manifests_geometry():
+    ms = load_campaign(ROOT / "campaigns" / "multistatic.yaml")
+    fus = load_campaign(ROOT / "campaigns" / "fusion.yaml")
+    cfg = ms.configs["ula_2ue"]
+    truth = harness_truth(cfg, ms.scene)
+    lo, hi = cfg.sensing.range_gate_m
+    assert truth.excess_range_m.between(lo, hi).all()  # the gate admits UE2's echo on the whole transit
+    assert truth[truth.pair == 1].excess_range_m.min() > 85.0  # ... which the canonical gate would not
+    assert len({u.comb_offset for u in cfg.ues}) == 2
+    weak = harness_truth(fus.configs["two_pair_colinear"], fus.scene)
+    assert weak.excess_range_m.max() < 85.0  # the near-colinear UE2 is gate-compatible
+    assert len(fus.header.seeds) == 30 and fus.header.seeds[0] not in ms.header.seeds
+    assert all(fus.configs[c].tracker.init_height_m == 40.0 for c in fus.configs)
