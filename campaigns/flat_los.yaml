@@ -29,7 +29,7 @@ targets:
     trajectory: {kind: transit, start_m: [27.0, -40.0, 55.0], end_m: [27.0, 42.0, 55.0], speed_mps: 2.0}
     rcs: {kind: explicit, rcs_dbsm: 13.9}
 channel: {tracer: analytic, fidelity: estimate, num_static_taps: 2}
-impairments: {profile: residual_cfo, cfo_hz: 1.5, cfo_random_phase: true}
+impairments: {profile: ideal, cfo_hz: 1.5, cfo_random_phase: true}   # a CFO the gNB estimates and removes
 sensing:
   # Paper Table params; choices the paper leaves open are marked.
   clutter_rank: 1
@@ -74,3 +74,31 @@ configurations:
   calibrated:           # tracker on the calibrated OS-CFAR (paper App. Detector characterization): alpha_OS(1e-4)
     sensing:            # times the offset learned on the target-absent seeds 2001-2004 of detector_pfa.yaml
       cfar: {threshold_mode: calibrated, offset_db: -2.820, calibration_seeds: [2001, 2002, 2003, 2004]}
+  # -- the same configurations under the testbed impairment profile (isac_cli/config/profiles/
+  #    testbed.yaml: every parameter's source or calibration). `isac render-tex` renders these
+  #    (--profile testbed, the default); `--profile ideal` renders the ones above.
+  testbed:
+    impairments: {profile: testbed}
+  hlow_testbed:
+    impairments: {profile: testbed}
+    tracker: {height_prior_m: 15.0}
+  sigold_testbed:
+    impairments: {profile: testbed}
+    tracker: {sigma_range_m: 4.0}
+  bridge_testbed:
+    impairments: {profile: testbed}
+    tracker: {bridging: {enabled: true}}
+  subbin_testbed:
+    impairments: {profile: testbed}
+    sensing: {subbin: parabolic}
+  calibrated_testbed:   # the offset was learned on the ideal target-absent replay (detector_pfa.yaml)
+    impairments: {profile: testbed}
+    sensing:
+      cfar: {threshold_mode: calibrated, offset_db: -2.820, calibration_seeds: [2001, 2002, 2003, 2004]}
+  # -- one testbed mechanism at a time (the others set to zero): which mechanism moves which quantity
+  testbed_bias:         # the constant timing-reference error only (-8 m)
+    impairments: {profile: testbed, timing_cpi_sigma_s: 0.0, timing_jitter_sigma_s: 0.0}
+  testbed_spread:       # the per-CPI timing-reference error only (2.3 m spread)
+    impairments: {profile: testbed, timing_offset_s: 0.0, timing_jitter_sigma_s: 0.0}
+  testbed_jitter:       # the per-occasion timing jitter only (rank-1 clutter residual)
+    impairments: {profile: testbed, timing_offset_s: 0.0, timing_cpi_sigma_s: 0.0}

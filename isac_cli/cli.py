@@ -131,6 +131,8 @@ def render_tex(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
     templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates."),
     allow_missing: bool = typer.Option(False, "--allow-missing", help="Exit 0 even if some macros are undetermined."),
+    profile: str = typer.Option("testbed", "--profile", help="Impairment profile to render (ideal | testbed): each "
+                                "macro family reads its configuration's twin under it where the campaign runs one."),
 ):
     """Fill the paper's numbers files (outputs/tex/) from the aggregated metrics."""
     import pandas as pd
@@ -146,9 +148,17 @@ def render_tex(
 
     cfile = out / "metrics" / "configs.yaml"
     configs = yaml.safe_load(cfile.read_text()) if cfile.exists() else {}
-    written, missing = render_all(pd.read_parquet(mfile), templates, out / "tex", configs)
+    from .config.scenario import impairment_profiles
+
+    if profile not in impairment_profiles():
+        _fail(f"error: --profile: got {profile!r}; expected one of {impairment_profiles()}")
+    used: dict = {}
+    written, missing = render_all(pd.read_parquet(mfile), templates, out / "tex", configs, profile=profile, used=used)
     for w in written:
         typer.echo(f"wrote {w}")
+    other = sorted(f"{n} ({p})" for n, (_, p) in used.items() if p not in (profile, "-"))
+    typer.echo(f"profile {profile}: {sum(p == profile for _, p in used.values())} macro family(ies)"
+               + (f"; no {profile} configuration, rendered as run: {', '.join(other)}" if other else ""))
     if missing:
         typer.echo(f"{len(missing)} macro(s) not determined by any run: {' '.join(missing)}", err=True)
         if not allow_missing:

@@ -1,5 +1,7 @@
 """Each impairment mechanism against its closed form on a synthetic case (isac_cli.channel.impairments)."""
 
+import re
+
 import numpy as np
 import pytest
 from conftest import run_config
@@ -174,3 +176,105 @@ def test_emulator_applies_the_mechanisms_before_noise():
     expect = imp.apply_occasion_state(h0, st, em1.pairs[0].tone_hz)
     noise = h1 - expect
     assert np.mean(np.abs(noise) ** 2) == pytest.approx(em1.tone_noise_var(), rel=0.05)
+
+
+# -- profiles: named parameter sets with a source for every parameter ------------------------------
+
+def test_profiles_are_parameter_sets_with_a_source_for_every_parameter():
+    from isac_cli.config.scenario import impairment_profile, impairment_profiles
+
+    assert {"ideal", "testbed"} <= set(impairment_profiles())
+    assert impairment_profile("ideal")["parameters"] == {}
+    tb = impairment_profile("testbed")
+    fields = set(ImpairmentConfig.model_fields) - {"profile"}
+    assert set(tb["parameters"]) <= fields
+    assert set(tb["parameters"]) == set(tb["sources"])  # every parameter states its source
+    for name, text in tb["sources"].items():
+        kind = re.split(r"[.:]", text)[0]
+        assert kind in ("quoted", "calibrated from one signature", "off"), (name, kind)
+        assert (kind == "off") == (tb["parameters"][name] == 0), name
+    assert tb["parameters"]["timing_offset_s"] * SPEED_OF_LIGHT == pytest.approx(8.0)
+
+
+def test_profile_fills_unstated_fields_and_explicit_values_win():
+    from isac_cli.config.scenario import impairment_profile
+
+    p = impairment_profile("testbed")["parameters"]
+    cfg = ImpairmentConfig.model_validate({"profile": "testbed", "cfo_hz": 1.5, "timing_jitter_sigma_s": 0.0})
+    assert cfg.timing_offset_s == p["timing_offset_s"] and cfg.timing_cpi_sigma_s == p["timing_cpi_sigma_s"]
+    assert cfg.timing_jitter_sigma_s == 0.0 and cfg.cfo_hz == 1.5
+    # a resolved configuration re-validates to itself (run.yaml round trip)
+    assert ImpairmentConfig.model_validate(cfg.model_dump()) == cfg
+    assert ImpairmentConfig() == ImpairmentConfig.model_validate({"profile": "ideal"})
+
+
+def test_unknown_profile_is_a_one_line_manifest_error(tmp_path):
+    import yaml
+
+    from isac_cli.campaign.manifest import ManifestError, load_campaign
+    from conftest import ROOT
+
+    d = yaml.safe_load((ROOT / "campaigns" / "flat_los.yaml").read_text())
+    d["scene"] = str(ROOT / "scenes" / "flat_los.yaml")
+    d["impairments"]["profile"] = "tesbed"
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
+    with pytest.raises(ManifestError, match=r"impairments\.profile: got 'tesbed'; expected: one of \['ideal', 'testbed'"):
+        load_campaign(tmp_path / "m.yaml", memory_bytes=0)
+
+
+def test_testbed_jitter_reproduces_its_calibration_signature():
+    """The stored sigma_j puts the rank-1 echo-cell SNR of the +0 dBsm flat-LOS transit on 17 dB
+    (the calibration used all 64 CPIs of seeds 1001-1003; here every 8th CPI of one seed)."""
+    from conftest import ROOT, run_config
+    from isac_cli.channel.scene import load_scene
+
+    cfg = run_config(impairments={"profile": "testbed", "cfo_hz": 1.5},
+                     targets=[dict(name="uav1", trajectory=dict(kind="transit", start_m=[27, -40, 55], end_m=[27, 42, 55],
+                                                                speed_mps=2.0), rcs=dict(kind="explicit", rcs_dbsm=0.0))])
+    snr = imp.echo_cell_snr_db(cfg, load_scene(ROOT / "scenes" / "flat_los.yaml"), [1001], range(3, 64, 8))
+    assert snr == pytest.approx(17.0, abs=1.0)
+
+
+# -- rendering under a profile reads each configuration's twin --------------------------------------
+
+def test_profile_twin_matches_everything_but_the_profile_expansion():
+    from isac_cli.config.scenario import impairment_profile
+    from isac_cli.report.macros import profile_twin
+
+    ideal = {"profile": "ideal", "cfo_hz": 1.5, "timing_offset_s": 0.0, "timing_jitter_sigma_s": 0.0}
+    tb = {**ideal, **impairment_profile("testbed")["parameters"], "profile": "testbed"}
+    partial = {**tb, "timing_jitter_sigma_s": 0.0}
+    configs = {"c": {"baseline": {"impairments": ideal, "tracker": {"h": 55}},
+                     "hlow": {"impairments": ideal, "tracker": {"h": 15}},
+                     "testbed_jitter_off": {"impairments": partial, "tracker": {"h": 55}},
+                     "testbed": {"impairments": tb, "tracker": {"h": 55}},
+                     "hlow_testbed": {"impairments": tb, "tracker": {"h": 15}}}}
+    assert profile_twin(configs, "c", "baseline", "testbed") == "testbed"
+    assert profile_twin(configs, "c", "hlow", "testbed") == "hlow_testbed"
+    assert profile_twin(configs, "c", "baseline", "ideal") == "baseline"
+    assert profile_twin(configs, "c", "testbed", "ideal") is None  # twins are found from the ideal side
+    assert profile_twin(configs, "other", "baseline", "testbed") is None
+
+
+def test_render_reads_the_twin_under_the_requested_profile(tmp_path):
+    import pandas as pd
+
+    from isac_cli.config.scenario import impairment_profile
+    from isac_cli.report.render import render_all
+
+    ideal = {"profile": "ideal"}
+    tb = {**impairment_profile("testbed")["parameters"], "profile": "testbed"}
+    configs = {"flat_los": {"baseline": {"impairments": ideal}, "testbed": {"impairments": tb}}}
+    tidy = pd.DataFrame([{"campaign": "flat_los", "configuration": c, "seed": 1, "family": "measurement", "pair": -1,
+                          "target": "*", "metric": "range_rmse_m", "value": v, "text": ""}
+                         for c, v in (("baseline", 0.35), ("testbed", 8.3))])
+    (tmp_path / "t").mkdir()
+    (tmp_path / "t" / "x.tex.j2").write_text('{{ cmd("R", family("CAMPflat").stat("range_rmse_m") | num(2)) }}'
+                                             '{{ cmd("L", family("CAMPload").stat("range_rmse_m") | num(2)) }}\n')
+    for profile, want in (("testbed", "8.30"), ("ideal", "0.35"), (None, "0.35")):
+        used: dict = {}
+        render_all(tidy, tmp_path / "t", tmp_path / "o", configs, profile=profile, used=used)
+        assert (tmp_path / "o" / "x.tex").read_text().startswith(f"\\newcommand{{\\R}}{{{want}}}")
+        assert used["CAMPflat"] == ("testbed" if profile == "testbed" else "baseline",
+                                    "testbed" if profile == "testbed" else "ideal")
+        assert used["CAMPload"] == ("load", "-")  # no such campaign: rendered as missing, no profile

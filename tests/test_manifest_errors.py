@@ -294,7 +294,7 @@ def test_show_prints_the_resolved_manifest():
     flat = yaml.safe_load((ROOT / "campaigns" / "flat_los.yaml").read_text())
     assert shown["campaign"] == "nlos" and shown["scene"].endswith("street_canyon.yaml")
     assert shown["sensing"] == flat["sensing"] and shown["tracker"] == flat["tracker"]
-    assert list(shown["configurations"]) == ["baseline"]
+    assert list(shown["configurations"]) == ["baseline", "testbed", "testbed_jitter"]
     assert res.stdout.startswith("# ok: ")
 
 

@@ -32,8 +32,9 @@ def test_nlos_extends_flat_los_and_differs_only_in_scene():
     flat, nlos = load_campaign(ROOT / "campaigns" / "flat_los.yaml"), load_campaign(ROOT / "campaigns" / "nlos.yaml")
     assert len((ROOT / "campaigns" / "nlos.yaml").read_text().splitlines()) < 12
     assert nlos.scene.name == "street_canyon" and flat.scene.name == "flat_los"
-    assert list(nlos.configs) == ["baseline"] and nlos.header.seeds == flat.header.seeds
-    assert nlos.configs["baseline"] == flat.configs["baseline"]
+    assert list(nlos.configs) == ["baseline", "testbed", "testbed_jitter"] and nlos.header.seeds == flat.header.seeds
+    for name in nlos.configs:  # the ideal baseline and its testbed-profile twins
+        assert nlos.configs[name] == flat.configs[name]
 
 
 def test_extends_cycle_and_missing_base_are_one_line_errors(tmp_path):

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+from pathlib import Path
 from typing import Annotated, Literal, Union
 
+import yaml
 from pydantic import Field, model_validator
 
 from .base import FieldError, Seed, Strict, Vec3
@@ -155,8 +158,26 @@ class ChannelConfig(Strict):
     uplink: UplinkConfig | None = None  # None: SRS only (no PUSCH, no link)
 
 
+PROFILES_DIR = Path(__file__).with_name("profiles")
+
+
+def impairment_profiles() -> list[str]:
+    """Names of the impairment profiles: the parameter sets ``isac_cli/config/profiles/<name>.yaml``."""
+    return sorted(p.stem for p in PROFILES_DIR.glob("*.yaml"))
+
+
+@lru_cache(maxsize=None)
+def impairment_profile(name: str) -> dict:
+    """A profile file: ``{"profile", "description", "parameters": {field: value}, "sources": {field: text}}``."""
+    data = yaml.safe_load((PROFILES_DIR / f"{name}.yaml").read_text()) or {}
+    return {"profile": name, "description": data.get("description", ""),
+            "parameters": dict(data.get("parameters") or {}), "sources": dict(data.get("sources") or {})}
+
+
 class ImpairmentConfig(Strict):
-    """Receiver impairments, all off by default; ``profile`` is a label recorded with the run.
+    """Receiver impairments. ``profile`` names a parameter set (``ideal``: all off; ``testbed``: the
+    receiver effects of the paper's text, :func:`impairment_profile`); the profile's parameters
+    fill every field the manifest does not state, so explicit values override the profile.
 
     cfo_hz : residual carrier-frequency offset, a phase ramp over the occasions [Hz]
     cfo_random_phase : a random common phase per CPI and UE
@@ -189,3 +210,15 @@ class ImpairmentConfig(Strict):
     cfo_jitter_sigma_hz: float = Field(0.0, ge=0.0)
     rx_gain_sigma_db: float = Field(0.0, ge=0.0)
     rx_phase_sigma_deg: float = Field(0.0, ge=0.0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _expand_profile(cls, data):
+        if not isinstance(data, dict):
+            return data
+        name = data.get("profile", "ideal")
+        names = impairment_profiles()
+        if name not in names:
+            raise FieldError("profile", name, f"one of {names} (parameter sets in isac_cli/config/profiles/; "
+                             "state other values as explicit impairments fields)")
+        return {**impairment_profile(name)["parameters"], **data}

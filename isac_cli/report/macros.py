@@ -3,6 +3,12 @@
 A template selects a family by name (``{% set F = family("CAMPflat") %}``) and reads metrics
 through it; adding a campaign's numbers file is a template plus one :func:`macro_family` line.
 ``configuration=None`` pools every configuration of the campaign (all their runs together).
+
+Impairment profiles: a family names its configuration under the manifest's own impairments
+(``ideal`` for the flat-LOS and canyon campaigns); rendering under another profile reads that
+configuration's *profile twin* (:func:`profile_twin`): the configuration of the same campaign
+whose resolved manifest is identical except ``impairments`` and whose ``impairments.profile``
+is the one asked for (flat_los ``baseline`` -> ``testbed``, ``hlow`` -> ``hlow_testbed``, ...).
 """
 
 from __future__ import annotations
@@ -24,6 +30,36 @@ class MacroFamily:
 
 
 MACRO_FAMILIES: Registry[MacroFamily] = Registry("macro family")
+
+
+def configuration_profile(cfg: dict) -> str:
+    """The impairment profile of a resolved configuration (``configs.yaml`` entry)."""
+    return str((cfg.get("impairments") or {}).get("profile", "ideal"))
+
+
+def profile_twin(configs: dict, campaign: str, configuration: str | None, profile: str) -> str | None:
+    """The configuration of ``campaign`` that is ``configuration`` under ``profile``: identical
+    outside ``impairments``, and whose impairments are ``configuration``'s with the profile's
+    parameters (:func:`~isac_cli.config.scenario.impairment_profile`) put over them. Returns
+    ``configuration`` itself when it already runs under ``profile``, None when the campaign has
+    no such configuration (a configuration with only some of the profile's mechanisms is not a twin).
+
+    configs : ``{campaign: {configuration: resolved config}}`` (``outputs/metrics/configs.yaml``).
+    """
+    from ..config.scenario import impairment_profile, impairment_profiles
+
+    confs = configs.get(campaign, {})
+    base = confs.get(configuration) if configuration is not None else None
+    if base is None or profile not in impairment_profiles():
+        return None
+    if configuration_profile(base) == profile:
+        return configuration
+    rest = {k: v for k, v in base.items() if k != "impairments"}
+    want = {**(base.get("impairments") or {}), **impairment_profile(profile)["parameters"], "profile": profile}
+    for name, cfg in confs.items():
+        if cfg.get("impairments") == want and {k: v for k, v in cfg.items() if k != "impairments"} == rest:
+            return name
+    return None
 
 
 def macro_family(name: str, campaign: str, configuration: str | None = "baseline", pair: int = POOLED_PAIR,

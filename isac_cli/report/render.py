@@ -16,7 +16,7 @@ import pandas as pd
 
 from ..campaign.store import write_text
 from ..metrics.stats import chi2_mean_verdict
-from .macros import MACRO_FAMILIES, MacroFamily
+from .macros import MACRO_FAMILIES, MacroFamily, configuration_profile, profile_twin
 
 MISSING_TEX = r"\textbf{??}"
 
@@ -75,14 +75,16 @@ class Selector:
 
     def __init__(self, ctx: "Context", fam: MacroFamily):
         self.ctx, self.fam = ctx, fam
+        # the family's configuration, or its twin under the context's impairment profile
+        self.configuration = ctx.configuration_of(fam)
 
     def _rows(self, metric: str, pair: int | None = None, target: str | None = None) -> pd.DataFrame:
         t, f = self.ctx.tidy, self.fam
         pair = f.pair if pair is None else pair
         target = f.target if target is None else target
         m = (t.campaign == f.campaign) & (t.metric == metric) & (t.pair == pair) & (t.target == target)
-        if f.configuration is not None:
-            m &= t.configuration == f.configuration
+        if self.configuration is not None:
+            m &= t.configuration == self.configuration
         return t[m]
 
     def stat(self, metric: str, **sel):
@@ -104,8 +106,8 @@ class Selector:
     def num_runs(self):
         t, f = self.ctx.tidy, self.fam
         m = t.campaign == f.campaign
-        if f.configuration is not None:
-            m &= t.configuration == f.configuration
+        if self.configuration is not None:
+            m &= t.configuration == self.configuration
         n = t[m][["configuration", "seed"]].drop_duplicates().shape[0]
         return n if n else MISSING
 
@@ -136,7 +138,7 @@ class Selector:
         """A value of the family's resolved manifest, e.g. ``config("tracker.bridging.horizon_s")``."""
         f = self.fam
         confs = self.ctx.configs.get(f.campaign, {})
-        cfg = confs.get(f.configuration) if f.configuration is not None else next(iter(confs.values()), None)
+        cfg = confs.get(self.configuration) if self.configuration is not None else next(iter(confs.values()), None)
         if cfg is None:
             return MISSING
         v = cfg
@@ -153,10 +155,22 @@ class Selector:
 class Context:
     """Template context: ``family(name)`` selectors over the tidy metrics and resolved configs."""
 
-    def __init__(self, tidy: pd.DataFrame, configs: dict | None = None):
+    def __init__(self, tidy: pd.DataFrame, configs: dict | None = None, profile: str | None = None):
         self.tidy = tidy
         self.configs = configs or {}
         self.missing: list[str] = []
+        self.profile = profile  # impairment profile to render (None: every family's own configuration)
+        self.used: dict[str, tuple[str | None, str]] = {}  # family -> (configuration read, its profile)
+
+    def configuration_of(self, fam: MacroFamily) -> str | None:
+        """The configuration a family reads under :attr:`profile` (:func:`~.macros.profile_twin`);
+        a campaign with no configuration under that profile keeps the family's own."""
+        conf = fam.configuration
+        if self.profile is not None and conf is not None:
+            conf = profile_twin(self.configs, fam.campaign, conf, self.profile) or conf
+        cfg = self.configs.get(fam.campaign, {}).get(conf) if conf is not None else None
+        self.used[fam.name] = (conf, configuration_profile(cfg) if cfg is not None else "-")
+        return conf
 
     def family(self, name: str) -> Selector:
         return Selector(self, MACRO_FAMILIES.get(name))
@@ -170,16 +184,24 @@ class Context:
 
 
 def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
-               configs: dict | None = None) -> tuple[list[Path], list[str]]:
-    """Render every ``*.tex.j2`` template; returns written files and the missing macro names."""
+               configs: dict | None = None, profile: str | None = None,
+               used: dict | None = None) -> tuple[list[Path], list[str]]:
+    """Render every ``*.tex.j2`` template; returns written files and the missing macro names.
+
+    ``profile``: the impairment profile to render (each family reads its configuration's
+    profile twin, :meth:`Context.configuration_of`); ``used`` (a dict, filled if given):
+    family -> (configuration read, its profile).
+    """
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir)), undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, autoescape=False)
     env.filters.update(FILTERS)
-    ctx = Context(tidy, configs)
+    ctx = Context(tidy, configs, profile)
     written = []
     for tpl in sorted(Path(templates_dir).glob("*.tex.j2")):
         text = env.get_template(tpl.name).render(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING)
         out = Path(out_dir) / tpl.name[:-3]
         write_text(text, out)
         written.append(out)
+    if used is not None:
+        used.update(ctx.used)
     return written, ctx.missing
