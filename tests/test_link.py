@@ -389,3 +389,20 @@ def test_load_campaign_arms_through_the_sensing_stage():
     assert li["mcs"] == 0 and li["prb"] == 5 and li["throughput_mbps"] == 0
     assert ll["prb"] == 106 and ll["throughput_mbps"] == pytest.approx(10.0, rel=0.02) and 0 < ll["mcs"] <= 28
     pd.testing.assert_frame_equal(ti["detections"], tl["detections"])
+
+
+def test_exact_pusch_samples_give_the_model_gain(flat_scene):
+    """pusch_samples: exact (the PUSCH symbols generated: seeded 64QAM payload, channel, OFDM,
+    noise) and the peak law set the running-peak AGC gain of a loaded CPI alike: over three
+    seeds of 8-occasion CPIs the mean difference is within 0.3 dB (one CPI's running maximum
+    fluctuates by ~0.3 dB either way)."""
+    diff = []
+    for seed in (21, 22, 23):
+        g = {}
+        for mode in ("model", "exact"):
+            cfg = run_config(num_cpi=1, srs=dict(num_occasions=8),
+                             channel=dict(fidelity="waveform", uplink=dict(offered_rate_mbps=10.0, pusch_samples=mode)))
+            g[mode] = ChannelEmulator(cfg, flat_scene).cpi(0, seed)[1]["cpi"]["output_gain_db"]
+        diff.append(g["exact"] - g["model"])
+    assert np.mean(diff) == pytest.approx(0.0, abs=0.3)
+    assert np.max(np.abs(diff)) < 1.0
