@@ -218,6 +218,12 @@ class Proc:
             time.sleep(0.05)
         raise AssertionError(f"{self.role}: no line with {text!r}: {self.err}")
 
+    def wait_count(self, text: str, n: int, timeout=30) -> None:
+        deadline = time.monotonic() + timeout
+        while len(self.lines(text)) < n:
+            assert time.monotonic() < deadline, (self.role, text, n, self.err)
+            time.sleep(0.05)
+
     def lines(self, text: str) -> list[str]:
         return [ln for ln in self.err if text in ln]
 
@@ -267,7 +273,8 @@ def test_malformed_frames_rejected_and_ric_keeps_serving(tmp_path):
         s = conn()
         s.sendall(struct.pack(">I", 100) + b"only this")
         s.close()
-        ric.wait_err("payload bytes before the peer closed")
+        ric.wait_count("rejected", 4)  # connections are served concurrently: lines in any order
+        time.sleep(0.3)
         rejected = ric.lines("rejected")
         assert len(rejected) == 4, ric.err  # one line per bad frame
         assert all(len(ln.splitlines()) == 1 for ln in rejected)
@@ -304,7 +311,7 @@ def test_killed_xapp_leaves_gnb_and_ric_running_and_a_new_one_resubscribes(tmp_p
         assert gnb.p.poll() is None and ric.p.poll() is None  # both still running
         second = Proc("xapp", spec)
         second.ready()  # ready = subscribed again through the RIC
-        assert len(gnb.lines("subscription (1, 1) admitted")) == 2
+        gnb.wait_count("subscription (1, 1) admitted", 2)  # the gNB logs it just after it answers
         # indications flow to the new subscription: it tracks from a CPI after the first one's
         first_cpi = int(second.wait_err("tracking from CPI").rsplit(" ", 1)[1])
         assert first_cpi > 0
@@ -342,6 +349,14 @@ def _alive(pid: int) -> bool:
     return st.exists() and st.read_text().rsplit(")", 1)[1].split()[0] != "Z"
 
 
+def _settle(err: list[str], prefix: str, timeout=10) -> None:
+    """Wait until the stderr reader has a line starting with ``prefix`` (the process has exited)."""
+    deadline = time.monotonic() + timeout
+    while not any(ln.startswith(prefix) for ln in err) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.2)
+
+
 def _start_supervised(tmp_path: Path):
     m = _long_manifest(tmp_path, 200)  # stopped by the test long before its end
     p = subprocess.Popen([*ISAC, "live", str(m), "--pace", "0.25", "--out", str(tmp_path / "out")], cwd=ROOT,
@@ -361,7 +376,7 @@ def test_crashed_process_stops_the_others_with_one_line(tmp_path):
     p, err, kids = _start_supervised(tmp_path)
     os.kill(kids["gnb"], signal.SIGKILL)
     assert p.wait(30) == 1
-    time.sleep(0.2)
+    _settle(err, "error:")
     lines = [ln for ln in err if ln.startswith("error:")]
     assert lines == [f"error: live: gnb (pid {kids['gnb']}) was killed by SIGKILL; stopping ric, xapp"], err
     assert not any(_alive(pid) for pid in kids.values())
@@ -372,7 +387,7 @@ def test_ctrl_c_stops_every_process(tmp_path):
     p, err, kids = _start_supervised(tmp_path)
     p.send_signal(signal.SIGINT)
     assert p.wait(30) == 130
-    time.sleep(0.2)
+    _settle(err, "interrupted:")
     assert any(ln.startswith("interrupted: stopped ric, gnb, xapp") for ln in err), err
     assert not any(_alive(pid) for pid in kids.values())
     assert not any("Traceback" in ln for ln in err), err

@@ -485,7 +485,8 @@ def _scene(scene) -> dict:
 
 
 def _write_artifacts(d: Path, tables: dict[str, pd.DataFrame]) -> None:
-    from ..campaign.store import parquet_bytes, write_bytes
+    """Each table as the batch store writes it (pyarrow, no index; atomic rename)."""
+    from ..campaign.store import write_parquet
 
     for name, df in tables.items():
-        write_bytes(parquet_bytes(df), d / f"{name}.parquet")
+        write_parquet(df, d / f"{name}.parquet")

@@ -15,6 +15,7 @@ after 5 s) and leaves the run incomplete (no run.yaml).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import queue as queue_mod
@@ -200,8 +201,6 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
     Raises :class:`LiveError` (one line) when a process fails; KeyboardInterrupt after stopping
     every process (the run is then incomplete).
     """
-    from ..campaign.store import file_lock
-
     info = info or (lambda m: print(m, file=sys.stderr, flush=True))
     check_options(transport, pace, payload, store)
     listen = parse_listen(dashboard) if dashboard else None
@@ -324,7 +323,7 @@ def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict
     scene), plus ``driver: live`` and the ``live`` section; written last."""
     from .. import __version__
     from ..campaign.stages import STAGES, TIMING_ARTIFACTS, stage_keys
-    from ..campaign.store import RECORD_HASH, file_hash, record_digest, write_yaml
+    from ..campaign.store import file_hash, write_yaml
 
     cfg = camp.configs[configuration]
     hashes = {}
@@ -341,5 +340,37 @@ def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict
            "stage_keys": stage_keys(cfg, camp.scene, seed), "artifacts": hashes,
            "config": cfg.model_dump(mode="json"), "scene": camp.scene.model_dump(mode="json"),
            "driver": "live", "live": live}
-    rec[RECORD_HASH] = record_digest(rec)
+    try:  # the record's own digest, where the store defines one (the batch executor checks it)
+        from ..campaign.store import RECORD_HASH, record_digest
+    except ImportError:
+        pass
+    else:
+        rec[RECORD_HASH] = record_digest(rec)
     write_yaml(rec, run_dir / "run.yaml")
+
+
+def file_lock(path: Path, on_wait=None):
+    """The store's inter-process run lock where it has one, else an exclusive ``flock`` here."""
+    try:
+        from ..campaign.store import file_lock as store_lock
+    except ImportError:
+        return _flock(Path(path), on_wait)
+    return store_lock(path, on_wait=on_wait)
+
+
+@contextlib.contextmanager
+def _flock(path: Path, on_wait=None):
+    import fcntl
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if on_wait:
+                on_wait()
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield True
+    finally:
+        os.close(fd)
