@@ -81,11 +81,20 @@ def run(
     force: bool = typer.Option(False, "--force", help="Recompute completed runs and cached stages."),
     configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", help="Run on Dask (extra `dask`): a scheduler address (tcp://host:8786; --out on a "
+                                  "shared filesystem) or `local` (a LocalCluster of --jobs workers, default 2)."),
 ):
     """Expand configurations x seeds into runs and execute them (completed runs are skipped)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .campaign.executor import plan, run_jobs
+
+    if scheduler is not None:
+        try:
+            from .campaign import dask_executor
+        except ImportError:
+            _fail("error: --scheduler needs the dask extra: pip install 'isac[dask]'")
 
     camps = [_load(m) for m in manifests]
     jobs_list = []
@@ -108,7 +117,27 @@ def run(
             counts[status] += 1
             prog.update(task, advance=1, description=f"{job.campaign}/{job.configuration}/seed-{job.seed}")
 
-        run_jobs(jobs_list, jobs or os.cpu_count(), force, on_done)
+        try:
+            if scheduler is None:
+                run_jobs(jobs_list, jobs or os.cpu_count(), force, on_done)
+            else:
+                try:
+                    client, cluster = dask_executor.connect(scheduler, jobs or 2)
+                except (OSError, TimeoutError, ValueError) as exc:
+                    _fail(f"error: --scheduler {scheduler}: cannot connect ({exc})")
+                try:
+                    dask_executor.run_jobs(jobs_list, scheduler, force, on_done, client=client)
+                finally:
+                    client.close()
+                    if cluster is not None:
+                        cluster.close()
+        except KeyboardInterrupt:
+            # pending runs cancelled, workers stopped; artifacts are atomic and run.yaml comes last,
+            # so an interrupted run is simply incomplete (the next `isac run` computes it)
+            prog.stop()
+            typer.echo(f"interrupted: {counts['done']} run(s) computed, {counts['skipped']} skipped; "
+                       f"{len(jobs_list) - counts['done'] - counts['skipped']} left incomplete", err=True)
+            raise typer.Exit(130)
     typer.echo(f"{counts['done']} run(s) computed, {counts['skipped']} skipped in "
                f"{time.perf_counter() - t0:.1f} s; artifacts under {out / 'runs'}")
 
@@ -116,12 +145,16 @@ def run(
 @app.command()
 def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
     """Compute every run's metrics into tidy tables: outputs/metrics/{metrics,summary}.{parquet,csv}."""
+    from .campaign.store import IntegrityError
     from .report.aggregate import write_tables
 
     runs = out / "runs"
     if not runs.is_dir():
         _fail(f"error: {runs}: no runs found (run `isac run` first)")
-    t, s = write_tables(runs, out / "metrics")
+    try:  # every artifact is checked against its run.yaml; the hashes read go to metrics/inputs.yaml
+        t, s = write_tables(runs, out / "metrics")
+    except IntegrityError as exc:
+        _fail(f"error: {exc}")
     n = t[["campaign", "configuration", "seed"]].drop_duplicates().shape[0] if len(t) else 0
     typer.echo(f"{n} run(s), {len(t)} metric rows -> {out / 'metrics'}")
 
@@ -135,8 +168,8 @@ def render_tex(
                                 "macro family reads its configuration's twin under it where the campaign runs one."),
 ):
     """Fill the paper's numbers files (outputs/tex/) from the aggregated metrics."""
-    import pandas as pd
-
+    from .campaign.store import IntegrityError
+    from .report.aggregate import read_metrics
     from .report.render import render_all
 
     mfile = out / "metrics" / "metrics.parquet"
@@ -144,16 +177,16 @@ def render_tex(
         _fail(f"error: {mfile}: not found (run `isac aggregate` first)")
     if not templates.is_dir():
         _fail(f"error: {templates}: template folder not found")
-    import yaml
-
-    cfile = out / "metrics" / "configs.yaml"
-    configs = yaml.safe_load(cfile.read_text()) if cfile.exists() else {}
+    try:  # exactly what `isac aggregate` wrote (its metrics/inputs.yaml); the hashes go to tex/inputs.yaml
+        tidy, configs, read = read_metrics(out / "metrics")
+    except IntegrityError as exc:
+        _fail(f"error: {exc}")
     from .config.scenario import impairment_profiles
 
     if profile not in impairment_profiles():
         _fail(f"error: --profile: got {profile!r}; expected one of {impairment_profiles()}")
     used: dict = {}
-    written, missing = render_all(pd.read_parquet(mfile), templates, out / "tex", configs, profile=profile, used=used)
+    written, missing = render_all(tidy, templates, out / "tex", configs, inputs=read, profile=profile, used=used)
     for w in written:
         typer.echo(f"wrote {w}")
     other = sorted(f"{n} ({p})" for n, (_, p) in used.items() if p not in (profile, "-"))

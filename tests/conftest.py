@@ -1,7 +1,22 @@
+import atexit
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import configuration as _hyp_config, settings
+
+# Test state stays out of the tree: no example database, and Hypothesis' other storage (its
+# constants cache) in a temporary directory removed at exit. (pytest's cache provider is off:
+# ``-p no:cacheprovider`` in pyproject.toml.)
+if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
+    _hyp_home = tempfile.mkdtemp(prefix="isac-hypothesis-")
+    atexit.register(shutil.rmtree, _hyp_home, ignore_errors=True)
+    _hyp_config.set_hypothesis_home_dir(_hyp_home)
+settings.register_profile("isac", database=None)
+settings.load_profile("isac")
 
 from isac_cli.campaign.manifest import RunConfig
 from isac_cli.channel.scene import load_scene

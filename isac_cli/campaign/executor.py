@@ -1,19 +1,30 @@
-"""Expansion of a campaign into runs and their execution (process pool, cache, skip)."""
+"""Expansion of a campaign into runs and their execution (process pool, cache, skip).
+
+Nothing on disk is trusted unverified: a completed run is skipped only if every artifact
+matches the sha256 its ``run.yaml`` records, and a cache entry is reused only if every file
+matches its ``done`` marker; otherwise it is recomputed (one warning line naming the file).
+A run, and each cache entry, is computed under an inter-process ``flock``, so two ``isac run``
+on one ``--out`` (or two workers of a cluster) never compute the same thing twice.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from .. import __version__
 from .manifest import Campaign, RunConfig
 from .stages import STAGES, TIMING_ARTIFACTS, run_stage, stage_keys
-from .store import StageCache, copy_atomic, file_hash, write_yaml
+from .store import (LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, file_hash, file_lock, read_run_record, record_digest, warn,
+                    write_bytes, write_yaml)
 from ..channel.scene import Scene
 
 
@@ -30,6 +41,10 @@ class RunJob:
     def run_dir(self) -> Path:
         return self.out_root / "runs" / self.campaign / self.configuration / f"seed-{self.seed}"
 
+    @property
+    def run_id(self) -> str:
+        return f"{self.campaign}/{self.configuration}/seed-{self.seed}"
+
 
 def plan(campaign: Campaign, out_root: Path) -> list[RunJob]:
     return [RunJob(campaign.name, c, s, campaign.configs[c], campaign.scene, Path(out_root))
@@ -37,23 +52,53 @@ def plan(campaign: Campaign, out_root: Path) -> list[RunJob]:
 
 
 def _run_record(job: RunJob, keys: dict[str, str], hashes: dict[str, str]) -> dict:
-    return {
+    rec = {
         "campaign": job.campaign, "configuration": job.configuration, "seed": job.seed,
         "isac_version": __version__, "stage_keys": keys, "artifacts": hashes,
         "config": job.cfg.model_dump(mode="json"), "scene": job.scene.model_dump(mode="json"),
     }
+    # the digest goes first: a truncated file keeps it and fails the check
+    return {RECORD_HASH: record_digest(rec), **rec}
+
+
+def check_run(job: RunJob) -> tuple[bool, str | None]:
+    """``(complete, problem)``: complete if ``run.yaml`` is an intact record (its own digest
+    matches) of this run's current configuration and stage keys, and every artifact it lists
+    has the recorded sha256. ``problem`` names the damaged file; it is None when there is no run
+    yet or the manifest changed (a plain recompute)."""
+    d = job.run_dir
+    rec_path = d / "run.yaml"
+    if not rec_path.exists():
+        return False, None
+    rec, problem = read_run_record(rec_path)
+    if rec is None:
+        return False, None if problem == LEGACY_RECORD else f"{rec_path}: {problem}"
+    if (rec["campaign"], rec["configuration"], rec["seed"]) != (job.campaign, job.configuration, job.seed):
+        return False, f"{rec_path}: the record of another run"
+    if rec["stage_keys"] != stage_keys(job.cfg, job.scene, job.seed) or \
+            rec["config"] != job.cfg.model_dump(mode="json") or rec["scene"] != job.scene.model_dump(mode="json"):
+        return False, None
+    names = [n for st in STAGES for n in st.outputs]
+    if set(rec["artifacts"]) != {n for n in names if n not in TIMING_ARTIFACTS}:
+        return False, f"{rec_path}: artifact list does not match the run's stages"
+    for n in names:
+        p = d / f"{n}.parquet"
+        if not p.exists():
+            return False, f"{p}: missing"
+        if n in rec["artifacts"] and file_hash(p) != rec["artifacts"][n]:
+            return False, f"{p}: altered or truncated since the run (hash mismatch)"
+    return True, None
 
 
 def is_complete(job: RunJob) -> bool:
-    rec = job.run_dir / "run.yaml"
-    if not rec.exists():
-        return False
-    try:
-        old = yaml.safe_load(rec.read_text())
-    except yaml.YAMLError:
-        return False
-    keys = stage_keys(job.cfg, job.scene, job.seed)
-    return old.get("stage_keys") == keys and all((job.run_dir / f"{a}.parquet").exists() for a in old["artifacts"])
+    return check_run(job)[0]
+
+
+def _remove_stale_temps(d: Path) -> None:
+    """Temporary files of a writer that died (called under the lock of ``d``)."""
+    for p in d.glob(".*.tmp"):
+        with contextlib.suppress(OSError):
+            p.unlink()
 
 
 def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) -> str:
@@ -61,47 +106,146 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) ->
 
     ``force`` recomputes every stage except those whose cache key is in ``fresh`` (computed
     earlier in the same invocation), so a forced campaign computes each shared stage once.
+    A run another process is computing is waited for, then skipped.
     """
     if not force and is_complete(job):
         return "skipped"
-    cache = StageCache(job.out_root / "cache")
-    keys = stage_keys(job.cfg, job.scene, job.seed)
-    tables: dict[str, dict] = {}
-    for st in STAGES:
-        key = keys[st.name]
-        if (not force or (st.name, key) in fresh) and cache.has(st.name, key):
-            tables[st.name] = cache.get(st.name, key, st.outputs)
-            continue
-        up = {st.upstream: tables[st.upstream]} if st.upstream else {}
-        out = run_stage(st, job.cfg, job.scene, job.seed, up)
-        cache.put(st.name, key, out)
-        tables[st.name] = out
-    hashes = {}
-    for st in STAGES:
-        for name in st.outputs:
-            src = cache.entry(st.name, keys[st.name]) / f"{name}.parquet"
-            dst = job.run_dir / f"{name}.parquet"
-            copy_atomic(src, dst)
-            if name not in TIMING_ARTIFACTS:
-                hashes[name] = file_hash(dst)
-    write_yaml(_run_record(job, keys, hashes), job.run_dir / "run.yaml")
+
+    def waiting():
+        print(f"run {job.run_id}: being computed by another process; waiting", file=sys.stderr, flush=True)
+
+    with file_lock(job.run_dir / ".lock", on_wait=waiting) as waited:
+        complete, problem = check_run(job)
+        if complete and (waited or not force):
+            return "skipped"
+        if problem:
+            warn(f"{problem}; recomputing run {job.run_id}")
+        _remove_stale_temps(job.run_dir)
+        (job.run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until the record is rewritten
+        cache = StageCache(job.out_root / "cache")
+        keys = stage_keys(job.cfg, job.scene, job.seed)
+        tables: dict[str, dict] = {}
+        blobs: dict[str, bytes] = {}
+        for st in STAGES:
+            key = keys[st.name]
+            with cache.lock(st.name, key):
+                got = None
+                if not force or (st.name, key) in fresh:
+                    got, problem = cache.load(st.name, key, st.outputs)
+                    if problem:
+                        warn(f"{problem}; recomputing the {st.name} stage")
+                if got is not None:
+                    tables[st.name] = {n: df for n, (df, _) in got.items()}
+                    blobs.update({n: data for n, (_, data) in got.items()})
+                    continue
+                _remove_stale_temps(cache.entry(st.name, key))
+                up = {st.upstream: tables[st.upstream]} if st.upstream else {}
+                out = run_stage(st, job.cfg, job.scene, job.seed, up)
+                blobs.update(cache.put(st.name, key, out))
+                tables[st.name] = out
+        # the run's files are the verified (or just written) bytes of the cache entries
+        hashes = {}
+        for st in STAGES:
+            for name in st.outputs:
+                write_bytes(blobs[name], job.run_dir / f"{name}.parquet")
+                if name not in TIMING_ARTIFACTS:
+                    hashes[name] = bytes_hash(blobs[name])
+        write_yaml(_run_record(job, keys, hashes), job.run_dir / "run.yaml")
     return "done"
+
+
+# --- process pool ------------------------------------------------------------------------------
+
+class _Terminated(SystemExit):
+    """Raised in a worker by SIGTERM: unwinds (temporary files removed, locks released)."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated(128 + signal.SIGTERM)
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(0.2)
+        if os.getppid() != parent:  # the parent died (we were re-parented)
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(3.0)  # the main thread did not unwind in time
+            os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    """Pool worker setup: Ctrl-C is the parent's business (it cancels and terminates the pool);
+    SIGTERM unwinds; and the worker exits if its parent dies, even by SIGKILL."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="isac-parent-watch").start()
+
+
+@contextlib.contextmanager
+def _sigint_blocked():
+    """Block SIGINT while workers are spawned: a child inherits the mask, so a Ctrl-C before its
+    initializer has run stays pending there (and is then ignored) instead of raising in its
+    imports. The parent gets the signal as soon as it is unblocked."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _execute_star(args):
     job, force, fresh = args
-    return job, execute(job, force, fresh)
+    try:
+        return job, execute(job, force, fresh)
+    except _Terminated:
+        os._exit(128 + signal.SIGTERM)  # unwound; the parent is going away and wants no result
 
 
 def _keys_of(job: RunJob) -> set:
     return {(name, key) for name, key in stage_keys(job.cfg, job.scene, job.seed).items()}
 
 
+def batches(jobs: list[RunJob]) -> tuple[list[RunJob], list[RunJob]]:
+    """Jobs that share a sensing key must not race to compute it: the first of each group goes
+    in the first batch, the rest in the second (run after the first)."""
+    first, rest, seen = [], [], set()
+    for j in jobs:
+        k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
+        (rest if k in seen else first).append(j)
+        seen.add(k)
+    return first, rest
+
+
+def _abort_pool(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and terminate the workers (they unwind on SIGTERM)."""
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None  # a second Ctrl-C waits
+    try:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.terminate()
+        deadline = time.monotonic() + 10
+        for p in procs:
+            p.join(max(0.0, deadline - time.monotonic()))
+            if p.is_alive():
+                p.kill()
+                p.join(1)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+
+
 def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = False, on_done=None):
     """Execute ``jobs`` in a process pool of ``num_jobs`` workers (default: all cores).
 
     Runs sharing a cached stage are ordered so the first one computes it (runs of one seed
-    are grouped); ``on_done(job, status)`` is called as each finishes.
+    are grouped); ``on_done(job, status)`` is called as each finishes. On KeyboardInterrupt the
+    pending runs are cancelled and the workers terminated before it propagates.
     """
     num_jobs = num_jobs or os.cpu_count() or 1
     results = []
@@ -114,27 +258,30 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
             if on_done:
                 on_done(j, status)
         return results
-    # Jobs that share a sensing key must not race to compute it: run the first of each group
-    # before the rest.
-    first, rest, seen = [], [], set()
-    for j in jobs:
-        k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
-        (rest if k in seen else first).append(j)
-        seen.add(k)
     # One BLAS/OpenMP thread per worker: the workers already fill the cores, and oversubscribed
     # spinning BLAS threads made the per-CPI sensing ~8x slower. Spawned workers read these at
     # numpy import, so the parent's already-initialised thread pools are not inherited.
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=num_jobs, mp_context=ctx) as pool:
+    pool = None
+    try:
+        with _sigint_blocked():
+            pool = ProcessPoolExecutor(max_workers=num_jobs, mp_context=ctx, initializer=_worker_init,
+                                       initargs=(os.getpid(),))
         fresh: frozenset = frozenset()
-        for batch in (first, rest):
-            futs = [pool.submit(_execute_star, (j, force, fresh)) for j in batch]
+        for batch in batches(jobs):
+            with _sigint_blocked():  # submit() spawns the workers
+                futs = [pool.submit(_execute_star, (j, force, fresh)) for j in batch]
             for f in as_completed(futs):
                 j, status = f.result()
                 results.append((j, status))
                 if on_done:
                     on_done(j, status)
             fresh = frozenset().union(*(_keys_of(j) for j in batch)) if batch else fresh
+    except BaseException:
+        if pool is not None:
+            _abort_pool(pool)
+        raise
+    pool.shutdown(wait=True)
     return results

@@ -184,24 +184,36 @@ class Context:
 
 
 def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
-               configs: dict | None = None, profile: str | None = None,
+               configs: dict | None = None, inputs: dict | None = None, profile: str | None = None,
                used: dict | None = None) -> tuple[list[Path], list[str]]:
     """Render every ``*.tex.j2`` template; returns written files and the missing macro names.
 
     ``profile``: the impairment profile to render (each family reads its configuration's
     profile twin, :meth:`Context.configuration_of`); ``used`` (a dict, filled if given):
     family -> (configuration read, its profile).
+
+    ``inputs`` (``{file read: sha256}``, e.g. of metrics.parquet and configs.yaml) is recorded
+    in ``out_dir/inputs.yaml`` with the hash of every template and every file written.
     """
+    import hashlib
+
+    import yaml
+
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir)), undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, autoescape=False)
     env.filters.update(FILTERS)
     ctx = Context(tidy, configs, profile)
-    written = []
+    written, templates, outputs = [], {}, {}
     for tpl in sorted(Path(templates_dir).glob("*.tex.j2")):
+        templates[tpl.name] = hashlib.sha256(tpl.read_bytes()).hexdigest()
         text = env.get_template(tpl.name).render(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING)
         out = Path(out_dir) / tpl.name[:-3]
         write_text(text, out)
+        outputs[out.name] = hashlib.sha256(text.encode()).hexdigest()
         written.append(out)
+    if inputs is not None:
+        record = {**inputs, "profile": profile, "templates": templates, "outputs": outputs}
+        write_text(yaml.safe_dump(record, sort_keys=False), Path(out_dir) / "inputs.yaml")
     if used is not None:
         used.update(ctx.used)
     return written, ctx.missing
