@@ -4,7 +4,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 ISAC := $(BIN)/isac
-CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/load.yaml campaigns/load_agc.yaml
+CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/load.yaml campaigns/load_agc.yaml
 STAMP := $(VENV)/.installed
 
 .PHONY: all test venv campaigns aggregate tex figures bench clean
@@ -55,3 +55,10 @@ bench: venv
 
 clean:
 	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures
+
+# placement / range-gate sweep (beyond the paper): 240 live runs, longer than 5 min, so not in `make all`
+.PHONY: sweep
+sweep: venv
+	$(call timed,$(ISAC) run campaigns/placement_sweep.yaml,sweep)
+	$(call timed,$(ISAC) aggregate,aggregate)
+	$(call timed,$(ISAC) figures,figures)

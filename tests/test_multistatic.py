@@ -177,3 +177,54 @@ def test_manifests_geometry():
     assert weak.excess_range_m.max() < 85.0  # the near-colinear UE2 is gate-compatible
     assert len(fus.header.seeds) == 30 and fus.header.seeds[0] not in ms.header.seeds
     assert all(fus.configs[c].tracker.init_height_m == 40.0 for c in fus.configs)
+
+
+def test_sweep_gates_are_the_stated_rule():
+    """Every placement-sweep cell's gate is ceil((max UE2 excess range over the transit + 5 m) / 10 m)
+    * 10 m, at least 85 m, and each UE2 placement is run with both arrays."""
+    sw = load_campaign(ROOT / "campaigns" / "placement_sweep.yaml")
+    cells = {}
+    for name, cfg in sw.configs.items():
+        ue2 = np.array(cfg.ues[1].position_m)
+        tr = cfg.targets[0].trajectory  # the whole straight transit, both ends included
+        path = np.array(tr.start_m) + np.linspace(0, 1, 2001)[:, None] * (np.array(tr.end_m) - np.array(tr.start_m))
+        top = excess_range(path, P_GNB, ue2).max()
+        assert cfg.sensing.range_gate_m[1] == max(85.0, np.ceil((top + 5.0) / 10.0) * 10.0), name
+        assert cfg.sensing.max_detections == 1 and cfg.ues[0].position_m == (55.0, 0.0, 1.5)
+        cells.setdefault(tuple(ue2), set()).add(cfg.gnb.array.kind)
+    assert len(cells) == 12 and all(k == {"ula", "upa"} for k in cells.values())
+    assert len(sw.header.seeds) >= 10
+
+
+def test_ground_echo_arrives_from_the_image_direction(flat_scene):
+    """The ground-reflected copy on the gNB leg, alone: its separable angles are the image's
+    (elevation -atan((z_T + z_G - 2 z_g) / rho)), its delay the unfolded path's."""
+    from isac_cli.channel.emulator import ChannelEmulator
+    from isac_cli.phy.aoa import dual_phase_ramp_upa
+    from isac_cli.tracking.harness import ground_echo_channel, harness_scenario
+
+    cfg = _short(gnb={"array": {"kind": "upa", "num_rows": 2, "num_cols": 4}})
+    em = ChannelEmulator(harness_scenario(cfg, num_static_taps=0), flat_scene)
+    h = ground_echo_channel(em, 0, 0, "te")  # [rx, tx, occ, tone]
+    t = em.occasion_times(0)
+    pos, _ = em.trajectories[0].state(t)
+    # one occasion, the tone at the carrier: the element phases are the image path's carrier term
+    k0 = int(np.argmin(np.abs(em.pairs[0].tone_hz)))  # the tone at the carrier: no tone-offset term
+    az, el = dual_phase_ramp_upa(h[:, 0, 0, k0], 2, 4)
+    d = pos[0] - P_GNB
+    assert np.degrees(el) == pytest.approx(-np.degrees(np.arctan2(pos[0, 2] + P_GNB[2], np.hypot(d[0], d[1]))), abs=0.05)
+    assert np.degrees(az) == pytest.approx(np.degrees(np.arctan2(d[1], d[0])), abs=0.05)
+    direct = em.true_channel(0)[0]
+    assert 0.05 < np.abs(h).mean() / np.abs(direct).mean() < 1.0  # |Gamma_TE| of dry ground, < 1
+
+
+def test_rescale_elevation_is_a_mis_stated_row_spacing():
+    from isac_cli.tracking.harness import rescale_elevation
+
+    az, el = np.array([-20.0, 5.0, 18.0]), np.array([22.0, 23.0, 30.0])
+    a1, e1 = rescale_elevation(az, el, 1.0)
+    assert np.allclose(a1, az) and np.allclose(e1, el)
+    a2, e2 = rescale_elevation(az, el, 0.9)
+    assert np.allclose(np.sin(np.radians(e2)), 0.9 * np.sin(np.radians(el)))
+    u_y = np.sin(np.radians(az)) * np.cos(np.radians(el))
+    assert np.allclose(np.sin(np.radians(a2)) * np.cos(np.radians(e2)), u_y)  # the column ramp is unchanged

@@ -172,3 +172,119 @@ def fig_upa_ideal(out: Path, plt):
     axes[1].legend(loc="lower right")
     fig.tight_layout()
     return fig
+
+
+def _sweep_cells(out: Path, campaign: str = "placement_sweep"):
+    """Per configuration of the sweep: array kind, UE2 (x, y), gate, the seeds' final altitudes and
+    height RMSEs (``altitude`` family)."""
+    import pandas as pd
+
+    from ..report.aggregate import load_run
+
+    rows = []
+    for conf_dir in sorted((Path(out) / "runs" / campaign).glob("*")):
+        for d in sorted(conf_dir.glob("seed-*")):
+            run = load_run(d)
+            m = {r["metric"]: r["value"] for r in _family(d, "altitude").rows if r["target"] == "*"}
+            c = run.config
+            rows.append({"configuration": conf_dir.name, "array": c.gnb.array.kind, "x_m": c.ues[1].position_m[0],
+                         "y_m": c.ues[1].position_m[1], "gate_m": c.sensing.range_gate_m[1],
+                         "final_altitude_m": m.get("final_altitude_m", np.nan),
+                         "height_rmse_m": m.get("height_rmse_m", np.nan)})
+    return pd.DataFrame(rows)
+
+
+@figure("placement_heatmap", "placement_sweep", "ula_x-60_y-50")
+def fig_placement_heatmap(out: Path, plt):
+    """Where a second UE pins altitude: cross-seed std of the final altitude per UE2 placement
+    (colour, log scale) with the mean height RMSE (text), ULA (range diversity alone) and UPA
+    (the hybrid); gNB, UE1 and the transit drawn in."""
+    from matplotlib.colors import LogNorm
+
+    from ..report.aggregate import load_run
+
+    cells = _sweep_cells(out)
+    g = cells.groupby(["array", "x_m", "y_m"]).agg(sd=("final_altitude_m", lambda v: v.std(ddof=1)),
+                                                    rmse=("height_rmse_m", "mean"), gate=("gate_m", "first"),
+                                                    n=("final_altitude_m", "size")).reset_index()
+    run = load_run(sorted((Path(out) / "runs" / "placement_sweep").glob("*/seed-*"))[0])
+    c = run.config
+    xs, ys = np.sort(g.x_m.unique()), np.sort(g.y_m.unique())
+    pos = g.sd[g.sd > 0]
+    norm = LogNorm(vmin=max(float(pos.min()), 1e-2), vmax=float(pos.max())) if len(pos) else None
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.8), sharey=True)
+    for ax, (kind, title) in zip(axes, (("ula", "ULA + 2 UEs (range diversity)"), ("upa", "UPA + 2 UEs (hybrid)"))):
+        s = g[g.array == kind]
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in s.itertuples():
+            grid[np.searchsorted(ys, r.y_m), np.searchsorted(xs, r.x_m)] = r.sd
+        dx = np.diff(xs).min() if len(xs) > 1 else 40.0
+        dy = np.diff(ys).min() if len(ys) > 1 else 40.0
+        im = ax.imshow(grid, origin="lower", cmap="viridis_r", norm=norm, aspect="auto",
+                       extent=[xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2])
+        for r in s.itertuples():
+            ax.text(r.x_m, r.y_m, f"{r.rmse:.1f} m\n({r.gate:.0f})", ha="center", va="center", fontsize=5.5,
+                    color="w" if np.isfinite(r.sd) and norm is not None and norm(r.sd) > 0.5 else "k")
+        tr = c.targets[0].trajectory
+        ax.plot([tr.start_m[0], tr.end_m[0]], [tr.start_m[1], tr.end_m[1]], "r-", lw=1.2, label="UAV transit")
+        ax.plot(*c.gnb.position_m[:2], "k^", ms=6, label="gNB")
+        ax.plot(*c.ues[0].position_m[:2], "ks", ms=5, label="UE1")
+        ax.set_title(f"{title}, N={int(s.n.max()) if len(s) else 0} seeds", fontsize=7)
+        ax.set_xlabel("UE2 x (east) [m]")
+        ax.set_xlim(min(xs[0] - dx / 2, c.gnb.position_m[0] - 5), xs[-1] + dx / 2)
+    axes[0].set_ylabel("UE2 y (north) [m]")
+    axes[0].legend(loc="lower left", fontsize=5.5)
+    fig.colorbar(im, ax=list(axes), label="cross-seed std of final altitude [m]")
+    fig.text(0.01, -0.02, "cell text: mean height RMSE (range gate, m)", fontsize=6)
+    return fig
+
+
+# the paper's text (App. UPA): "All five seeds settle between 48.9 and 49.3 m against a 55 m target".
+# A reference band drawn in the altitude-bias figure, labelled as the paper's; never a fitted value.
+PAPER_UPA_FINAL_ALTITUDE_M = (48.9, 49.3)
+
+BIAS_LIVE = (("upa", "baseline", "UPA, 1 UE"), ("multistatic", "upa_2ue", "UPA, 2 UE\n(hybrid)"),
+             ("multistatic", "ula_2ue", "ULA, 2 UE"), ("multistatic", "ula_2ue_strongest", "ULA, 2 UE\nstrongest"),
+             ("multistatic", "ula_2ue_cone", "ULA, 2 UE\ncone model"))
+
+
+@figure("altitude_bias", "altitude_bias", "baseline", extra=tuple((c, k) for c, k, _ in BIAS_LIVE))
+def fig_altitude_bias(out: Path, plt):
+    """(a) Live final altitude of every seed against the truth and the paper's UPA band; (b) on the
+    ideal channel, the final height error each candidate mechanism produces: the elevation-scale
+    error as a curve, the ground-reflected echo and the phase-centre reference as points."""
+    from ..report.aggregate import load_run
+
+    z_true = float(load_run(_run_dir(out, "upa")).table("truth").z_m.iloc[-1])
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.6), gridspec_kw={"width_ratios": [1.1, 1]})
+    ax = axes[0]
+    lo, hi = PAPER_UPA_FINAL_ALTITUDE_M
+    ax.axhspan(lo, hi, color="tab:red", alpha=0.2, lw=0, label="paper: UPA seeds (text)")
+    ax.axhline(z_true, color="tab:green", ls="--", lw=1, label=f"truth {z_true:.0f} m")
+    for i, (camp, conf, label) in enumerate(BIAS_LIVE):
+        z = _final_altitudes(out, camp, conf)
+        ax.plot(i + np.linspace(-0.15, 0.15, len(z)), z, "o", ms=3, color="tab:blue")
+    ax.set_xticks(range(len(BIAS_LIVE)))
+    ax.set_xticklabels([lab for _, _, lab in BIAS_LIVE], fontsize=5.5)
+    ax.set_ylabel("final altitude, live runs [m]")
+    ax.legend(loc="lower left", fontsize=6)
+    v = _family_table(_run_dir(out, "altitude_bias"), "altitude_bias", "variants").set_index("variant")
+    ax = axes[1]
+    sc = v[v.index.str.startswith("scale_")]
+    s = np.array([float(n.split("_")[1]) for n in sc.index])
+    o = np.argsort(s)
+    ax.plot(100 * (s[o] - 1), sc.final_height_error_m.to_numpy()[o], "o-", color="tab:blue", ms=3,
+            label="elevation-scale error")
+    marks = (("ground_tm_dry", "ground echo TM, dry", "v"), ("ground_te_dry", "ground echo TE, dry", "^"),
+             ("ground_tm_concrete", "ground echo TM, concrete", "<"), ("ground_te_concrete", "ground echo TE, concrete", ">"),
+             ("phase_centre_bottom_row", "reference at bottom row", "s"))
+    for name, label, mk in marks:
+        if name in v.index:
+            ax.plot(0, v.loc[name, "final_height_error_m"], mk, ms=4, label=label)
+    ax.axhspan(lo - z_true, hi - z_true, color="tab:red", alpha=0.2, lw=0)
+    ax.axhline(0, color="0.6", lw=0.5)
+    ax.set_xlabel("elevation-scale error [%]")
+    ax.set_ylabel("final height error, ideal channel [m]")
+    ax.legend(loc="upper left", fontsize=5.5)
+    fig.tight_layout()
+    return fig

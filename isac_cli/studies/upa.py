@@ -288,3 +288,66 @@ def upa_ideal_family(run: RunData) -> FamilyResult:
     res.tables["detections"] = m
     res.tables["states"] = st.assign(elevation_track_deg=el_trk, elevation_true_deg=el_true)
     return res
+
+
+# -- altitude-bias investigation (offline harness) ----------------------------------------------------
+# The paper's UPA seeds settle 48.9-49.3 m against 55 m, a common bias it attributes to
+# "elevation-scale calibration in the estimator itself"; the candidates the issue names are the
+# ground-reflected echo in the elevation cut and the array's vertical phase centre.
+BIAS_GROUND_ECHO = (("ground_tm_dry", "tm", None), ("ground_te_dry", "te", None),
+                    ("ground_tm_concrete", "tm", "concrete"), ("ground_te_concrete", "te", "concrete"))
+BIAS_ELEVATION_SCALES = (0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1)
+
+
+def _bias_metrics(det: pd.DataFrame, truth: pd.DataFrame, cfg, pairs) -> dict:
+    from ..tracking.harness import closest_states, run_tracker
+
+    m = det.merge(truth, on=["cpi", "pair"], suffixes=("", "_true"))
+    cpis = truth.drop_duplicates("cpi")[["cpi", "t_s"]]
+    st = closest_states(truth, run_tracker(cfg.tracker, pairs, det, cpis, cfg.tracker.init_height_m))
+    return {"elevation_bias_deg": float((m.elevation_deg - m.elevation_deg_true).mean()),
+            "final_height_error_m": float(st.dz.iloc[-1]) if len(st) else float("nan"),
+            "height_bias_m": float(st.dz.mean()) if len(st) else float("nan")}
+
+
+@metric_family("altitude_bias", reads=())
+def altitude_bias_family(run: RunData) -> FamilyResult:
+    """What could bias the UPA's altitude (paper App. UPA, "Repeatability without unbiasedness").
+
+    On the ideal channel of the run's configuration (:func:`~isac_cli.tracking.harness.ideal_channel_detections`,
+    noiseless, so every difference is the mechanism's), the production 3-D EKF's final height
+    error, mean height error and the per-CPI elevation bias, as metrics ``<variant>:<metric>``:
+
+    * ``echo_only``: the reproduction's echo (one direct point-scatterer tap);
+    * ``ground_{tm,te}_{dry,concrete}``: plus the echo's ground-reflected copy on the gNB leg
+      (:func:`~isac_cli.tracking.harness.ground_echo_channel`), vertical (TM) or horizontal (TE)
+      polarisation, the scene's very dry ground or Sionna's bundled concrete floor;
+    * ``phase_centre_bottom_row``: the tracker's gNB reference at the array's lowest row instead of
+      its phase centre (``-(rows - 1) d / 2`` in z);
+    * ``scale_<s>``: the estimator assuming a row spacing ``1 / s`` times the true one, an
+      elevation-scale error ``s - 1`` (:func:`~isac_cli.tracking.harness.rescale_elevation`), for
+      ``s`` in :data:`BIAS_ELEVATION_SCALES`.
+    """
+    from ..channel.scene import Scene
+    from ..tracking.harness import harness_truth, ideal_channel_detections, rescale_elevation
+
+    cfg = run.config
+    scene = Scene.model_validate(run.record["scene"])
+    truth = harness_truth(cfg, scene)
+    pairs = run_pairs(cfg)
+    base = ideal_channel_detections(cfg, scene)
+    variants = {"echo_only": _bias_metrics(base, truth, cfg, pairs)}
+    for name, pol, mat in BIAS_GROUND_ECHO:
+        variants[name] = _bias_metrics(ideal_channel_detections(cfg, scene, (pol, mat)), truth, cfg, pairs)
+    a = cfg.gnb.array
+    dz = -(a.num_rows - 1) / 2 * a.spacing_wavelengths * cfg.numerology().wavelength_m
+    low = [(g + np.array([0.0, 0.0, dz]), u) for g, u in pairs]
+    variants["phase_centre_bottom_row"] = _bias_metrics(base, truth, cfg, low)
+    for s in BIAS_ELEVATION_SCALES:
+        d = base.copy()
+        d["azimuth_deg"], d["elevation_deg"] = rescale_elevation(d.azimuth_deg.to_numpy(), d.elevation_deg.to_numpy(), s)
+        variants[f"scale_{s:g}"] = _bias_metrics(d, truth, cfg, pairs)
+    res = FamilyResult()
+    res.add({f"{v}:{k}": x for v, m in variants.items() for k, x in m.items()})
+    res.tables["variants"] = pd.DataFrame([{"variant": v, **m} for v, m in variants.items()])
+    return res

@@ -95,7 +95,58 @@ def harness_truth(cfg: RunConfig, scene) -> pd.DataFrame:
 IDEAL_SEARCH_CELLS = 2.0  # peak search half-width of the ideal-channel harness [range resolution cells]
 
 
-def ideal_channel_detections(cfg: RunConfig, scene) -> pd.DataFrame:
+def ground_echo_channel(em, c: int, k: int, polarisation: str, material: str | None = None) -> np.ndarray:
+    """The echo's ground-reflected copy on the gNB leg, UE -> UAV -> ground -> gNB, of pair ``k``
+    in CPI ``c``: ``[rx, tx, occasion, tone]``, to add to :meth:`ChannelEmulator.true_channel`.
+
+    Image method, as the tracer's static ground bounce: each gNB element is mirrored in the ground
+    plane ``z = z_g`` and the point-scatterer echo is evaluated to the images (the unfolded path's
+    delay and spreading), times the Fresnel coefficient of the ground at the specular incidence,
+    ``cos theta_i = (z_T + z_G - 2 z_g) / |T - G'|``. ``polarisation`` "tm" (vertical, the tracer's
+    choice for the ground) or "te" (horizontal); ``material`` defaults to the scene's ground. The
+    copy arrives from below the horizon (negative elevation), about one range cell later than the
+    direct echo. The analytic tracer's echo is the single direct tap; this is a what-if of the
+    altitude-bias study (paper App. UPA, "Repeatability without unbiasedness"), not part of any
+    live run.
+    """
+    from ..channel.materials import complex_permittivity, fresnel_te, fresnel_tm
+    from ..channel.srs import channel_on_tones
+
+    zg = em.scene.ground.z_m
+    eps = complex_permittivity(material or em.scene.ground.material, em.carrier_hz)
+    pc = em.pairs[k]
+    img = em.rx.positions_m.copy()
+    img[:, 2] = 2 * zg - img[:, 2]
+    img_c = em.rx.centre_m.copy()
+    img_c[2] = 2 * zg - img_c[2]
+    t = em.occasion_times(c)
+    h = np.zeros((em.rx.num_elements, pc.tx.num_elements, len(t), len(pc.tone_hz)), complex)
+    for traj, rcs in zip(em.trajectories, em.rcs_m2):
+        pos, _ = traj.state(t)
+        e = em.tracer.echo_paths(pc.tx.positions_m, img, pc.tx.centre_m, img_c, pos, rcs)
+        cos_i = (pos[:, 2] + em.rx.centre_m[2] - 2 * zg) / np.linalg.norm(pos - img_c, axis=1)
+        gam = (fresnel_tm if polarisation == "tm" else fresnel_te)(cos_i, eps)  # [occ]
+        g = e.gain * gam[:, None, None]
+        h += channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], g.transpose(1, 2, 0)[None], em.carrier_hz,
+                              pc.tone_hz, pc.ref_delay_s)
+    return h
+
+
+def rescale_elevation(az_deg: np.ndarray, el_deg: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """The separable estimator's output had it assumed a row spacing ``1 / scale`` times the true one.
+
+    The row-to-row phase gives ``u_z = sin(el)``; a mis-stated vertical spacing scales it,
+    ``sin(el') = scale sin(el)``, and the azimuth follows from the unchanged ``u_y``,
+    ``az' = asin(sin(az) cos(el) / cos(el'))`` (:func:`~isac_cli.phy.aoa.dual_phase_ramp_upa`).
+    An elevation-scale calibration error of ``scale - 1``.
+    """
+    az, el = np.radians(az_deg), np.radians(el_deg)
+    el2 = np.arcsin(np.clip(scale * np.sin(el), -1, 1))
+    az2 = np.arcsin(np.clip(np.sin(az) * np.cos(el) / np.cos(el2), -1, 1))
+    return np.degrees(az2), np.degrees(el2)
+
+
+def ideal_channel_detections(cfg: RunConfig, scene, ground_echo: tuple[str, str | None] | None = None) -> pd.DataFrame:
     """One detection per CPI and pair from the clean per-CPI echo (paper App. UPA, Observability).
 
     The channel is the noise-free echo alone (:meth:`ChannelEmulator.true_channel` with no static
@@ -108,6 +159,9 @@ def ideal_channel_detections(cfg: RunConfig, scene) -> pd.DataFrame:
     echo alone in the channel the strongest cell is its mainlobe, so nothing else could win. Range and range rate are that cell's bin (the pipeline's bin rounding, or its
     sub-bin interpolation when ``sensing.subbin`` says so); the angles come from the same separable
     estimator (:func:`~isac_cli.phy.aoa.dual_phase_ramp_upa`) on that cell's array snapshot.
+
+    ``ground_echo`` = (polarisation, material or None) adds the echo's ground-reflected copy on the
+    gNB leg (:func:`ground_echo_channel`), the what-if of the altitude-bias study.
 
     Returns the ``detections.parquet`` schema (``snr_db`` / ``cfar_margin_db`` NaN: a noiseless map
     has neither); a CPI whose echo is occluded, or whose true excess range lies outside the range
@@ -137,6 +191,8 @@ def ideal_channel_detections(cfg: RunConfig, scene) -> pd.DataFrame:
             b0 = int(round(tr.excess_range_m / phy.range_bin_m))
             bins = gate_bins[np.abs(gate_bins - b0) <= half]
             bins = np.arange(bins[0] - 1, bins[-1] + 2)  # one neighbour each side for the sub-bin fit
+            if ground_echo is not None:
+                h = h + ground_echo_channel(em, c, k, *ground_echo)
             x, _ = phy.clean(h)
             X = range_doppler(x, sens.num_range_bins, sens.num_doppler_bins, sens.range_window, sens.doppler_window,
                               range_bins=bins % sens.num_range_bins)
