@@ -357,3 +357,22 @@ def test_plus_tracker_holds_one_identity_where_the_baseline_fragments():
             dx.append(np.sqrt(np.mean((m.groupby("cpi").x_m.first() - POS[m.groupby("cpi").x_m.first().index, 0]) ** 2)))
     assert np.mean(base_ids) > 1.5 and np.mean(plus_ids) <= 1.2
     assert np.mean(plus_dx) < np.mean(base_dx)
+
+
+def test_tracker_testbed_campaign_pairs_the_trackers_on_the_same_detections():
+    from conftest import ROOT
+    from isac_cli.campaign.manifest import load_campaign
+    from isac_cli.campaign.stages import stage_keys
+
+    camp = load_campaign(ROOT / "campaigns" / "tracker_testbed.yaml")
+    assert len(camp.header.seeds) >= 20 and "identity" in camp.configs["plus"].metrics.families
+    keys = {c: stage_keys(cfg, camp.scene, 1001) for c, cfg in camp.configs.items()}
+    testbed = [c for c, cfg in camp.configs.items() if cfg.impairments.profile == "testbed"]
+    assert {"baseline", "plus"} <= set(testbed)
+    # one sensing stage per profile: every tracker of a profile reads the same detections
+    assert len({keys[c]["sensing"] for c in testbed}) == 1
+    assert keys["baseline_ideal"]["sensing"] != keys["baseline"]["sensing"]
+    assert len({keys[c]["tracking"] for c in testbed}) == len(testbed)
+    assert camp.configs["baseline"].tracker == TrackerConfig(**camp.raw["tracker"])  # the paper's, as flat_los states it
+    plus = camp.configs["plus"].tracker
+    assert (plus.associator, plus.azimuth_model, plus.stitching.enabled) == ("jpda", "cone", True)
