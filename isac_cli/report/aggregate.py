@@ -103,14 +103,19 @@ def load_verified_run(d: Path, run_id: str) -> tuple[RunData, dict[str, str]]:
 
 def _collect(runs_root: Path) -> tuple[pd.DataFrame, dict, dict]:
     """Tidy rows, resolved configs and ``{run id: {file: sha256}}`` of every verified run."""
-    rows, confs, inputs = [], {}, {}
+    from ..metrics.pooled import pooled_rows, wants_pooled
+
+    rows, confs, inputs, pooled_runs = [], {}, {}, []
     for d in run_dirs(runs_root):
         run_id = "/".join(d.relative_to(runs_root).parts)
         run, read = load_verified_run(d, run_id)
         rows.extend(tidy_rows(run))
+        if wants_pooled(run):  # campaign-level families (calibration, ROC, paired differences)
+            pooled_runs.append(run)
         rec = run.record
         confs.setdefault(rec["campaign"], {}).setdefault(rec["configuration"], rec["config"])
         inputs[run_id] = read
+    rows.extend(pooled_rows(pooled_runs))
     return pd.DataFrame(rows, columns=TIDY_COLUMNS), confs, inputs
 
 
