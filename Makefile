@@ -4,10 +4,10 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 ISAC := $(BIN)/isac
-CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/load.yaml campaigns/load_agc.yaml
+CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/load.yaml campaigns/load_agc.yaml campaigns/testbed_rank.yaml
 STAMP := $(VENV)/.installed
 
-.PHONY: all test venv campaigns aggregate tex figures bench clean
+.PHONY: all test venv campaigns aggregate tex figures claims bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -38,7 +38,12 @@ tex: aggregate
 figures: campaigns
 	$(call timed,$(ISAC) figures,figures)
 
-all: live tex figures
+# the paper's qualitative claims under each impairment profile, and the ideal-vs-testbed table
+# (printed; also outputs/metrics/{claims,profiles}.{md,csv})
+claims: aggregate
+	$(call timed,$(ISAC) claims,claims)
+
+all: live tex figures claims
 	@echo "results: outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
 
 # the latency campaign (\CAMPlat*): live runs (isac live, real processes, radio-time pace) into

@@ -369,6 +369,33 @@ def dashboard(
         _fail(f"error: --listen {listen}: {exc.strerror or exc}")
 
 
+@app.command()
+def claims(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/.")):
+    """Test the paper's qualitative claims on the aggregated metrics under each impairment profile.
+
+    Prints the claims table (claim, test, holds / does not hold / not run per profile) and the
+    ideal-vs-testbed table; writes both to metrics/{claims,profiles}.{md,csv}.
+    """
+    from .campaign.store import IntegrityError, write_text
+    from .report.aggregate import read_metrics
+    from .report.claims import claims_markdown, evaluate, profile_table, table_markdown
+
+    try:
+        tidy, configs, _ = read_metrics(out / "metrics")
+    except IntegrityError as exc:
+        _fail(f"error: {exc}")
+    ev, pt = evaluate(tidy, configs), profile_table(tidy, configs)
+    md, pmd = claims_markdown(ev), table_markdown(pt)
+    write_text(md, out / "metrics" / "claims.md")
+    write_text(ev.to_csv(index=False), out / "metrics" / "claims.csv")
+    write_text(pmd, out / "metrics" / "profiles.md")
+    write_text(pt.to_csv(index=False), out / "metrics" / "profiles.csv")
+    typer.echo(md)
+    typer.echo(pmd, nl=False)
+    counts = ev.groupby(["profile", "verdict"]).size()
+    typer.echo("; ".join(f"{p}: " + ", ".join(f"{n} {v}" for v, n in counts[p].items()) for p in ev.profile.unique()))
+
+
 def main():  # console-script entry point
     app()
 

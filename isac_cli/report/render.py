@@ -168,8 +168,13 @@ class Context:
         conf = fam.configuration
         if self.profile is not None and conf is not None:
             conf = profile_twin(self.configs, fam.campaign, conf, self.profile) or conf
-        cfg = self.configs.get(fam.campaign, {}).get(conf) if conf is not None else None
-        self.used[fam.name] = (conf, configuration_profile(cfg) if cfg is not None else "-")
+        confs = self.configs.get(fam.campaign, {})
+        if conf is not None:
+            prof = configuration_profile(confs[conf]) if conf in confs else "-"
+        else:  # pooled over the campaign: its profile when every configuration shares one
+            profs = {configuration_profile(c) for c in confs.values()}
+            prof = profs.pop() if len(profs) == 1 else "-"
+        self.used[fam.name] = (conf, prof)
         return conf
 
     def family(self, name: str) -> Selector:
