@@ -40,7 +40,8 @@ class Registry(Generic[T]):
         return deco
 
     def register_lazy(self, name: str, target: str) -> None:
-        """Register ``"package.module:attribute"``, imported on first use."""
+        """Register ``"package.module:attribute"``, imported on first use (a module that
+        registers ``name`` itself when imported needs no attribute)."""
         self._lazy[name] = target
 
     def unregister(self, name: str) -> None:
@@ -58,8 +59,10 @@ class Registry(Generic[T]):
 
     def get(self, name: str) -> T:
         if name not in self._items and name in self._lazy:
-            mod, attr = self._lazy[name].split(":")
-            self._items[name] = getattr(importlib.import_module(mod), attr)
+            mod, _, attr = self._lazy[name].partition(":")
+            module = importlib.import_module(mod)
+            if name not in self._items:  # the module did not register the name itself on import
+                self._items[name] = getattr(module, attr)
         if name not in self._items:
             raise RegistryError(f"unknown {self.what} {name!r}; registered: {', '.join(self.names())}")
         return self._items[name]

@@ -350,3 +350,14 @@ def test_estimate_cost_full_map_waveform_and_drivers():
 def test_format_helpers():
     assert format_bytes(512) == "512 B" and format_bytes(1536) == "1.5 KiB" and format_bytes(5 * 2**40) == "5 TiB"
     assert format_seconds(0.076) == "76 ms" and format_seconds(90) == "1.5 min" and format_seconds(7200) == "2 h"
+
+
+def test_every_listed_window_name_is_one_scipy_builds_from_the_name_alone():
+    import numpy as np
+    from scipy.signal import get_window
+
+    from isac_cli.campaign.checks import WINDOW_NAMES
+
+    for name in sorted(WINDOW_NAMES):
+        w = get_window(name, 16, fftbins=False)
+        assert w.shape == (16,) and np.all(np.isfinite(w)), name

@@ -379,16 +379,15 @@ def _radio_issues(cfg: RunConfig) -> Iterable[Issue]:
                             "(one SRS port per UE)")
 
 
-def _window_ok(name: str) -> bool:
-    if name in ("none", "rect"):
-        return True
-    from scipy.signal.windows import get_window  # the function scipy.signal.get_window is
+# Windows scipy.signal.get_window builds from the name alone (a fixed list, so `isac validate`
+# does not import scipy.signal; tests/test_manifest_errors.py checks scipy accepts each one).
+WINDOW_NAMES = frozenset({"barthann", "bartlett", "blackman", "blackmanharris", "bohman", "boxcar", "cosine",
+                          "exponential", "flattop", "hamming", "hann", "lanczos", "nuttall", "parzen", "taylor",
+                          "triang", "tukey"})
 
-    try:
-        w = get_window(name, 16, fftbins=False)
-    except Exception:  # noqa: BLE001 - any refusal by scipy means the name is unusable
-        return False
-    return bool(np.all(np.isfinite(w)))
+
+def _window_ok(name: str) -> bool:
+    return name in ("none", "rect") or name in WINDOW_NAMES
 
 
 def _sensing_issues(cfg: RunConfig) -> Iterable[Issue]:

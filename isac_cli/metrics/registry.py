@@ -11,9 +11,10 @@ Registering a new family is one decorator; a manifest opts in with ``metrics: {f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
-import pandas as pd
+if TYPE_CHECKING:  # annotations only: `isac validate` must not import pandas
+    import pandas as pd
 
 from ..registry import Registry
 
@@ -82,10 +83,17 @@ def compute_family(name: str, run: RunData) -> FamilyResult:
     return fam.compute(run)
 
 
-# the built-in families register on import
-from . import families  # noqa: E402,F401
-from . import detector  # noqa: E402,F401  (detector characterization: detector_pfa, detector_pd, cfar_compare)
-from ..studies import upa, multistatic  # noqa: E402,F401  (altitude studies: upa_angles, upa_coherence, altitude, ...)
-from . import identity  # noqa: E402,F401  (IDF1, CLEAR-MOT identity switches: identity)
-from ..live import metrics as _live_metrics  # noqa: E402,F401  (live plane: latency)
-from ..studies import link  # noqa: E402,F401  (loaded link: link family, paired idle/load differences)
+# Every family by name, imported on first use: `isac validate` checks a manifest's family names
+# without importing the families' heavy modules; a new family is one line here.
+for _name, _module in {
+    "measurement": "isac_cli.metrics.families", "tracking": "isac_cli.metrics.families",
+    "identity": "isac_cli.metrics.identity",  # IDF1, CLEAR-MOT identity switches
+    "detector_pfa": "isac_cli.metrics.detector", "detector_pd": "isac_cli.metrics.detector",
+    "cfar_compare": "isac_cli.metrics.detector",  # detector characterization
+    "upa_angles": "isac_cli.studies.upa", "upa_coherence": "isac_cli.studies.upa", "upa_ideal": "isac_cli.studies.upa",
+    "altitude_bias": "isac_cli.studies.upa", "altitude": "isac_cli.studies.altitude",
+    "fusion": "isac_cli.studies.multistatic",  # altitude studies
+    "link": "isac_cli.studies.link",  # loaded link (and its pooled idle/load differences)
+    "latency": "isac_cli.live.metrics",  # live plane
+}.items():
+    METRIC_FAMILIES.register_lazy(_name, _module)
