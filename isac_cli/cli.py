@@ -124,7 +124,8 @@ def run(
                 try:
                     client, cluster = dask_executor.connect(scheduler, jobs or 2)
                 except (OSError, TimeoutError, ValueError) as exc:
-                    _fail(f"error: --scheduler {scheduler}: cannot connect ({exc})")
+                    why = (str(exc) or type(exc).__name__).splitlines()[0]
+                    _fail(f"error: --scheduler {scheduler}: cannot connect ({why})")
                 try:
                     dask_executor.run_jobs(jobs_list, scheduler, force, on_done, client=client)
                 finally:

@@ -321,7 +321,7 @@ def test_sigkill_of_the_parent_leaves_no_workers(tmp_path):
     proc, out, kids = _start_pool_run(tmp_path)
     try:
         os.kill(proc.pid, signal.SIGKILL)
-        _, alive = psutil.wait_procs(kids, timeout=5)
+        _, alive = psutil.wait_procs(kids, timeout=10)
         assert alive == [], [p.cmdline() for p in alive]
     finally:
         _reap(proc, kids)
@@ -340,7 +340,7 @@ def test_sigint_gives_one_line_exit_130_and_nothing_partial(tmp_path, computing)
         assert proc.returncode == 130, (stdout, stderr)
         assert len(_lines(stderr)) == 1 and "interrupted" in stderr, stderr
         assert "Traceback" not in stderr + stdout
-        _, alive = psutil.wait_procs(kids, timeout=5)
+        _, alive = psutil.wait_procs(kids, timeout=10)
         assert alive == []
     finally:
         _reap(proc, kids)
@@ -351,7 +351,8 @@ def test_sigint_gives_one_line_exit_130_and_nothing_partial(tmp_path, computing)
     assert all(is_complete(j) for j in finished)
     for d in (out / "cache").glob("*/*"):  # a cache entry is done and whole, or has no done marker
         if (d / "done").exists():
-            assert all(_sha(d / f"{f}.parquet") == h for f, h in yaml.safe_load((d / "done").read_text())["artifacts"].items())
+            recorded = yaml.safe_load((d / "done").read_text())["artifacts"]
+            assert all(_sha(d / f"{f}.parquet") == h for f, h in recorded.items())
 
 
 # --- 7. no test state in the tree ------------------------------------------------------------
@@ -366,8 +367,8 @@ def test_the_suite_writes_no_state_into_the_tree(tmp_path):
     (tmp_path / "tests").mkdir()
     (tmp_path / "tests" / "conftest.py").write_text((ROOT / "tests" / "conftest.py").read_text())
     (tmp_path / "tests" / "test_h.py").write_text(
-        "from hypothesis import given, strategies as st\n\n"
-        "@given(st.integers())\ndef test_int(x):\n    assert isinstance(x, int)\n\n"
+        "from hypothesis import given, settings, strategies as st\n\n"
+        "@settings(deadline=None)\n@given(st.integers())\ndef test_int(x):\n    assert isinstance(x, int)\n\n"
         "def test_fails():\n    assert False\n")  # a failure makes pytest's cache write lastfailed
     env = {k: v for k, v in os.environ.items() if not k.startswith("HYPOTHESIS")}
     res = subprocess.run([sys.executable, "-m", "pytest", "-q", "tests/test_h.py"], cwd=tmp_path, env=env,

@@ -23,8 +23,8 @@ from pathlib import Path
 from .. import __version__
 from .manifest import Campaign, RunConfig
 from .stages import STAGES, TIMING_ARTIFACTS, run_stage, stage_keys
-from .store import (LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, file_hash, file_lock, read_run_record, record_digest, warn,
-                    write_bytes, write_yaml)
+from .store import (LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, file_hash, file_lock, read_run_record,
+                    record_digest, warn, write_bytes, write_yaml)
 from ..channel.scene import Scene
 
 
