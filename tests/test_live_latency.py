@@ -50,8 +50,11 @@ def test_every_camplat_macro_is_rendered(tmp_path):
     from isac_cli.report.aggregate import tidy_rows
     from isac_cli.report.render import render_all
 
+    from isac_cli.metrics.pooled import pooled_rows
+
     cfg = load_campaign(ROOT / "campaigns" / "latency.yaml").configs["e2"]
-    rows = [r for conf in ("e2", "both") for s in (1001, 1002) for r in tidy_rows(_run(conf, s, cfg))]
+    runs = [_run(conf, s, cfg) for conf in ("e2", "both") for s in (1001, 1002)]
+    rows = [r for run in runs for r in tidy_rows(run)] + pooled_rows(runs)
     written, missing = render_all(pd.DataFrame(rows), ROOT / "templates", tmp_path)
     assert not [m for m in missing if m.startswith("CAMPlat")]
     text = (tmp_path / "campaign_numbers.tex").read_text()
@@ -60,3 +63,8 @@ def test_every_camplat_macro_is_rendered(tmp_path):
     # n is the pooled sample count: 2 runs x 20 CPIs for tx (e2 runs) and queue (both runs), 4 x 20 else
     assert (macros["CAMPlattxN"], macros["CAMPlatqueueN"], macros["CAMPlatpipeN"]) == ("40", "40", "80")
     assert macros["CAMPlatpipeM"] == "29.0" and macros["CAMPlatqRefTx"] == "2.95"
+    # the statistics are of the pooled per-CPI samples (the paper's per-CPI distribution), not
+    # means of per-run statistics: queue samples differ per run, so the two would disagree
+    q = np.concatenate([_table("both", s).query("stage == 'queue'").ms.to_numpy() for s in (1001, 1002)])
+    assert macros["CAMPlatqueueP"] == f"{np.percentile(q, 95):.1f}"
+    assert macros["CAMPlatqueue"] == f"{q.mean():.1f} $\\pm$ {q.std(ddof=1):.1f}"

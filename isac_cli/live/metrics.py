@@ -19,6 +19,7 @@ mean [ms] (the same detections via E2 -- the paper's ``\\CAMPlatqRefTx``), not `
 
 from __future__ import annotations
 
+from ..metrics.pooled import pooled_family
 from ..metrics.registry import FamilyResult, RunData, metric_family
 from ..metrics.stats import latency_stats
 
@@ -28,7 +29,39 @@ STAGES = ("pipe", "tx", "queue", "ekf")
 @metric_family("latency", reads=("latency",))
 def latency_family(run: RunData) -> FamilyResult:
     """Per-stage latency of a live run: mean, sd, p95, p99, max [ms] and n over its CPIs."""
-    lat = run.table("latency")
+    return _latency_rows(run.table("latency"))
+
+
+@pooled_family("latency")
+def latency_pooled(runs: list[RunData]) -> FamilyResult:
+    """The same statistics over the pooled per-CPI samples of every run of the campaign (what
+    the paper's latency table reports: the per-CPI distribution, not the run-to-run one). A
+    ``both`` run's E2 samples go to ``queue_over_tx`` only, as per run."""
+    import pandas as pd
+
+    tables = []
+    for r in runs:
+        if r.has("latency"):
+            lat = r.table("latency")
+            both = "both" in set(lat.transport)
+            tables.append(lat.assign(_both=both))
+    if not tables:
+        return FamilyResult()
+    lat = pd.concat(tables, ignore_index=True)
+    res = FamilyResult()
+    for stage in STAGES:
+        sel = (lat.stage == stage) & ~(lat._both if stage == "tx" else False)
+        x = lat.ms[sel].to_numpy(float)
+        if len(x):
+            st = latency_stats(x)
+            res.add({f"{stage}_{k}_ms": st[k] for k in ("mean", "std", "p95", "p99", "max")} | {f"{stage}_n": st["n"]})
+    tx_both = lat.ms[(lat.stage == "tx") & lat._both].to_numpy(float)
+    if len(tx_both):
+        res.add({"queue_over_tx": latency_stats(tx_both)["mean"]})
+    return res
+
+
+def _latency_rows(lat) -> FamilyResult:
     res = FamilyResult()
     transports = set(lat.transport) if len(lat) else set()
     both = "both" in transports

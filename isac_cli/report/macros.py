@@ -75,7 +75,7 @@ macro_family("CAMPsigold", "flat_los", "sigold", doc="sigma_R = c/2B ablation")
 macro_family("CAMPflatBridge", "flat_los", "bridge", doc="coast-bridging on the flat-LOS detections")
 macro_family("CAMPidle", "load", "idle", doc="idle uplink, pinned output gain")
 macro_family("CAMPload", "load", "load", doc="10 Mbit/s uplink load, pinned output gain")
-macro_family("CAMPlat", "latency", None, doc="per-stage latency, pooled over the campaign's runs")
+macro_family("CAMPlat", "latency", "_pooled", doc="per-stage latency over the pooled per-CPI samples of every run")
 
 # detector_numbers.tex, cfar_numbers.tex, cfar_table.tex, speed_numbers.tex (paper Appendix
 # Detector characterization; isac_cli.metrics.detector). "_pooled": campaign-level rows of the

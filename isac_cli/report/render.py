@@ -95,6 +95,13 @@ class Selector:
         return Stat(float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0, int(len(v)), float(v.sum()),
                     float(v.max()))
 
+    def mean_sd(self, mean_metric: str, sd_metric: str, **sel):
+        """``mean_metric`` with ``sd_metric`` as its spread (e.g. a pooled sample sd), for ``pm``."""
+        m, s = self.stat(mean_metric, **sel), self.stat(sd_metric, **sel)
+        if m is MISSING or s is MISSING:
+            return MISSING
+        return Stat(m.mean, s.mean, m.n, m.sum, m.max)
+
     def total(self, metric: str, **sel):
         s = self.stat(metric, **sel)
         return s if s is MISSING else s.sum
