@@ -18,14 +18,10 @@ notes:
   gate: >-
     200 m for every row: the rows differ only in the receive array and the number of
     transmitters (one gate per sensing stage; per-pair gates are not a configuration field).
-  mechanism: >-
-    The *_strongest configurations report only the strongest detection of each pair and CPI
-    (sensing.max_detections: 1): the rows above admit every peak within 20 dB of it
-    (keep_within_db) at the empirical threshold alpha = 1, about 0.5 noise peaks per pair and
-    CPI at 0 dBsm, and a 3-D track whose height is poorly observed lets them in. ula_1ue_init55
-    restarts ula_1ue_strongest's tracker at the true altitude (tracker only, same detections):
-    an unobservable height ends where it starts. ula_2ue_cone uses the ULA's own cone-angle
-    bearing model asin(u_y) (tracker only).
+  profiles: >-
+    The *_testbed configurations are the four cells under the testbed impairment profile, their
+    profile twins (`render-tex --profile testbed`, the default, renders them). The mechanisms
+    behind the rows are campaigns/altitude_mechanisms.yaml.
 metrics:
   families: [measurement, tracking, upa_angles, altitude]
 configurations:
@@ -39,19 +35,18 @@ configurations:
   upa_1ue: {}           # C: vertical aperture (= upa/baseline)
   upa_2ue:              # D: hybrid, beyond the paper
     ues: *two_ues
-  ula_1ue_strongest:    # mechanism: the strongest detection only (see notes.mechanism)
+  # the four cells under the testbed impairment profile (isac_cli/config/profiles/testbed.yaml:
+  # the OAI timing reference's -8 m bias, 2.3 m per-CPI spread and per-occasion jitter); render-tex
+  # --profile testbed reads them as the cells' profile twins
+  ula_1ue_testbed:
     gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
-    sensing: {max_detections: 1}
-  ula_1ue_init55:       # mechanism: ula_1ue_strongest's detections, tracker started at the truth
-    gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
-    sensing: {max_detections: 1}
-    tracker: {init_height_m: 55.0}
-  ula_2ue_strongest:
-    gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
-    ues: *two_ues
-    sensing: {max_detections: 1}
-  ula_2ue_cone:         # mechanism: ula_2ue_strongest with the cone-angle bearing model
+    impairments: {profile: testbed}
+  ula_2ue_testbed:
     gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
     ues: *two_ues
-    sensing: {max_detections: 1}
-    tracker: {azimuth_model: cone}
+    impairments: {profile: testbed}
+  upa_1ue_testbed:
+    impairments: {profile: testbed}
+  upa_2ue_testbed:
+    ues: *two_ues
+    impairments: {profile: testbed}

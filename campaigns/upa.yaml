@@ -16,11 +16,15 @@ notes:
   gate: >-
     The range gate is the multistatic stack's 200 m (campaigns/multistatic.yaml): the paper's UPA
     runs are the UPA/1-UE cell of its multistatic table, so the stack is identical. The canonical
-    85 m single-pair gate is the configuration gate85 (same detections inside 85 m).
+    85 m single-pair gate is campaigns/altitude_mechanisms.yaml's gate85.
   init: >-
     The 3-D initiator needs an altitude when a report has no elevation (the ULA rows): 40 m with
     a 20 m std, 15 m below the 55 m truth, so a configuration that cannot observe height cannot
     score by starting on the truth. With a UPA the first detection's elevation fixes it.
+  profiles: >-
+    testbed and ula_testbed are baseline and ula under the testbed impairment profile
+    (isac_cli/config/profiles/testbed.yaml), their profile twins: `render-tex --profile testbed`
+    (the default) renders them, `--profile ideal` the rows above.
   split: >-
     Endfire / broadside segments of the transit (metric family upa_angles): broadside is
     |azimuth| < 5 deg at the gNB (|y| < 8.9 m), endfire |azimuth| >= 15 deg (|y| >= 27.3 m, the
@@ -47,5 +51,8 @@ configurations:
   baseline: {}
   ula:                  # reference: the 4-element azimuth-only ULA, same 3-D tracker
     gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
-  gate85:               # the canonical single-pair gate
-    sensing: {range_gate_m: [0.0, 85.0]}
+  testbed:              # baseline under the testbed impairment profile (its profile twin)
+    impairments: {profile: testbed}
+  ula_testbed:
+    gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
+    impairments: {profile: testbed}

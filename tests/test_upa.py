@@ -89,10 +89,10 @@ def test_angle_errors_split_and_rmse():
     seg = ANGLE_SPLIT.segment(e.azimuth_true_deg)
     assert list(seg) == ["endfire", "endfire", "broadside", "broadside", "broadside", "endfire", "endfire"]
     m = angle_metrics(e)
-    assert m["endfire_azimuth_rmse_deg"] == pytest.approx(np.sqrt(np.mean([0.09, 0.09, 0.16, 0.16])))
-    assert m["endfire_elevation_rmse_deg"] == pytest.approx(0.2)
-    assert m["broadside_elevation_rmse_deg"] == pytest.approx(2.0) and m["broadside_num_scored"] == 3
-    assert m["elevation_bias_deg"] == pytest.approx(2.0 / 7)
+    assert m["aoa_endfire_azimuth_rmse_deg"] == pytest.approx(np.sqrt(np.mean([0.09, 0.09, 0.16, 0.16])))
+    assert m["aoa_endfire_elevation_rmse_deg"] == pytest.approx(0.2)
+    assert m["aoa_broadside_elevation_rmse_deg"] == pytest.approx(2.0) and m["aoa_broadside_num_scored"] == 3
+    assert m["aoa_elevation_bias_deg"] == pytest.approx(2.0 / 7) and m["aoa_rank0_pct"] == 100.0
 
 
 def _scored(dz, P=None):
@@ -108,7 +108,7 @@ def test_altitude_metrics_known_values():
     m = altitude_metrics(s, observable_cpi=5)
     assert m["height_rmse_m"] == pytest.approx(np.sqrt(10 / 4)) and m["height_bias_m"] == pytest.approx(1.0)
     assert m["horizontal_rmse_m"] == pytest.approx(5.0) and m["final_altitude_m"] == 57.0
-    assert m["position_rmse_m"] == pytest.approx(np.sqrt(25 + 10 / 4)) and m["continuity_pct"] == 80.0
+    assert m["position_rmse_m"] == pytest.approx(np.sqrt(25 + 10 / 4)) and m["altitude_continuity_pct"] == 80.0
     # NEES with P = I is |e|^2; with P = diag(4) a quarter of it
     e2 = 9 + 16 + 0.25 + np.array([1.0, 1.0, 4.0, 4.0])
     assert np.allclose(nees6(s), e2) and np.allclose(nees6(_scored(s.dz, 4 * np.eye(6))), e2 / 4)
@@ -138,6 +138,15 @@ def test_upa_manifest_is_the_multistatic_cells():
     for a, b in (("baseline", "upa_1ue"), ("ula", "ula_1ue")):
         assert stage_keys(upa.configs[a], upa.scene, 1001) == stage_keys(ms.configs[b], ms.scene, 1001)
     assert upa.header.seeds == ms.header.seeds and len(upa.header.seeds) == 5
+    # each cell's testbed twin is the one render-tex --profile testbed reads
+    from isac_cli.report.macros import profile_twin
+
+    confs = {"upa": {n: c.model_dump(mode="json") for n, c in upa.configs.items()},
+             "multistatic": {n: c.model_dump(mode="json") for n, c in ms.configs.items()}}
+    assert profile_twin(confs, "upa", "baseline", "testbed") == "testbed"
+    assert profile_twin(confs, "upa", "ula", "testbed") == "ula_testbed"
+    for cell in ("ula_1ue", "ula_2ue", "upa_1ue", "upa_2ue"):
+        assert profile_twin(confs, "multistatic", cell, "testbed") == f"{cell}_testbed"
     c = upa.configs["baseline"]
     assert (c.gnb.array.kind, c.gnb.array.num_rows, c.gnb.array.num_cols) == ("upa", 2, 4)
     assert c.tracker.kind == "3d" and c.tracker.use_elevation and c.targets[0].rcs.rcs_dbsm == 0.0

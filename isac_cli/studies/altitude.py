@@ -12,7 +12,9 @@ fragments). The height error is that state's ``z_m`` against the truth at the CP
 * ``final_altitude_m``: ``z`` of the scored state at the last scored CPI, the altitude the track
   settles on; ``final_height_error_m`` its error. The paper's observability signature is the
   cross-seed spread of this value (``summary.std``), its accuracy the mean minus the truth.
-* ``continuity_pct``: scored CPIs over observable CPIs (paper eq. continuity).
+* ``altitude_continuity_pct``: scored CPIs over ``altitude_observable_cpi`` (paper eq.
+  continuity; the ``tracking`` family's ``continuity_pct`` counts the same CPIs, the prefix keeps
+  the names apart because templates select metrics by name).
 * ``nees6``: mean of ``e^T P^-1 e`` over the scored CPIs with the full 3-D state error
   ``e = [dx, dy, dvx, dvy, dz, dvz]`` (6 dof; a 2-D track has no such state: NaN).
 """
@@ -58,8 +60,8 @@ def nees6(scored: pd.DataFrame) -> np.ndarray:
 def altitude_metrics(scored: pd.DataFrame, observable_cpi: int) -> dict:
     """Altitude scalars of one target's scored states (module docstring)."""
     n = len(scored)
-    out = {"observable_cpi": float(observable_cpi), "scored_cpi": float(n),
-           "continuity_pct": 100.0 * n / observable_cpi if observable_cpi else float("nan")}
+    out = {"altitude_observable_cpi": float(observable_cpi), "scored_cpi": float(n),
+           "altitude_continuity_pct": 100.0 * n / observable_cpi if observable_cpi else float("nan")}
     if not n:
         return out | {k: float("nan") for k in ("height_rmse_m", "height_bias_m", "horizontal_rmse_m", "position_rmse_m",
                                                  "final_altitude_m", "final_height_error_m", "nees6")}

@@ -92,28 +92,34 @@ def _final_altitudes(out: Path, campaign: str, conf: str) -> np.ndarray:
 
 @figure("altitude_observability", "multistatic", "ula_1ue", extra=tuple(("multistatic", c) for _, c, _ in CELLS[1:]))
 def fig_altitude_observability(out: Path, plt):
-    """Final altitude of every seed by configuration, the cross-seed mean +- 1 sd, and the truth."""
+    """Final altitude of every seed by configuration, the cross-seed mean +- 1 sd, and the truth;
+    each cell under the ideal profile (filled) and, where the campaign has it, its testbed twin
+    (``<cell>_testbed``, open)."""
     from ..report.aggregate import load_run
 
     run = load_run(_seed_dirs(out, "multistatic", "ula_1ue")[0])
     z_true = float(run.table("truth").z_m.iloc[-1])
-    fig, ax = plt.subplots(figsize=(COL_W, 2.6))
+    fig, ax = plt.subplots(figsize=(COL_W, 2.7))
     labels = []
     for i, (_, conf, label) in enumerate(CELLS):
-        z = _final_altitudes(out, "multistatic", conf)
-        jitter = np.linspace(-0.15, 0.15, len(z)) if len(z) > 1 else np.zeros(len(z))
-        ax.plot(i + jitter, z, "o", ms=3.5, color="tab:blue" if i < 3 else "tab:purple")
-        ok = z[np.isfinite(z)]
-        if len(ok):
-            ax.errorbar(i + 0.3, ok.mean(), yerr=ok.std(ddof=1) if len(ok) > 1 else 0.0, fmt="_", ms=10, capsize=3,
-                        color="k")
+        for dx, suffix, mfc, colour, name in ((-0.17, "", None, "tab:blue", "ideal"),
+                                              (0.17, "_testbed", "none", "tab:orange", "testbed")):
+            if not _seed_dirs(out, "multistatic", conf + suffix):
+                continue
+            z = _final_altitudes(out, "multistatic", conf + suffix)
+            jitter = np.linspace(-0.06, 0.06, len(z)) if len(z) > 1 else np.zeros(len(z))
+            ax.plot(i + dx + jitter, z, "o", ms=3.2, color=colour, mfc=mfc, label=name if i == 0 else None)
+            ok = z[np.isfinite(z)]
+            if len(ok):
+                ax.errorbar(i + dx + 0.1, ok.mean(), yerr=ok.std(ddof=1) if len(ok) > 1 else 0.0, fmt="_", ms=7,
+                            capsize=2, color="k", lw=0.8)
         labels.append(label.replace(" (hybrid)", "\n(hybrid, beyond\nthe paper)"))
     ax.axhline(z_true, color="tab:green", ls="--", lw=1, label=f"truth {z_true:.0f} m")
     ax.set_xticks(range(len(CELLS)))
     ax.set_xticklabels(labels, fontsize=6)
     ax.set_ylabel("final altitude estimate [m]")
-    ax.set_title("final altitude per seed; bar: mean $\\pm$ 1 sd")
-    ax.legend(loc="best")
+    ax.set_title("final altitude per seed; bar: mean $\\pm$ 1 sd", fontsize=7)
+    ax.legend(loc="lower right", fontsize=6)
     return fig
 
 
@@ -196,9 +202,10 @@ def _sweep_cells(out: Path, campaign: str = "placement_sweep"):
 
 @figure("placement_heatmap", "placement_sweep", "ula_x-60_y-50")
 def fig_placement_heatmap(out: Path, plt):
-    """Where a second UE pins altitude: cross-seed std of the final altitude per UE2 placement
-    (colour, log scale) with the mean height RMSE (text), ULA (range diversity alone) and UPA
-    (the hybrid); gNB, UE1 and the transit drawn in."""
+    """Where a second UE pins altitude: per UE2 placement, the mean height RMSE over seeds (colour,
+    log scale, one scale for both panels) with the cross-seed std of the final altitude and the
+    cell's range gate (text); ULA (range diversity alone) and UPA (the hybrid); gNB, UE1 and the
+    transit drawn in."""
     from matplotlib.colors import LogNorm
 
     from ..report.aggregate import load_run
@@ -210,32 +217,35 @@ def fig_placement_heatmap(out: Path, plt):
     run = load_run(sorted((Path(out) / "runs" / "placement_sweep").glob("*/seed-*"))[0])
     c = run.config
     xs, ys = np.sort(g.x_m.unique()), np.sort(g.y_m.unique())
-    pos = g.sd[g.sd > 0]
-    norm = LogNorm(vmin=max(float(pos.min()), 1e-2), vmax=float(pos.max())) if len(pos) else None
-    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.8), sharey=True)
+    ok = g.rmse[np.isfinite(g.rmse) & (g.rmse > 0)]
+    norm = LogNorm(vmin=float(ok.min()), vmax=float(ok.max()))
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.9), sharey=True)
     for ax, (kind, title) in zip(axes, (("ula", "ULA + 2 UEs (range diversity)"), ("upa", "UPA + 2 UEs (hybrid)"))):
         s = g[g.array == kind]
         grid = np.full((len(ys), len(xs)), np.nan)
         for r in s.itertuples():
-            grid[np.searchsorted(ys, r.y_m), np.searchsorted(xs, r.x_m)] = r.sd
+            grid[np.searchsorted(ys, r.y_m), np.searchsorted(xs, r.x_m)] = r.rmse
         dx = np.diff(xs).min() if len(xs) > 1 else 40.0
         dy = np.diff(ys).min() if len(ys) > 1 else 40.0
-        im = ax.imshow(grid, origin="lower", cmap="viridis_r", norm=norm, aspect="auto",
+        im = ax.imshow(grid, origin="lower", cmap="viridis", norm=norm, aspect="auto",
                        extent=[xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2])
         for r in s.itertuples():
-            ax.text(r.x_m, r.y_m, f"{r.rmse:.1f} m\n({r.gate:.0f})", ha="center", va="center", fontsize=5.5,
-                    color="w" if np.isfinite(r.sd) and norm is not None and norm(r.sd) > 0.5 else "k")
+            light = np.isfinite(r.rmse) and norm(r.rmse) < 0.6
+            ax.text(r.x_m, r.y_m + 9, f"{r.rmse:.2f} m", ha="center", va="center", fontsize=6,
+                    color="w" if light else "k", weight="bold")
+            ax.text(r.x_m, r.y_m - 6, f"sd {r.sd:.2f}\ngate {r.gate:.0f}", ha="center", va="center", fontsize=5,
+                    color="w" if light else "k")
         tr = c.targets[0].trajectory
         ax.plot([tr.start_m[0], tr.end_m[0]], [tr.start_m[1], tr.end_m[1]], "r-", lw=1.2, label="UAV transit")
         ax.plot(*c.gnb.position_m[:2], "k^", ms=6, label="gNB")
-        ax.plot(*c.ues[0].position_m[:2], "ks", ms=5, label="UE1")
+        ax.plot(*c.ues[0].position_m[:2], "ws", mec="k", ms=5, label="UE1")
         ax.set_title(f"{title}, N={int(s.n.max()) if len(s) else 0} seeds", fontsize=7)
         ax.set_xlabel("UE2 x (east) [m]")
         ax.set_xlim(min(xs[0] - dx / 2, c.gnb.position_m[0] - 5), xs[-1] + dx / 2)
     axes[0].set_ylabel("UE2 y (north) [m]")
-    axes[0].legend(loc="lower left", fontsize=5.5)
-    fig.colorbar(im, ax=list(axes), label="cross-seed std of final altitude [m]")
-    fig.text(0.01, -0.02, "cell text: mean height RMSE (range gate, m)", fontsize=6)
+    h, lab = axes[0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="lower center", ncol=3, fontsize=6, bbox_to_anchor=(0.42, -0.12), frameon=False)
+    fig.colorbar(im, ax=list(axes), label="mean height RMSE [m]", pad=0.02)
     return fig
 
 
@@ -243,9 +253,12 @@ def fig_placement_heatmap(out: Path, plt):
 # A reference band drawn in the altitude-bias figure, labelled as the paper's; never a fitted value.
 PAPER_UPA_FINAL_ALTITUDE_M = (48.9, 49.3)
 
-BIAS_LIVE = (("upa", "baseline", "UPA, 1 UE"), ("multistatic", "upa_2ue", "UPA, 2 UE\n(hybrid)"),
-             ("multistatic", "ula_2ue", "ULA, 2 UE"), ("multistatic", "ula_2ue_strongest", "ULA, 2 UE\nstrongest"),
-             ("multistatic", "ula_2ue_cone", "ULA, 2 UE\ncone model"))
+BIAS_LIVE = (("upa", "baseline", "UPA\nideal"), ("upa", "testbed", "UPA\ntestbed"),
+             ("altitude_mechanisms", "upa_1ue_testbed_offset", "UPA\n-8 m bias\nonly"),
+             ("altitude_mechanisms", "upa_1ue_testbed_spread", "UPA\n2.3 m spread\nonly"),
+             ("altitude_mechanisms", "upa_1ue_testbed_jitter", "UPA\njitter\nonly"),
+             ("multistatic", "upa_2ue_testbed", "hybrid\ntestbed"),
+             ("altitude_mechanisms", "ula_2ue_cone", "ULA 2 UE\nstrongest,\ncone"))
 
 
 @figure("altitude_bias", "altitude_bias", "baseline", extra=tuple((c, k) for c, k, _ in BIAS_LIVE))

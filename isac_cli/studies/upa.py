@@ -15,6 +15,9 @@ Metric families
     The ideal-channel observability harness (:mod:`isac_cli.tracking.harness`): the clean
     per-CPI echo, no noise, CFAR or CFO; angles by the same separable estimator; the 3-D EKF
     initialised at a deliberately wrong altitude. Computed from the run's configuration only.
+``altitude_bias``
+    What could bias the UPA's altitude: the same ideal channel with the echo's ground-reflected
+    copy, the tracker referenced to the array's bottom row, or an elevation-scale error.
 
 Macro families and figures: :mod:`.reporting` (the report registries import it themselves, so
 this module imports nothing from :mod:`isac_cli.report`).
@@ -61,20 +64,26 @@ def _rms(e) -> float:
 
 
 def angle_errors(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates, split: AngleSplit = ANGLE_SPLIT) -> pd.DataFrame:
-    """Strongest on-target detection of each observable CPI x pair x target against the truth.
+    """The strongest on-target detection of each observable CPI x pair x target against the truth.
 
-    Columns: cpi, pair, target, y_m, azimuth_true_deg, elevation_true_deg, azimuth_deg,
-    elevation_deg, azimuth_err_deg, elevation_err_deg (NaN without a vertical aperture), segment.
-    On target: within the metrics' range and range-rate gates (:class:`Gates`) of that pair's truth.
+    On target: within the metrics' range and range-rate gates (:class:`Gates`) of that pair's
+    truth; of several, the lowest rank (the strongest). Where the echo is the strongest peak this
+    is rank 0; under receiver impairments that leave a clutter residual stronger than the echo
+    (the ``testbed`` profile's timing jitter) it is the echo's own detection, not the residual's.
+
+    Returns
+    -------
+    DataFrame
+        cpi, pair, target, rank, y_m, azimuth_true_deg, elevation_true_deg, azimuth_deg,
+        elevation_deg, azimuth_err_deg, elevation_err_deg (NaN without a vertical aperture), segment.
     """
     obs = truth[truth.observable]
-    d0 = det[det["rank"] == 0]
-    m = obs.merge(d0, on=["cpi", "pair"], suffixes=("_true", ""))
+    m = obs.merge(det, on=["cpi", "pair"], suffixes=("_true", ""))
     on = ((m.excess_range_m - m.excess_range_m_true).abs() <= gates.on_target_range_m) & \
         ((m.range_rate_mps - m.range_rate_mps_true).abs() <= gates.on_target_rate_mps)
-    m = m[on]
+    m = m[on].sort_values(["cpi", "pair", "target", "rank"], kind="stable").drop_duplicates(["cpi", "pair", "target"])
     return pd.DataFrame({
-        "cpi": m.cpi, "pair": m.pair, "target": m.target, "y_m": m.y_m,
+        "cpi": m.cpi, "pair": m.pair, "target": m.target, "rank": m["rank"], "y_m": m.y_m,
         "azimuth_true_deg": m.azimuth_deg_true, "elevation_true_deg": m.elevation_deg_true,
         "azimuth_deg": m.azimuth_deg, "elevation_deg": m.elevation_deg,
         "azimuth_err_deg": m.azimuth_deg - m.azimuth_deg_true, "elevation_err_deg": m.elevation_deg - m.elevation_deg_true,
@@ -83,22 +92,29 @@ def angle_errors(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates, split: An
 
 
 def angle_metrics(e: pd.DataFrame) -> dict:
-    """RMSE and bias of azimuth and elevation, whole transit and per segment [deg]."""
-    out = {"num_scored": float(len(e)), "azimuth_rmse_deg": _rms(e.azimuth_err_deg),
-           "elevation_rmse_deg": _rms(e.elevation_err_deg),
-           "azimuth_bias_deg": float(e.azimuth_err_deg.mean()) if len(e) else float("nan"),
-           "elevation_bias_deg": float(e.elevation_err_deg.mean()) if len(e) else float("nan")}
+    """RMSE and bias of azimuth and elevation, whole transit and per segment [deg].
+
+    Every name carries the ``aoa_`` prefix: the ``measurement`` family of the same runs has its
+    own ``azimuth_rmse_deg`` (rank 0, no on-target test), and templates select metrics by name.
+    """
+    out = {"aoa_num_scored": float(len(e)),
+           "aoa_rank0_pct": 100.0 * float((e["rank"] == 0).mean()) if len(e) else float("nan"),
+           "aoa_azimuth_rmse_deg": _rms(e.azimuth_err_deg), "aoa_elevation_rmse_deg": _rms(e.elevation_err_deg),
+           "aoa_azimuth_bias_deg": float(e.azimuth_err_deg.mean()) if len(e) else float("nan"),
+           "aoa_elevation_bias_deg": float(e.elevation_err_deg.mean()) if len(e) else float("nan")}
     for seg in ("endfire", "broadside"):
         s = e[e.segment == seg]
-        out[f"{seg}_num_scored"] = float(len(s))
-        out[f"{seg}_azimuth_rmse_deg"] = _rms(s.azimuth_err_deg)
-        out[f"{seg}_elevation_rmse_deg"] = _rms(s.elevation_err_deg)
+        out[f"aoa_{seg}_num_scored"] = float(len(s))
+        out[f"aoa_{seg}_azimuth_rmse_deg"] = _rms(s.azimuth_err_deg)
+        out[f"aoa_{seg}_elevation_rmse_deg"] = _rms(s.elevation_err_deg)
     return out
 
 
 @metric_family("upa_angles", reads=("truth", "detections"))
 def upa_angles_family(run: RunData) -> FamilyResult:
-    """Per-CPI azimuth / elevation RMSE and bias, whole transit, endfire and broadside."""
+    """Per-CPI azimuth / elevation RMSE and bias, whole transit, endfire and broadside
+    (:func:`angle_errors`, :func:`angle_metrics`); ``aoa_rank0_pct``: the share of scored CPIs
+    whose on-target detection was the strongest of its report."""
     truth, det = run.table("truth"), run.table("detections")
     res = FamilyResult()
     if not len(truth):
@@ -183,8 +199,8 @@ def upa_coherence_family(run: RunData) -> FamilyResult:
 
     Metrics (pooled over pairs): ``coherence_floor`` (minimum over every detection),
     ``coherence_floor_rank0`` (over the strongest detection of each CPI and pair; ground-truth
-    free; ``coherence_loss_max_rank0`` is ``1 -`` it, whose maximum over runs gives the floor of
-    all runs together),
+    free; ``coherence_loss_max`` and ``coherence_loss_max_rank0`` are ``1 -`` the two floors, whose
+    maxima over runs give the floors of all runs together),
     ``coherence_floor_on_target`` (over detections on target, which needs truth: a diagnostic
     only), the medians, ``col_coherence_floor_rank0`` along the rows, and
     ``recompute_max_err_deg`` (the integrity check of :func:`detection_snapshots`).
@@ -210,6 +226,7 @@ def upa_coherence_family(run: RunData) -> FamilyResult:
              "coherence_median": float(d.row_coherence.median()),
              "coherence_floor_rank0": float(r0.row_coherence.min()) if len(r0) else float("nan"),
              # 1 - floor: its maximum over runs is the loss of the pooled floor (templates read maxima)
+             "coherence_loss_max": float(1.0 - d.row_coherence.min()),
              "coherence_loss_max_rank0": float(1.0 - r0.row_coherence.min()) if len(r0) else float("nan"),
              "coherence_median_rank0": float(r0.row_coherence.median()) if len(r0) else float("nan"),
              "coherence_floor_on_target": float(ot.row_coherence.min()) if len(ot) else float("nan"),

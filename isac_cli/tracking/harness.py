@@ -108,6 +108,21 @@ def ground_echo_channel(em, c: int, k: int, polarisation: str, material: str | N
     direct echo. The analytic tracer's echo is the single direct tap; this is a what-if of the
     altitude-bias study (paper App. UPA, "Repeatability without unbiasedness"), not part of any
     live run.
+
+    Parameters
+    ----------
+    em : ChannelEmulator
+        The harness's emulator (:func:`harness_scenario`).
+    c, k : int
+        CPI and pair index.
+    polarisation : {"tm", "te"}
+    material : str, optional
+        An ITU-R P.2040 material of :mod:`isac_cli.channel.materials`; default the scene's ground.
+
+    Returns
+    -------
+    ndarray, complex [rx, tx, occasion, tone]
+        In channel-gain units, on the pair's tones, delays from its uplink timing reference.
     """
     from ..channel.materials import complex_permittivity, fresnel_te, fresnel_tm
     from ..channel.srs import channel_on_tones
@@ -163,9 +178,20 @@ def ideal_channel_detections(cfg: RunConfig, scene, ground_echo: tuple[str, str 
     ``ground_echo`` = (polarisation, material or None) adds the echo's ground-reflected copy on the
     gNB leg (:func:`ground_echo_channel`), the what-if of the altitude-bias study.
 
-    Returns the ``detections.parquet`` schema (``snr_db`` / ``cfar_margin_db`` NaN: a noiseless map
-    has neither); a CPI whose echo is occluded, or whose true excess range lies outside the range
-    gate (where the pipeline could not detect it), has no row.
+    Parameters
+    ----------
+    cfg : RunConfig
+        The run's configuration (array, pairs, sensing transforms and gates, trajectory).
+    scene : Scene
+    ground_echo : (str, str or None), optional
+        (polarisation, material) of :func:`ground_echo_channel`; None: the echo alone.
+
+    Returns
+    -------
+    DataFrame
+        The ``detections.parquet`` schema, one row per CPI and pair (``snr_db`` / ``cfar_margin_db``
+        NaN: a noiseless map has neither); a CPI whose echo is occluded, or whose true excess
+        range lies outside the range gate (where the pipeline could not detect it), has no row.
     """
     from ..channel.emulator import ChannelEmulator
     from ..phy.aoa import dual_phase_ramp_upa
@@ -221,10 +247,25 @@ def analytic_detections(truth: pd.DataFrame, pairs, rng: np.random.Generator, si
     """One detection per CPI and pair: the analytic bistatic observables of the truth plus white
     Gaussian noise (paper App. Multistatic, Fusion proof), vectorised over CPIs and pairs.
 
-    truth : the truth table (one target); pairs : list of (p_gnb [3], p_ue [3]) indexed like its
-    ``pair``. Elevation is NaN when ``sigma_elevation_deg`` is None (no vertical aperture). The
-    draws are ``rng.standard_normal((n, 4))`` in the truth table's (cpi, pair) order, columns
-    (range, range rate, azimuth, elevation), so a pair without elevation consumes the same draws.
+    Parameters
+    ----------
+    truth : DataFrame
+        The truth table of one target (rows where ``visible`` is False give no detection).
+    pairs : list of (ndarray [3], ndarray [3])
+        (p_gnb, p_ue) per pair, indexed like the truth's ``pair`` [m].
+    rng : numpy.random.Generator
+        The noise stream (``rng_for(seed, "harness", "noise")``).
+    sigma_range_m, sigma_range_rate_mps, sigma_azimuth_deg : float
+        Noise stds of excess range [m], range rate [m/s] and azimuth [deg].
+    sigma_elevation_deg : float or None
+        Elevation noise std [deg]; None: no vertical aperture, elevation NaN.
+
+    Returns
+    -------
+    DataFrame
+        The ``detections.parquet`` schema. The draws are ``rng.standard_normal((n, 4))`` in the
+        truth's (cpi, pair) order, columns (range, range rate, azimuth, elevation), so a
+        configuration without elevation consumes the same draws as one with.
     """
     t = truth.sort_values(["cpi", "pair"], kind="stable").reset_index(drop=True)
     t = t[t.visible].reset_index(drop=True)
@@ -265,7 +306,24 @@ def run_tracker(tcfg, pairs, detections: pd.DataFrame, cpis: pd.DataFrame,
 
     Exactly :func:`~isac_cli.tracking.xapp.track_detections` (one decoded report per pair and CPI,
     :meth:`Tracker.step`), with the initiator replaced by :class:`AltitudeInitiator` at
-    ``start_height_m`` when given. Returns the ``tracks`` table.
+    ``start_height_m`` when given.
+
+    Parameters
+    ----------
+    tcfg : TrackerConfig
+    pairs : list of (ndarray [3], ndarray [3])
+        (p_gnb, p_ue) per pair [m].
+    detections : DataFrame
+        ``detections.parquet`` schema.
+    cpis : DataFrame
+        Every CPI (cpi, t_s), detections or not.
+    start_height_m : float, optional
+        Altitude every track starts at [m]; None: the production initiator.
+
+    Returns
+    -------
+    DataFrame
+        The ``tracks`` table (:data:`~isac_cli.tracking.types.TRACK_COLUMNS`).
     """
     has_el = bool(len(detections) and detections.elevation_deg.notna().any())
     init = None
