@@ -146,8 +146,6 @@ class UplinkConfig(Strict):
     pusch_samples: Literal["model", "exact"] = "model"
 
 
-
-
 class ChannelConfig(Strict):
     # a name in the tracer registry (isac_cli.channel.tracer.TRACERS); checked at manifest load.
     # "sionna" is the optional extra isac[sionna].
