@@ -15,7 +15,6 @@ after 5 s) and leaves the run incomplete (no run.yaml).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import queue as queue_mod
@@ -340,37 +339,14 @@ def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict
            "stage_keys": stage_keys(cfg, camp.scene, seed), "artifacts": hashes,
            "config": cfg.model_dump(mode="json"), "scene": camp.scene.model_dump(mode="json"),
            "driver": "live", "live": live}
-    try:  # the record's own digest, where the store defines one (the batch executor checks it)
-        from ..campaign.store import RECORD_HASH, record_digest
-    except ImportError:
-        pass
-    else:
-        rec[RECORD_HASH] = record_digest(rec)
+    from ..campaign.store import RECORD_HASH, record_digest
+
+    rec[RECORD_HASH] = record_digest(rec)  # the record's own digest (the batch executor checks it)
     write_yaml(rec, run_dir / "run.yaml")
 
 
 def file_lock(path: Path, on_wait=None):
-    """The store's inter-process run lock where it has one, else an exclusive ``flock`` here."""
-    try:
-        from ..campaign.store import file_lock as store_lock
-    except ImportError:
-        return _flock(Path(path), on_wait)
+    """The store's inter-process run lock (the one ``isac run`` takes on the same run)."""
+    from ..campaign.store import file_lock as store_lock
+
     return store_lock(path, on_wait=on_wait)
-
-
-@contextlib.contextmanager
-def _flock(path: Path, on_wait=None):
-    import fcntl
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            if on_wait:
-                on_wait()
-            fcntl.flock(fd, fcntl.LOCK_EX)
-        yield True
-    finally:
-        os.close(fd)
