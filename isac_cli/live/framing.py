@@ -95,3 +95,14 @@ async def read_frame(reader) -> bytes:
         return await reader.readexactly(n)
     except asyncio.IncompleteReadError as exc:
         raise FrameError(f"truncated frame: {len(exc.partial)} of {n} payload bytes before the peer closed") from None
+
+
+def close_socket(sock) -> None:
+    """Shut a connection down both ways (the peer sees EOF at once), then close it."""
+    import socket
+
+    try:
+        sock.shutdown(socket.SHUT_RDWR)
+    except OSError:
+        pass
+    sock.close()

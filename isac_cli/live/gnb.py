@@ -33,7 +33,7 @@ import pandas as pd
 
 from . import e2ap, e2sm
 from .e2ap import E2apError, E2Message
-from .framing import Closed, FrameError, frame, recv_frame
+from .framing import Closed, FrameError, close_socket, frame, recv_frame
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 
 log = Log("gnb")
@@ -272,11 +272,7 @@ class E2Agent:
                 raise ConnectionError(f"E2 connection to the RIC lost while sending ({exc.strerror or exc})") from None
 
     def close(self) -> None:
-        try:
-            self.sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
-        self.sock.close()
+        close_socket(self.sock)
 
 
 class QueueServer:

@@ -31,7 +31,7 @@ import pandas as pd
 
 from . import e2ap, e2sm
 from .e2ap import E2apError, E2Message
-from .framing import Closed, FrameError, recv_frame, send_frame
+from .framing import Closed, FrameError, close_socket, recv_frame, send_frame
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 
 log = Log("xapp")
@@ -158,11 +158,7 @@ class RicClient:
         return ok
 
     def close(self) -> None:
-        try:
-            self.sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
-        self.sock.close()
+        close_socket(self.sock)
 
 
 class QueueClient:
@@ -194,11 +190,7 @@ class QueueClient:
         self.inbox.put(("end", "queue"))
 
     def close(self) -> None:
-        try:
-            self.sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
-        self.sock.close()
+        close_socket(self.sock)
 
 
 class LiveTracker:

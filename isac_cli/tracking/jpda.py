@@ -251,13 +251,7 @@ class PDAUpdater(BistaticEKFUpdater):
         nb = hyp.innovations[b]
         track.ekf.last_nis = float(nb @ np.linalg.solve(S, nb))
         track.nis = track.ekf.last_nis
-        j = int(hyp.detections[b])
-        snr = meas.snr_db[j]
-        track.updated_now, track.detection, track.pair = True, int(meas.rank[j]), meas.pair
-        track.snr_db = snr if np.isnan(track.snr_db) else self.SNR_MEMORY * track.snr_db + self.SNR_GAIN * snr
-        track.last_update_t = t_s
-        track.num_updates += 1
-        return track.nis
+        return self.record(track, meas, int(hyp.detections[b]), t_s)
 
 
 class SpawnSuppressor:

@@ -38,6 +38,10 @@ class BistaticEKFUpdater(Updater):
 
     def update(self, track: Track, meas: PairMeasurements, j: int, R: np.ndarray, t_s: float) -> float:
         track.nis = track.ekf.update(meas.z[j], meas.model, R)
+        return self.record(track, meas, j, t_s)
+
+    def record(self, track: Track, meas: PairMeasurements, j: int, t_s: float) -> float:
+        """Per-CPI bookkeeping of an update by detection ``j``: rank, pair, SNR average, counts."""
         snr = meas.snr_db[j]
         track.updated_now, track.detection, track.pair = True, int(meas.rank[j]), meas.pair
         track.snr_db = snr if np.isnan(track.snr_db) else self.SNR_MEMORY * track.snr_db + self.SNR_GAIN * snr
