@@ -240,8 +240,9 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
     typer.echo(f"  (reference, not a floor: the same bins by the {r['num_range_bins']}-point IFFT + gated Doppler DFT "
                f"{ms(r['gated_fft'])}; stage / that {ratio(r['gated_stage_over_gated_fft'])})")
     parts = r["parts"]
-    typer.echo(f"  of which: CFO + deflation {ms(parts['clean'])}; gated map {ms(parts['gated_map'])}; "
-               f"OS-CFAR {ms(parts['gated_cfar'])}")
+    typer.echo(f"  of which: CFO estimate + clutter vectors (full tones) {ms(parts['cleanup'])}; gated map "
+               f"(pruned DFT, deflation projection, Doppler DFT with the CFO folded in, |X|^2; it includes the "
+               f"former) {ms(parts['gated_map'])}; OS-CFAR {ms(parts['gated_cfar'])}")
     verdict = "MET" if r["target_met"] else "NOT MET"
     typer.echo(f"target: gated stage <= {r['target_ratio']:g} x its own floor (median ratio): {verdict} "
                f"(median {r['gated_ratio']['median']:.2f}, min {r['gated_ratio']['min']:.2f})")

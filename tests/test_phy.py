@@ -205,7 +205,9 @@ def test_gated_map_gives_the_same_report_as_the_full_map():
     assert len(gated) == len(full) >= 2
     for a, b in zip(gated.detections, full.detections):
         assert (a.range_bin, a.doppler_bin) == (b.range_bin, b.doppler_bin)
-        assert a.snr_db == pytest.approx(b.snr_db, abs=1e-3) and a.azimuth_deg == pytest.approx(b.azimuth_deg, abs=1e-6)
+        # the gated path deflates after the range DFT (float32 rounding differs: ~1e-6 deg)
+        assert a.snr_db == pytest.approx(b.snr_db, abs=1e-3) and a.azimuth_deg == pytest.approx(b.azimuth_deg, abs=1e-4)
+        assert a.elevation_deg == pytest.approx(b.elevation_deg, abs=1e-4, nan_ok=True)
 
 
 def test_margin_export_realized_pfa_and_calibration():

@@ -91,21 +91,23 @@ def test_level_counts_equal_brute_force_counts():
     counts = cf._level_counts(slab, levels, w, len(rows), 32)
     vals = cf._ring_values_2d(p, np.repeat(rows, 32), np.tile(np.arange(32), len(rows)), w)
     ref = (vals[:, :, None] < levels.astype(np.float32)).sum(axis=1).reshape(len(rows), 32, len(levels))
+    ref = ref.transpose(0, 2, 1)  # [cell row, level, Doppler]
     assert counts.shape == ref.shape and np.array_equal(counts.astype(np.int64), ref)
 
 
-@pytest.mark.parametrize("num_levels,step_db", [(32, 0.5), (4, 3.0), (1, 0.5), (64, 0.1)])
-def test_os_detect_is_exact_whatever_the_level_ladder(num_levels, step_db):
+@pytest.mark.parametrize("ladder_db", [None, np.arange(32) * 0.5 - 4, np.array([-20.0, 0, 3, 30]), np.array([0.0]),
+                                       np.arange(64) * 0.1 - 3, np.array([40.0, 50.0]), np.array([-60.0])])
+def test_os_detect_is_exact_whatever_the_level_ladder(ladder_db):
     w = cf.CfarWindow(14, 5, 28, 8)
     k = cf.os_rank(w)
-    rng = np.random.default_rng(num_levels)
+    rng = np.random.default_rng(0 if ladder_db is None else len(ladder_db))
     p = rng.exponential(size=(300, 128)).astype(np.float32)
     p[100:103, 40] *= 1e3
     p[5, 3] *= 50
     ref_stat = cf.os_statistic_ndimage(p, w, k)
     for rows in (np.arange(0, 70), np.arange(200, 300), np.arange(0, 300)):
         for alpha in (1.0, 2.5):
-            got = cf.os_detect(p, rows, w, k, alpha, num_levels, step_db)
+            got = cf.os_detect(p, rows, w, k, alpha, ladder_db)
             assert np.array_equal(got, p[rows] > alpha * ref_stat[rows])
 
 
@@ -122,37 +124,45 @@ def test_os_detect_exact_when_the_uint16_count_table_wraps():
 
 # -- power iteration / deflation ------------------------------------------------------------------
 
-def _power_iteration_reference(h, num_iter=100, tol=1e-12):
-    """The pre-issue-9 loop, letting numpy cast h inside each product."""
-    u = h.sum(axis=2) + 1e-3 * np.linalg.norm(h, axis=(1, 2))[:, None] / np.sqrt(h.shape[1])
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    for _ in range(num_iter):
-        v = np.matmul(u.conj()[:, None, :], h)
-        u_new = np.matmul(h, v.conj().transpose(0, 2, 1))[:, :, 0]
-        u_new /= np.linalg.norm(u_new, axis=1, keepdims=True)
-        ph = np.sum(u_new * u.conj(), axis=1)
-        u_new *= (np.abs(ph) / np.where(ph == 0, 1, ph))[:, None]
-        done = np.max(np.linalg.norm(u_new - u, axis=1)) < tol
-        u = u_new
-        if done:
-            break
-    return u
-
-
 @pytest.mark.parametrize("dtype", [np.complex64, np.complex128])
-def test_single_cast_power_iteration_and_deflation_are_bit_identical(dtype):
+def test_power_iteration_and_deflation_in_the_data_precision_match_a_double_svd(dtype):
+    """The power iteration works in the data's precision; the vectors and the rank-2 deflation
+    agree with a float64 SVD to that precision's rounding."""
     rng = np.random.default_rng(8)
     h = _cplx(rng, (4, 64, 624), dtype)
     h += (20 * np.exp(1j * rng.uniform(0, 6, (4, 1, 624))) * np.exp(0.02j * np.arange(64))[None, :, None]).astype(dtype)
+    h += (6 * np.exp(1j * rng.uniform(0, 6, (4, 1, 624))) * np.exp(-0.4j * np.arange(64))[None, :, None]).astype(dtype)
+    tol = 1e-5 if dtype == np.complex64 else 1e-11
     u = dominant_left_vector(h)
-    assert np.array_equal(u, _power_iteration_reference(h))
-    out = h.copy()
-    for _ in range(2):
-        ur = _power_iteration_reference(out)
-        out -= ur[:, :, None] * np.matmul(ur.conj()[:, None, :], out)
+    assert u.dtype == dtype
+    ref = h.astype(np.complex128)
+    for p in range(4):
+        U = np.linalg.svd(ref[p], full_matrices=False)[0]
+        assert abs(abs(np.vdot(U[:, 0], u[p])) - 1) < tol
+    out = ref.copy()
+    for _ in range(2):  # sequential rank-one deflations by the exact dominant vector
+        for p in range(4):
+            U = np.linalg.svd(out[p], full_matrices=False)[0][:, :1]
+            out[p] -= U @ (U.conj().T @ out[p])
     got = deflate(h, 2)
-    assert got.dtype == h.dtype and np.array_equal(got, out)
+    assert got.dtype == h.dtype
+    assert np.max(np.abs(got - out)) < tol * np.max(np.abs(h))
     assert np.array_equal(deflate(h, 0), h)
+
+
+@pytest.mark.parametrize("noise,slope", [(0.01, 0.0), (0.003, 0.0), (0.003, 0.002), (0.3, 0.01)])
+def test_cfo_estimate_on_single_precision_data_is_within_a_hair_of_a_double_sum(noise, slope):
+    """Near-coherent static return (the hard case for float32 accumulation): the step estimate
+    is within 1e-6 rad of a double-precision sum, 4 orders below a 128-point Doppler bin."""
+    from isac_cli.phy.preprocess import estimate_cfo_phase_step
+
+    rng = np.random.default_rng(21)
+    static = np.exp(1j * (-2.25 + slope * np.arange(624)))[None, None, :] * np.ones((4, 1, 1))
+    h = (static * np.exp(1.5e-4j * np.arange(64))[None, :, None] + noise * _cplx(rng, (4, 64, 624), np.complex128))
+    h = h.astype(np.complex64)
+    ref = float(np.angle(np.vdot(h[:, :-1].astype(np.complex128), h[:, 1:].astype(np.complex128))))
+    assert abs(estimate_cfo_phase_step(h) - ref) < 1e-6
+    assert abs(ref - 1.5e-4) < 5 * noise / np.sqrt(4 * 63 * 624)  # and it is the step (noise-limited)
 
 
 # -- the bench's bookkeeping (no timing assertions) ------------------------------------------------

@@ -59,6 +59,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     from ..channel.scene import Scene
     from ..phy import cfar as cf
     from ..phy.pipeline import SensingPipeline
+    from ..phy.preprocess import clutter_vectors, estimate_cfo_phase_step
     from ..phy.rdmap import noncoherent_sum, range_dft_matrix
 
     cfg = RunConfig.model_validate({
@@ -89,16 +90,16 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
         r = sfft.ifft(x, n=nr, axis=2, norm="forward", workers=1)[:, :, bins]
         sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
 
-    xc, _ = phy.clean(h)
-    pg = noncoherent_sum(phy.rd_map(xc, gated=True))
+    pg = noncoherent_sum(phy.gated_rd_map(h)[0])
+    rank = phy.cfg.clutter_rank
     t = _timings({
         "full_floor": full_floor,
         "full_stage": lambda: phy.process(h, 0, 0, 0.0, keep_maps=True),
         "gated_floor": gated_floor,
         "gated_fft": gated_fft,
         "gated_stage": lambda: phy.process(h, 0, 0, 0.0),
-        "clean": lambda: phy.clean(h),
-        "gated_map": lambda: noncoherent_sum(phy.rd_map(xc, gated=True)),
+        "cleanup": lambda: (estimate_cfo_phase_step(x), clutter_vectors(x, rank)),
+        "gated_map": lambda: noncoherent_sum(phy.gated_rd_map(h)[0]),
         "gated_cfar": lambda: phy.statistic_and_detect(pg, phy.local_rows),
     }, repeat)
 
@@ -130,7 +131,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
         "target_ratio": TARGET_RATIO, "target_met": gated_ratio["median"] <= TARGET_RATIO,
         "gated_bins": int(len(bins)), "num_range_bins": nr, "num_doppler_bins": nd,
         "num_ports": int(x.shape[0]), "num_occasions": int(x.shape[1]), "num_tones": int(x.shape[2]),
-        "parts": {name: _stats(t[name]) for name in ("clean", "gated_map", "gated_cfar")},
+        "parts": {name: _stats(t[name]) for name in ("cleanup", "gated_map", "gated_cfar")},
         "gated_same_cells_as_full": bool(same_cells), "num_detections": len(rep_g.detections),
         "os_cfar": _stats(t_os), "ndimage_os": _stats(t_nd),
         "ndimage_over_os": float(np.median(t_nd) / np.median(t_os)),

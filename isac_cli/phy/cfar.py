@@ -227,66 +227,153 @@ def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindo
     return np.partition(vals, k - 1, axis=1)[:, k - 1]
 
 
-def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, nd: int) -> np.ndarray:
-    """Ring counts ``#(ring < L_j)`` of the ``n x nd`` cells of a padded slab: [n, nd, L].
+def _uint_for(max_value: int):
+    """Smallest unsigned dtype holding ``max_value`` (box counts; sums may wrap modulo its width)."""
+    for dt in (np.uint8, np.uint16, np.uint32):
+        if max_value <= np.iinfo(dt).max:
+            return dt
+    return np.uint64
 
-    One summed-area table of the indicators ``slab < L_j`` with the level axis last (so every
-    step of the running sums is one contiguous add over ``[Doppler, L]`` or ``[range, L]``)
-    in uint16: counts are exact even if the table wraps modulo 2^16, since every box holds at
-    most ``(2t_r+1)(2t_d+1) < 2^16`` cells (int64 otherwise).
+
+def _running_sums(a: np.ndarray, dtype) -> np.ndarray:
+    """Prefix sums along axis 0 with a leading zero row: [len(a) + 1, ...] in ``dtype``.
+
+    One vectorised add per row over the contiguous rest of the array (numpy's ``cumsum`` is a
+    scalar loop and several times slower for small integers); wraps modulo the dtype's width.
     """
-    big = (2 * w.train_r + 1) * (2 * w.train_d + 1) >= 2 ** 16
-    rr, dd = slab.shape
-    s = np.zeros((rr + 1, dd + 1, len(levels)), np.int64 if big else np.uint16)
-    s[1:, 1:] = slab[:, :, None] < levels.astype(slab.dtype)
-    for i in range(2, rr + 1):  # running sum over range
-        np.add(s[i], s[i - 1], out=s[i])
-    for j in range(2, dd + 1):  # then over Doppler
-        np.add(s[:, j], s[:, j - 1], out=s[:, j])
+    out = np.empty((a.shape[0] + 1, *a.shape[1:]), dtype)
+    out[0] = 0
+    for i in range(a.shape[0]):
+        np.add(out[i], a[i], out=out[i + 1])
+    return out
 
-    def box(hr, hd):  # cell (i, j) is centred at slab cell (t_r + i, t_d + j)
-        r0, r1 = w.train_r - hr, w.train_r + hr + 1
-        c0, c1 = w.train_d - hd, w.train_d + hd + 1
-        return (s[r1:r1 + n, c1:c1 + nd] - s[r0:r0 + n, c1:c1 + nd]
-                - s[r1:r1 + n, c0:c0 + nd] + s[r0:r0 + n, c0:c0 + nd])
 
-    return box(w.train_r, w.train_d) - box(w.guard_r, w.guard_d)
+def _lane_bits(w: CfarWindow) -> int:
+    """Bits per packed ring count: a count reaches N_ref, and the rank test adds 2^(b-1) - k."""
+    return 16 if w.num_ref < 2 ** 15 else 32
+
+
+def _packed_level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, nd: int) -> np.ndarray:
+    """Ring counts ``#(ring < L_j)`` of the ``n x nd`` cells of a padded slab, ``64/b`` levels
+    packed per uint64 word (level j in bits ``b (j mod lanes)`` of word ``j // lanes``):
+    uint64 [Doppler nd, n, ceil(L / lanes)]. Cell (i, c) is centred at slab cell (t_r + i, t_d + c).
+
+    Each slab cell's level index ``q = #(L_j <= v)`` picks its packed indicator word
+    ``[q <= j]`` per lane (``v < L_j``) from a table; the ring count is a box sum of those words
+    (outer rectangle minus guard rectangle), all lanes at once: running sums over range, then
+    over Doppler, each one vectorised add per row. The sums wrap modulo 2^64, but the packing
+    is linear and every final lane value lies in [0, 2^b), so the counts are exact whatever
+    the slab size. Padding lanes (beyond L) behave as levels at +inf.
+    """
+    b = _lane_bits(w)
+    lanes = 64 // b
+    L = len(levels)
+    nw = -(-L // lanes)
+    lv = np.asarray(levels, slab.dtype)
+    q = (slab[None] >= lv[:, None, None]).sum(axis=0, dtype=np.int32 if L > 255 else np.uint8)  # [R, D]
+    j = np.arange(nw * lanes).reshape(nw, lanes)
+    bit = (np.arange(L + 1)[:, None, None] <= j[None]).astype(np.uint64)  # [q, word, lane]
+    lut = (bit << (np.arange(lanes, dtype=np.uint64) * np.uint64(b))).sum(axis=2, dtype=np.uint64)  # [q, W]
+    cum = _running_sums(np.take(lut, q, axis=0), np.uint64)  # [R + 1, D, W]
+    tr, td, gr, gd = w.train_r, w.train_d, w.guard_r, w.guard_d
+    boxes = np.empty((slab.shape[1], 2, n, nw), np.uint64)  # Doppler leading for the second pass
+    boxes[:, 0] = (cum[2 * tr + 1:2 * tr + 1 + n] - cum[:n]).transpose(1, 0, 2)  # rows i .. i + 2 t_r
+    boxes[:, 1] = (cum[tr + gr + 1:tr + gr + 1 + n] - cum[tr - gr:tr - gr + n]).transpose(1, 0, 2)
+    cols = _running_sums(boxes, np.uint64)  # [D + 1, 2, n, W]
+    return ((cols[2 * td + 1:2 * td + 1 + nd, 0] - cols[:nd, 0])  # columns c .. c + 2 t_d
+            - (cols[td + gd + 1:td + gd + 1 + nd, 1] - cols[td - gd:td - gd + nd, 1]))
+
+
+def _levels_below_rank(words: np.ndarray, k: int, w: CfarWindow) -> np.ndarray:
+    """Number of packed levels whose ring count is below ``k``: int64 [...] (last axis summed).
+
+    SWAR: with ``c + 2^(b-1) - k`` in each lane (no carry, as c <= N_ref < 2^(b-1)), bit b-1 is
+    set iff ``c >= k``; those bits, shifted to bit 0, are summed over the words lane by lane and
+    the lanes then added by one multiply. Counts grow with the level, so the result indexes the
+    bracket of X_(k).
+    """
+    b = _lane_bits(w)
+    lanes = 64 // b
+    ones = np.uint64(sum(1 << (b * i) for i in range(lanes)))
+    hi = (words + np.uint64(((1 << (b - 1)) - k) * int(ones))) >> np.uint64(b - 1)
+    hi &= ones  # 1 in each lane whose count is >= k
+    acc = hi[..., 0].copy()
+    for i in range(1, hi.shape[-1]):  # a handful of words: one add each (numpy reduces a short last axis slowly)
+        acc += hi[..., i]
+    at_or_above = (acc * ones) >> np.uint64(b * (lanes - 1))  # lane sum, in the top lane
+    return lanes * words.shape[-1] - at_or_above.astype(np.int64)
+
+
+def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, nd: int) -> np.ndarray:
+    """The counts of :func:`_packed_level_counts` unpacked: int64 [n, L, nd] (for tests)."""
+    b = _lane_bits(w)
+    words = _packed_level_counts(slab, levels, w, n, nd)  # [nd, n, W]
+    c = (words[..., None] >> (np.arange(64 // b, dtype=np.uint64) * np.uint64(b))) & np.uint64(2 ** b - 1)
+    return c.reshape(nd, n, -1)[..., :len(levels)].astype(np.int64).transpose(1, 2, 0)
+
+
+# Level ladder of os_detect [dB] about the slab's k/N_ref quantile: fine where the ring's
+# k-th value of most cells lies (noise-like rings), coarse towards clutter ridges and targets.
+# It only decides how many cells are counted exactly; decisions never depend on it.
+OS_LADDER_DB = np.concatenate([[-4.0, -2.5], np.arange(-1.5, 1.51, 0.25), [2.5, 4.0, 6.0, 9.0, 13.0, 18.0, 24.0]])
 
 
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
-              num_levels: int = 32, step_db: float = 0.5) -> np.ndarray:
+              ladder_db: np.ndarray | None = None) -> np.ndarray:
     """Exact OS-CFAR decisions ``P > alpha X_(k)`` for cells in ``rows``: bool [len(rows), nd].
 
     ``rows`` is a run of consecutive range bins. ``P > alpha X_(k)`` iff at least ``k`` ring
     cells lie below ``t = P / alpha``. For a ladder of global levels ``L_j`` the ring count
-    ``n_j = #(ring < L_j)`` of every cell comes from one batched summed-area table
-    (:func:`_level_counts`); counts grow with ``L``, so the largest level with ``n_j < k``
+    ``n_j = #(ring < L_j)`` of every cell comes from packed box sums
+    (:func:`_packed_level_counts`); counts grow with ``L``, so the largest level with ``n_j < k``
     bounds ``X_(k)`` from below and the smallest with ``n_j >= k`` from above. A cell with ``t``
     at or below the first is not detected, at or above the second it is; only cells between
-    two adjacent levels are counted exactly (flat-offset ring gathers from the same slab).
-    The ladder only decides how much work is exact counting: decisions never depend on it.
+    two adjacent levels are counted exactly (ring windows gathered from the same slab).
+    ``ladder_db`` (default :data:`OS_LADDER_DB`) places the levels about the slab's ``k/N_ref``
+    quantile; it only decides how much work is exact counting: decisions never depend on it.
     """
     rows = np.asarray(rows)
     slab = _slab(p, rows, w)
     n, nd = len(rows), p.shape[1]
     t = p[rows].astype(np.float64) / alpha
-    pos = slab[slab > 0]
-    if pos.size == 0:
+    sub = slab.ravel()[::3]  # a subsample is enough to place the ladder
+    sub = sub[sub > 0]
+    if sub.size == 0:
         return t > 0
-    lo_db = 10 * np.log10(np.percentile(pos, 40.0))
-    levels = 10 ** ((lo_db + step_db * np.arange(num_levels)) / 10)  # [L]
-    counts = _level_counts(slab, levels, w, n, nd)  # [n, nd, L]
-    idx = np.count_nonzero(counts < k, axis=2)  # levels strictly below X_(k)
-    ext = np.concatenate([[-np.inf], levels, [np.inf]])
+    ref = np.partition(sub, int((sub.size - 1) * k / w.num_ref))[int((sub.size - 1) * k / w.num_ref)]
+    ladder = OS_LADDER_DB if ladder_db is None else np.sort(np.asarray(ladder_db, float))
+    levels = (ref * 10 ** (ladder / 10)).astype(slab.dtype)
+    levels = np.unique(levels[np.isfinite(levels)])
+    idx = _levels_below_rank(_packed_level_counts(slab, levels, w, n, nd), k, w).T  # levels below X_(k)
+    ext = np.concatenate([[-np.inf], levels.astype(np.float64), [np.inf]])
     lower = ext[idx]  # X_(k) >= lower
     upper = ext[idx + 1]  # X_(k) < upper
     det = t >= upper
     und = (t > lower) & ~det
     if np.any(und):
         ri, di = np.nonzero(und)
-        vals = _gather_ring(slab, ri, di, w)  # slab row ri is the window top of rows[ri]
-        det[ri, di] = np.count_nonzero(vals < t[ri, di][:, None], axis=1) >= k
+        det[ri, di] = _ring_count_below(slab, ri, di, t[ri, di], w) >= k
     return det
+
+
+def _ring_count_below(slab: np.ndarray, top: np.ndarray, left: np.ndarray, t: np.ndarray, w: CfarWindow,
+                      chunk: int = 512) -> np.ndarray:
+    """``#(ring < t)`` of the windows whose top-left corners are ``(top, left)`` in a padded slab:
+    int [num_cells]. Whole windows are copied (contiguous Doppler runs, cheaper than a flat
+    gather of the ring), the window's count less the guard rectangle's; in chunks to bound memory."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    hr, hd = 2 * w.train_r + 1, 2 * w.train_d + 1
+    view = sliding_window_view(slab, (hr, hd))
+    g0r, g0d = w.train_r - w.guard_r, w.train_d - w.guard_d
+    out = np.empty(len(top), np.int64)
+    for s in range(0, len(top), chunk):
+        sl = slice(s, s + chunk)
+        m = len(top[sl])
+        lt = (view[top[sl], left[sl]].reshape(m, hr * hd) < t[sl, None]).view(np.uint8)
+        guard = lt.reshape(m, hr, hd)[:, g0r:g0r + 2 * w.guard_r + 1, g0d:g0d + 2 * w.guard_d + 1]
+        out[sl] = lt.sum(axis=1, dtype=np.int64) - guard.sum(axis=(1, 2), dtype=np.int64)
+    return out
 
 
 def os_statistic_ndimage(p: np.ndarray, w: CfarWindow, k: int) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pandas as pd
 from numpy.lib.stride_tricks import sliding_window_view
@@ -11,8 +13,8 @@ from ..config import Numerology, SensingConfig
 from . import cfar as cf
 from .aoa import dual_phase_ramp_upa
 from .nms import single_peak_nms
-from .preprocess import compensate_cfo, deflate, estimate_cfo_phase_step
-from .rdmap import noncoherent_sum, range_doppler
+from .preprocess import clutter_vectors, compensate_cfo, deflate, estimate_cfo_phase_step, project_out
+from .rdmap import doppler_cells, noncoherent_sum, pruned_range_profiles, range_doppler
 from .sm_sens import Detection, DetectionReport
 
 
@@ -68,6 +70,28 @@ class SensingPipeline:
             step = estimate_cfo_phase_step(x)
             x = compensate_cfo(x, step)
         return deflate(x, self.cfg.clutter_rank), step
+
+    def gated_rd_map(self, h: np.ndarray) -> tuple[np.ndarray, float]:
+        """The map of :meth:`clean` then :meth:`rd_map` (gated), in the cheap order:
+        h : [rx, tx, occ, tone] -> (complex64 [port, len(map_bins), doppler], CFO phase step).
+
+        Both clean-up steps act on the occasion axis, so they commute with the range DFT over
+        tones and are applied to the ~126 gated range bins instead of the 624 tones. With
+        ``D = diag(e^{-j phi l})`` the compensation, the dominant left vector of ``D H`` is
+        ``D u`` for ``u`` that of ``H``, so ``(I - D u u^H D^H) D H F = D ((H F) - u (u^H (H F)))``:
+        the deflation vectors come from the uncompensated full-tone ``H`` (they need every
+        tone), the projection is applied to the pruned profiles ``H F``, and ``D`` is folded
+        into the slow-time factor of the Doppler DFT. Equal to the reference order up to
+        float32 rounding (a test compares both).
+        """
+        c = self.cfg
+        n_rx, n_tx, n_occ, n_tone = h.shape
+        x = h.reshape(n_rx * n_tx, n_occ, n_tone)
+        step = estimate_cfo_phase_step(x) if c.cfo_compensation else 0.0
+        r = pruned_range_profiles(x, c.num_range_bins, self.map_bins, c.range_window)
+        if c.clutter_rank:
+            r = project_out(r, clutter_vectors(x, c.clutter_rank))
+        return doppler_cells(r, c.num_doppler_bins, c.doppler_window, step), step
 
     def rd_map(self, x: np.ndarray, gated: bool = False) -> np.ndarray:
         """Complex map [port, range, doppler]; ``gated`` keeps only ``map_bins`` range rows."""
@@ -148,16 +172,24 @@ class SensingPipeline:
 
     def noise_estimate(self, p: np.ndarray, r: np.ndarray, d: np.ndarray, num_looks: int) -> np.ndarray:
         """Local noise mean from the ring median (robust to target leakage) [power]."""
-        vals = cf._ring_values(p, np.asarray(r), np.asarray(d), self.window)
+        return self.noise_from_ring(cf._ring_values(p, np.asarray(r), np.asarray(d), self.window), num_looks)
+
+    @staticmethod
+    def noise_from_ring(vals: np.ndarray, num_looks: int) -> np.ndarray:
+        """:meth:`noise_estimate` from gathered ring values ``[cells, N_ref]``."""
         med = np.median(vals, axis=1)
         # the median of a Gamma(num_looks) cell is gammaincinv(num_looks, 1/2) times its scale
-        return med * num_looks / gammaincinv(num_looks, 0.5)
+        return med * num_looks / _median_over_mean(num_looks)
 
     def process(self, h: np.ndarray, pair: int, cpi: int, t_s: float, keep_maps: bool = False):
         """One CPI of one pair: returns (DetectionReport, diagnostics dict[, maps])."""
-        x, step = self.clean(h)
         gated = self.cfg.gated_map and not keep_maps
-        X = self.rd_map(x, gated)
+        if gated:
+            X, step = self.gated_rd_map(h)
+        else:
+            x, step = self.clean(h)
+            X = self.rd_map(x)
+        num_ports = X.shape[0]
         p = noncoherent_sum(X)
         # rows of p tested by CFAR, and the absolute range bin of each row of p
         rows = self.local_rows if gated else self.rows
@@ -165,6 +197,12 @@ class SensingPipeline:
         det = self.statistic_and_detect(p, rows) & self.dopp_ok[None, :]
         ri, di = np.nonzero(det)
         r_loc = rows[ri]
+        if self.cfg.keep_within_db is not None and len(ri):
+            # Cells weaker than the keep window below the strongest can neither be kept nor
+            # suppress a cell that could: dropping them first leaves the NMS output unchanged.
+            pc = p[r_loc, di]
+            near = 10 * np.log10(pc / pc.max()) >= -self.cfg.keep_within_db
+            ri, di, r_loc = ri[near], di[near], r_loc[near]
         keep = single_peak_nms(to_abs[r_loc], di, p[r_loc, di], self.cfg.nms_range_radius_bins,
                                self.cfg.nms_doppler_radius_bins, p.shape[1], self.cfg.max_detections)
         r_k, d_k = r_loc[keep], di[keep]
@@ -174,11 +212,12 @@ class SensingPipeline:
             r_k, d_k = r_k[ok], d_k[ok]
         dets = []
         if len(r_k):
-            stat = self.local_statistic(p, r_k, d_k)
-            noise = self.noise_estimate(p, r_k, d_k, x.shape[0])
+            vals = cf._ring_values(p, r_k, d_k, self.window)  # once for both
+            stat = self.detector.reduce_ring(vals, self.window, self.k)
+            noise = self.noise_from_ring(vals, num_ports)
             cells = X[:, r_k, d_k].T  # [det, port]
             n_rx = self.num_rows * self.num_cols
-            n_tx = x.shape[0] // n_rx
+            n_tx = num_ports // n_rx
             cells = cells.reshape(len(r_k), n_rx, n_tx).transpose(0, 2, 1)  # [det, tx, rx]
             # Average the phase products over transmit ports: sum cells coherently per tx.
             az, el = dual_phase_ramp_upa(cells, self.num_rows, self.num_cols, self.spacing)
@@ -209,7 +248,7 @@ class SensingPipeline:
             if self.cfg.export_margins:
                 diag["_margin_hist"] = self.margin_histogram(p, rows, stat)
             if self.cfg.export_candidates:
-                diag.update(self.candidates(p, rows, to_abs, x.shape[0], stat))
+                diag.update(self.candidates(p, rows, to_abs, num_ports, stat))
         if keep_maps:
             return report, diag, {"power": p}
         return report, diag
@@ -228,6 +267,12 @@ class SensingPipeline:
         for rank in (0, self.cfg.clutter_rank):
             out["none" if rank == 0 else f"rank-{rank}"] = noncoherent_sum(self.rd_map(deflate(x, rank), gated=True))
         return out
+
+
+@lru_cache(maxsize=16)
+def _median_over_mean(num_looks: int) -> float:
+    """Median of a unit-scale Gamma(num_looks) variable (cached: the special function is slow)."""
+    return float(gammaincinv(num_looks, 0.5))
 
 
 def parabolic_offsets(p: np.ndarray, r: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

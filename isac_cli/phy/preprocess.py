@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -21,8 +23,15 @@ def estimate_cfo_phase_step(h: np.ndarray) -> float:
     ``phi = arg sum_{port,tone,l} H[.., l, k] conj(H[.., l-1, k])``: the lag-one slow-time
     correlation is dominated by the strongest (static) return, so its argument is the
     common CFO phase ramp. h : complex [port, occasion, tone].
+
+    One BLAS dot per port over its contiguous block (no copy of the lagged slices). The sums are
+    accumulated in the data's precision: for complex64 data the estimate is within ~1e-3 of
+    its value, i.e. ~1e-7 rad per occasion for the steps met here, far below a Doppler bin
+    (2 pi / N per occasion); a test bounds it against a double-precision sum.
     """
-    return float(np.angle(np.vdot(h[:, :-1, :], h[:, 1:, :])))
+    h = np.ascontiguousarray(h)
+    acc = sum(complex(np.vdot(h[p, :-1].ravel(), h[p, 1:].ravel())) for p in range(h.shape[0]))
+    return float(np.angle(acc))
 
 
 def compensate_cfo(h: np.ndarray, phase_step_rad: float) -> np.ndarray:
@@ -31,17 +40,20 @@ def compensate_cfo(h: np.ndarray, phase_step_rad: float) -> np.ndarray:
     return h * np.exp(-1j * phase_step_rad * l).astype(h.dtype)[None, :, None]
 
 
-def _power_iteration(h: np.ndarray, num_iter: int, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`dominant_left_vector` and ``h`` in the working precision (the dtype ``u`` and
-    ``h`` promote to, cast once here instead of inside every product): (u, h_work)."""
-    # Start from the slow-time mean direction (the static subspace) plus a fixed perturbation,
-    # so the start is never orthogonal to the dominant vector.
-    u = h.sum(axis=2) + 1e-3 * np.linalg.norm(h, axis=(1, 2))[:, None] / np.sqrt(h.shape[1])
+def _power_iteration(h: np.ndarray, num_iter: int, tol: float | None) -> np.ndarray:
+    """:func:`dominant_left_vector`, in the precision of ``h`` (complex64 data, complex64 work)."""
+    n_occ, n_tone = h.shape[1:]
+    if tol is None:  # ~100 eps of the working precision: the update norm cannot fall much lower
+        tol = 1e-12 if np.finfo(h.dtype).dtype == np.float64 else 1e-5
+    # Start from the slow-time profile summed over tones (the static subspace) plus a fixed
+    # perturbation, so the start is never orthogonal to the dominant vector.
+    u = np.matmul(h, np.ones((n_tone, 1), h.dtype))[:, :, 0]  # [port, occ]
+    norm = np.linalg.norm(u, axis=1, keepdims=True)
+    u = u / np.where(norm > 0, norm, 1) + 1e-3 / math.sqrt(n_occ)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    hw = h.astype(np.result_type(u.dtype, h.dtype), copy=False)
     for _ in range(num_iter):
-        v = np.matmul(u.conj()[:, None, :], hw)  # u^H H -> [port, 1, tone]
-        u_new = np.matmul(hw, v.conj().transpose(0, 2, 1))[:, :, 0]  # H (H^H u) -> [port, occ]
+        v = np.matmul(u.conj()[:, None, :], h)  # u^H H -> [port, 1, tone]
+        u_new = np.matmul(h, v.conj().transpose(0, 2, 1))[:, :, 0]  # H (H^H u) -> [port, occ]
         u_new /= np.linalg.norm(u_new, axis=1, keepdims=True)
         # Fix the phase ambiguity so convergence is measured on the subspace.
         ph = np.sum(u_new * u.conj(), axis=1)
@@ -50,28 +62,58 @@ def _power_iteration(h: np.ndarray, num_iter: int, tol: float) -> tuple[np.ndarr
         u = u_new
         if done:
             break
-    return u, hw
+    return u
 
 
-def dominant_left_vector(h: np.ndarray, num_iter: int = 100, tol: float = 1e-12) -> np.ndarray:
+def dominant_left_vector(h: np.ndarray, num_iter: int = 100, tol: float | None = None) -> np.ndarray:
     """Dominant left singular vector of each ``H[p]`` ``[occ, tone]`` by power iteration.
 
-    Iterates ``u <- H (H^H u) / ||.||`` without forming ``H H^H`` (paper eq. defl_u).
-    h : complex [port, occasion, tone]; returns complex [port, occasion] with unit norm.
+    Iterates ``u <- H (H^H u) / ||.||`` without forming ``H H^H`` (paper eq. defl_u), in the
+    precision of ``h``, until the update is below ``tol`` (default 1e-12 for complex128 data,
+    1e-5 for complex64: a few float32 ulps, reached in two or three iterations behind a strong
+    static return). h : complex [port, occasion, tone]; returns the same dtype [port, occasion],
+    unit norm.
     """
-    return _power_iteration(h, num_iter, tol)[0]
+    return _power_iteration(h, num_iter, tol)
+
+
+def clutter_vectors(h: np.ndarray, rank: int, num_iter: int = 100) -> list[np.ndarray]:
+    """The K_c deflation vectors of eq. defl_H: ``u_1`` of ``H``, ``u_2`` of ``H - u_1 (u_1^H H)``, ...
+
+    h : complex [port, occasion, tone]; returns ``rank`` arrays [port, occasion] of unit norm.
+    Only ranks after the first need the deflated full-tone data, so rank 1 costs one power
+    iteration.
+    """
+    out, y = [], h
+    for i in range(rank):
+        u = _power_iteration(y, num_iter, None)
+        out.append(u)
+        if i < rank - 1:
+            y = project_out(y, [u])
+    return out
+
+
+def project_out(x: np.ndarray, vectors: list[np.ndarray]) -> np.ndarray:
+    """``x <- x - u (u^H x)`` for each vector in turn, on the occasion axis (a new array).
+
+    x : complex [port, occasion, n] (tones, or range bins: the projection acts on the left, so it
+    commutes with any transform over the last axis); vectors : complex [port, occasion].
+    """
+    out = x.copy()
+    for u in vectors:
+        u = u.astype(out.dtype, copy=False)
+        # numpy's own loop, not BLAS: a threaded gemv splits the outputs over threads and
+        # computes edge blocks by another kernel, so its bits would depend on the thread count
+        coef = np.einsum("po,pon->pn", u.conj(), out)  # u^H x: [port, n]
+        out -= u[:, :, None] * coef[:, None, :]
+    return out
 
 
 def deflate(h: np.ndarray, rank: int, num_iter: int = 100) -> np.ndarray:
     """Rank-K_c clutter-subspace deflation ``H <- H - u (u^H H)``, K_c times (eq. defl_H).
 
-    Current CPI only; h : complex [port, occasion, tone], returned with the same shape.
+    Current CPI only; h : complex [port, occasion, tone], returned with the same shape and dtype.
     """
-    out = h.copy()
-    for _ in range(rank):
-        u, hw = _power_iteration(out, num_iter, 1e-12)
-        proj = np.matmul(u.conj()[:, None, :], hw)  # [port, 1, tone]
-        # the rank-one update u proj is formed in the working precision (into hw's buffer
-        # when hw is a private cast copy) and subtracted in place
-        out -= np.multiply(u[:, :, None], proj, out=hw if hw is not out and hw.dtype == proj.dtype else None)
-    return out
+    if rank == 0:
+        return h.copy()
+    return project_out(h, clutter_vectors(h, rank, num_iter))

@@ -27,20 +27,25 @@ def _window_cached(kind: str, n: int, dtype: str) -> np.ndarray:
     return w
 
 
-def range_dft_matrix(num_tones: int, num_range: int, range_bins: np.ndarray, dtype=np.complex64) -> np.ndarray:
-    """Pruned inverse DFT matrix ``F[k, m] = e^{+j 2 pi k b_m / K}`` [tone, len(range_bins)].
+def range_dft_matrix(num_tones: int, num_range: int, range_bins: np.ndarray, dtype=np.complex64,
+                     window: str | None = None) -> np.ndarray:
+    """Pruned inverse DFT matrix ``F[k, m] = w_k e^{+j 2 pi k b_m / K}`` [tone, len(range_bins)].
 
     ``h @ F`` are the bins ``range_bins`` of the ``K``-point zero-padded inverse DFT over tones
     (without 1/K), i.e. of ``ifft(h, n=K, norm="forward")``. The phase ``k b_m mod K`` is reduced
     in integers and evaluated in float64 before the cast, so each entry is accurate to the
-    rounding of ``dtype``. Cached per (tones, K, bins, dtype), read-only.
+    rounding of ``dtype``; ``window`` (a tone window, :func:`_window`) multiplies row k. Cached
+    per (tones, K, bins, dtype, window), read-only.
     """
-    key = (num_tones, num_range, np.dtype(dtype).str, np.asarray(range_bins, np.int64).tobytes())
+    key = (num_tones, num_range, np.dtype(dtype).str, np.asarray(range_bins, np.int64).tobytes(), window)
     f = _DFT_CACHE.get(key)
     if f is None:
         b = np.asarray(range_bins, np.int64) % num_range
         f = np.exp(2j * np.pi * ((np.arange(num_tones, dtype=np.int64)[:, None] * b[None, :]) % num_range)
                    / num_range).astype(dtype)
+        wr = _window(window, num_tones, np.float32)
+        if wr is not None:
+            f *= wr[:, None]
         f.flags.writeable = False
         if len(_DFT_CACHE) >= 16:
             _DFT_CACHE.pop(next(iter(_DFT_CACHE)))
@@ -51,47 +56,77 @@ def range_dft_matrix(num_tones: int, num_range: int, range_bins: np.ndarray, dty
 _DFT_CACHE: dict[tuple, np.ndarray] = {}
 
 
+def slow_time_factor(num_occasions: int, num_doppler: int, doppler_window: str | None = None,
+                     phase_step_rad: float = 0.0) -> np.ndarray:
+    """Per-occasion factor applied before the Doppler DFT: complex64 [occasion].
+
+    ``w_l e^{j pi l 2 (N/2) / N} e^{-j phi l}``: the Doppler window, the shift that puts zero
+    Doppler at index N/2 (so no copy of the map is needed) and the removal of a CFO phase ramp
+    of ``phi`` per occasion (:func:`~isac_cli.phy.preprocess.compensate_cfo`).
+    """
+    l = np.arange(num_occasions)
+    f = np.exp(1j * np.pi * l * (2 * (num_doppler // 2) / num_doppler))
+    if phase_step_rad:
+        f = f * np.exp(-1j * phase_step_rad * l)
+    f = f.astype(np.complex64)
+    wd = _window(doppler_window, num_occasions, np.float32)
+    return f if wd is None else f * wd
+
+
+def pruned_range_profiles(h: np.ndarray, num_range: int, range_bins: np.ndarray,
+                          range_window: str | None = None) -> np.ndarray:
+    """Bins ``range_bins`` of the zero-padded range profiles by the pruned DFT ``h @ F``.
+
+    ``F`` is :func:`range_dft_matrix` ``[tone, len(range_bins)]`` with the tone window folded in
+    (cached). For ~126 of 4096 bins cheaper than the full IFFT and equal to its bins up to
+    float32 rounding, not bit for bit. h : complex [port, occasion, tone]; returns complex64
+    [port, occasion, len(range_bins)].
+    """
+    f = range_dft_matrix(h.shape[2], num_range, range_bins, window=range_window)
+    return np.matmul(h.astype(np.complex64, copy=False), f)
+
+
+def doppler_cells(r: np.ndarray, num_doppler: int, doppler_window: str | None = None,
+                  phase_step_rad: float = 0.0, workers: int = 1) -> np.ndarray:
+    """Doppler DFT over occasions of range profiles ``r`` [port, occasion, range]
+    (:func:`slow_time_factor` applied first; ``r`` is overwritten). Returns complex64
+    [port, range, doppler] (a transposed view), zero Doppler at index N/2."""
+    import scipy.fft as sfft
+
+    r *= slow_time_factor(r.shape[1], num_doppler, doppler_window, phase_step_rad)[None, :, None]
+    x = sfft.fft(r, n=num_doppler, axis=1, workers=workers, overwrite_x=True)  # [p, doppler, range]
+    return x.transpose(0, 2, 1)
+
+
 def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
                   range_window: str | None = None, doppler_window: str | None = None,
                   workers: int = 1, range_bins: np.ndarray | None = None) -> np.ndarray:
     """Complex range-Doppler cells per port.
 
     ``range_bins`` (optional int array) restricts the map to those range bins of the
-    zero-padded profile; the result then has ``len(range_bins)`` range rows. They are computed
-    by a pruned range DFT, the matrix product ``h @ F`` with ``F`` :func:`range_dft_matrix`
-    ``[tone, len(range_bins)]`` (for ~126 of 4096 bins, cheaper than the full IFFT; equal to
-    the IFFT's bins up to float32 rounding, not bit for bit).
+    zero-padded profile, computed by :func:`pruned_range_profiles`; the result then has
+    ``len(range_bins)`` range rows.
 
     ``X[p, m, n] = sum_l w_l (sum_k w_k H[p, l, k] e^{+j 2 pi m k / K}) e^{-j 2 pi (n - N/2) l / N}``:
     range by a zero-padded inverse DFT over tones, Doppler by a zero-padded DFT over occasions,
-    zero Doppler at index N/2 (the shift is applied as the slow-time modulation ``(-1)^l``-type
-    factor ``e^{j pi l}`` for even N, so no copy of the map is needed).
+    zero Doppler at index N/2 (see :func:`slow_time_factor`).
 
     h : complex [port, occasion, tone]; returns complex64 [port, range_bin, doppler_bin].
     """
     import scipy.fft as sfft
 
-    n_occ = h.shape[1]
-    mod = np.exp(1j * np.pi * np.arange(n_occ) * (2 * (num_doppler // 2) / num_doppler)).astype(np.complex64)
-    wd = _window(doppler_window, n_occ, np.float32)
-    if wd is not None:
-        mod = mod * wd
-    wr = _window(range_window, h.shape[2], np.float32)
-    h = h.astype(np.complex64, copy=False)
     if range_bins is not None:
-        # pruned range DFT; the slow-time factor (per occasion) commutes with it, so it is
-        # applied to the len(range_bins) outputs, the tone window is folded into the matrix
-        f = range_dft_matrix(h.shape[2], num_range, range_bins)
-        if wr is not None:
-            f = wr[:, None] * f
-        r = np.matmul(h, f)  # [p, occ, range]
-        r *= mod[None, :, None]
-    else:
-        h = h * mod[None, :, None]
-        if wr is not None:
-            h = h * wr[None, None, :]
-        # Inverse DFT without the 1/K factor (norm="forward" scales only the forward transform).
-        r = sfft.ifft(h, n=num_range, axis=2, norm="forward", workers=workers)  # [p, occ, range]
+        # the slow-time factor (per occasion) commutes with the range DFT, so it is applied to
+        # the len(range_bins) outputs
+        r = pruned_range_profiles(h, num_range, range_bins, range_window)
+        return doppler_cells(r, num_doppler, doppler_window, workers=workers)
+    mod = slow_time_factor(h.shape[1], num_doppler, doppler_window)
+    h = h.astype(np.complex64, copy=False) * mod[None, :, None]
+    wr = _window(range_window, h.shape[2], np.float32)
+    if wr is not None:
+        h *= wr[None, None, :]
+    # Inverse DFT without the 1/K factor (norm="forward" scales only the forward transform).
+    r = sfft.ifft(h, n=num_range, axis=2, norm="forward", workers=workers)  # [p, occ, range]
     x = sfft.fft(r, n=num_doppler, axis=1, workers=workers, overwrite_x=True)  # [p, doppler, range]
     return x.transpose(0, 2, 1)  # a view: [p, range, doppler]
 
