@@ -288,3 +288,39 @@ def test_cpi_dropout_rate():
     # binomial(400, 0.2): std 8 CPIs; 4 sigma
     assert abs(drops.sum() - 80) < 32
     assert np.array_equal(drops, [em.dropped(c, 3) for c in range(400)])
+
+
+@pytest.mark.parametrize("rank,window", [(1, "none"), (2, "hann")])
+def test_gated_map_deflates_after_the_range_dft_as_the_reference_order_does(rank, window):
+    """CFO compensation and deflation act on the occasion axis: applied after the pruned range
+    DFT (gated_rd_map) they give the map of compensate -> deflate -> DFT, to float32 rounding."""
+    phy = pipeline(clutter_rank=rank, range_window=window)
+    h = synth([(47.3, 1.75, -18.0, 0.0, amp_for_cell_snr_db(30.0)), (20.0, -3.0, 5.0, 0.0, amp_for_cell_snr_db(20.0))],
+              static_amp=30.0, cfo_step=0.05, seed=5).astype(np.complex64)
+    got, step = phy.gated_rd_map(h)
+    x, step_ref = phy.clean(h)
+    ref = phy.rd_map(x, gated=True)
+    assert step == step_ref and got.shape == ref.shape == (4, len(phy.map_bins), 128)
+    # float32 rounding of the strong static return both orders cancel: bound it by the
+    # undeflated map's largest cell
+    big = np.max(np.abs(phy.rd_map(h.reshape(-1, *h.shape[2:]), gated=True)))
+    assert np.max(np.abs(got - ref)) < 1e-6 * big
+    # and the static return is gone from both (deflation did act): zero Doppler is at noise level
+    p = np.sum(np.abs(got) ** 2, axis=0)
+    assert np.median(p[:, 64]) < 10 * np.median(p)
+
+
+def test_os_detect_exact_with_32_bit_count_lanes():
+    """A ring of more than 2^15 cells: the counts no longer fit the 16-bit lanes' rank test, so
+    they are packed two per word; the decisions still equal the k-th order statistic's."""
+    w = cf.CfarWindow(50, 20, 150, 80)
+    assert w.num_ref >= 2 ** 15
+    k = cf.os_rank(w)
+    rng = np.random.default_rng(3)
+    p = rng.exponential(size=(400, 32)).astype(np.float32)
+    p[200, 5] *= 30
+    rows = np.arange(198, 202)
+    r, d = np.repeat(rows, 32), np.tile(np.arange(32), len(rows))
+    stat = np.partition(cf._ring_values_2d(p, r, d, w), k - 1, axis=1)[:, k - 1].reshape(len(rows), 32)
+    for alpha in (1.0, 1.2):
+        assert np.array_equal(cf.os_detect(p, rows, w, k, alpha), p[rows] > alpha * stat)

@@ -17,6 +17,16 @@ cannot avoid, timed alone on the same CPI:
 
 The target is "gated stage <= 2 x its own floor", judged on the median ratio (the min is
 printed alongside). Stage and floor are timed in alternation so machine drift hits both.
+
+What the gated stage does beyond its floor (``parts``): the CFO estimate and the clutter
+vectors need every tone (a lag-one correlation and a power iteration over ``[occasion x tone]``
+per port); the deflation projection and the CFO ramp act on the occasion axis, so they are
+applied after the pruned DFT to the gated bins only (:meth:`SensingPipeline.gated_rd_map`);
+then the exact OS-CFAR decisions of every gated cell, NMS, AoA and the report. At the paper's
+tracking operating point (``threshold_mode: empirical``, offset 0 dB, so alpha = 1) about a
+quarter of the cells exceed their ring's 75th percentile and many lie within a fraction of a dB
+of it, so the exact decisions alone (packed ring counts on a 22-level ladder plus exact counts
+of the ~300 cells left between two levels) cost about as much as the whole transform floor.
 """
 
 from __future__ import annotations

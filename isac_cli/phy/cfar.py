@@ -13,8 +13,9 @@ The training region of a cell is the ring between a guard rectangle of half-size
 
 Only cells in ``rows`` (the range gate) are tested. The OS detector decides each cell exactly
 by counting ring cells below ``P/alpha`` — a cell is detected iff at least k of them are —
-using a log-power histogram to settle almost every cell with summed-area tables and an exact
-count for the few left undecided; it never sorts a window.
+using ring counts at a ladder of global levels (box sums of packed indicator words, several
+levels per uint64) to settle almost every cell, and an exact count for the few left between
+two levels; it never sorts a window.
 """
 
 from __future__ import annotations
@@ -225,14 +226,6 @@ def os_statistic_exact(p: np.ndarray, r: np.ndarray, d: np.ndarray, w: CfarWindo
     """k-th smallest ring value of each listed cell (exact, by partition): float64 [num_cells]."""
     vals = _ring_values(p, np.asarray(r), np.asarray(d), w)
     return np.partition(vals, k - 1, axis=1)[:, k - 1]
-
-
-def _uint_for(max_value: int):
-    """Smallest unsigned dtype holding ``max_value`` (box counts; sums may wrap modulo its width)."""
-    for dt in (np.uint8, np.uint16, np.uint32):
-        if max_value <= np.iinfo(dt).max:
-            return dt
-    return np.uint64
 
 
 def _running_sums(a: np.ndarray, dtype) -> np.ndarray:
