@@ -43,8 +43,8 @@ def compensate_cfo(h: np.ndarray, phase_step_rad: float) -> np.ndarray:
 def _power_iteration(h: np.ndarray, num_iter: int, tol: float | None) -> np.ndarray:
     """:func:`dominant_left_vector`, in the precision of ``h`` (complex64 data, complex64 work)."""
     n_occ, n_tone = h.shape[1:]
-    if tol is None:  # ~100 eps of the working precision: the update norm cannot fall much lower
-        tol = 1e-12 if np.finfo(h.dtype).dtype == np.float64 else 1e-5
+    if tol is None:  # the error left after an update of norm e is about e (sigma_2/sigma_1)^2
+        tol = 1e-12 if np.finfo(h.dtype).dtype == np.float64 else 1e-4
     # Start from the slow-time profile summed over tones (the static subspace) plus a fixed
     # perturbation, so the start is never orthogonal to the dominant vector.
     u = np.matmul(h, np.ones((n_tone, 1), h.dtype))[:, :, 0]  # [port, occ]
@@ -70,9 +70,10 @@ def dominant_left_vector(h: np.ndarray, num_iter: int = 100, tol: float | None =
 
     Iterates ``u <- H (H^H u) / ||.||`` without forming ``H H^H`` (paper eq. defl_u), in the
     precision of ``h``, until the update is below ``tol`` (default 1e-12 for complex128 data,
-    1e-5 for complex64: a few float32 ulps, reached in two or three iterations behind a strong
-    static return). h : complex [port, occasion, tone]; returns the same dtype [port, occasion],
-    unit norm.
+    1e-4 for complex64). The error left after an update of norm ``e`` is about
+    ``e (sigma_2 / sigma_1)^2``: behind a strong static return (sigma_2/sigma_1 ~ 0.01) two
+    iterations reach float32 resolution. h : complex [port, occasion, tone]; returns the same
+    dtype [port, occasion], unit norm.
     """
     return _power_iteration(h, num_iter, tol)
 
