@@ -12,7 +12,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev,live,dask]'
+	$(BIN)/pip install --quiet -e '.[dev,live,dask,fast]'
 	touch $(STAMP)
 
 venv: $(STAMP)

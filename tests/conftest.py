@@ -44,3 +44,13 @@ def flat_scene():
 @pytest.fixture(scope="session")
 def canyon_scene():
     return load_scene(ROOT / "scenes" / "street_canyon.yaml")
+
+
+@pytest.fixture(params=["numpy", "numba"])
+def cfar_backend(request):
+    """Both OS-CFAR implementations (the compiled one when the ``fast`` extra is installed)."""
+    import importlib.util
+
+    if request.param == "numba" and importlib.util.find_spec("numba") is None:
+        pytest.skip("numba (the fast extra) is not installed")
+    return request.param

@@ -158,7 +158,7 @@ def test_go_n1_formula():
 
 
 @pytest.mark.parametrize("alpha", [1.0, 3.0, 20.0])
-def test_os_detect_identical_to_ndimage(alpha):
+def test_os_detect_identical_to_ndimage(alpha, cfar_backend):
     w = cf.CfarWindow(3, 2, 7, 4)
     k = cf.os_rank(w)
     rng = np.random.default_rng(int(alpha))
@@ -168,7 +168,7 @@ def test_os_detect_identical_to_ndimage(alpha):
     p[70, 3] *= 30
     rows = np.arange(0, 96)
     ref = p > alpha * cf.os_statistic_ndimage(p, w, k)
-    assert np.array_equal(cf.os_detect(p, rows, w, k, alpha), ref)
+    assert np.array_equal(cf.os_detect(p, rows, w, k, alpha, backend=cfar_backend), ref)
     stat = cf.os_statistic_exact(p, np.repeat(rows, 32), np.tile(np.arange(32), 96), w, k).reshape(96, 32)
     assert np.array_equal(stat.astype(np.float32), cf.os_statistic_ndimage(p, w, k))
 
@@ -310,7 +310,7 @@ def test_gated_map_deflates_after_the_range_dft_as_the_reference_order_does(rank
     assert np.median(p[:, 64]) < 10 * np.median(p)
 
 
-def test_os_detect_exact_with_32_bit_count_lanes():
+def test_os_detect_exact_with_32_bit_count_lanes(cfar_backend):
     """A ring of more than 2^15 cells: the counts no longer fit the 16-bit lanes' rank test, so
     they are packed two per word; the decisions still equal the k-th order statistic's."""
     w = cf.CfarWindow(50, 20, 150, 80)
@@ -323,4 +323,32 @@ def test_os_detect_exact_with_32_bit_count_lanes():
     r, d = np.repeat(rows, 32), np.tile(np.arange(32), len(rows))
     stat = np.partition(cf._ring_values_2d(p, r, d, w), k - 1, axis=1)[:, k - 1].reshape(len(rows), 32)
     for alpha in (1.0, 1.2):
-        assert np.array_equal(cf.os_detect(p, rows, w, k, alpha), p[rows] > alpha * stat)
+        assert np.array_equal(cf.os_detect(p, rows, w, k, alpha, backend=cfar_backend), p[rows] > alpha * stat)
+
+
+def test_os_backends_agree_on_a_sensing_map_at_the_tracking_operating_point(cfar_backend, monkeypatch):
+    """alpha = 1 (empirical, 0 dB): a quarter of the cells over threshold, hundreds of them
+    within a ladder step of it; the report is the same whichever implementation decides."""
+    h = synth([(47.3, 1.75, -18.0, 0.0, amp_for_cell_snr_db(30.0)), (20.0, -3.0, 5.0, 0.0, amp_for_cell_snr_db(20.0))],
+              static_amp=30.0, seed=9).astype(np.complex64)
+    phy = pipeline(nms_doppler_radius_bins=None)
+    monkeypatch.setenv(cf.BACKEND_ENV, "numpy")
+    ref, diag_ref = phy.process(h, 0, 0, 0.0)
+    monkeypatch.setenv(cf.BACKEND_ENV, cfar_backend)
+    got, diag = phy.process(h, 0, 0, 0.0)
+    assert diag["num_cfar_cells"] == diag_ref["num_cfar_cells"] > 0.1 * len(phy.rows) * 128
+    assert len(got) == len(ref) >= 2
+    assert repr(got) == repr(ref)  # field by field, NaN elevations (a ULA) included
+
+
+def test_os_backend_choice_is_checked(monkeypatch):
+    monkeypatch.setenv(cf.BACKEND_ENV, "fortran")
+    with pytest.raises(ValueError, match="ISAC_CFAR_BACKEND='fortran'"):
+        cf.os_backend()
+    assert cf.os_backend("numpy") == "numpy"
+    import importlib.util
+
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)  # numba absent
+    assert cf.os_backend("auto") == "numpy"
+    with pytest.raises(RuntimeError, match="not installed"):
+        cf.os_backend("numba")

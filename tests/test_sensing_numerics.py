@@ -97,7 +97,7 @@ def test_level_counts_equal_brute_force_counts():
 
 @pytest.mark.parametrize("ladder_db", [None, np.arange(32) * 0.5 - 4, np.array([-20.0, 0, 3, 30]), np.array([0.0]),
                                        np.arange(64) * 0.1 - 3, np.array([40.0, 50.0]), np.array([-60.0])])
-def test_os_detect_is_exact_whatever_the_level_ladder(ladder_db):
+def test_os_detect_is_exact_whatever_the_level_ladder(ladder_db, cfar_backend):
     w = cf.CfarWindow(14, 5, 28, 8)
     k = cf.os_rank(w)
     rng = np.random.default_rng(0 if ladder_db is None else len(ladder_db))
@@ -107,11 +107,11 @@ def test_os_detect_is_exact_whatever_the_level_ladder(ladder_db):
     ref_stat = cf.os_statistic_ndimage(p, w, k)
     for rows in (np.arange(0, 70), np.arange(200, 300), np.arange(0, 300)):
         for alpha in (1.0, 2.5):
-            got = cf.os_detect(p, rows, w, k, alpha, ladder_db)
+            got = cf.os_detect(p, rows, w, k, alpha, ladder_db, backend=cfar_backend)
             assert np.array_equal(got, p[rows] > alpha * ref_stat[rows])
 
 
-def test_os_detect_exact_when_the_uint16_count_table_wraps():
+def test_os_detect_exact_when_the_uint16_count_table_wraps(cfar_backend):
     """A slab of more than 2^16 cells: the running sums wrap modulo 2^16, the box counts do not."""
     w = cf.CfarWindow(14, 5, 28, 8)
     k = cf.os_rank(w)
@@ -119,7 +119,8 @@ def test_os_detect_exact_when_the_uint16_count_table_wraps():
     p = rng.exponential(size=(600, 128)).astype(np.float32)
     rows = np.arange(600)
     assert cf._slab(p, rows, w).size > 2 ** 16
-    assert np.array_equal(cf.os_detect(p, rows, w, k, 1.5), p > 1.5 * cf.os_statistic_ndimage(p, w, k))
+    assert np.array_equal(cf.os_detect(p, rows, w, k, 1.5, backend=cfar_backend),
+                          p > 1.5 * cf.os_statistic_ndimage(p, w, k))
 
 
 # -- power iteration / deflation ------------------------------------------------------------------

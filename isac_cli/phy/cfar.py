@@ -20,6 +20,8 @@ two levels; it never sorts a window.
 
 from __future__ import annotations
 
+import importlib.util
+import os
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
@@ -106,7 +108,11 @@ def alpha_go(pfa: float, n: int) -> float:
 def _slab(p: np.ndarray, rows: np.ndarray, w: CfarWindow) -> np.ndarray:
     """Circular slab of ``p`` covering ``rows`` padded by the training half-sizes."""
     nr, nd = p.shape
-    r_idx = np.arange(rows[0] - w.train_r, rows[-1] + w.train_r + 1) % nr
+    r0, r1 = rows[0] - w.train_r, rows[-1] + w.train_r + 1
+    if 0 <= r0 and r1 <= nr and w.train_d <= nd:  # no range wrap: slices (the usual gate)
+        b = p[r0:r1]
+        return np.concatenate([b[:, nd - w.train_d:], b, b[:, :w.train_d]], axis=1)
+    r_idx = np.arange(r0, r1) % nr
     d_idx = np.arange(-w.train_d, nd + w.train_d) % nd
     return p[np.ix_(r_idx, d_idx)]
 
@@ -311,8 +317,28 @@ def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, n
 OS_LADDER_DB = np.concatenate([[-4.0, -2.5], np.arange(-1.5, 1.51, 0.25), [2.5, 4.0, 6.0, 9.0, 13.0, 18.0, 24.0]])
 
 
+CfarBackend = Literal["auto", "numpy", "numba"]
+BACKEND_ENV = "ISAC_CFAR_BACKEND"
+
+
+def os_backend(backend: CfarBackend | None = None) -> str:
+    """The OS-CFAR implementation used: ``"numba"`` (the compiled kernel of the ``fast`` extra)
+    or ``"numpy"``. ``backend`` None reads ``$ISAC_CFAR_BACKEND`` (default ``auto``: numba when
+    installed). Both give the same decisions (exact); only their speed differs."""
+    choice = backend or os.environ.get(BACKEND_ENV, "auto")
+    if choice not in ("auto", "numpy", "numba"):
+        raise ValueError(f"{BACKEND_ENV}={choice!r}: expected auto, numpy or numba")
+    if choice == "numpy":
+        return "numpy"
+    if importlib.util.find_spec("numba") is None:
+        if choice == "numba":
+            raise RuntimeError(f"{BACKEND_ENV}=numba but numba is not installed (pip install 'isac[fast]')")
+        return "numpy"
+    return "numba"
+
+
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
-              ladder_db: np.ndarray | None = None) -> np.ndarray:
+              ladder_db: np.ndarray | None = None, backend: CfarBackend | None = None) -> np.ndarray:
     """Exact OS-CFAR decisions ``P > alpha X_(k)`` for cells in ``rows``: bool [len(rows), nd].
 
     ``rows`` is a run of consecutive range bins. ``P > alpha X_(k)`` iff at least ``k`` ring
@@ -324,6 +350,8 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
     two adjacent levels are counted exactly (ring windows gathered from the same slab).
     ``ladder_db`` (default :data:`OS_LADDER_DB`) places the levels about the slab's ``k/N_ref``
     quantile; it only decides how much work is exact counting: decisions never depend on it.
+    ``backend`` (see :func:`os_backend`): the compiled kernel
+    (:func:`~isac_cli.phy.cfar_kernels.os_decide`, same algorithm, same decisions) or numpy.
     """
     rows = np.asarray(rows)
     slab = _slab(p, rows, w)
@@ -337,6 +365,10 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
     ladder = OS_LADDER_DB if ladder_db is None else np.sort(np.asarray(ladder_db, float))
     levels = (ref * 10 ** (ladder / 10)).astype(slab.dtype)
     levels = np.unique(levels[np.isfinite(levels)])
+    if w.num_ref < 2 ** 16 and os_backend(backend) == "numba":
+        from .cfar_kernels import os_decide
+
+        return os_decide(slab, levels, t, k, w.train_r, w.train_d, w.guard_r, w.guard_d)
     idx = _levels_below_rank(_packed_level_counts(slab, levels, w, n, nd), k, w).T  # levels below X_(k)
     ext = np.concatenate([[-np.inf], levels.astype(np.float64), [np.inf]])
     lower = ext[idx]  # X_(k) >= lower

@@ -132,8 +132,14 @@ def range_doppler(h: np.ndarray, num_range: int = 4096, num_doppler: int = 128,
 
 
 def noncoherent_sum(x: np.ndarray) -> np.ndarray:
-    """``sum_p |X_p|^2`` over ports: float32 [range, doppler]."""
-    xt = x.transpose(0, 2, 1)  # contiguous when x came from range_doppler
-    p = np.einsum("pdr,pdr->dr", xt.real, xt.real)
-    p += np.einsum("pdr,pdr->dr", xt.imag, xt.imag)
-    return p.T
+    """``sum_p |X_p|^2`` over ports: float32 [range, doppler].
+
+    One einsum over the interleaved real and imaginary parts (a float32 view when ``x`` came
+    from :func:`range_doppler`, whose transposed layout is contiguous), then real^2 + imag^2.
+    """
+    xt = x.transpose(0, 2, 1)  # [p, doppler, range]
+    if not (xt.flags.c_contiguous and xt.dtype == np.complex64):
+        xt = np.ascontiguousarray(xt, np.complex64)
+    f = xt.view(np.float32)  # [p, doppler, 2 range]: re, im interleaved
+    q = np.einsum("pdr,pdr->dr", f, f)
+    return (q[:, 0::2] + q[:, 1::2]).T

@@ -1,0 +1,93 @@
+"""Compiled OS-CFAR decisions (numba, the optional ``fast`` extra).
+
+The same exact algorithm as :func:`isac_cli.phy.cfar.os_detect` (ladder brackets from ring
+counts at global levels, exact ring counts for the cells left between two levels), without the
+intermediate arrays numpy needs: one summed-area table of the level indicators with the level
+axis innermost, a binary search of each cell's bracket over it, and an in-place count for the
+undecided cells. The decisions are exact, so they equal the numpy path's bit for bit (a test
+compares them); only the time differs. Imported only when a detector runs (numba's import and
+the cached compiled code cost ~0.3 s, kept off ``isac --help`` and ``isac validate``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _count_below(row, c0, c1, th):
+    cnt = 0
+    for cc in range(c0, c1):
+        cnt += row[cc] < th
+    return cnt
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _ring_count_below(slab, i, c, th, hr, hd, e0, e1, f0, f1):
+    """#(ring < th) of the window with top-left corner (i, c): rows outside the guard rows
+    count all ``hd`` columns, guard rows only the columns beside the guard rectangle. ``th`` is
+    in the slab's dtype (rounded up to it by the caller), so the loops compare like with like."""
+    cnt = 0
+    for r in range(i, e0):
+        cnt += _count_below(slab[r], c, c + hd, th)
+    for r in range(e0, e1):
+        row = slab[r]
+        cnt += _count_below(row, c, f0, th) + _count_below(row, f1, c + hd, th)
+    for r in range(e1, i + hr):
+        cnt += _count_below(slab[r], c, c + hd, th)
+    return cnt
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d):
+    """Exact OS-CFAR decisions ``#(ring < t) >= k``: bool [n, nd].
+
+    slab : float [n + 2 t_r, nd + 2 t_d], the padded (circular) power slab; cell (i, c) is centred
+    at slab cell (t_r + i, t_d + c). levels : sorted, slab dtype [L]. t : float64 [n, nd], the
+    cells' thresholds ``P / alpha``. The summed-area table holds ``#(v < L_j)`` modulo 2^16 (a
+    ring count is below 2^16, so box differences taken modulo 2^16 are exact).
+    """
+    R, Dp = slab.shape
+    n, nd = t.shape
+    L = levels.shape[0]
+    S = np.zeros((R + 1, Dp + 1, L), np.uint16)
+    run = np.zeros(L, np.uint16)
+    for r in range(R):
+        run[:] = 0
+        for c in range(Dp):
+            v = slab[r, c]
+            for j in range(L):
+                run[j] += v < levels[j]
+                S[r + 1, c + 1, j] = S[r, c + 1, j] + run[j]
+    hr = 2 * train_r + 1
+    hd = 2 * train_d + 1
+    g0r = train_r - guard_r
+    g0d = train_d - guard_d
+    det = np.zeros((n, nd), np.bool_)
+    for i in range(n):
+        e0 = i + g0r
+        e1 = e0 + 2 * guard_r + 1
+        for c in range(nd):
+            f0 = c + g0d
+            f1 = f0 + 2 * guard_d + 1
+            lo = 0
+            hi = L  # the number of levels whose ring count is below k lies in [lo, hi]
+            while lo < hi:
+                j = (lo + hi) // 2
+                outer = np.int64(S[i + hr, c + hd, j]) - S[i, c + hd, j] - S[i + hr, c, j] + S[i, c, j]
+                inner = np.int64(S[e1, f1, j]) - S[e0, f1, j] - S[e1, f0, j] + S[e0, f0, j]
+                if ((outer - inner) & 0xFFFF) < k:
+                    lo = j + 1
+                else:
+                    hi = j
+            th = t[i, c]
+            if lo < L and th >= levels[lo]:
+                det[i, c] = True  # X_(k) < L_lo <= t
+            elif lo == 0 or th > levels[lo - 1]:  # t between the levels bracketing X_(k)
+                # v < th  <=>  v < th_s for a slab-dtype v, th_s the smallest slab-dtype value >= th
+                th_s = slab.dtype.type(th)
+                if th_s < th:
+                    th_s = np.nextafter(th_s, slab.dtype.type(np.inf))
+                det[i, c] = _ring_count_below(slab, i, c, th_s, hr, hd, e0, e1, f0, f1) >= k
+    return det
