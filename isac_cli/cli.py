@@ -243,6 +243,12 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
     typer.echo(f"  of which: CFO estimate + clutter vectors (full tones) {ms(parts['cleanup'])}; gated map "
                f"(pruned DFT, deflation projection, Doppler DFT with the CFO folded in, |X|^2; it includes the "
                f"former) {ms(parts['gated_map'])}; OS-CFAR {ms(parts['gated_cfar'])}")
+    typer.echo(f"  OS-CFAR backend: {r['os_backend']} ($ISAC_CFAR_BACKEND; same decisions either way)")
+    if r["numpy_stage"]:
+        typer.echo(f"  (reference: the stage on the numpy OS-CFAR {ms(r['numpy_stage'])}; ratio to the floor "
+                   f"{ratio(r['numpy_ratio'])})")
+    typer.echo(f"  (reference: warm caches, each back to back: floor {ms(r['warm_floor'])}, stage "
+               f"{ms(r['warm_stage'])}; ratio {ratio(r['warm_ratio'])})")
     verdict = "MET" if r["target_met"] else "NOT MET"
     typer.echo(f"target: gated stage <= {r['target_ratio']:g} x its own floor (median ratio): {verdict} "
                f"(median {r['gated_ratio']['median']:.2f}, min {r['gated_ratio']['min']:.2f})")

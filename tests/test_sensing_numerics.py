@@ -179,3 +179,6 @@ def test_bench_compares_each_stage_with_its_own_floor():
     assert r["target_met"] == (r["gated_ratio"]["median"] <= TARGET_RATIO)
     assert r["gated_bins"] == 126 and r["num_range_bins"] == 4096
     assert r["gated_same_cells_as_full"] and r["identical_detections"]
+    assert r["os_backend"] == cf.os_backend()
+    assert r["warm_ratio"]["median"] == pytest.approx(r["warm_stage"]["median_ms"] / r["warm_floor"]["median_ms"])
+    assert (r["numpy_stage"] is None) == (r["os_backend"] == "numpy")

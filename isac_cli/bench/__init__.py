@@ -16,7 +16,11 @@ cannot avoid, timed alone on the same CPI:
   the gated Doppler DFT (the transforms of the stage before the pruned DFT; not a floor).
 
 The target is "gated stage <= 2 x its own floor", judged on the median ratio (the min is
-printed alongside). Stage and floor are timed in alternation so machine drift hits both.
+printed alongside). Stage and floor are timed in alternation so machine drift hits both; each
+function then runs after others that evict the caches, as the sensing stage does after the
+channel emulation of its CPI. For reference the bench also prints the ratio with warm caches
+(each function back to back), which is higher (the cold misses weigh more on the floor), and,
+when the compiled OS-CFAR is in use, the stage on the numpy OS-CFAR.
 
 What the gated stage does beyond its floor (``parts``): the CFO estimate and the clutter
 vectors need every tone (a lag-one correlation and a power iteration over ``[occasion x tone]``
@@ -127,6 +131,15 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     def nd_os():
         return cf.os_statistic_ndimage(pad, w, k)[w.train_r:-w.train_r] * alpha
 
+    # warm caches (each function back to back): the same ratio without the cold misses the
+    # interleaved protocol gives both (a per-CPI pipeline meets its map after the channel)
+    warm = {name: _timings({name: f}, repeat)[name] for name, f in
+            (("gated_floor", gated_floor), ("gated_stage", lambda: phy.process(h, 0, 0, 0.0)))}
+    backend = cf.os_backend()
+    t_np = None
+    if backend != "numpy":  # the stage on the numpy OS-CFAR, for reference
+        t_np = _timings({"gated_floor": gated_floor, "gated_stage": lambda: _with_backend("numpy", phy.process, h, 0, 0, 0.0)},
+                        repeat)
     t_os = _timings({"os": lambda: cf.os_detect(p, rows, w, k, alpha)}, repeat)["os"]
     t_nd = _timings({"nd": nd_os}, max(3, repeat // 4))["nd"]
     same = bool(np.array_equal(cf.os_detect(p, rows, w, k, alpha), p[rows] > nd_os()))
@@ -146,4 +159,26 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
         "os_cfar": _stats(t_os), "ndimage_os": _stats(t_nd),
         "ndimage_over_os": float(np.median(t_nd) / np.median(t_os)),
         "identical_detections": same, "cells": int(len(rows) * p.shape[1]),
+        "os_backend": backend,
+        "warm_floor": _stats(warm["gated_floor"]), "warm_stage": _stats(warm["gated_stage"]),
+        "warm_ratio": _ratio(warm["gated_stage"], warm["gated_floor"]),
+        "numpy_stage": None if t_np is None else _stats(t_np["gated_stage"]),
+        "numpy_ratio": None if t_np is None else _ratio(t_np["gated_stage"], t_np["gated_floor"]),
     }
+
+
+def _with_backend(name: str, f, *args):
+    """``f(*args)`` with ``$ISAC_CFAR_BACKEND`` set to ``name`` (restored after)."""
+    import os
+
+    from ..phy.cfar import BACKEND_ENV
+
+    old = os.environ.get(BACKEND_ENV)
+    os.environ[BACKEND_ENV] = name
+    try:
+        return f(*args)
+    finally:
+        if old is None:
+            del os.environ[BACKEND_ENV]
+        else:
+            os.environ[BACKEND_ENV] = old

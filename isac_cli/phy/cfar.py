@@ -315,6 +315,7 @@ def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, n
 # k-th value of most cells lies (noise-like rings), coarse towards clutter ridges and targets.
 # It only decides how many cells are counted exactly; decisions never depend on it.
 OS_LADDER_DB = np.concatenate([[-4.0, -2.5], np.arange(-1.5, 1.51, 0.25), [2.5, 4.0, 6.0, 9.0, 13.0, 18.0, 24.0]])
+_OS_LADDER_GAINS = 10 ** (OS_LADDER_DB / 10)
 
 
 CfarBackend = Literal["auto", "numpy", "numba"]
@@ -356,14 +357,18 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
     rows = np.asarray(rows)
     slab = _slab(p, rows, w)
     n, nd = len(rows), p.shape[1]
-    t = p[rows].astype(np.float64) / alpha
+    # t = P / alpha of each tested cell (float64: the ring values are compared with it exactly)
+    t = slab[w.train_r:w.train_r + n, w.train_d:w.train_d + nd].astype(np.float64)  # = p[rows] (consecutive)
+    if alpha != 1.0:
+        t /= alpha
     sub = slab.ravel()[::3]  # a subsample is enough to place the ladder
     sub = sub[sub > 0]
     if sub.size == 0:
         return t > 0
-    ref = np.partition(sub, int((sub.size - 1) * k / w.num_ref))[int((sub.size - 1) * k / w.num_ref)]
-    ladder = OS_LADDER_DB if ladder_db is None else np.sort(np.asarray(ladder_db, float))
-    levels = (ref * 10 ** (ladder / 10)).astype(slab.dtype)
+    i_ref = int((sub.size - 1) * k / w.num_ref)
+    ref = np.partition(sub, i_ref)[i_ref]
+    gains = _OS_LADDER_GAINS if ladder_db is None else 10 ** (np.sort(np.asarray(ladder_db, float)) / 10)
+    levels = (ref * gains).astype(slab.dtype)
     levels = np.unique(levels[np.isfinite(levels)])
     if w.num_ref < 2 ** 16 and os_backend(backend) == "numba":
         from .cfar_kernels import os_decide
