@@ -19,7 +19,7 @@ from .store import canonical_hash
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 3, "sensing": 5, "tracking": 3}  # bump when a stage changes
+STAGE_VERSION = {"truth": 3, "sensing": 6, "tracking": 3}  # bump when a stage changes
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,88 @@ def compute_truth(scenario: ScenarioConfig, scene: Scene, seed: int, upstream) -
 SNAPSHOT_COLUMNS = ["cpi", "pair", "deflation", "range_bin", "range_m", "doppler_bin", "range_rate_mps", "power"]
 
 
+class SensingSource:
+    """The sensing stage one CPI at a time: channel emulation, the gNB pipeline, and the rows
+    of the stage's tables recorded from each report as the SM-SENS wire carries it.
+
+    :func:`compute_sensing` drives it in a loop; the live gNB (:mod:`isac_cli.live.gnb`) drives
+    it on the radio clock and puts the encoded reports on its transports in between, so both
+    produce the same tables from one implementation.
+    """
+
+    def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int):
+        from ..channel.emulator import ChannelEmulator
+        from ..phy.pipeline import SensingPipeline
+        from ..phy.sm_sens import ReportLimits
+
+        self.scenario, self.sensing, self.seed = scenario, sensing, int(seed)
+        self.em = ChannelEmulator(scenario, scene)
+        self.phy = SensingPipeline.from_config(scenario, sensing)
+        range_max_m, rate_max_mps = self.phy.report_limits_m
+        # the report's fields carry what the gates can produce: the range gate and +-lambda PRF / 2
+        # (1 ppm headroom so the Nyquist bin's float32 value never rounds past the limit)
+        self.limits = ReportLimits(range_max_m, rate_max_mps * (1 + 1e-6))
+        self.num_pairs = len(self.em.pairs)
+        self.num_cpi = int(self.em.num_cpi)
+        self.t_cpi = float(self.em.t_cpi)
+        self.rows, self.dets, self.timing, self.snaps = [], [], [], []
+        self.margin_hist: dict[int, np.ndarray] = {}
+        self.snapshot_cpis = set(sensing.rd_snapshot_cpis)
+
+    def t_s(self, c: int) -> float:
+        return float(self.em.cpi_centre(c))
+
+    def channel(self, c: int):
+        """``(hs, diag, channel_ms)`` of CPI ``c``, or None when the CPI is lost whole (its
+        rows are recorded here: one per pair, flagged dropped)."""
+        t0 = time.perf_counter()
+        if self.em.dropped(c, self.seed):
+            ms = (time.perf_counter() - t0) * 1e3
+            for k in range(self.num_pairs):
+                self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": True, "num_detections": 0})
+                self.timing.append({"cpi": c, "pair": k, "channel_ms": ms})
+            return None
+        hs, diag = self.em.cpi(c, self.seed)
+        return hs, diag, (time.perf_counter() - t0) * 1e3
+
+    def sense(self, c: int, k: int, h):
+        """The sensing pipeline of one pair: ``(report, sdiag, sensing_ms)``."""
+        ts = time.perf_counter()
+        report, sdiag = self.phy.process(h, k, c, self.t_s(c))
+        return report, sdiag, (time.perf_counter() - ts) * 1e3
+
+    def record(self, c: int, k: int, h, decoded, sdiag: dict, diag: dict, payload_len: int, channel_ms: float,
+               sensing_ms: float, codec_ms: float) -> None:
+        """The stage's rows of one (CPI, pair), from the report as the wire carries it."""
+        self.timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
+                            "codec_ms": codec_ms})
+        self.dets.append((c, decoded))
+        hist = sdiag.pop("_margin_hist", None)
+        if hist is not None:
+            self.margin_hist[k] = hist if k not in self.margin_hist else self.margin_hist[k] + hist
+        row = {"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": False, "num_detections": len(decoded),
+               "report_bytes": payload_len}
+        row.update(sdiag)
+        row.update(diag["cpi"])
+        row.update(diag["pairs"][k])
+        self.rows.append(row)
+        if c in self.snapshot_cpis:
+            for name, pm in self.phy.snapshot(h).items():
+                self.snaps.append(_snapshot_frame(c, k, name, pm, self.phy))
+
+    def tables(self) -> dict[str, pd.DataFrame]:
+        """The stage's artifacts: detections, cpi, timing, margins, rd_snapshot."""
+        from ..phy.pipeline import SensingPipeline, detections_frame
+
+        edges = SensingPipeline.MARGIN_EDGES_DB
+        margins = pd.DataFrame([{"pair": k, "margin_lo_db": lo, "count": int(n)}
+                                for k, h in sorted(self.margin_hist.items()) for lo, n in zip(edges[:-1], h) if n],
+                               columns=["pair", "margin_lo_db", "count"])
+        snapshot = pd.concat(self.snaps, ignore_index=True) if self.snaps else pd.DataFrame(columns=SNAPSHOT_COLUMNS)
+        return {"detections": detections_frame(self.dets), "cpi": pd.DataFrame(self.rows),
+                "timing": pd.DataFrame(self.timing), "margins": margins, "rd_snapshot": snapshot}
+
+
 def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, upstream,
                     progress=None) -> dict[str, pd.DataFrame]:
     """Channel emulation and gNB sensing, CPI by CPI (the estimates are never stored).
@@ -75,64 +157,24 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
     xApp decodes (float32 fields), not the sensing stage's float64 values. Per-CPI tables are
     long-format: one row per CPI x pair.
     """
-    from ..channel.emulator import ChannelEmulator
-    from ..phy.pipeline import SensingPipeline, detections_frame
-    from ..phy.sm_sens import ReportLimits, decode, encode
+    from ..phy.sm_sens import decode, encode
 
-    em = ChannelEmulator(scenario, scene)
-    phy = SensingPipeline.from_config(scenario, sensing)
-    range_max_m, rate_max_mps = phy.report_limits_m
-    # the report's fields carry what the gates can produce: the range gate and +-lambda PRF / 2
-    # (1 ppm headroom so the Nyquist bin's float32 value never rounds past the limit)
-    limits = ReportLimits(range_max_m, rate_max_mps * (1 + 1e-6))
-    num_pairs = len(em.pairs)
-    rows, dets, timing, snaps = [], [], [], []
-    margin_hist: dict[int, np.ndarray] = {}
-    snapshot_cpis = set(sensing.rd_snapshot_cpis)
-    for c in range(em.num_cpi):
-        t_s = float(em.cpi_centre(c))
-        t0 = time.perf_counter()
-        if em.dropped(c, seed):
-            ms = (time.perf_counter() - t0) * 1e3
-            for k in range(num_pairs):
-                rows.append({"cpi": c, "t_s": t_s, "pair": k, "dropped": True, "num_detections": 0})
-                timing.append({"cpi": c, "pair": k, "channel_ms": ms})
-            continue
-        hs, diag = em.cpi(c, seed)
-        channel_ms = (time.perf_counter() - t0) * 1e3
-        for k, h in enumerate(hs):
-            ts = time.perf_counter()
-            report, sdiag = phy.process(h, k, c, t_s)
-            sensing_ms = (time.perf_counter() - ts) * 1e3
-            # SM-SENS transport: the xApp sees exactly what the wire format carries
-            tt = time.perf_counter()
-            payload = encode(report, limits)
-            report = decode(payload)
-            codec_ms = (time.perf_counter() - tt) * 1e3
-            timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
-                           "codec_ms": codec_ms})
-            dets.append((c, report))
-            hist = sdiag.pop("_margin_hist", None)
-            if hist is not None:
-                margin_hist[k] = hist if k not in margin_hist else margin_hist[k] + hist
-            row = {"cpi": c, "t_s": t_s, "pair": k, "dropped": False, "num_detections": len(report),
-                   "report_bytes": len(payload)}
-            row.update(sdiag)
-            row.update(diag["cpi"])
-            row.update(diag["pairs"][k])
-            rows.append(row)
-            if c in snapshot_cpis:
-                for name, pm in phy.snapshot(h).items():
-                    snaps.append(_snapshot_frame(c, k, name, pm, phy))
+    src = SensingSource(scenario, sensing, scene, seed)
+    for c in range(src.num_cpi):
+        got = src.channel(c)
+        if got is not None:
+            hs, diag, channel_ms = got
+            for k, h in enumerate(hs):
+                report, sdiag, sensing_ms = src.sense(c, k, h)
+                # SM-SENS transport: the xApp sees exactly what the wire format carries
+                tt = time.perf_counter()
+                payload = encode(report, src.limits)
+                decoded = decode(payload)
+                codec_ms = (time.perf_counter() - tt) * 1e3
+                src.record(c, k, h, decoded, sdiag, diag, len(payload), channel_ms, sensing_ms, codec_ms)
         if progress:
             progress()
-    edges = SensingPipeline.MARGIN_EDGES_DB
-    margins = pd.DataFrame([{"pair": k, "margin_lo_db": lo, "count": int(n)}
-                            for k, h in sorted(margin_hist.items()) for lo, n in zip(edges[:-1], h) if n],
-                           columns=["pair", "margin_lo_db", "count"])
-    snapshot = pd.concat(snaps, ignore_index=True) if snaps else pd.DataFrame(columns=SNAPSHOT_COLUMNS)
-    return {"detections": detections_frame(dets), "cpi": pd.DataFrame(rows), "timing": pd.DataFrame(timing),
-            "margins": margins, "rd_snapshot": snapshot}
+    return src.tables()
 
 
 def _snapshot_frame(cpi: int, pair: int, name: str, pm: np.ndarray, phy) -> pd.DataFrame:

@@ -1,9 +1,9 @@
 """The gNB process: channel emulation and sensing CPI by CPI, its E2 agent, the direct queue.
 
-:class:`SensingSource` is the batch sensing stage (:func:`isac_cli.campaign.stages.compute_sensing`)
-taken one CPI at a time: the same :class:`~isac_cli.channel.emulator.ChannelEmulator`, the same
-:class:`~isac_cli.phy.pipeline.SensingPipeline`, the same SM-SENS limits and codec round trip, and
-the same rows, so its tables are those of the batch stage (a test compares them byte for byte).
+The sensing itself is :class:`isac_cli.campaign.stages.SensingSource`, the class the batch stage
+(:func:`~isac_cli.campaign.stages.compute_sensing`) drives in a loop: the same emulator, pipeline,
+SM-SENS limits, codec round trip and rows, so its tables are those of the batch stage (a test
+compares them byte for byte); here it runs on the radio clock with the transports in between.
 
 Per CPI: the channel estimates are emulated (the radio's SRS accumulation), the process waits for
 the CPI's end in radio time (``--pace radio``: the first CPI ends one T_CPI after the first
@@ -28,92 +28,15 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from . import e2ap, e2sm
 from .e2ap import E2apError, E2Message
 from .framing import Closed, FrameError, close_socket, frame, recv_frame
+from ..campaign.stages import SensingSource
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 
 log = Log("gnb")
-
-
-class SensingSource:
-    """The batch sensing stage, one CPI at a time (see the module docstring)."""
-
-    def __init__(self, cfg, scene, seed: int):
-        from ..channel.emulator import ChannelEmulator
-        from ..phy.pipeline import SensingPipeline
-        from ..phy.sm_sens import ReportLimits
-
-        self.scenario, self.sensing, self.seed = cfg.scenario(), cfg.sensing, int(seed)
-        self.em = ChannelEmulator(self.scenario, scene)
-        self.phy = SensingPipeline.from_config(self.scenario, self.sensing)
-        range_max_m, rate_max_mps = self.phy.report_limits_m
-        # as compute_sensing: the range gate and +-lambda PRF / 2 with 1 ppm headroom
-        self.limits = ReportLimits(range_max_m, rate_max_mps * (1 + 1e-6))
-        self.num_pairs = len(self.em.pairs)
-        self.num_cpi = int(self.em.num_cpi)
-        self.t_cpi = float(self.em.t_cpi)
-        self.rows, self.dets, self.timing, self.snaps = [], [], [], []
-        self.margin_hist: dict[int, np.ndarray] = {}
-        self.snapshot_cpis = set(self.sensing.rd_snapshot_cpis)
-
-    def t_s(self, c: int) -> float:
-        return float(self.em.cpi_centre(c))
-
-    def channel(self, c: int):
-        """``(hs, diag, channel_ms)`` of CPI ``c``, or None when the CPI is lost whole."""
-        t0 = time.perf_counter()
-        if self.em.dropped(c, self.seed):
-            ms = (time.perf_counter() - t0) * 1e3
-            for k in range(self.num_pairs):
-                self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": True, "num_detections": 0})
-                self.timing.append({"cpi": c, "pair": k, "channel_ms": ms})
-            return None
-        hs, diag = self.em.cpi(c, self.seed)
-        return hs, diag, (time.perf_counter() - t0) * 1e3
-
-    def sense(self, c: int, k: int, h):
-        """Sensing pipeline of one pair: ``(report, sdiag, sensing_ms)`` (stage 2)."""
-        ts = time.perf_counter()
-        report, sdiag = self.phy.process(h, k, c, self.t_s(c))
-        return report, sdiag, (time.perf_counter() - ts) * 1e3
-
-    def record(self, c: int, k: int, h, decoded, sdiag: dict, diag: dict, payload_len: int, channel_ms: float,
-               sensing_ms: float, codec_ms: float) -> None:
-        """The batch stage's rows of one (CPI, pair), from the report as the wire carries it."""
-        self.timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
-                            "codec_ms": codec_ms})
-        self.dets.append((c, decoded))
-        hist = sdiag.pop("_margin_hist", None)
-        if hist is not None:
-            self.margin_hist[k] = hist if k not in self.margin_hist else self.margin_hist[k] + hist
-        row = {"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": False, "num_detections": len(decoded),
-               "report_bytes": payload_len}
-        row.update(sdiag)
-        row.update(diag["cpi"])
-        row.update(diag["pairs"][k])
-        self.rows.append(row)
-        if c in self.snapshot_cpis:
-            from ..campaign.stages import _snapshot_frame
-
-            for name, pm in self.phy.snapshot(h).items():
-                self.snaps.append(_snapshot_frame(c, k, name, pm, self.phy))
-
-    def tables(self) -> dict[str, pd.DataFrame]:
-        """The sensing stage's artifacts (what compute_sensing returns)."""
-        from ..campaign.stages import SNAPSHOT_COLUMNS
-        from ..phy.pipeline import SensingPipeline, detections_frame
-
-        edges = SensingPipeline.MARGIN_EDGES_DB
-        margins = pd.DataFrame([{"pair": k, "margin_lo_db": lo, "count": int(n)}
-                                for k, h in sorted(self.margin_hist.items()) for lo, n in zip(edges[:-1], h) if n],
-                               columns=["pair", "margin_lo_db", "count"])
-        snapshot = pd.concat(self.snaps, ignore_index=True) if self.snaps else pd.DataFrame(columns=SNAPSHOT_COLUMNS)
-        return {"detections": detections_frame(self.dets), "cpi": pd.DataFrame(self.rows),
-                "timing": pd.DataFrame(self.timing), "margins": margins, "rd_snapshot": snapshot}
 
 
 @dataclass
@@ -361,7 +284,7 @@ def main(spec: Spec) -> int:
     agent = queue = store = None
     try:
         camp, cfg = load_run(spec)
-        src = SensingSource(cfg, camp.scene, spec.seed)
+        src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed)
         from ..channel.emulator import ChannelEmulator
         from ..phy.sm_sens import DetectionReport, decode
         from .store import open_store
