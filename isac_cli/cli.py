@@ -206,9 +206,11 @@ def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hol
 
     if not (out / "runs").is_dir():
         _fail(f"error: {out / 'runs'}: no runs found (run `isac run` first)")
-    try:
+    from .campaign.store import IntegrityError
+
+    try:  # runs are read hash-verified, as aggregate reads them
         files = make_figures(out, log=lambda m: typer.echo(m, err=True))
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, IntegrityError) as exc:
         _fail(f"error: {exc}")
     for f in files:
         typer.echo(f"wrote {f}")

@@ -187,6 +187,34 @@ def test_aggregate_refuses_a_run_altered_since_it_ran(aggregated, target, how, p
     assert metrics.read_bytes() == old  # nothing rewritten
 
 
+def test_figures_read_runs_verified_as_aggregate_does(aggregated):
+    """A figure reads its run through the same hash check: a tampered-but-valid table is one
+    line and exit 2, not a figure drawn from it."""
+    from isac_cli.report.aggregate import load_run
+    from isac_cli.report.figures import FIGURES, figure
+
+    run_dir = aggregated.joinpath(*RUN)
+    assert len(load_run(run_dir).table("detections")) > 0
+
+    @figure("toy_smoke_ranges", "smoke")
+    def _toy(out, plt):
+        fig, ax = plt.subplots()
+        ax.plot(load_run(out.joinpath(*RUN)).table("detections")["excess_range_m"])
+        return fig
+
+    try:
+        res = _run("figures", "--out", aggregated)
+        assert res.exit_code == 0 and "toy_smoke_ranges" in res.output, res.output
+        _shift_ranges(run_dir / "detections.parquet")
+        res = _run("figures", "--out", aggregated)
+        assert res.exit_code == 2, res.output
+        [line] = [ln for ln in _lines(res.output) if not ln.startswith("skipped ")]
+        assert "smoke/baseline/seed-7" in line and "detections.parquet altered since the run" in line
+        assert "Traceback" not in res.output
+    finally:
+        FIGURES.unregister("toy_smoke_ranges")
+
+
 def test_render_tex_records_and_verifies_what_aggregate_wrote(aggregated):
     tex = aggregated / "tex"
     res = _run("render-tex", "--out", aggregated, "--templates", ROOT / "templates", "--allow-missing")

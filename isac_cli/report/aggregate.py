@@ -9,7 +9,6 @@ configuration values from the manifests, not from metrics.
 
 from __future__ import annotations
 
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -29,11 +28,11 @@ def run_dirs(runs_root: Path) -> list[Path]:
 
 
 def load_run(d: Path) -> RunData:
-    """A run directory as :class:`RunData`: its record, configuration and every Parquet table."""
+    """A run directory ``.../<campaign>/<configuration>/seed-<n>`` as :class:`RunData`, its
+    artifacts checked against ``run.yaml`` (:func:`load_verified_run`): what the figures and
+    the studies read is what aggregate and render-tex verified. Raises :class:`IntegrityError`."""
     d = Path(d)
-    rec = yaml.safe_load((d / "run.yaml").read_text())
-    loaders = {p.stem: partial(pd.read_parquet, p) for p in sorted(d.glob("*.parquet"))}
-    return RunData(rec, RunConfig.model_validate(rec["config"]), loaders)
+    return load_verified_run(d, "/".join(d.parts[-3:]))[0]
 
 
 def families_of_run(run: RunData) -> dict[str, FamilyResult]:
