@@ -186,8 +186,13 @@ def render_tex(
 
     if profile not in impairment_profiles():
         _fail(f"error: --profile: got {profile!r}; expected one of {impairment_profiles()}")
+    from .report.render import TemplateError
+
     used: dict = {}
-    written, missing = render_all(tidy, templates, out / "tex", configs, inputs=read, profile=profile, used=used)
+    try:
+        written, missing = render_all(tidy, templates, out / "tex", configs, inputs=read, profile=profile, used=used)
+    except TemplateError as exc:
+        _fail(f"error: {exc}")
     for w in written:
         typer.echo(f"wrote {w}")
     other = sorted(f"{n} ({p})" for n, (_, p) in used.items() if p not in (profile, "-"))

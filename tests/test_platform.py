@@ -138,3 +138,29 @@ def test_registries_list_what_a_manifest_may_pick(tmp_path):
     man = _copy(tmp_path, "smoke.yaml", channel={"tracer": "raytracer9000"})
     res = runner.invoke(app, ["validate", str(man)])
     assert res.exit_code == 2 and "channel.tracer: got 'raytracer9000'; expected one of" in res.output
+
+
+def test_a_metric_name_two_families_share_must_be_qualified(tmp_path):
+    """Templates pick metrics by name; a name two metric families produce for the same runs is
+    an error naming both (no silent mean over both), and ``family:metric`` picks one."""
+    from isac_cli.report.macros import MACRO_FAMILIES, macro_family
+    from isac_cli.report.render import TemplateError, render_all
+
+    rows = [{"campaign": "toy", "configuration": "baseline", "seed": s, "family": fam, "pair": -1, "target": "*",
+             "metric": "peak_db", "value": v + s, "text": ""} for s in (1, 2) for fam, v in (("fa", 10.0), ("fb", 30.0))]
+    tidy = pd.DataFrame(rows)
+    macro_family("TOYdup", "toy", "baseline")
+    try:
+        tpl = tmp_path / "tpl"
+        tpl.mkdir()
+        (tpl / "a_ok.tex.j2").write_text('{{ cmd("TOYok", family("TOYdup").stat("fb:peak_db") | num(1)) }}\n')
+        (tpl / "b_dup.tex.j2").write_text('{{ cmd("TOYdup", family("TOYdup").stat("peak_db") | num(1)) }}\n')
+        with pytest.raises(TemplateError, match=r"b_dup.tex.j2: macro family TOYdup: metric 'peak_db' is produced "
+                                                r"by several metric families \(fa, fb\)"):
+            render_all(tidy, tpl, tmp_path / "tex")
+        assert not (tmp_path / "tex").exists()  # nothing written, not even the good template
+        (tpl / "b_dup.tex.j2").unlink()
+        written, missing = render_all(tidy, tpl, tmp_path / "tex")
+        assert (tmp_path / "tex" / "a_ok.tex").read_text().strip() == "\\newcommand{\\TOYok}{31.5}" and not missing
+    finally:
+        MACRO_FAMILIES.unregister("TOYdup")

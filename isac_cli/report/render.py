@@ -79,13 +79,23 @@ class Selector:
         self.configuration = ctx.configuration_of(fam)
 
     def _rows(self, metric: str, pair: int | None = None, target: str | None = None) -> pd.DataFrame:
+        """Rows of ``metric`` (``"family:metric"`` names the metric family too). A bare name
+        that two metric families both produce here is an error, not a mean over both."""
         t, f = self.ctx.tidy, self.fam
         pair = f.pair if pair is None else pair
         target = f.target if target is None else target
-        m = (t.campaign == f.campaign) & (t.metric == metric) & (t.pair == pair) & (t.target == target)
+        family, _, name = metric.rpartition(":")
+        m = (t.campaign == f.campaign) & (t.metric == name) & (t.pair == pair) & (t.target == target)
+        if family:
+            m &= t.family == family
         if self.configuration is not None:
             m &= t.configuration == self.configuration
-        return t[m]
+        rows = t[m]
+        if not family and "family" in rows and rows.family.nunique() > 1:
+            fams = ", ".join(sorted(rows.family.unique()))
+            raise ValueError(f"macro family {f.name}: metric {name!r} is produced by several metric families "
+                             f"({fams}); name one, e.g. \"{sorted(rows.family.unique())[0]}:{name}\"")
+        return rows
 
     def stat(self, metric: str, **sel):
         """Mean, sample std and N over the family's runs (all configurations when pooled)."""
@@ -195,6 +205,10 @@ class Context:
         return f"\\newcommand{{\\{name}}}{{{text}}}"
 
 
+class TemplateError(ValueError):
+    """A template that cannot be rendered (one line: the template and the reason)."""
+
+
 def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
                configs: dict | None = None, inputs: dict | None = None, profile: str | None = None,
                used: dict | None = None) -> tuple[list[Path], list[str]]:
@@ -215,11 +229,16 @@ def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
                              keep_trailing_newline=True, autoescape=False)
     env.filters.update(FILTERS)
     ctx = Context(tidy, configs, profile)
-    written, templates, outputs = [], {}, {}
+    written, templates, outputs, texts = [], {}, {}, {}
     for tpl in sorted(Path(templates_dir).glob("*.tex.j2")):
         templates[tpl.name] = hashlib.sha256(tpl.read_bytes()).hexdigest()
-        text = env.get_template(tpl.name).render(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING)
-        out = Path(out_dir) / tpl.name[:-3]
+        try:
+            texts[tpl.name[:-3]] = env.get_template(tpl.name).render(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING)
+        except (ValueError, KeyError, jinja2.TemplateError) as exc:
+            msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            raise TemplateError(f"{tpl}: {msg}") from None
+    for name, text in texts.items():  # every template rendered before any file is written
+        out = Path(out_dir) / name
         write_text(text, out)
         outputs[out.name] = hashlib.sha256(text.encode()).hexdigest()
         written.append(out)
