@@ -329,8 +329,9 @@ class ChannelEmulator:
         """Per pair: static-path tone SNR [dB] and the static-tap audit (CPI-independent)."""
         out = []
         for pc in self.pairs:
-            d = {"static_tone_snr_db": float(10 * np.log10(np.mean(np.abs(pc.h_static) ** 2)
-                                                             / self.tone_noise_var(pc.tx.num_elements)))}
+            with np.errstate(divide="ignore"):  # no static path at all (-inf dB) is a valid answer
+                d = {"static_tone_snr_db": float(10 * np.log10(np.mean(np.abs(pc.h_static) ** 2)
+                                                                 / self.tone_noise_var(pc.tx.num_elements)))}
             d.update({k: v for k, v in pc.audit.items() if k != "static_taps_kept"})
             out.append(d)
         return out
