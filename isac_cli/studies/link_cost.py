@@ -103,6 +103,8 @@ def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
         ms, _ = _cpu(lambda: float(np.mean(np.abs(est - h) ** 2)), 1)
         add("estimate diagnostics (effective SNR)", ms)
         H = est[:, None].astype(np.complex64)
+        if not parts.get("gNB sensing stage"):  # untimed once: loading the compiled OS-CFAR is per process
+            phy.process(H, 0, c, float(em.cpi_centre(c)))
         ms, (rep, _) = _cpu(lambda: phy.process(H, 0, c, float(em.cpi_centre(c))), 1)
         add("gNB sensing stage", ms)
         ms, _ = _cpu(lambda: decode(encode(rep, limits)), 1)
