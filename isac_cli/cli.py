@@ -29,6 +29,17 @@ def _fail(msg: str, code: int = 2):
     raise typer.Exit(code)
 
 
+@app.callback()
+def _environment():
+    """Checks of the environment every command relies on (one line, exit 2)."""
+    from .phy.cfar import os_backend
+
+    try:  # $ISAC_CFAR_BACKEND picks the OS-CFAR implementation (same decisions either way)
+        os_backend()
+    except (ValueError, RuntimeError) as exc:
+        _fail(f"error: {exc}")
+
+
 def _load(manifest: Path):
     try:
         return load_campaign(manifest)

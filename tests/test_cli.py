@@ -156,3 +156,13 @@ def test_force_computes_a_shared_sensing_stage_once(tmp_path, monkeypatch):
     assert len(calls) == 1
     ex.run_jobs(jobs, 1, force=True)
     assert len(calls) == 2
+
+
+def test_a_bad_cfar_backend_is_one_line_before_anything_runs(tmp_path, monkeypatch):
+    monkeypatch.setenv("ISAC_CFAR_BACKEND", "bogus")
+    res = runner.invoke(app, ["run", str(ROOT / "campaigns" / "flat_los.yaml"), "-c", "baseline", "-s", "1001",
+                              "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2, res.output
+    [line] = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert line == "error: ISAC_CFAR_BACKEND='bogus': expected auto, numpy or numba"
+    assert not (tmp_path / "o").exists()
