@@ -352,3 +352,10 @@ def test_os_backend_choice_is_checked(monkeypatch):
     assert cf.os_backend("auto") == "numpy"
     with pytest.raises(RuntimeError, match="not installed"):
         cf.os_backend("numba")
+
+
+@pytest.mark.parametrize("alpha", [0.0, -1.0, float("nan")])
+def test_os_detect_rejects_a_multiplier_that_is_not_positive(alpha):
+    p = np.ones((40, 16), np.float32)
+    with pytest.raises(ValueError, match="alpha must be > 0"):
+        cf.os_detect(p, np.arange(10, 20), cf.CfarWindow(2, 1, 4, 2), 10, alpha)

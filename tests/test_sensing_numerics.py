@@ -96,11 +96,12 @@ def test_level_counts_equal_brute_force_counts():
 
 
 @pytest.mark.parametrize("ladder_db", [None, np.arange(32) * 0.5 - 4, np.array([-20.0, 0, 3, 30]), np.array([0.0]),
-                                       np.arange(64) * 0.1 - 3, np.array([40.0, 50.0]), np.array([-60.0])])
+                                       np.arange(64) * 0.1 - 3, np.array([40.0, 50.0]), np.array([-60.0]),
+                                       np.array([])])
 def test_os_detect_is_exact_whatever_the_level_ladder(ladder_db, cfar_backend):
     w = cf.CfarWindow(14, 5, 28, 8)
     k = cf.os_rank(w)
-    rng = np.random.default_rng(0 if ladder_db is None else len(ladder_db))
+    rng = np.random.default_rng(0 if ladder_db is None else len(ladder_db) + 1)
     p = rng.exponential(size=(300, 128)).astype(np.float32)
     p[100:103, 40] *= 1e3
     p[5, 3] *= 50

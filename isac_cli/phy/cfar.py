@@ -291,6 +291,8 @@ def _levels_below_rank(words: np.ndarray, k: int, w: CfarWindow) -> np.ndarray:
     the lanes then added by one multiply. Counts grow with the level, so the result indexes the
     bracket of X_(k).
     """
+    if words.shape[-1] == 0:  # no levels: every cell's bracket is (-inf, inf)
+        return np.zeros(words.shape[:-1], np.int64)
     b = _lane_bits(w)
     lanes = 64 // b
     ones = np.uint64(sum(1 << (b * i) for i in range(lanes)))
@@ -354,6 +356,8 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
     ``backend`` (see :func:`os_backend`): the compiled kernel
     (:func:`~isac_cli.phy.cfar_kernels.os_decide`, same algorithm, same decisions) or numpy.
     """
+    if not alpha > 0:
+        raise ValueError(f"OS-CFAR multiplier alpha must be > 0, got {alpha}")
     rows = np.asarray(rows)
     slab = _slab(p, rows, w)
     n, nd = len(rows), p.shape[1]
