@@ -29,13 +29,15 @@ def _fail(msg: str, code: int = 2):
     raise typer.Exit(code)
 
 
-@app.callback()
-def _environment():
-    """Checks of the environment every command relies on (one line, exit 2)."""
-    from .phy.cfar import os_backend
+def _check_cfar_backend():
+    """``$ISAC_CFAR_BACKEND`` (the OS-CFAR implementation; same decisions either way) before a
+    command that runs the sensing stage starts anything: one line, exit 2."""
+    from .phy.cfar import BACKEND_ENV, _compiled_os_decide, os_backend
 
-    try:  # $ISAC_CFAR_BACKEND picks the OS-CFAR implementation (same decisions either way)
+    try:
         os_backend()
+        if os.environ.get(BACKEND_ENV) == "numba":  # asked for explicitly: it must load
+            _compiled_os_decide(None)
     except (ValueError, RuntimeError) as exc:
         _fail(f"error: {exc}")
 
@@ -99,6 +101,7 @@ def run(
     """Expand configurations x seeds into runs and execute them (completed runs are skipped)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    _check_cfar_backend()
     from .campaign.executor import plan, run_jobs
 
     if scheduler is not None:
@@ -237,6 +240,7 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
     """Time each sensing stage against the floor of its own transforms, and OS-CFAR against ndimage."""
     from .bench import sensing_bench
 
+    _check_cfar_backend()
     r = sensing_bench(repeat)
 
     def ms(s):
@@ -317,6 +321,7 @@ def live(
     same artifacts plus latency.parquet; a configuration named e2, queue or both must be run with
     that --transport.
     """
+    _check_cfar_backend()
     try:
         from .live.supervisor import LiveError, check_options, parse_listen, run_live
         from .live import e2ap

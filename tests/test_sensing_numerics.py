@@ -109,7 +109,74 @@ def test_os_detect_is_exact_whatever_the_level_ladder(ladder_db, cfar_backend):
     for rows in (np.arange(0, 70), np.arange(200, 300), np.arange(0, 300)):
         for alpha in (1.0, 2.5):
             got = cf.os_detect(p, rows, w, k, alpha, ladder_db, backend=cfar_backend)
-            assert np.array_equal(got, p[rows] > alpha * ref_stat[rows])
+            # the reference in float64 (a float32 product alpha X_(k) can round either way)
+            assert np.array_equal(got, p[rows].astype(np.float64) > alpha * ref_stat[rows].astype(np.float64))
+
+
+def _os_brute(p, rows, w, k, alpha):
+    """#(ring < P / alpha) >= k by direct counting in float64 (NaN below nothing)."""
+    nd = p.shape[1]
+    r, d = np.repeat(rows, nd), np.tile(np.arange(nd), len(rows))
+    vals = cf._ring_values_2d(p, r, d, w)
+    t = p[r, d].astype(np.float64) / alpha
+    return (np.count_nonzero(vals < t[:, None], axis=1) >= k).reshape(len(rows), nd)
+
+
+@pytest.mark.parametrize("case", ["nan", "inf", "zeros", "sparse", "integer_ties", "constant", "huge"])
+def test_os_detect_exact_on_adversarial_maps(case, cfar_backend):
+    """Both backends equal direct counting on maps with NaN, inf, zeros, exact ties and a sparse
+    pattern a subsampled ladder misses, and values near the dtype's range."""
+    w = cf.CfarWindow(2, 1, 5, 3)
+    k = cf.os_rank(w)
+    rng = np.random.default_rng(len(case))
+    p = rng.exponential(size=(60, 24)).astype(np.float32)
+    if case == "nan":
+        p[rng.random(p.shape) < 0.3] = np.nan
+    elif case == "inf":
+        p[:, 12:] = np.inf
+    elif case == "zeros":
+        p[rng.random(p.shape) < 0.6] = 0
+    elif case == "sparse":  # positive only off the 1-in-3 subsample
+        p = np.zeros((60, 24), np.float32)
+        p[:, (np.arange(24) % 3) != 0] = 10.0
+    elif case == "integer_ties":
+        p = rng.integers(0, 4, p.shape).astype(np.float32)
+    elif case == "constant":
+        p[:] = 2.0
+    elif case == "huge":
+        p *= np.float32(1e37)
+    for rows in (np.arange(0, 20), np.arange(20, 60)):
+        for alpha in (1.0, 1.7, 2.0):
+            assert np.array_equal(cf.os_detect(p, rows, w, k, alpha, backend=cfar_backend),
+                                  _os_brute(p, rows, w, k, alpha)), (rows[0], alpha)
+
+
+def test_os_detect_checks_its_rows():
+    p = np.ones((40, 8), np.float32)
+    w = cf.CfarWindow(1, 1, 2, 2)
+    assert cf.os_detect(p, np.arange(0), w, 5, 1.0).shape == (0, 8)
+    with pytest.raises(ValueError, match="consecutive"):
+        cf.os_detect(p, np.array([5, 20, 30]), w, 5, 1.0)
+
+
+def test_a_numba_that_does_not_load_falls_back_to_numpy_or_fails_if_asked_for(monkeypatch):
+    import importlib.machinery
+    import importlib.util
+    import sys
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: importlib.machinery.ModuleSpec("numba", None) if name == "numba" else real(name, *a))
+    monkeypatch.setitem(sys.modules, "isac_cli.phy.cfar_kernels", None)  # its import raises ImportError
+    monkeypatch.setattr(cf, "_KERNEL_FAILED", [])
+    p = np.random.default_rng(0).exponential(size=(40, 16)).astype(np.float32)
+    w, rows = cf.CfarWindow(2, 1, 4, 2), np.arange(10, 30)
+    k = cf.os_rank(w)
+    with pytest.warns(UserWarning, match="numpy path"):
+        got = cf.os_detect(p, rows, w, k, 1.0, backend="auto")
+    assert np.array_equal(got, _os_brute(p, rows, w, k, 1.0))
+    with pytest.raises(RuntimeError, match="numba does not load"):
+        cf.os_detect(p, rows, w, k, 1.0, backend="numba")
 
 
 def test_os_detect_exact_when_the_uint16_count_table_wraps(cfar_backend):
@@ -121,7 +188,7 @@ def test_os_detect_exact_when_the_uint16_count_table_wraps(cfar_backend):
     rows = np.arange(600)
     assert cf._slab(p, rows, w).size > 2 ** 16
     assert np.array_equal(cf.os_detect(p, rows, w, k, 1.5, backend=cfar_backend),
-                          p > 1.5 * cf.os_statistic_ndimage(p, w, k))
+                          p.astype(np.float64) > 1.5 * cf.os_statistic_ndimage(p, w, k).astype(np.float64))
 
 
 # -- power iteration / deflation ------------------------------------------------------------------

@@ -257,8 +257,9 @@ def _packed_level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n:
     packed per uint64 word (level j in bits ``b (j mod lanes)`` of word ``j // lanes``):
     uint64 [Doppler nd, n, ceil(L / lanes)]. Cell (i, c) is centred at slab cell (t_r + i, t_d + c).
 
-    Each slab cell's level index ``q = #(L_j <= v)`` picks its packed indicator word
-    ``[q <= j]`` per lane (``v < L_j``) from a table; the ring count is a box sum of those words
+    Each slab cell's level index ``q = L - #(v < L_j)`` picks its packed indicator word
+    ``[q <= j]`` per lane (``v < L_j``; a NaN is below no level, as in the exact count) from a
+    table; the ring count is a box sum of those words
     (outer rectangle minus guard rectangle), all lanes at once: running sums over range, then
     over Doppler, each one vectorised add per row. The sums wrap modulo 2^64, but the packing
     is linear and every final lane value lies in [0, 2^b), so the counts are exact whatever
@@ -269,7 +270,8 @@ def _packed_level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n:
     L = len(levels)
     nw = -(-L // lanes)
     lv = np.asarray(levels, slab.dtype)
-    q = (slab[None] >= lv[:, None, None]).sum(axis=0, dtype=np.int32 if L > 255 else np.uint8)  # [R, D]
+    below = (slab[None] < lv[:, None, None]).sum(axis=0, dtype=np.int32)  # #(v < L_j): [R, D]
+    q = L - below
     j = np.arange(nw * lanes).reshape(nw, lanes)
     bit = (np.arange(L + 1)[:, None, None] <= j[None]).astype(np.uint64)  # [q, word, lane]
     lut = (bit << (np.arange(lanes, dtype=np.uint64) * np.uint64(b))).sum(axis=2, dtype=np.uint64)  # [q, W]
@@ -340,6 +342,31 @@ def os_backend(backend: CfarBackend | None = None) -> str:
     return "numba"
 
 
+_KERNEL_FAILED: list[str] = []  # why the compiled kernel could not be loaded (once per process)
+
+
+def _compiled_os_decide(backend: CfarBackend | None):
+    """The compiled decision kernel when the backend is numba and it loads, else None (numpy).
+
+    ``auto`` falls back to numpy, with one warning, if numba is installed but cannot be
+    imported (e.g. built for another numpy); an explicit ``numba`` raises instead."""
+    if os_backend(backend) != "numba":
+        return None
+    try:
+        from .cfar_kernels import os_decide
+    except Exception as exc:  # an installed but broken numba
+        reason = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+        if (backend or os.environ.get(BACKEND_ENV, "auto")) == "numba":
+            raise RuntimeError(f"{BACKEND_ENV}=numba but numba does not load ({reason})") from None
+        if not _KERNEL_FAILED:
+            import warnings
+
+            warnings.warn(f"numba does not load ({reason}); OS-CFAR uses the numpy path (same decisions)")
+            _KERNEL_FAILED.append(reason)
+        return None
+    return os_decide
+
+
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
               ladder_db: np.ndarray | None = None, backend: CfarBackend | None = None) -> np.ndarray:
     """Exact OS-CFAR decisions ``P > alpha X_(k)`` for cells in ``rows``: bool [len(rows), nd].
@@ -355,34 +382,47 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
     quantile; it only decides how much work is exact counting: decisions never depend on it.
     ``backend`` (see :func:`os_backend`): the compiled kernel
     (:func:`~isac_cli.phy.cfar_kernels.os_decide`, same algorithm, same decisions) or numpy.
+
+    The decision is ``#(ring < t) >= k`` with ``t = P / alpha`` in float64, i.e. ``X_(k) < P / alpha``
+    (a float32 product ``alpha X_(k)`` can round the other way on a cell exactly at threshold).
+    NaN ring cells are below no threshold; an inf ring cell is below every finite one.
     """
     if not alpha > 0:
         raise ValueError(f"OS-CFAR multiplier alpha must be > 0, got {alpha}")
     rows = np.asarray(rows)
-    slab = _slab(p, rows, w)
     n, nd = len(rows), p.shape[1]
+    if n == 0:
+        return np.zeros((0, nd), bool)
+    if np.any(np.diff(rows) != 1):
+        raise ValueError("os_detect: rows must be a run of consecutive range bins")
+    slab = _slab(p, rows, w)
     # t = P / alpha of each tested cell (float64: the ring values are compared with it exactly)
     t = slab[w.train_r:w.train_r + n, w.train_d:w.train_d + nd].astype(np.float64)  # = p[rows] (consecutive)
     if alpha != 1.0:
         t /= alpha
-    sub = slab.ravel()[::3]  # a subsample is enough to place the ladder
-    sub = sub[sub > 0]
+    # the ladder's reference: the k/N_ref quantile of the positive finite cells (a subsample
+    # places it well enough; it only decides the work, never the decisions)
+    sub = slab.ravel()[::3]
+    sub = sub[(sub > 0) & np.isfinite(sub)]
     if sub.size == 0:
-        return t > 0
-    i_ref = int((sub.size - 1) * k / w.num_ref)
-    ref = np.partition(sub, i_ref)[i_ref]
-    gains = _OS_LADDER_GAINS if ladder_db is None else 10 ** (np.sort(np.asarray(ladder_db, float)) / 10)
-    levels = (ref * gains).astype(slab.dtype)
-    levels = np.unique(levels[np.isfinite(levels)])
-    if w.num_ref < 2 ** 16 and os_backend(backend) == "numba":
-        from .cfar_kernels import os_decide
-
-        return os_decide(slab, levels, t, k, w.train_r, w.train_d, w.guard_r, w.guard_d)
+        sub = slab[(slab > 0) & np.isfinite(slab)]
+    if sub.size:
+        i_ref = int((sub.size - 1) * k / w.num_ref)
+        ref = np.partition(sub, i_ref)[i_ref]
+        gains = _OS_LADDER_GAINS if ladder_db is None else 10 ** (np.sort(np.asarray(ladder_db, float)) / 10)
+        with np.errstate(over="ignore"):  # levels past the dtype's range become inf and are dropped
+            levels = (ref * gains).astype(slab.dtype)
+        levels = np.unique(levels[np.isfinite(levels)])
+    else:  # no positive finite cell: no ladder, every cell is counted exactly
+        levels = np.zeros(0, slab.dtype)
+    kernel = _compiled_os_decide(backend) if w.num_ref < 2 ** 16 else None
+    if kernel is not None:
+        return kernel(slab, levels, t, k, w.train_r, w.train_d, w.guard_r, w.guard_d)
     idx = _levels_below_rank(_packed_level_counts(slab, levels, w, n, nd), k, w).T  # levels below X_(k)
     ext = np.concatenate([[-np.inf], levels.astype(np.float64), [np.inf]])
     lower = ext[idx]  # X_(k) >= lower
     upper = ext[idx + 1]  # X_(k) < upper
-    det = t >= upper
+    det = (t >= upper) & (upper < np.inf)  # above every level X_(k) may still be inf: count those
     und = (t > lower) & ~det
     if np.any(und):
         ri, di = np.nonzero(und)

@@ -4,8 +4,9 @@ The same exact algorithm as :func:`isac_cli.phy.cfar.os_detect` (ladder brackets
 counts at global levels, exact ring counts for the cells left between two levels), without the
 intermediate arrays numpy needs: one summed-area table of the level indicators with the level
 axis innermost, a binary search of each cell's bracket over it, and an in-place count for the
-undecided cells. The decisions are exact, so they equal the numpy path's bit for bit (a test
-compares them); only the time differs. Imported only when a detector runs (numba's import and
+undecided cells. The decisions are exact (``#(ring < P/alpha) >= k``, NaN below nothing), so
+they equal the numpy path's bit for bit, on adversarial maps too (tests compare both with
+direct counting); only the time differs. Imported only when a detector runs (numba's import and
 the cached compiled code cost ~0.3 s, kept off ``isac --help`` and ``isac validate``).
 """
 

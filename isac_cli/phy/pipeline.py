@@ -81,8 +81,10 @@ class SensingPipeline:
         ``D u`` for ``u`` that of ``H``, so ``(I - D u u^H D^H) D H F = D ((H F) - u (u^H (H F)))``:
         the deflation vectors come from the uncompensated full-tone ``H`` (they need every
         tone), the projection is applied to the pruned profiles ``H F``, and ``D`` is folded
-        into the slow-time factor of the Doppler DFT. Equal to the reference order up to
-        float32 rounding (a test compares both).
+        into the slow-time factor of the Doppler DFT. Equal to the reference order up to the
+        power iteration's tolerance (1e-4 in float32; the two orders start it from different
+        vectors) and float32 rounding: a test bounds the difference by 1e-6 of the largest
+        undeflated cell.
         """
         c = self.cfg
         n_rx, n_tx, n_occ, n_tone = h.shape
