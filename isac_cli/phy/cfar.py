@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
@@ -343,6 +344,15 @@ def os_backend(backend: CfarBackend | None = None) -> str:
 
 
 _KERNEL_FAILED: list[str] = []  # why the compiled kernel could not be loaded (once per process)
+_WORKSPACES = threading.local()  # per thread: the compiled kernel's summed-area table, reused
+
+
+def _workspace(shape: tuple[int, int, int]) -> np.ndarray:
+    """A uint16 array of ``shape`` kept for this thread (the kernel overwrites all of it)."""
+    ws = getattr(_WORKSPACES, "sat", None)
+    if ws is None or ws.shape != shape:
+        ws = _WORKSPACES.sat = np.empty(shape, np.uint16)
+    return ws
 
 
 def _compiled_os_decide(backend: CfarBackend | None):
@@ -417,7 +427,8 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
         levels = np.zeros(0, slab.dtype)
     kernel = _compiled_os_decide(backend) if w.num_ref < 2 ** 16 else None
     if kernel is not None:
-        return kernel(slab, levels, t, k, w.train_r, w.train_d, w.guard_r, w.guard_d)
+        sat = _workspace((slab.shape[0] + 1, slab.shape[1] + 1, len(levels)))
+        return kernel(slab, levels, t, k, w.train_r, w.train_d, w.guard_r, w.guard_d, sat)
     idx = _levels_below_rank(_packed_level_counts(slab, levels, w, n, nd), k, w).T  # levels below X_(k)
     ext = np.concatenate([[-np.inf], levels.astype(np.float64), [np.inf]])
     lower = ext[idx]  # X_(k) >= lower

@@ -41,18 +41,21 @@ def _ring_count_below(slab, i, c, th, hr, hd, e0, e1, f0, f1):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d):
+def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
     """Exact OS-CFAR decisions ``#(ring < t) >= k``: bool [n, nd].
 
     slab : float [n + 2 t_r, nd + 2 t_d], the padded (circular) power slab; cell (i, c) is centred
     at slab cell (t_r + i, t_d + c). levels : sorted, slab dtype [L]. t : float64 [n, nd], the
-    cells' thresholds ``P / alpha``. The summed-area table holds ``#(v < L_j)`` modulo 2^16 (a
-    ring count is below 2^16, so box differences taken modulo 2^16 are exact).
+    cells' thresholds ``P / alpha``. S : uint16 [R + 1, D' + 1, L], a workspace for the
+    summed-area table of ``#(v < L_j)`` modulo 2^16 (a ring count is below 2^16, so box
+    differences taken modulo 2^16 are exact); every entry is written here (no allocation of
+    ~1 MB per call: its page faults cost as much as the table).
     """
     R, Dp = slab.shape
     n, nd = t.shape
     L = levels.shape[0]
-    S = np.zeros((R + 1, Dp + 1, L), np.uint16)
+    S[0, :, :] = 0
+    S[:, 0, :] = 0
     run = np.zeros(L, np.uint16)
     for r in range(R):
         run[:] = 0

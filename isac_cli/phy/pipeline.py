@@ -92,7 +92,7 @@ class SensingPipeline:
         step = estimate_cfo_phase_step(x) if c.cfo_compensation else 0.0
         r = pruned_range_profiles(x, c.num_range_bins, self.map_bins, c.range_window)
         if c.clutter_rank:
-            r = project_out(r, clutter_vectors(x, c.clutter_rank))
+            r = project_out(r, clutter_vectors(x, c.clutter_rank), overwrite_x=True)  # r is ours
         return doppler_cells(r, c.num_doppler_bins, c.doppler_window, step), step
 
     def rd_map(self, x: np.ndarray, gated: bool = False) -> np.ndarray:

@@ -94,13 +94,14 @@ def clutter_vectors(h: np.ndarray, rank: int, num_iter: int = 100) -> list[np.nd
     return out
 
 
-def project_out(x: np.ndarray, vectors: list[np.ndarray]) -> np.ndarray:
-    """``x <- x - u (u^H x)`` for each vector in turn, on the occasion axis (a new array).
+def project_out(x: np.ndarray, vectors: list[np.ndarray], overwrite_x: bool = False) -> np.ndarray:
+    """``x <- x - u (u^H x)`` for each vector in turn, on the occasion axis (a new array, or
+    ``x`` itself with ``overwrite_x``).
 
     x : complex [port, occasion, n] (tones, or range bins: the projection acts on the left, so it
     commutes with any transform over the last axis); vectors : complex [port, occasion].
     """
-    out = x.copy()
+    out = x if overwrite_x else x.copy()
     for u in vectors:
         u = u.astype(out.dtype, copy=False)
         # numpy's own loop, not BLAS: a threaded gemv splits the outputs over threads and
