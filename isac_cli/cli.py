@@ -32,12 +32,12 @@ def _fail(msg: str, code: int = 2):
 def _check_cfar_backend():
     """``$ISAC_CFAR_BACKEND`` (the OS-CFAR implementation; same decisions either way) before a
     command that runs the sensing stage starts anything: one line, exit 2."""
-    from .phy.cfar import BACKEND_ENV, _compiled_os_decide, os_backend
+    from .phy.cfar import BACKEND_ENV, os_kernel, os_backend
 
     try:
         os_backend()
         if os.environ.get(BACKEND_ENV) == "numba":  # asked for explicitly: it must load
-            _compiled_os_decide(None)
+            os_kernel(None)
     except (ValueError, RuntimeError) as exc:
         _fail(f"error: {exc}")
 

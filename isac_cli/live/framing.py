@@ -77,6 +77,22 @@ def recv_frame(sock: socket.socket) -> bytes:
     return body
 
 
+def frames(sock: socket.socket, lost, closed=None):
+    """The payloads of the frames on ``sock`` until the peer closes between frames (then
+    ``closed()``, if given) or the connection fails (``lost(reason)``)."""
+    while True:
+        try:
+            data = recv_frame(sock)
+        except Closed:
+            if closed is not None:
+                closed()
+            return
+        except (FrameError, OSError) as exc:
+            lost(exc)
+            return
+        yield data
+
+
 async def read_frame(reader) -> bytes:
     """asyncio form of :func:`recv_frame` (``reader``: asyncio.StreamReader)."""
     import asyncio

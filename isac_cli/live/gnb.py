@@ -32,7 +32,7 @@ import pandas as pd
 
 from . import e2ap, e2sm
 from .e2ap import E2apError, E2Message
-from .framing import Closed, FrameError, close_socket, frame, recv_frame
+from .framing import close_socket, frame, frames
 from ..campaign.stages import SensingSource
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 
@@ -86,15 +86,8 @@ class E2Agent:
             self.sock.sendall(data)
 
     def _read(self) -> None:
-        while True:
-            try:
-                data = recv_frame(self.sock)
-            except Closed:
-                log("the RIC closed the E2 connection")
-                break
-            except (FrameError, OSError) as exc:
-                log(f"E2 connection to the RIC lost: {exc}")
-                break
+        for data in frames(self.sock, lambda exc: log(f"E2 connection to the RIC lost: {exc}"),
+                           lambda: log("the RIC closed the E2 connection")):
             try:
                 self._handle(e2ap.decode(data))
             except E2apError as exc:
@@ -227,12 +220,8 @@ class QueueServer:
 
     def _watch(self, c: socket.socket, addr) -> None:
         # the queue is one-way: anything the client sends is rejected; EOF means it left
-        while True:
-            try:
-                recv_frame(c)
-                log(f"rejected a frame from queue client {addr[0]}:{addr[1]}: the queue path is gNB -> xApp only")
-            except (Closed, FrameError, OSError):
-                break
+        for _ in frames(c, lambda exc: None):
+            log(f"rejected a frame from queue client {addr[0]}:{addr[1]}: the queue path is gNB -> xApp only")
         with self.lock:
             if c in self.clients:
                 self.clients.remove(c)

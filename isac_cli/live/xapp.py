@@ -31,7 +31,7 @@ import pandas as pd
 
 from . import e2ap, e2sm
 from .e2ap import E2apError, E2Message
-from .framing import Closed, FrameError, close_socket, recv_frame, send_frame
+from .framing import close_socket, frames, send_frame
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 
 log = Log("xapp")
@@ -78,14 +78,7 @@ class RicClient:
         send_frame(self.sock, e2ap.encode(msg))
 
     def _read(self) -> None:
-        while True:
-            try:
-                data = recv_frame(self.sock)
-            except Closed:
-                break
-            except (FrameError, OSError) as exc:
-                log(f"E2 connection to the RIC lost: {exc}")
-                break
+        for data in frames(self.sock, lambda exc: log(f"E2 connection to the RIC lost: {exc}")):
             try:
                 msg = e2ap.decode(data)
             except E2apError as exc:
@@ -170,14 +163,7 @@ class QueueClient:
 
     def _read(self) -> None:
         n = e2sm.PLAIN_HEADER.size
-        while True:
-            try:
-                data = recv_frame(self.sock)
-            except Closed:
-                break
-            except (FrameError, OSError) as exc:
-                log(f"queue connection to the gNB lost: {exc}")
-                break
+        for data in frames(self.sock, lambda exc: log(f"queue connection to the gNB lost: {exc}")):
             try:
                 h = e2sm.decode_header(data[:n], "plain")
                 rep = e2sm.decode_report(data[n:], "plain")

@@ -355,7 +355,7 @@ def _workspace(shape: tuple[int, int, int]) -> np.ndarray:
     return ws
 
 
-def _compiled_os_decide(backend: CfarBackend | None):
+def os_kernel(backend: CfarBackend | None):
     """The compiled decision kernel when the backend is numba and it loads, else None (numpy).
 
     ``auto`` falls back to numpy, with one warning, if numba is installed but cannot be
@@ -425,7 +425,7 @@ def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: flo
         levels = np.unique(levels[np.isfinite(levels)])
     else:  # no positive finite cell: no ladder, every cell is counted exactly
         levels = np.zeros(0, slab.dtype)
-    kernel = _compiled_os_decide(backend) if w.num_ref < 2 ** 16 else None
+    kernel = os_kernel(backend) if w.num_ref < 2 ** 16 else None
     if kernel is not None:
         sat = _workspace((slab.shape[0] + 1, slab.shape[1] + 1, len(levels)))
         return kernel(slab, levels, t, k, w.train_r, w.train_d, w.guard_r, w.guard_d, sat)

@@ -105,10 +105,6 @@ class SensingPipeline:
         """CFAR decisions on the gated rows (``rows`` of ``p``): bool [len(rows), doppler]."""
         return self.detector.detect(p, self.rows if rows is None else rows, self.alpha)
 
-    def local_statistic(self, p: np.ndarray, r: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """The CFAR statistic (before alpha) at listed cells."""
-        return self.detector.statistic_at(p, r, d)
-
     MARGIN_EDGES_DB = np.arange(-60.0, 60.0001, 0.05)
 
     def gated_statistic(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
