@@ -4,7 +4,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 ISAC := $(BIN)/isac
-CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/altitude_mechanisms.yaml campaigns/load.yaml campaigns/load_agc.yaml campaigns/testbed_rank.yaml
+CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/altitude_mechanisms.yaml campaigns/load.yaml campaigns/load_agc.yaml campaigns/testbed_rank.yaml campaigns/tracker_testbed.yaml
 STAMP := $(VENV)/.installed
 
 .PHONY: all test venv campaigns aggregate tex figures claims bench clean

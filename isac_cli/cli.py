@@ -3,12 +3,6 @@
 from __future__ import annotations
 
 import os
-
-# One BLAS/OpenMP thread (unless the user says otherwise): runs are parallelised over processes,
-# and a fixed thread count keeps floating-point summation order, hence artifacts, identical
-# whatever --jobs is.
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
 import sys
 import time
 from pathlib import Path

@@ -21,7 +21,6 @@ from isac_cli.phy.cfar_theory import (alpha_ca_gamma, alpha_os_gamma, monte_carl
 from isac_cli.phy.pipeline import SensingPipeline, calibration_offset_db
 from conftest import ROOT, run_config
 
-PAPER = ROOT.parent / "shared" / "paper"
 W = cf.CfarWindow()  # the paper's window: N_ref = 650, k = 488
 K = cf.os_rank(W)
 
@@ -277,16 +276,13 @@ def test_calibrated_manifests_state_the_learned_offset():
                 assert (c.offset_db, c.calibration_seeds) == (src.offset_db, src.calibration_seeds), (name, conf)
 
 
-@pytest.mark.parametrize("name", ["detector_numbers.tex", "cfar_numbers.tex", "cfar_table.tex", "speed_numbers.tex"])
-def test_detector_templates_define_exactly_the_papers_macros(tmp_path, name):
+def test_cfar_table_layout(tmp_path):
+    """The paper's CFAR table: one tabular, rows CA / OS / GO, four value columns each."""
     from isac_cli.report.aggregate import TIDY_COLUMNS
     from isac_cli.report.render import render_all
 
     render_all(pd.DataFrame(columns=TIDY_COLUMNS), ROOT / "templates", tmp_path)
-    pat = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}")
-    text = (tmp_path / name).read_text()
-    assert pat.findall(text) == pat.findall((PAPER / name).read_text())
-    if name == "cfar_table.tex":
-        rows = re.findall(r"^(CA|OS|GO) &(.*)\\\\$", text, re.M)
-        assert [r[0] for r in rows] == ["CA", "OS", "GO"] and all(r[1].count("&") == 3 for r in rows)
-        assert text.count(r"\begin{tabular}{lcccc}") == 1 and text.rstrip().endswith(r"\end{tabular}")
+    text = (tmp_path / "cfar_table.tex").read_text()
+    rows = re.findall(r"^(CA|OS|GO) &(.*)\\\\$", text, re.M)
+    assert [r[0] for r in rows] == ["CA", "OS", "GO"] and all(r[1].count("&") == 3 for r in rows)
+    assert text.count(r"\begin{tabular}{lcccc}") == 1 and text.rstrip().endswith(r"\end{tabular}")

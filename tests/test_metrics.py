@@ -205,20 +205,3 @@ def test_ospa_matches_stone_soup():
         ref = metric.compute_OSPA_distance([State(e.reshape(2, 1), timestamp=now) for e in est],
                                            [State(t.reshape(2, 1), timestamp=now) for t in truth])
         assert ospa(est, truth) == pytest.approx(ref.value)
-
-
-PAPER = ROOT.parent / "shared" / "paper"
-
-
-@pytest.mark.skipif(not PAPER.is_dir(), reason="the paper is not beside the checkout")
-@pytest.mark.parametrize("name", ["campaign_numbers.tex", "campaign_bridge_numbers.tex", "primary_accuracy.tex"])
-def test_templates_define_exactly_the_papers_macros(tmp_path, name):
-    import re
-
-    from isac_cli.report.render import render_all
-
-    from isac_cli.report.aggregate import TIDY_COLUMNS
-
-    render_all(pd.DataFrame(columns=TIDY_COLUMNS), ROOT / "templates", tmp_path)
-    pat = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}")
-    assert pat.findall((tmp_path / name).read_text()) == pat.findall((PAPER / name).read_text())

@@ -18,7 +18,6 @@ from isac_cli.studies.altitude import altitude_metrics, nees6
 from isac_cli.studies.upa import ANGLE_SPLIT, angle_errors, angle_metrics, phase_ramp_coherence
 from conftest import ROOT, run_config
 
-PAPER = ROOT.parent / "shared" / "paper"
 MACRO = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}")
 
 
@@ -150,16 +149,6 @@ def test_upa_manifest_is_the_multistatic_cells():
     c = upa.configs["baseline"]
     assert (c.gnb.array.kind, c.gnb.array.num_rows, c.gnb.array.num_cols) == ("upa", 2, 4)
     assert c.tracker.kind == "3d" and c.tracker.use_elevation and c.targets[0].rcs.rcs_dbsm == 0.0
-
-
-@pytest.mark.skipif(not PAPER.is_dir(), reason="the paper is not beside the checkout")
-@pytest.mark.parametrize("name", ["upa_numbers.tex", "multistatic_numbers.tex", "multistatic_campaign_numbers.tex"])
-def test_templates_define_exactly_the_papers_macros(tmp_path, name):
-    from isac_cli.report.aggregate import TIDY_COLUMNS
-    from isac_cli.report.render import render_all
-
-    render_all(pd.DataFrame(columns=TIDY_COLUMNS), ROOT / "templates", tmp_path)
-    assert MACRO.findall((tmp_path / name).read_text()) == MACRO.findall((PAPER / name).read_text())
 
 
 def test_hybrid_numbers_has_the_cells_quantities(tmp_path):

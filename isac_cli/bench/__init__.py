@@ -38,6 +38,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from ..determinism import compute_boundary
 
 TARGET_RATIO = 2.0
 
@@ -63,6 +64,7 @@ def _ratio(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
     return {"min": float(a.min() / b.min()), "median": float(np.median(a) / np.median(b))}
 
 
+@compute_boundary  # one BLAS thread, as every node of isac run
 def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     """Time one 4-port 4096 x 128 CPI: each sensing stage vs the floor of its own work;
     OS-CFAR vs ndimage. See the module docstring for what each floor is."""

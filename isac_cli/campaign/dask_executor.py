@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import os
 import uuid
 
 from .executor import RunJob, _keys_of, _sigint_blocked, batches, execute
@@ -34,8 +33,6 @@ def connect(scheduler: str, n_workers: int = 2):
 
     if scheduler != LOCAL:  # connect timeout: distributed.comm.timeouts.connect (30 s)
         return Client(scheduler), None
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
     # workers (spawned by the cluster's event-loop thread, created here) inherit a blocked
     # SIGINT: Ctrl-C is handled by the client, not by a traceback in every worker
     with _sigint_blocked():

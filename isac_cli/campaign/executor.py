@@ -258,11 +258,7 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
             if on_done:
                 on_done(j, status)
         return results
-    # One BLAS/OpenMP thread per worker: the workers already fill the cores, and oversubscribed
-    # spinning BLAS threads made the per-CPI sensing ~8x slower. Spawned workers read these at
-    # numpy import, so the parent's already-initialised thread pools are not inherited.
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+    # every node computes on one BLAS/OpenMP thread (isac_cli.determinism): the workers fill the cores
     ctx = multiprocessing.get_context("spawn")
     pool = None
     try:

@@ -15,6 +15,7 @@ import pandas as pd
 
 from ..channel.scene import Scene
 from ..config import RunConfig, ScenarioConfig, SensingConfig, TrackerConfig
+from ..determinism import compute_boundary
 from .store import canonical_hash
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
@@ -54,10 +55,12 @@ def stage_keys(cfg: RunConfig, scene: Scene, seed: int) -> dict[str, str]:
     return keys
 
 
+@compute_boundary
 def run_stage(st: Stage, cfg: RunConfig, scene: Scene, seed: int, upstream: dict) -> dict[str, pd.DataFrame]:
     return st.compute(**st.slices(cfg), scene=scene, seed=seed, upstream=upstream)
 
 
+@compute_boundary
 def compute_truth(scenario: ScenarioConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
     from ..channel.emulator import ChannelEmulator
 
@@ -98,6 +101,7 @@ class SensingSource:
     def t_s(self, c: int) -> float:
         return float(self.em.cpi_centre(c))
 
+    @compute_boundary
     def channel(self, c: int):
         """``(hs, diag, channel_ms)`` of CPI ``c``, or None when the CPI is lost whole (its
         rows are recorded here: one per pair, flagged dropped)."""
@@ -111,12 +115,14 @@ class SensingSource:
         hs, diag = self.em.cpi(c, self.seed)
         return hs, diag, (time.perf_counter() - t0) * 1e3
 
+    @compute_boundary
     def sense(self, c: int, k: int, h):
         """The sensing pipeline of one pair: ``(report, sdiag, sensing_ms)``."""
         ts = time.perf_counter()
         report, sdiag = self.phy.process(h, k, c, self.t_s(c))
         return report, sdiag, (time.perf_counter() - ts) * 1e3
 
+    @compute_boundary
     def record(self, c: int, k: int, h, decoded, sdiag: dict, diag: dict, payload_len: int, channel_ms: float,
                sensing_ms: float, codec_ms: float) -> None:
         """The stage's rows of one (CPI, pair), from the report as the wire carries it."""
@@ -149,6 +155,7 @@ class SensingSource:
                 "timing": pd.DataFrame(self.timing), "margins": margins, "rd_snapshot": snapshot}
 
 
+@compute_boundary
 def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, upstream,
                     progress=None) -> dict[str, pd.DataFrame]:
     """Channel emulation and gNB sensing, CPI by CPI (the estimates are never stored).
@@ -187,6 +194,7 @@ def _snapshot_frame(cpi: int, pair: int, name: str, pm: np.ndarray, phy) -> pd.D
                          "doppler_bin": db, "range_rate_mps": phy.doppler_mps[db], "power": pm.ravel()})
 
 
+@compute_boundary
 def compute_tracking(tracker: TrackerConfig, pairs: list, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
     from ..tracking.xapp import track_detections
 

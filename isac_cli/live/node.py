@@ -6,13 +6,7 @@ exit status is 0 for a clean end (including SIGTERM), 1 after a one-line error o
 
 from __future__ import annotations
 
-import os
 import sys
-
-# as the batch CLI: one BLAS/OpenMP thread, so the sensing arithmetic (hence the artifacts) is
-# the batch run's whatever the machine
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
 
 ROLES = ("ric", "gnb", "xapp", "dashboard")
 

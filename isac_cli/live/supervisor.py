@@ -74,8 +74,6 @@ class Supervisor:
 
     def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = ()) -> Child:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-            env.setdefault(var, "1")
         p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
                              bufsize=1, env=env, pass_fds=pass_fds)

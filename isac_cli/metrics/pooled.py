@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from ..determinism import compute_boundary
 from ..registry import Registry
 
 if TYPE_CHECKING:  # no runtime import: metric modules imported by .registry import this one
@@ -52,6 +53,7 @@ def wants_pooled(run: "RunData") -> bool:
     return any(f in POOLED_FAMILIES for f in run.config.metrics.families)
 
 
+@compute_boundary
 def pooled_rows(runs: list["RunData"]) -> list[dict]:
     """Tidy rows of every pooled family over the runs of each campaign that lists it.
 

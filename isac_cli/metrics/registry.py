@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Callable
 if TYPE_CHECKING:  # annotations only: `isac validate` must not import pandas
     import pandas as pd
 
+from ..determinism import compute_boundary
 from ..registry import Registry
 
 POOLED_PAIR = -1  # pair id of rows pooled over every pair
@@ -75,6 +76,7 @@ def metric_family(name: str, reads: tuple[str, ...]):
     return deco
 
 
+@compute_boundary
 def compute_family(name: str, run: RunData) -> FamilyResult:
     """Rows of one family for one run; a run without the family's artifacts yields none."""
     fam = METRIC_FAMILIES.get(name)

@@ -11,22 +11,19 @@ sum is checked against a timed ``cpi`` call.
 
 from __future__ import annotations
 
-import os
+import argparse
+import time
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one core, as isac run's workers
-    os.environ.setdefault(_var, "1")
-import argparse  # noqa: E402
-import time  # noqa: E402
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from ..campaign.manifest import load_campaign  # noqa: E402
-from ..channel.emulator import ChannelEmulator  # noqa: E402
-from ..channel.srs import OutputStage, output_stage_detail  # noqa: E402
-from ..channel.uplink import array_peak, gaussian_clip_count  # noqa: E402
-from ..config import rng_for  # noqa: E402
-from ..constants import SC_PER_PRB  # noqa: E402
-from ..phy.preprocess import comb_ls  # noqa: E402
+from ..campaign.manifest import load_campaign
+from ..channel.emulator import ChannelEmulator
+from ..channel.srs import OutputStage, output_stage_detail
+from ..channel.uplink import array_peak, gaussian_clip_count
+from ..config import rng_for
+from ..constants import SC_PER_PRB
+from ..determinism import compute_boundary
+from ..phy.preprocess import comb_ls
 
 
 def _cpu(fn, reps: int):
@@ -36,6 +33,7 @@ def _cpu(fn, reps: int):
     return (time.process_time() - t) / reps * 1e3, r
 
 
+@compute_boundary  # one core, as a node of isac run
 def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
     """Mean CPU milliseconds per CPI of each part (see module docstring)."""
     from ..phy.pipeline import SensingPipeline

@@ -28,6 +28,8 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+from ..determinism import compute_boundary
+
 from ..config import TrackerConfig
 from ..phy.sm_sens import Detection, DetectionReport
 from .associator import Associator, Clusterer, GatedHungarianAssociator, NoClustering, StrongestInCellClusterer
@@ -110,6 +112,7 @@ class Tracker:
         self.cpi = -1
         self.last_step_ms = np.nan
 
+    @compute_boundary
     def step(self, cpi: int, t_s: float, reports: Sequence[DetectionReport]) -> list[dict]:
         """Process one CPI's decoded reports (at most one per pair) and publish.
 
@@ -220,6 +223,7 @@ def reports_from_detections(rows: pd.DataFrame) -> list[DetectionReport]:
     return reports
 
 
+@compute_boundary
 def track_detections(tcfg: TrackerConfig, pairs, has_elevation: bool, detections: pd.DataFrame,
                      cpis: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """Tracker over a detection table; ``cpis`` lists every CPI (cpi, t_s), detections or not.
