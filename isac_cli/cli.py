@@ -92,11 +92,17 @@ def run(
         None, "--scheduler", help="Run on Dask (extra `dask`): a scheduler address (tcp://host:8786; --out on a "
                                   "shared filesystem) or `local` (a LocalCluster of --jobs workers, default 2)."),
 ):
-    """Expand configurations x seeds into runs and execute them (completed runs are skipped)."""
+    """Expand configurations x seeds into runs and execute every node (completed ones are skipped).
+
+    Per run: truth, sensing, tracking, then one node per metric family or study the manifest
+    lists; per campaign, its pooled (campaign-level) families once every run it reads is
+    complete. Every node is cached under a hash of its inputs; progress is shown per node kind.
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     _check_cfar_backend()
     from .campaign.executor import plan, run_jobs
+    from .campaign.pooled import plan_pooled
 
     if scheduler is not None:
         try:
@@ -115,19 +121,35 @@ def run(
             jobs_list.append(j)
     if not jobs_list:
         _fail("error: no runs selected (check --config / --seed)")
+    num_runs = len(jobs_list)
+    selected = {j.campaign for j in jobs_list}
+    jobs_list += [pj for c in camps if c.name in selected for pj in plan_pooled(c, out)]
     t0 = time.perf_counter()
     counts = {"done": 0, "skipped": 0}
+    pooled = {"done": 0, "skipped": 0, "incomplete": 0}
+    nodes: dict[str, list[int]] = {}
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   transient=False, disable=not sys.stderr.isatty()) as prog:
-        task = prog.add_task("runs", total=len(jobs_list))
+        tasks = {"run": prog.add_task("runs", total=num_runs)}
+        if len(jobs_list) > num_runs:
+            tasks["pooled"] = prog.add_task("pooled nodes", total=len(jobs_list) - num_runs)
+
+        def on_nodes(c):
+            for kind, (a, b) in c.items():
+                n = nodes.setdefault(kind, [0, 0])
+                n[0] += a
+                n[1] += b
 
         def on_done(job, status):
-            counts[status] += 1
-            prog.update(task, advance=1, description=f"{job.campaign}/{job.configuration}/seed-{job.seed}")
+            kind = "run" if hasattr(job, "seed") else "pooled"
+            (counts if kind == "run" else pooled)[status] += 1
+            done = ", ".join(f"{k} {v[0]}" for k, v in nodes.items() if v[0])
+            prog.update(tasks[kind], advance=1, description=f"{'runs' if kind == 'run' else 'pooled nodes'} "
+                                                            f"[{job.run_id}] computed: {done or '-'}")
 
         try:
             if scheduler is None:
-                run_jobs(jobs_list, jobs or os.cpu_count(), force, on_done)
+                run_jobs(jobs_list, jobs or os.cpu_count(), force, on_done, on_nodes)
             else:
                 try:
                     client, cluster = dask_executor.connect(scheduler, jobs or 2)
@@ -135,7 +157,7 @@ def run(
                     why = (str(exc) or type(exc).__name__).splitlines()[0]
                     _fail(f"error: --scheduler {scheduler}: cannot connect ({why})")
                 try:
-                    dask_executor.run_jobs(jobs_list, scheduler, force, on_done, client=client)
+                    dask_executor.run_jobs(jobs_list, scheduler, force, on_done, client=client, on_nodes=on_nodes)
                 finally:
                     client.close()
                     if cluster is not None:
@@ -145,27 +167,39 @@ def run(
             # so an interrupted run is simply incomplete (the next `isac run` computes it)
             prog.stop()
             typer.echo(f"interrupted: {counts['done']} run(s) computed, {counts['skipped']} skipped; "
-                       f"{len(jobs_list) - counts['done'] - counts['skipped']} left incomplete", err=True)
+                       f"{num_runs - counts['done'] - counts['skipped']} left incomplete", err=True)
             raise typer.Exit(130)
-    typer.echo(f"{counts['done']} run(s) computed, {counts['skipped']} skipped in "
+    order = ("truth", "sensing", "tracking", "metrics", "study", "pooled")
+    tally = "; ".join(f"{k} {nodes[k][0]} computed / {nodes[k][1]} reused" for k in order if k in nodes)
+    extra = (f"; pooled nodes: {pooled['done']} computed, {pooled['skipped']} up to date"
+             + (f", {pooled['incomplete']} waiting for runs" if pooled["incomplete"] else "")) if sum(pooled.values()) else ""
+    if tally:
+        typer.echo(f"nodes: {tally}")
+    typer.echo(f"{counts['done']} run(s) computed, {counts['skipped']} skipped{extra} in "
                f"{time.perf_counter() - t0:.1f} s; artifacts under {out / 'runs'}")
 
 
 @app.command()
 def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
-    """Compute every run's metrics into tidy tables: outputs/metrics/{metrics,summary}.{parquet,csv}."""
+    """Gather every run's stored metric rows into tidy tables: outputs/metrics/{metrics,summary}.{parquet,csv}.
+
+    Nothing is computed: the family nodes of `isac run` stored their rows with each run; every
+    record and file read is checked against its sha256.
+    """
     from .campaign.store import IntegrityError
     from .report.aggregate import write_tables
 
     runs = out / "runs"
     if not runs.is_dir():
         _fail(f"error: {runs}: no runs found (run `isac run` first)")
+    t0 = time.perf_counter()
     try:  # every artifact is checked against its run.yaml; the hashes read go to metrics/inputs.yaml
-        t, s = write_tables(runs, out / "metrics")
+        t, s = write_tables(out, out / "metrics", warn=lambda m: typer.echo(f"warning: {m}", err=True))
     except IntegrityError as exc:
         _fail(f"error: {exc}")
     n = t[["campaign", "configuration", "seed"]].drop_duplicates().shape[0] if len(t) else 0
-    typer.echo(f"{n} run(s), {len(t)} metric rows -> {out / 'metrics'}")
+    typer.echo(f"{n} run(s) and pooled node(s), {len(t)} metric rows -> {out / 'metrics'} "
+               f"in {time.perf_counter() - t0:.1f} s")
 
 
 @app.command("render-tex")
@@ -194,8 +228,13 @@ def render_tex(
 
     if profile not in impairment_profiles():
         _fail(f"error: --profile: got {profile!r}; expected one of {impairment_profiles()}")
+    from .plugins import FamilyError, load_families
     from .report.render import TemplateError
 
+    try:
+        load_families()  # every family's macro families
+    except FamilyError as exc:
+        _fail(f"error: {exc}")
     used: dict = {}
     try:
         written, missing = render_all(tidy, templates, out / "tex", configs, inputs=read, profile=profile, used=used)
@@ -350,6 +389,11 @@ def live(
             _fail(f"error: live: {exc}", 1)
         except KeyboardInterrupt:
             raise typer.Exit(130)
+    from .campaign.pooled import plan_pooled
+
+    for pj in plan_pooled(c, out):  # the campaign's pooled nodes, once all its runs are complete
+        if pj.execute() == "done":
+            typer.echo(f"live: pooled node {pj.run_id} computed", err=True)
 
 
 @app.command()
@@ -396,29 +440,84 @@ def dashboard(
 
 @app.command()
 def claims(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/.")):
-    """Test the paper's qualitative claims on the aggregated metrics under each impairment profile.
+    """Test every family's qualitative claims on the aggregated metrics under each impairment profile.
 
     Prints the claims table (claim, test, holds / does not hold / not run per profile) and the
-    ideal-vs-testbed table; writes both to metrics/{claims,profiles}.{md,csv}.
+    tables families register beside it (the transit family's ideal-vs-testbed table); writes
+    them to metrics/claims.{md,csv} and metrics/<table>.{md,csv}.
     """
     from .campaign.store import IntegrityError, write_text
     from .report.aggregate import read_metrics
-    from .report.claims import claims_markdown, evaluate, profile_table, table_markdown
+    from .report.claims import claims_markdown, evaluate, report_tables, table_markdown
 
     try:
         tidy, configs, _ = read_metrics(out / "metrics")
     except IntegrityError as exc:
         _fail(f"error: {exc}")
-    ev, pt = evaluate(tidy, configs), profile_table(tidy, configs)
-    md, pmd = claims_markdown(ev), table_markdown(pt)
+    ev = evaluate(tidy, configs)
+    md = claims_markdown(ev)
     write_text(md, out / "metrics" / "claims.md")
     write_text(ev.to_csv(index=False), out / "metrics" / "claims.csv")
-    write_text(pmd, out / "metrics" / "profiles.md")
-    write_text(pt.to_csv(index=False), out / "metrics" / "profiles.csv")
     typer.echo(md)
-    typer.echo(pmd, nl=False)
+    for name, t in report_tables(tidy, configs).items():
+        tmd = table_markdown(t)
+        write_text(tmd, out / "metrics" / f"{name}.md")
+        write_text(t.to_csv(index=False), out / "metrics" / f"{name}.csv")
+        typer.echo(tmd, nl=False)
     counts = ev.groupby(["profile", "verdict"]).size()
     typer.echo("; ".join(f"{p}: " + ", ".join(f"{n} {v}" for v, n in counts[p].items()) for p in ev.profile.unique()))
+
+
+calibrate_app = typer.Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter, the CFAR offset.")
+app.add_typer(calibrate_app, name="calibrate")
+
+
+@calibrate_app.command("jitter")
+def calibrate_jitter(
+    manifest: Path = typer.Argument(..., help="Campaign manifest holding the configuration to calibrate."),
+    configuration: str = typer.Option(..., "--config", "-c", help="The configuration (its other impairments held)."),
+    target_snr_db: float = typer.Option(17.0, "--target-snr-db", help="Median echo-cell SNR to reach [dB] (the "
+                                        "paper's rank-1 value, App. Detector characterization)."),
+    seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Seeds (default: the manifest's first three)."),
+    every: int = typer.Option(1, "--every", help="Use every n-th CPI (1: all)."),
+):
+    """Bisect the per-occasion timing jitter onto a target echo-cell SNR (the testbed profile's one calibration)."""
+    from .families.testbed.calibration import calibrate_jitter_sigma_s
+
+    _check_cfar_backend()
+    c = _load(manifest)
+    if configuration not in c.configs:
+        _fail(f"error: --config: got {configuration!r}; expected one of {sorted(c.configs)}")
+    if every < 1:
+        _fail(f"error: --every: got {every}; expected an integer >= 1")
+    seeds = list(seed or c.header.seeds[:3])
+    cfg = c.configs[configuration]
+    num = cfg.scenario()
+    from .channel.emulator import ChannelEmulator
+
+    cpis = range(0, int(ChannelEmulator(num, c.scene).num_cpi), every)
+    sigma, snr = calibrate_jitter_sigma_s(cfg, c.scene, target_snr_db, seeds, cpis)
+    typer.echo(f"timing_jitter_sigma_s: {sigma:.4g}   # median echo-cell SNR {snr:.2f} dB (target {target_snr_db:g} dB) "
+               f"over seeds {seeds}, {len(cpis)} CPI(s) each, {c.name}/{configuration}")
+
+
+@calibrate_app.command("cfar")
+def calibrate_cfar(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
+    """The CFAR offset learned on detector_pfa's pooled learning seeds, and the detector campaigns' pooled results."""
+    from .campaign.store import IntegrityError
+    from .families.detector.figures import learned_offset, summary
+
+    try:
+        m = learned_offset(out)
+        if "learned_offset_db" not in m:
+            _fail(f"error: {out / 'runs' / 'detector_pfa'}: no pooled learning result "
+                  "(run `isac run campaigns/detector_pfa.yaml` first; it needs sensing.cfar.calibration_seeds)")
+        typer.echo(f"offset_db: {m['learned_offset_db']:.3f}   # threshold {m['learned_threshold_db']:.2f} dB; "
+                   f"manifest has {m['manifest_offset_db']:.3f} "
+                   f"({'matches' if m['offset_matches_manifest'] else 'differs'})")
+        typer.echo(summary(out))
+    except IntegrityError as exc:
+        _fail(f"error: {exc}")
 
 
 def main():  # console-script entry point

@@ -28,21 +28,33 @@ class Registry(Generic[T]):
         self._lazy: dict[str, str] = {}
 
     def register(self, name: str, obj: T | None = None):
-        """Register ``obj`` under ``name``; without ``obj``, a decorator."""
+        """Register ``obj`` under ``name``; without ``obj``, a decorator. A name registered by
+        another module is an error naming both (two plug-ins must not shadow each other)."""
         if obj is not None:
-            self._items[name] = obj
+            self._put(name, obj)
             return obj
 
         def deco(o: T) -> T:
-            self._items[name] = o
+            self._put(name, o)
             return o
 
         return deco
+
+    def _put(self, name: str, obj: T) -> None:
+        old = self._items.get(name)
+        if old is not None and old is not obj and old != obj and _origin(old) != _origin(obj):
+            raise RegistryError(f"{self.what} {name!r} registered twice ({_origin(old)}, {_origin(obj)})")
+        self._items[name] = obj
 
     def register_lazy(self, name: str, target: str) -> None:
         """Register ``"package.module:attribute"``, imported on first use (a module that
         registers ``name`` itself when imported needs no attribute)."""
         self._lazy[name] = target
+
+    def owner(self, name: str) -> str | None:
+        """The module a lazy name is imported from (None if registered directly or unknown)."""
+        target = self._lazy.get(name)
+        return target.partition(":")[0] if target else None
 
     def unregister(self, name: str) -> None:
         self._items.pop(name, None)
@@ -69,6 +81,17 @@ class Registry(Generic[T]):
 
     def items(self) -> list[tuple[str, T]]:
         return [(n, self.get(n)) for n in self.names()]
+
+
+def _origin(obj) -> str:
+    """Where an object's code was defined (a re-import of the same module replaces it); plain
+    values (a macro family) have no origin of their own and must be equal to be re-registered."""
+    fn = getattr(obj, "compute", None) or getattr(obj, "draw", None) or getattr(obj, "rule", None)
+    if fn is None:
+        fn = obj if callable(obj) else None
+    if fn is None:
+        return repr(obj)
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', '?')}"
 
 
 def registered(registry: Registry, name: str) -> Callable:

@@ -4,7 +4,11 @@ import pandas as pd
 import pytest
 
 from isac_cli.config.scenario import impairment_profile
+from isac_cli.families.transit.claims import THRESHOLDS as TRANSIT_T, profile_table
+from isac_cli.plugins import ordered_claims
 from isac_cli.report import claims as cl
+
+CLAIMS = ordered_claims()
 
 SEEDS = (1001, 1002, 1003)
 IDEAL = {"profile": "ideal", "cfo_hz": 1.5}
@@ -103,7 +107,7 @@ def test_profiles_read_the_testbed_twins_and_report_not_run_without_them():
     assert v["height_prior"] == cl.FAILS  # the testbed's own Delta-x swamps the prior's
     assert v["canyon"] == cl.NOT_RUN and "CAMPnlos" in m["canyon"]  # nlos has no testbed twin here
     ev = cl.evaluate(tidy, configs)
-    assert list(ev.profile.unique()) == list(cl.PROFILES) and len(ev) == 2 * len(cl.CLAIMS)
+    assert list(ev.profile.unique()) == list(cl.PROFILES) and len(ev) == 2 * len(CLAIMS)
     assert set(ev[ev.profile == "testbed"].configurations[ev.key == "detection"]) == {"testbed"}
 
 
@@ -119,22 +123,22 @@ def test_per_profile_families_kc2():
 
 
 def test_thresholds_are_written_once_and_quoted_by_the_tests():
-    assert len({c.key for c in cl.CLAIMS}) == len(cl.CLAIMS) == 13
-    for c in cl.CLAIMS:
+    assert len({c.key for c in CLAIMS}) == len(CLAIMS) == 13
+    for c in CLAIMS:
         assert c.test and c.claim and callable(c.rule)
-    assert "95 %" in next(c.test for c in cl.CLAIMS if c.key == "detection")
-    assert f"> {cl.THRESHOLDS['nees_min']:g}" in next(c.test for c in cl.CLAIMS if c.key == "consistency")
+    assert "95 %" in next(c.test for c in CLAIMS if c.key == "detection")
+    assert f"> {TRANSIT_T['nees_min']:g}" in next(c.test for c in CLAIMS if c.key == "consistency")
 
 
 def test_markdown_has_a_row_per_claim_and_a_column_per_profile():
     ev = cl.evaluate(*tables(testbed={}))
     md = cl.claims_markdown(ev).splitlines()
-    assert md[0] == "| claim | test | ideal | testbed |" and len(md) == 2 + len(cl.CLAIMS)
+    assert md[0] == "| claim | test | ideal | testbed |" and len(md) == 2 + len(CLAIMS)
 
 
 def test_profile_table_puts_both_profiles_side_by_side():
     tidy, configs = tables(testbed={"dx_rmse_m": 45.0})
-    t = cl.profile_table(tidy, configs)
+    t = profile_table(tidy, configs)
     row = t[t.quantity == "Delta-x RMSE [m]"].iloc[0]
     assert row["ideal"] == "10.00 ± 0.00" and row["testbed"] == "45.00 ± 0.00" and row["bias only"] == "—"
     canyon = t[t.quantity == "canyon: LOS visibility [%]"].iloc[0]

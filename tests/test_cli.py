@@ -73,7 +73,11 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     assert {"cpi", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg", "snr_db"} <= set(det.columns)
     rec = yaml.safe_load((run_dir / "run.yaml").read_text())
     assert rec["seed"] == 7 and rec["configuration"] == "baseline" and rec["config"]["num_cpi"] == 3
-    assert set(rec["artifacts"]) == {"truth", "cpi", "detections", "margins", "rd_snapshot", "tracks", "tracker_cpi"}
+    stages = {"truth", "cpi", "detections", "margins", "rd_snapshot", "tracks", "tracker_cpi"}
+    families = {"metrics.measurement", "metrics.measurement.errors", "metrics.tracking", "metrics.tracking.scored",
+                "metrics.tracking.switches"}  # the manifest's default families, one node each
+    assert set(rec["artifacts"]) == stages | families
+    assert set(rec["stage_keys"]) == {"truth", "sensing", "tracking", "metrics.measurement", "metrics.tracking"}
     tracks = pd.read_parquet(run_dir / "tracks.parquet")
     assert {"cpi", "t_s", "track", "status", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "cov", "nis",
             "detection"} <= set(tracks.columns)

@@ -48,7 +48,7 @@ def test_local_cluster_gives_the_same_bytes_as_one_process(tmp_path):
     assert res.exit_code == 0, res.output
     assert "4 run(s) computed, 0 skipped" in res.stdout
     one, dask = _artifacts(tmp_path / "one"), _artifacts(tmp_path / "dask")
-    assert len(one) == 4 * 7 and one == dask
+    assert len(one) == 4 * (7 + 5) and one == dask  # 7 stage tables + the 5 outputs of 2 family nodes
     assert _records(tmp_path / "one") == _records(tmp_path / "dask")
     # each seed's sensing stage was computed once and shared by a and b
     assert len(list((tmp_path / "dask" / "cache" / "sensing").glob("*/done"))) == 2

@@ -12,8 +12,8 @@ from scipy.stats import binomtest
 from isac_cli.campaign.manifest import load_campaign
 from isac_cli.channel.emulator import ChannelEmulator
 from isac_cli.config import CfarConfig, Numerology, RadioConfig, SensingConfig, SrsConfig
-from isac_cli.metrics import detector as dm
-from isac_cli.metrics.registry import RunData
+from isac_cli.families.detector import metrics as dm
+from isac_cli.plugins import RunData
 from isac_cli.metrics.stats import wilson_interval
 from isac_cli.phy import cfar as cf
 from isac_cli.phy.cfar_theory import (alpha_ca_gamma, alpha_os_gamma, monte_carlo_pfa_os, pfa_ca_gamma,

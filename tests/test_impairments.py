@@ -231,7 +231,9 @@ def test_testbed_jitter_reproduces_its_calibration_signature():
     cfg = run_config(impairments={"profile": "testbed", "cfo_hz": 1.5},
                      targets=[dict(name="uav1", trajectory=dict(kind="transit", start_m=[27, -40, 55], end_m=[27, 42, 55],
                                                                 speed_mps=2.0), rcs=dict(kind="explicit", rcs_dbsm=0.0))])
-    snr = imp.echo_cell_snr_db(cfg, load_scene(ROOT / "scenes" / "flat_los.yaml"), [1001], range(3, 64, 8))
+    from isac_cli.families.testbed.calibration import echo_cell_snr_db
+
+    snr = echo_cell_snr_db(cfg, load_scene(ROOT / "scenes" / "flat_los.yaml"), [1001], range(3, 64, 8))
     assert snr == pytest.approx(17.0, abs=1.0)
 
 

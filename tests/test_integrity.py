@@ -159,11 +159,19 @@ def aggregated(computed):
     return computed[1]
 
 
+def _shift_values(p: Path):
+    """A valid Parquet file with wrong content: +40 on every metric value."""
+    df = pd.read_parquet(p)
+    df["value"] = df["value"] + 40.0
+    df.to_parquet(p, index=False)
+
+
 def test_aggregate_records_the_hash_of_everything_it_read(aggregated):
+    """Aggregate reads the run records and the rows the family nodes stored, nothing else."""
     run_dir = aggregated.joinpath(*RUN)
     inputs = yaml.safe_load((aggregated / "metrics" / "inputs.yaml").read_text())
     files = inputs["runs"]["smoke/baseline/seed-7"]
-    assert "run.yaml" in files and "detections.parquet" in files and "tracks.parquet" in files
+    assert set(files) == {"run.yaml", "metrics.measurement.parquet", "metrics.tracking.parquet"}
     for name, h in files.items():
         assert h == _sha(run_dir / name), name
     for name in ("metrics.parquet", "configs.yaml"):
@@ -171,9 +179,11 @@ def test_aggregate_records_the_hash_of_everything_it_read(aggregated):
 
 
 @pytest.mark.parametrize("target, how, phrase", [
-    ("detections.parquet", _shift_ranges, "detections.parquet altered since the run (hash mismatch); rerun `isac run`"),
-    ("tracks.parquet", _truncate, "tracks.parquet altered since the run (hash mismatch); rerun `isac run`"),
-    ("detections.parquet", _delete, "detections.parquet missing; rerun `isac run`"),
+    ("metrics.measurement.parquet", _shift_values,
+     "metrics.measurement.parquet altered since the run (hash mismatch); rerun `isac run`"),
+    ("metrics.tracking.parquet", _truncate,
+     "metrics.tracking.parquet altered since the run (hash mismatch); rerun `isac run`"),
+    ("metrics.measurement.parquet", _delete, "metrics.measurement.parquet missing; rerun `isac run`"),
     ("run.yaml", lambda p: p.write_text("[1, 2]"), "run.yaml"),
 ])
 def test_aggregate_refuses_a_run_altered_since_it_ran(aggregated, target, how, phrase):
@@ -190,8 +200,8 @@ def test_aggregate_refuses_a_run_altered_since_it_ran(aggregated, target, how, p
 def test_figures_read_runs_verified_as_aggregate_does(aggregated):
     """A figure reads its run through the same hash check: a tampered-but-valid table is one
     line and exit 2, not a figure drawn from it."""
-    from isac_cli.report.aggregate import load_run
-    from isac_cli.report.figures import FIGURES, figure
+    from isac_cli.report.reading import load_run
+    from isac_cli.plugins import FIGURES, figure
 
     run_dir = aggregated.joinpath(*RUN)
     assert len(load_run(run_dir).table("detections")) > 0

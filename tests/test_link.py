@@ -344,7 +344,7 @@ def test_pinned_gain_too_hot_clips_the_pusch(flat_scene):
 def test_paired_summary_known_answer():
     import pandas as pd
 
-    from isac_cli.studies.link import paired_summary, reference_of
+    from isac_cli.families.load.metrics import paired_summary, reference_of
 
     assert reference_of("load", {"idle", "load"}) == "idle"
     assert reference_of("load_q8", {"idle", "load", "idle_q8", "load_q8"}) == "idle_q8"
@@ -373,7 +373,7 @@ def test_load_campaign_arms_through_the_sensing_stage():
 
     from isac_cli.campaign.manifest import load_campaign
     from isac_cli.campaign.stages import compute_sensing
-    from isac_cli.metrics.registry import RunData, compute_family
+    from isac_cli.plugins import RunData, compute_family
 
     camp = load_campaign(Path(__file__).resolve().parents[1] / "campaigns" / "load.yaml")
     out = {}

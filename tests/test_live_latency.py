@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from isac_cli.campaign.manifest import load_campaign
-from isac_cli.metrics.registry import METRIC_FAMILIES, RunData, compute_family
+from isac_cli.plugins import METRIC_FAMILIES, RunData, compute_family
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -47,15 +47,17 @@ def test_latency_family_statistics():
 
 
 def test_every_camplat_macro_is_rendered(tmp_path):
-    from isac_cli.report.aggregate import tidy_rows
+    from isac_cli.plugins import POOLED_FAMILIES, load_families
+    from isac_cli.report.aggregate import tidy_frame
     from isac_cli.report.render import render_all
 
-    from isac_cli.metrics.pooled import pooled_rows
-
+    load_families()
     cfg = load_campaign(ROOT / "campaigns" / "latency.yaml").configs["e2"]
     runs = [_run(conf, s, cfg) for conf in ("e2", "both") for s in (1001, 1002)]
-    rows = [r for run in runs for r in tidy_rows(run)] + pooled_rows(runs)
-    written, missing = render_all(pd.DataFrame(rows), ROOT / "templates", tmp_path)
+    frames = [tidy_frame(compute_family(f, r).rows, "latency", r.record["configuration"], r.record["seed"], f)
+              for r in runs for f in cfg.metrics.families]
+    frames.append(tidy_frame(POOLED_FAMILIES.get("latency").compute(runs).rows, "latency", "_pooled", -1, "latency"))
+    written, missing = render_all(pd.concat(frames, ignore_index=True), ROOT / "templates", tmp_path)
     assert not [m for m in missing if m.startswith("CAMPlat")]
     text = (tmp_path / "campaign_numbers.tex").read_text()
     macros = dict(re.findall(r"\\newcommand\{\\(CAMPlat\w+)\}\{([^}]*)\}", text))

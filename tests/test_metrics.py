@@ -174,13 +174,18 @@ def test_render_numbers_come_from_the_runs_and_ablations_are_paired(tmp_path):
     det = pd.read_parquet(base / "detections.parquet")
     m, _ = measurement_metrics(truth, det)
     assert _macro(tex, "CAMPflatRangeR") == f"{m['range_rmse_m']:.2f}"
-    # an artifact altered behind run.yaml's hash is refused, not aggregated
+    # the measurement family's stored rows altered behind run.yaml's hash are refused, not gathered
+    rows_file = base / "metrics.measurement.parquet"
+    rows = pd.read_parquet(rows_file)
+    rows.loc[rows.metric == "range_rmse_m", "value"] += 5.0
+    rows.to_parquet(rows_file, index=False)
+    res = runner.invoke(app, ["aggregate", "--out", str(out)])
+    assert res.exit_code == 2 and "metrics.measurement.parquet altered since the run" in res.output
+    # an altered stage artifact is one `isac run` sees too: it recomputes the run from there
     det.loc[det["rank"] == 0, "excess_range_m"] += 5.0
     det.to_parquet(base / "detections.parquet", index=False)
     m2, _ = measurement_metrics(truth, det)
     assert abs(m2["range_rmse_m"] - m["range_rmse_m"]) > 1.0
-    res = runner.invoke(app, ["aggregate", "--out", str(out)])
-    assert res.exit_code == 2 and "detections.parquet" in res.output
     # `isac run` sees the mismatch and recomputes the run; the numbers come back from the runs
     assert runner.invoke(app, ["run", str(_mini_campaign(tmp_path)), "--out", str(out), "--jobs", "1"]).exit_code == 0
     assert runner.invoke(app, ["aggregate", "--out", str(out)]).exit_code == 0

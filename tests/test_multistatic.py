@@ -10,7 +10,7 @@ from isac_cli.campaign.manifest import load_campaign
 from isac_cli.config import rng_for
 from isac_cli.geometry import excess_range
 from isac_cli.phy.sm_sens import Detection, DetectionReport, ReportLimits, decode, encode
-from isac_cli.tracking.harness import (AltitudeInitiator, analytic_detections, closest_states, harness_truth,
+from isac_cli.families.upa.harness import (AltitudeInitiator, analytic_detections, closest_states, harness_truth,
                                        ideal_channel_detections, run_tracker, two_pair_intersection)
 from isac_cli.tracking.models import BistaticModel
 from conftest import P_GNB, P_UE, ROOT, run_config
@@ -201,7 +201,7 @@ def test_ground_echo_arrives_from_the_image_direction(flat_scene):
     (elevation -atan((z_T + z_G - 2 z_g) / rho)), its delay the unfolded path's."""
     from isac_cli.channel.emulator import ChannelEmulator
     from isac_cli.phy.aoa import dual_phase_ramp_upa
-    from isac_cli.tracking.harness import ground_echo_channel, harness_scenario
+    from isac_cli.families.upa.harness import ground_echo_channel, harness_scenario
 
     cfg = _short(gnb={"array": {"kind": "upa", "num_rows": 2, "num_cols": 4}})
     em = ChannelEmulator(harness_scenario(cfg, num_static_taps=0), flat_scene)
@@ -219,7 +219,7 @@ def test_ground_echo_arrives_from_the_image_direction(flat_scene):
 
 
 def test_rescale_elevation_is_a_mis_stated_row_spacing():
-    from isac_cli.tracking.harness import rescale_elevation
+    from isac_cli.families.upa.harness import rescale_elevation
 
     az, el = np.array([-20.0, 5.0, 18.0]), np.array([22.0, 23.0, 30.0])
     a1, e1 = rescale_elevation(az, el, 1.0)

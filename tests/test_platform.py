@@ -87,8 +87,9 @@ def test_two_ue_run_every_table_and_metric_carries_both_pairs(tmp_path):
 
 def test_a_new_metric_family_template_and_figure_touch_only_new_files(tmp_path):
     """A toy campaign's numbers file: a registered family, one macro-family line, a template."""
-    from isac_cli.metrics.registry import METRIC_FAMILIES, FamilyResult, metric_family
-    from isac_cli.report.figures import FIGURES, figure, make_figures
+    from isac_cli.plugins import METRIC_FAMILIES, FamilyResult, metric_family
+    from isac_cli.plugins import FIGURES, figure
+    from isac_cli.report.figures import make_figures
     from isac_cli.report.macros import MACRO_FAMILIES, macro_family
 
     @metric_family("toy_peak", reads=("detections",))

@@ -8,7 +8,7 @@ from scipy.stats import chi2
 
 from isac_cli.config import TrackerConfig
 from isac_cli.metrics.identity import (candidates_by_distance, clear_mot, identity_metrics, idf1, track_lives)
-from isac_cli.metrics.registry import RunData, compute_family
+from isac_cli.plugins import RunData, compute_family
 from isac_cli.tracking.associator import GatedHungarianAssociator
 from isac_cli.tracking.ekf import BistaticEKF
 from isac_cli.tracking.jpda import JPDAAssociator, PDAUpdater, gate_volume

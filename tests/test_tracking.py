@@ -11,7 +11,7 @@ from isac_cli.tracking.associator import NO_ASSOCIATION_COST, GatedHungarianAsso
 from isac_cli.tracking.bridging import TimeDrivenBridger
 from isac_cli.tracking.deleter import CoastLimitDeleter, FailedConfirmationDeleter
 from isac_cli.tracking.ekf import BistaticEKF, ConstantVelocityPredictor, cv_process_noise, cv_transition
-from isac_cli.tracking.harness import cv_truth, measurements_from_truth
+from isac_cli.tracking.synthetic import cv_truth, measurements_from_truth
 from isac_cli.tracking.initiator import MeasurementInversionInitiator
 from isac_cli.tracking.manager import MahalanobisMerger, MofNConfirmer, PoolIdPolicy, TrackManager, UniqueIdPolicy
 from isac_cli.tracking.models import BistaticModel

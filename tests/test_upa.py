@@ -11,11 +11,11 @@ import pytest
 from isac_cli.campaign.manifest import load_campaign
 from isac_cli.campaign.stages import stage_keys
 from isac_cli.geometry import element_positions
-from isac_cli.metrics.registry import RunData, compute_family
+from isac_cli.plugins import RunData, compute_family
 from isac_cli.metrics.run_metrics import Gates
 from isac_cli.phy.aoa import dual_phase_ramp_upa, interferometric_ula
-from isac_cli.studies.altitude import altitude_metrics, nees6
-from isac_cli.studies.upa import ANGLE_SPLIT, angle_errors, angle_metrics, phase_ramp_coherence
+from isac_cli.families.upa.altitude import altitude_metrics, nees6
+from isac_cli.families.upa.metrics import ANGLE_SPLIT, angle_errors, angle_metrics, phase_ramp_coherence
 from conftest import ROOT, run_config
 
 MACRO = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}")

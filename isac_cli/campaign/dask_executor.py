@@ -1,14 +1,14 @@
 """Runs on a Dask cluster: ``isac run ... --scheduler tcp://host:8786`` or ``--scheduler local``.
 
 Optional (``pip install 'isac[dask]'``). Same contract as :func:`executor.run_jobs`: each
-worker calls :func:`executor.execute` on one run, the first run of each shared sensing key
-goes in a first wave, ``on_done(job, status)`` is called on the client as runs finish. The
+worker executes one job (a run with its family nodes, or a campaign's pooled node), the first
+run of each shared sensing key goes in a first wave, pooled nodes in the last, ``on_done(job, status)`` is called on the client as runs finish. The
 workers must see ``--out`` at the same absolute path (a shared filesystem); the run and
 cache-entry ``flock`` locks keep two workers (or a worker and a local ``isac run``) from
 computing the same thing. A task that raises is retried twice (``retries=2``); a task whose
 worker dies is rescheduled by the scheduler (``distributed.scheduler.allowed-failures``).
-Same manifest and seed give the same bytes as the process pool: nanny-started workers run
-with one BLAS/OpenMP thread (``distributed.nanny.pre-spawn-environ``).
+Same manifest and seed give the same bytes as the process pool: every node computes on one
+BLAS/OpenMP thread whatever the worker's settings (:mod:`isac_cli.determinism`).
 """
 
 from __future__ import annotations
@@ -17,13 +17,14 @@ import dataclasses
 import logging
 import uuid
 
-from .executor import RunJob, _keys_of, _sigint_blocked, batches, execute
+from .executor import _keys_of, _sigint_blocked, batches
 
 LOCAL = "local"
 
 
-def _execute_on_worker(job: RunJob, force: bool, fresh: frozenset) -> str:
-    return execute(job, force, fresh)
+def _execute_on_worker(job, force: bool, fresh: frozenset):
+    counts: dict = {}
+    return job.execute(force, fresh, counts), counts
 
 
 def connect(scheduler: str, n_workers: int = 2):
@@ -41,7 +42,7 @@ def connect(scheduler: str, n_workers: int = 2):
     return Client(cluster), cluster
 
 
-def run_jobs(jobs: list[RunJob], scheduler: str = LOCAL, force: bool = False, on_done=None, *,
+def run_jobs(jobs: list, scheduler: str = LOCAL, force: bool = False, on_done=None, *, on_nodes=None,
              n_workers: int = 2, client=None):
     """Execute ``jobs`` on the cluster (``client`` if given, else one from :func:`connect`);
     returns ``[(job, status)]`` in completion order. Cancels what is left on any exception."""
@@ -64,8 +65,10 @@ def run_jobs(jobs: list[RunJob], scheduler: str = LOCAL, force: bool = False, on
                                   key=f"isac-run-{j.run_id}-{uuid.uuid4().hex[:8]}")
                 futs[f] = j
             for f in as_completed(list(futs)):
-                j, status = futs[f], f.result()
+                j, (status, counts) = futs[f], f.result()
                 results.append((j, status))
+                if on_nodes:
+                    on_nodes(counts)
                 if on_done:
                     on_done(j, status)
             fresh = frozenset().union(*(_keys_of(j) for j in batch)) if batch else fresh

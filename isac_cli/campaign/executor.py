@@ -22,9 +22,10 @@ from pathlib import Path
 
 from .. import __version__
 from .manifest import Campaign, RunConfig
-from .stages import STAGES, TIMING_ARTIFACTS, run_stage, stage_keys
-from .store import (LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, file_hash, file_lock, read_run_record,
-                    record_digest, warn, write_bytes, write_yaml)
+from ..plugins import METRICS_PREFIX
+from .stages import STAGES, TIMING_ARTIFACTS, family_nodes, family_run_data, node_keys, run_stage, stage_keys
+from .store import (LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, cache_root, file_hash, file_lock,
+                    read_parquet_bytes, read_run_record, record_digest, run_dir, run_id, warn, write_bytes, write_yaml)
 from ..channel.scene import Scene
 
 
@@ -39,11 +40,17 @@ class RunJob:
 
     @property
     def run_dir(self) -> Path:
-        return self.out_root / "runs" / self.campaign / self.configuration / f"seed-{self.seed}"
+        return run_dir(self.out_root, self.campaign, self.configuration, self.seed)
 
     @property
     def run_id(self) -> str:
-        return f"{self.campaign}/{self.configuration}/seed-{self.seed}"
+        return run_id(self.campaign, self.configuration, self.seed)
+
+    def node_keys(self) -> dict[str, str]:
+        return node_keys(self.cfg, self.scene, self.seed)
+
+    def execute(self, force: bool = False, fresh: frozenset = frozenset(), counts: dict | None = None) -> str:
+        return execute(self, force, fresh, counts)
 
 
 def plan(campaign: Campaign, out_root: Path) -> list[RunJob]:
@@ -51,14 +58,67 @@ def plan(campaign: Campaign, out_root: Path) -> list[RunJob]:
             for c, s in campaign.runs()]
 
 
-def _run_record(job: RunJob, keys: dict[str, str], hashes: dict[str, str]) -> dict:
+def _run_record(job: RunJob, keys: dict[str, str], hashes: dict[str, str], extra: dict | None = None) -> dict:
     rec = {
         "campaign": job.campaign, "configuration": job.configuration, "seed": job.seed,
         "isac_version": __version__, "stage_keys": keys, "artifacts": hashes,
         "config": job.cfg.model_dump(mode="json"), "scene": job.scene.model_dump(mode="json"),
+        **(extra or {}),
     }
     # the digest goes first: a truncated file keeps it and fails the check
     return {RECORD_HASH: record_digest(rec), **rec}
+
+
+def write_run(job: RunJob, keys: dict[str, str], blobs: dict[str, bytes], extra: dict | None = None,
+              unhashed: frozenset = frozenset()) -> None:
+    """The one run-record writer (batch and live): every artifact's bytes to the run directory
+    (atomic, each), then ``run.yaml`` last with the node keys and the sha256 of every artifact
+    but the wall-clock ones (``TIMING_ARTIFACTS`` and ``unhashed``)."""
+    hashes = {}
+    for name in sorted(blobs):
+        p = job.run_dir / f"{name}.parquet"
+        if not (p.exists() and file_hash(p) == bytes_hash(blobs[name])):  # a live process wrote it already
+            write_bytes(blobs[name], p)
+        if name not in TIMING_ARTIFACTS and name not in unhashed:
+            hashes[name] = bytes_hash(blobs[name])
+    write_yaml(_run_record(job, keys, hashes, extra), job.run_dir / "run.yaml")
+
+
+def count_node(counts: dict | None, kind: str, computed: bool) -> None:
+    """Tally one node of ``kind`` (truth, sensing, tracking, metrics, study, pooled) as computed or reused."""
+    if counts is not None:
+        c = counts.setdefault(kind, [0, 0])
+        c[0 if computed else 1] += 1
+
+
+def compute_families(job: RunJob, keys: dict[str, str], blobs: dict[str, bytes], cache: StageCache,
+                     force: bool = False, fresh: frozenset = frozenset(),
+                     artifact_hashes: dict[str, str] | None = None, counts: dict | None = None) -> None:
+    """Every family node the run's manifest lists, on the run's artifact bytes (parsed, as a
+    reader of the run directory would see them), cached like the stages; their keys are added to
+    ``keys`` and their outputs' bytes to ``blobs``."""
+    nodes = family_nodes(job.cfg)
+    if not nodes:
+        return
+    run = family_run_data(job.cfg, job.scene, job.seed, {})
+    run.loaders = {name: (lambda data=data: read_parquet_bytes(data)) for name, data in blobs.items()
+                   if not name.startswith(METRICS_PREFIX)}
+    for node in nodes:
+        key = node.key(job.cfg, job.scene, job.seed, keys, artifact_hashes or {})
+        keys[node.name] = key
+        with cache.lock(node.name, key):
+            got = None
+            if not force or (node.name, key) in fresh:
+                got, problem = cache.load(node.name, key)
+                if problem:
+                    warn(f"{problem}; recomputing the {node.family.name} family")
+            kind = "study" if node.family.study else "metrics"
+            count_node(counts, kind, got is None)
+            if got is not None:
+                blobs.update({n: data for n, (_, data) in got.items()})
+                continue
+            _remove_stale_temps(cache.entry(node.name, key))
+            blobs.update(cache.put(node.name, key, node.compute(run)))
 
 
 def check_run(job: RunJob) -> tuple[bool, str | None]:
@@ -75,13 +135,14 @@ def check_run(job: RunJob) -> tuple[bool, str | None]:
         return False, None if problem == LEGACY_RECORD else f"{rec_path}: {problem}"
     if (rec["campaign"], rec["configuration"], rec["seed"]) != (job.campaign, job.configuration, job.seed):
         return False, f"{rec_path}: the record of another run"
-    if rec["stage_keys"] != stage_keys(job.cfg, job.scene, job.seed) or \
+    if rec["stage_keys"] != job.node_keys() or \
             rec["config"] != job.cfg.model_dump(mode="json") or rec["scene"] != job.scene.model_dump(mode="json"):
         return False, None
     names = [n for st in STAGES for n in st.outputs]
-    if set(rec["artifacts"]) != {n for n in names if n not in TIMING_ARTIFACTS}:
-        return False, f"{rec_path}: artifact list does not match the run's stages"
-    for n in names:
+    if not {n for n in names if n not in TIMING_ARTIFACTS} <= set(rec["artifacts"]) or \
+            not {node.name for node in family_nodes(job.cfg)} <= set(rec["artifacts"]):
+        return False, f"{rec_path}: artifact list does not match the run's nodes"
+    for n in sorted(set(names) | set(rec["artifacts"])):
         p = d / f"{n}.parquet"
         if not p.exists():
             return False, f"{p}: missing"
@@ -101,10 +162,11 @@ def _remove_stale_temps(d: Path) -> None:
             p.unlink()
 
 
-def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) -> str:
-    """Run one job; returns "skipped" or "done". Artifacts land atomically; run.yaml last.
+def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset(), counts: dict | None = None) -> str:
+    """Run one job: its stages, then its family nodes; returns "skipped" or "done". Artifacts
+    land atomically; run.yaml last. ``counts`` (if given) tallies each node as computed or reused.
 
-    ``force`` recomputes every stage except those whose cache key is in ``fresh`` (computed
+    ``force`` recomputes every node except those whose cache key is in ``fresh`` (computed
     earlier in the same invocation), so a forced campaign computes each shared stage once.
     A run another process is computing is waited for, then skipped.
     """
@@ -122,7 +184,7 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) ->
             warn(f"{problem}; recomputing run {job.run_id}")
         _remove_stale_temps(job.run_dir)
         (job.run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until the record is rewritten
-        cache = StageCache(job.out_root / "cache")
+        cache = StageCache(cache_root(job.out_root))
         keys = stage_keys(job.cfg, job.scene, job.seed)
         tables: dict[str, dict] = {}
         blobs: dict[str, bytes] = {}
@@ -134,6 +196,7 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) ->
                     got, problem = cache.load(st.name, key, st.outputs)
                     if problem:
                         warn(f"{problem}; recomputing the {st.name} stage")
+                count_node(counts, st.name, got is None)
                 if got is not None:
                     tables[st.name] = {n: df for n, (df, _) in got.items()}
                     blobs.update({n: data for n, (_, data) in got.items()})
@@ -143,14 +206,9 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset()) ->
                 out = run_stage(st, job.cfg, job.scene, job.seed, up)
                 blobs.update(cache.put(st.name, key, out))
                 tables[st.name] = out
+        compute_families(job, keys, blobs, cache, force, fresh, counts=counts)
         # the run's files are the verified (or just written) bytes of the cache entries
-        hashes = {}
-        for st in STAGES:
-            for name in st.outputs:
-                write_bytes(blobs[name], job.run_dir / f"{name}.parquet")
-                if name not in TIMING_ARTIFACTS:
-                    hashes[name] = bytes_hash(blobs[name])
-        write_yaml(_run_record(job, keys, hashes), job.run_dir / "run.yaml")
+        write_run(job, keys, blobs)
     return "done"
 
 
@@ -198,25 +256,30 @@ def _sigint_blocked():
 
 def _execute_star(args):
     job, force, fresh = args
+    counts: dict = {}
     try:
-        return job, execute(job, force, fresh)
+        return job, job.execute(force, fresh, counts), counts
     except _Terminated:
         os._exit(128 + signal.SIGTERM)  # unwound; the parent is going away and wants no result
 
 
-def _keys_of(job: RunJob) -> set:
-    return {(name, key) for name, key in stage_keys(job.cfg, job.scene, job.seed).items()}
+def _keys_of(job) -> set:
+    return {(name, key) for name, key in job.node_keys().items()}
 
 
-def batches(jobs: list[RunJob]) -> tuple[list[RunJob], list[RunJob]]:
-    """Jobs that share a sensing key must not race to compute it: the first of each group goes
-    in the first batch, the rest in the second (run after the first)."""
-    first, rest, seen = [], [], set()
+def batches(jobs: list) -> list[list]:
+    """Runs that share a sensing key must not race to compute it: the first of each group goes
+    in the first batch, the rest in the second (run after the first); campaign-level (pooled)
+    nodes, which read finished runs, go last."""
+    first, rest, last, seen = [], [], [], set()
     for j in jobs:
+        if not isinstance(j, RunJob):
+            last.append(j)
+            continue
         k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
         (rest if k in seen else first).append(j)
         seen.add(k)
-    return first, rest
+    return [b for b in (first, rest, last) if b]
 
 
 def _abort_pool(pool: ProcessPoolExecutor) -> None:
@@ -240,21 +303,26 @@ def _abort_pool(pool: ProcessPoolExecutor) -> None:
             signal.signal(signal.SIGINT, old)
 
 
-def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = False, on_done=None):
-    """Execute ``jobs`` in a process pool of ``num_jobs`` workers (default: all cores).
+def run_jobs(jobs: list, num_jobs: int | None = None, force: bool = False, on_done=None, on_nodes=None):
+    """Execute ``jobs`` (runs, then campaign-level pooled nodes) in a process pool of
+    ``num_jobs`` workers (default: all cores).
 
     Runs sharing a cached stage are ordered so the first one computes it (runs of one seed
-    are grouped); ``on_done(job, status)`` is called as each finishes. On KeyboardInterrupt the
-    pending runs are cancelled and the workers terminated before it propagates.
+    are grouped); ``on_done(job, status)`` is called as each finishes, ``on_nodes(counts)`` with
+    its node tally (``{kind: [computed, reused]}``). On KeyboardInterrupt the pending runs are
+    cancelled and the workers terminated before it propagates.
     """
     num_jobs = num_jobs or os.cpu_count() or 1
     results = []
     if num_jobs == 1 or len(jobs) == 1:
         fresh: set = set()
-        for j in jobs:
-            status = execute(j, force, frozenset(fresh))
+        for j in [j for b in batches(jobs) for j in b]:
+            counts: dict = {}
+            status = j.execute(force, frozenset(fresh), counts)
             fresh |= _keys_of(j)
             results.append((j, status))
+            if on_nodes:
+                on_nodes(counts)
             if on_done:
                 on_done(j, status)
         return results
@@ -270,8 +338,10 @@ def run_jobs(jobs: list[RunJob], num_jobs: int | None = None, force: bool = Fals
             with _sigint_blocked():  # submit() spawns the workers
                 futs = [pool.submit(_execute_star, (j, force, fresh)) for j in batch]
             for f in as_completed(futs):
-                j, status = f.result()
+                j, status, counts = f.result()
                 results.append((j, status))
+                if on_nodes:
+                    on_nodes(counts)
                 if on_done:
                     on_done(j, status)
             fresh = frozenset().union(*(_keys_of(j) for j in batch)) if batch else fresh

@@ -247,8 +247,13 @@ def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
 def check_registries(cfg: RunConfig, path: Path, prefix: str) -> None:
     """Names a manifest picks (tracer, CFAR detector, metric families) must be registered."""
     from ..channel.tracer import TRACERS
-    from ..metrics.registry import METRIC_FAMILIES
     from ..phy.cfar import DETECTORS
+    from ..plugins import METRIC_FAMILIES, FamilyError, families
+
+    try:
+        families()  # the declared family names (no family module is imported)
+    except FamilyError as exc:
+        raise ManifestError(f"{path}: {exc}") from None
 
     checks_ = [("channel.tracer", cfg.channel.tracer, TRACERS), ("sensing.cfar.kind", cfg.sensing.cfar.kind, DETECTORS)]
     checks_ += [(f"metrics.families.{i}", f, METRIC_FAMILIES) for i, f in enumerate(cfg.metrics.families)]

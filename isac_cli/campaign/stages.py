@@ -1,7 +1,12 @@
-"""The run's stages: each a pure function of (its config slice, upstream artifacts, seed).
+"""The nodes of one run: each a pure function of (its config slice, upstream artifacts, seed).
 
-Stage keys chain: ``key = hash(stage, version, config slice, seed?, upstream key)``, so a
-configuration that differs only in tracker settings reuses the cached detections.
+Stages (truth -> sensing -> tracking) chain their keys: ``key = hash(stage, version, config
+slice, seed?, upstream key)``, so a configuration that differs only in tracker settings reuses
+the cached detections. Then one node per metric family (or study) the manifest lists
+(:func:`family_nodes`): its key hashes the family, its version, the run's configuration, scene
+and seed, and the identity of every artifact it reads (the key of the stage that produced it,
+or the artifact's own sha256 for a table no stage produces, such as a live run's latency);
+its outputs are ``metrics.<family>`` (tidy rows) and ``metrics.<family>.<table>``.
 """
 
 from __future__ import annotations
@@ -16,7 +21,8 @@ import pandas as pd
 from ..channel.scene import Scene
 from ..config import RunConfig, ScenarioConfig, SensingConfig, TrackerConfig
 from ..determinism import compute_boundary
-from .store import canonical_hash
+from ..plugins import RunData, compute_family
+from .store import canonical_hash, family_artifact, rows_frame
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
@@ -52,6 +58,17 @@ def stage_keys(cfg: RunConfig, scene: Scene, seed: int) -> dict[str, str]:
             "scene": scene.model_dump(mode="json") if st.uses_scene else None,
             "seed": seed if st.seeded else None, "upstream": keys.get(st.upstream),
         })
+    return keys
+
+
+def node_keys(cfg: RunConfig, scene: Scene, seed: int, artifact_hashes: dict[str, str] | None = None) -> dict[str, str]:
+    """Keys of every node of a run: the stages, then each family node (see the module docstring).
+
+    ``artifact_hashes``: sha256 of artifacts no stage produces (a live run's ``latency``).
+    """
+    keys = stage_keys(cfg, scene, seed)
+    for node in family_nodes(cfg):
+        keys[node.name] = node.key(cfg, scene, seed, keys, artifact_hashes or {})
     return keys
 
 
@@ -217,3 +234,53 @@ STAGES: list[Stage] = [
     Stage("tracking", ("tracks", "tracker_cpi", "tracker_timing"), True, "sensing",
           lambda cfg: {"tracker": cfg.tracker, "pairs": _pairs(cfg)}, compute_tracking, uses_scene=False),
 ]
+
+
+# -- family nodes ----------------------------------------------------------------------------------
+STAGE_OF_ARTIFACT = {name: st.name for st in STAGES for name in st.outputs}
+
+
+@dataclass(frozen=True)
+class FamilyNode:
+    """The node of one metric family (or study) of a run; ``name`` is its rows' artifact name."""
+
+    family: object  # isac_cli.plugins.MetricFamily
+
+    @property
+    def name(self) -> str:
+        return family_artifact(self.family.name)
+
+    def key(self, cfg: RunConfig, scene: Scene, seed: int, stage_keys_: dict[str, str],
+            artifact_hashes: dict[str, str]) -> str:
+        reads = {a: (stage_keys_.get(STAGE_OF_ARTIFACT[a]) if a in STAGE_OF_ARTIFACT else artifact_hashes.get(a))
+                 for a in self.family.reads}
+        return canonical_hash({"node": self.name, "version": self.family.version, "study": self.family.study,
+                               "config": cfg.model_dump(mode="json"), "scene": scene.model_dump(mode="json"),
+                               "seed": int(seed), "reads": reads})
+
+    @compute_boundary
+    def compute(self, run: RunData) -> dict[str, pd.DataFrame]:
+        """``{metrics.<family>: rows, metrics.<family>.<table>: table}``; a run lacking an
+        artifact the family reads gets empty rows."""
+        fam = self.family
+        res = compute_family(fam.name, run)
+        out = {self.name: rows_frame(res.rows)}
+        for t, df in sorted(res.tables.items()):
+            out[family_artifact(fam.name, t)] = df.reset_index(drop=True)
+        return out
+
+
+def family_nodes(cfg: RunConfig) -> list[FamilyNode]:
+    """The family nodes of a run, in the manifest's ``metrics.families`` order."""
+    from ..plugins import METRIC_FAMILIES, families
+
+    families()  # the declared names (their modules load on first use)
+    return [FamilyNode(METRIC_FAMILIES.get(name)) for name in cfg.metrics.families]
+
+
+def family_run_data(cfg: RunConfig, scene: Scene, seed: int, tables: dict[str, pd.DataFrame]) -> RunData:
+    """What a family node sees of its run: the tables, the configuration, and a record holding
+    only the seed and the scene (never the campaign or configuration names: a node's result is a
+    function of its inputs, so equal runs of two campaigns share it)."""
+    rec = {"seed": int(seed), "scene": scene.model_dump(mode="json"), "config": cfg.model_dump(mode="json")}
+    return RunData(rec, cfg, {name: (lambda df=df: df) for name, df in tables.items()})

@@ -15,6 +15,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from ..plugins import METRICS_PREFIX, POOLED_CONFIGURATION, family_artifact, frame_rows  # noqa: F401  (the layout)
+
 try:
     import fcntl
 except ImportError:  # pragma: no cover - not POSIX: no inter-process locking
@@ -202,16 +204,21 @@ class StageCache:
 
     def put(self, stage: str, key: str, tables: dict[str, pd.DataFrame]) -> dict[str, bytes]:
         """Write the entry (marker last); returns each artifact's Parquet bytes."""
+        return self.put_bytes(stage, key, {name: parquet_bytes(df) for name, df in tables.items()})
+
+    def put_bytes(self, stage: str, key: str, blobs: dict[str, bytes]) -> dict[str, bytes]:
+        """Write an entry of already-serialised artifacts (marker last)."""
         d = self.entry(stage, key)
-        blobs = {name: parquet_bytes(df) for name, df in tables.items()}
         for name, data in blobs.items():
             write_bytes(data, d / f"{name}.parquet")
         write_yaml({"key": key, "artifacts": {n: bytes_hash(b) for n, b in blobs.items()}}, d / self.MARKER)
         return blobs
 
-    def load(self, stage: str, key: str, names) -> tuple[dict[str, tuple[pd.DataFrame, bytes]] | None, str | None]:
+    def load(self, stage: str, key: str, names=None) -> tuple[dict[str, tuple[pd.DataFrame, bytes]] | None, str | None]:
         """``({name: (table, bytes)}, None)`` for a whole, verified entry; ``(None, None)`` if there
-        is none; ``(None, problem)`` if it is damaged (``problem`` names the file)."""
+        is none; ``(None, problem)`` if it is damaged (``problem`` names the file). ``names``: the
+        artifacts expected (None: every artifact the marker records, a node whose outputs are
+        what it returned)."""
         d = self.entry(stage, key)
         marker = d / self.MARKER
         if not marker.exists():
@@ -224,7 +231,7 @@ class StageCache:
         if not isinstance(hashes, dict) or rec.get("key") != key:
             return None, f"{marker}: not a valid cache marker (no artifact hashes)"
         out = {}
-        for n in names:
+        for n in (sorted(hashes) if names is None else names):
             p = d / f"{n}.parquet"
             if n not in hashes:
                 return None, f"{p}: not recorded in {marker}"
@@ -247,3 +254,245 @@ class StageCache:
         if got is None:
             raise IntegrityError(problem or f"{self.entry(stage, key)}: no cache entry")
         return {n: df for n, (df, _) in got.items()}
+
+
+# -- the run-directory layout (the one place it is spelled out) -------------------------------------
+RUNS, CACHE = "runs", "cache"
+POOLED_DIR = "_pooled"  # runs/<campaign>/_pooled/<family>/: a campaign's pooled-family node
+NODE_RECORD = "node.yaml"
+
+
+def seed_name(seed: int) -> str:
+    return f"seed-{int(seed)}"
+
+
+def run_id(campaign: str, configuration: str, seed: int) -> str:
+    """``<campaign>/<configuration>/seed-<seed>``: how a run is named in messages and records."""
+    return f"{campaign}/{configuration}/{seed_name(seed)}"
+
+
+def runs_root(out: Path) -> Path:
+    return Path(out) / RUNS
+
+
+def cache_root(out: Path) -> Path:
+    return Path(out) / CACHE
+
+
+def configuration_dir(out: Path, campaign: str, configuration: str) -> Path:
+    return runs_root(out) / campaign / configuration
+
+
+def run_dir(out: Path, campaign: str, configuration: str, seed: int) -> Path:
+    """``<out>/runs/<campaign>/<configuration>/seed-<seed>/``: one run's artifacts and run.yaml."""
+    return configuration_dir(out, campaign, configuration) / seed_name(seed)
+
+
+def _seed_of(d: Path) -> int:
+    try:
+        return int(d.name.removeprefix("seed-"))
+    except ValueError:
+        return 1 << 62
+
+
+def seed_dirs(out: Path, campaign: str, configuration: str) -> list[Path]:
+    """The run directories of (campaign, configuration) that hold a run.yaml, in seed order."""
+    base = configuration_dir(out, campaign, configuration)
+    return sorted((d for d in base.glob("seed-*") if (d / "run.yaml").exists()), key=_seed_of)
+
+
+def campaign_run_dirs(out: Path, campaign: str) -> list[Path]:
+    """Every run directory of a campaign: configurations by name, then seeds in order."""
+    base = runs_root(out) / campaign
+    confs = sorted(p.name for p in base.iterdir() if p.is_dir() and p.name != POOLED_DIR) if base.is_dir() else []
+    return [d for c in confs for d in seed_dirs(out, campaign, c)]
+
+
+def all_run_dirs(out: Path) -> list[Path]:
+    """Every run directory under ``<out>/runs`` (campaign, configuration, seed order)."""
+    root = runs_root(out)
+    camps = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
+    return [d for c in camps for d in campaign_run_dirs(out, c)]
+
+
+def run_id_of(d: Path) -> str:
+    """The run id a run directory stands for (its last three path parts)."""
+    return "/".join(Path(d).parts[-3:])
+
+
+def pooled_dir(out: Path, campaign: str, family: str) -> Path:
+    return runs_root(out) / campaign / POOLED_DIR / family
+
+
+def pooled_dirs(out: Path) -> list[Path]:
+    """Every pooled-family node directory holding a record (campaign, family order)."""
+    return sorted(p.parent for p in runs_root(out).glob(f"*/{POOLED_DIR}/*/{NODE_RECORD}"))
+
+
+# -- tidy rows of a family, as stored --------------------------------------------------------------
+ROW_COLUMNS = ["metric", "value", "text", "pair", "target"]
+
+
+def rows_frame(rows: list[dict]) -> pd.DataFrame:
+    """A family's rows as a table: numeric values in ``value``, text verdicts in ``text``."""
+    import numpy as np
+
+    out = []
+    for r in rows:
+        v = r["value"]
+        num = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+        out.append({"metric": str(r["metric"]), "value": float(v) if num else float("nan"),
+                    "text": "" if num else str(v), "pair": int(r["pair"]), "target": str(r["target"])})
+    df = pd.DataFrame(out, columns=ROW_COLUMNS)
+    return df.astype({"metric": object, "value": "float64", "text": object, "pair": "int64", "target": object})
+
+
+# -- verified reads of a run (what every reader after `isac run` uses) -------------------------------
+def _yaml_mapping_fast(data: bytes) -> dict | None:
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    try:
+        obj = yaml.load(data.decode("utf-8"), Loader=loader)
+    except (UnicodeDecodeError, yaml.YAMLError):
+        return None
+    return obj if isinstance(obj, dict) else None
+
+
+def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict, bytes]:
+    """A run directory's intact ``run.yaml`` (its own digest checked) and its bytes; raises
+    :class:`IntegrityError` (one line) otherwise."""
+    d = Path(d)
+    rid = expected_id or run_id_of(d)
+    try:
+        data = (d / "run.yaml").read_bytes()
+    except FileNotFoundError:
+        raise IntegrityError(f"run {rid}: run.yaml missing; rerun `isac run`") from None
+    rec = _yaml_mapping_fast(data)
+    problem = None
+    if rec is None:
+        problem = "unreadable or not a run record"
+    elif any(not isinstance(rec.get(k), t) for k, t in RUN_RECORD_KEYS.items()) or \
+            not all(isinstance(h, str) for h in rec["artifacts"].values()):
+        problem = "not a complete run record"
+    elif RECORD_HASH not in rec:
+        problem = LEGACY_RECORD
+    elif rec[RECORD_HASH] != record_digest(rec):
+        problem = "truncated or edited (record digest mismatch)"
+    if problem:
+        raise IntegrityError(f"run {rid}: run.yaml {problem}; rerun `isac run`")
+    if run_id(rec["campaign"], rec["configuration"], rec["seed"]) != rid:
+        raise IntegrityError(f"run {rid}: run.yaml is the record of another run; rerun `isac run`")
+    return rec, data
+
+
+def read_verified_artifact(d: Path, rec: dict, name: str, rid: str | None = None) -> bytes:
+    """The bytes of artifact ``name`` of the run at ``d``, checked against ``rec``'s sha256."""
+    rid = rid or run_id_of(d)
+    f = Path(d) / f"{name}.parquet"
+    try:
+        data = f.read_bytes()
+    except FileNotFoundError:
+        raise IntegrityError(f"run {rid}: {name}.parquet missing; rerun `isac run`") from None
+    if bytes_hash(data) != rec["artifacts"].get(name):
+        raise IntegrityError(f"run {rid}: {name}.parquet altered since the run (hash mismatch); rerun `isac run`")
+    return data
+
+
+def _parquet_loader(rid: str, name: str, data: bytes):
+    def load():
+        try:
+            return read_parquet_bytes(data)
+        except Exception as exc:  # an unhashed (wall-clock) table that does not parse
+            raise IntegrityError(f"run {rid}: {name}.parquet unreadable ({type(exc).__name__}); rerun `isac run`")
+
+    return load
+
+
+def load_verified_run(d: Path, rid: str | None = None):
+    """A run as :class:`~isac_cli.plugins.RunData` with every artifact its ``run.yaml`` lists
+    checked against the recorded sha256 (the unhashed wall-clock tables are read as they are),
+    and ``{file name: sha256}`` of all it read. Tables parse from the very bytes hashed."""
+    from ..config import RunConfig
+    from ..plugins import RunData
+
+    d = Path(d)
+    rid = rid or run_id_of(d)
+    rec, data = read_verified_record(d, rid)
+    read = {"run.yaml": bytes_hash(data)}
+    try:
+        config = RunConfig.model_validate(rec["config"])
+    except ValueError as exc:
+        raise IntegrityError(f"run {rid}: run.yaml configuration no longer valid "
+                             f"({str(exc).splitlines()[0]}); rerun `isac run`") from None
+    blobs = {name: read_verified_artifact(d, rec, name, rid) for name in rec["artifacts"]}
+    for f in sorted(d.glob("*.parquet")):  # wall-clock tables (timing, live latency): unhashed
+        if f.stem not in blobs:
+            blobs[f.stem] = f.read_bytes()
+    loaders = {}
+    for name in sorted(blobs):
+        read[f"{name}.parquet"] = bytes_hash(blobs[name])
+        loaders[name] = _parquet_loader(rid, name, blobs[name])
+    return RunData(rec, config, loaders), read
+
+
+def load_run(d: Path):
+    """:func:`load_verified_run` without the hashes read."""
+    return load_verified_run(d)[0]
+
+
+def load_family_result(d: Path, family: str):
+    """The rows and tables a family stored for the run at ``d``, verified; IntegrityError when the
+    run lists the family but its output is missing or altered, or when it does not list it."""
+    from ..plugins import FamilyResult
+
+    rid = run_id_of(d)
+    rec, _ = read_verified_record(d, rid)
+    rows_name = family_artifact(family)
+    if rows_name not in rec["artifacts"]:
+        raise IntegrityError(f"run {rid}: no stored results of metric family {family!r} "
+                             f"(the manifest does not list it, or the run predates it); rerun `isac run`")
+    res = FamilyResult(rows=frame_rows(read_parquet_bytes(read_verified_artifact(d, rec, rows_name, rid))))
+    prefix = rows_name + "."
+    for name in sorted(rec["artifacts"]):
+        if name.startswith(prefix):
+            res.tables[name[len(prefix):]] = read_parquet_bytes(read_verified_artifact(d, rec, name, rid))
+    return res
+
+
+# -- a campaign's pooled-family node --------------------------------------------------------------
+def read_node_record(d: Path) -> dict:
+    """The intact ``node.yaml`` of a pooled node directory, else IntegrityError."""
+    rid = "/".join(Path(d).parts[-3:])
+    try:
+        rec = _yaml_mapping_fast((Path(d) / NODE_RECORD).read_bytes())
+    except FileNotFoundError:
+        raise IntegrityError(f"pooled node {rid}: {NODE_RECORD} missing; rerun `isac run`") from None
+    if rec is None or not isinstance(rec.get("artifacts"), dict) or rec.get(RECORD_HASH) != record_digest(rec):
+        raise IntegrityError(f"pooled node {rid}: {NODE_RECORD} truncated or edited; rerun `isac run`")
+    return rec
+
+
+def read_node_artifact(d: Path, rec: dict, name: str) -> bytes:
+    rid = "/".join(Path(d).parts[-3:])
+    f = Path(d) / f"{name}.parquet"
+    try:
+        data = f.read_bytes()
+    except FileNotFoundError:
+        raise IntegrityError(f"pooled node {rid}: {f.name} missing; rerun `isac run`") from None
+    if bytes_hash(data) != rec["artifacts"].get(name):
+        raise IntegrityError(f"pooled node {rid}: {f.name} altered since it was computed; rerun `isac run`")
+    return data
+
+
+def load_pooled_result(out: Path, campaign: str, family: str):
+    """Rows and tables of pooled family ``family`` over ``campaign`` (verified)."""
+    from ..plugins import FamilyResult
+
+    d = pooled_dir(out, campaign, family)
+    if not (d / NODE_RECORD).exists():
+        raise FileNotFoundError(f"{d}: no pooled results (run `isac run` on every configuration of {campaign})")
+    rec = read_node_record(d)
+    res = FamilyResult(rows=frame_rows(read_parquet_bytes(read_node_artifact(d, rec, "rows"))))
+    for name in sorted(rec["artifacts"]):
+        if name != "rows":
+            res.tables[name] = read_parquet_bytes(read_node_artifact(d, rec, name))
+    return res

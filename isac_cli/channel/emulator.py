@@ -18,7 +18,7 @@ from ..constants import SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions
 from . import impairments
 from .kinematics import make_trajectory
-from .link_budget import sphere_rcs_m2, thermal_noise_dbm, wavelength_m
+from .link_budget import rcs_for_echo_power_dbsm, sphere_rcs_m2, thermal_noise_dbm, wavelength_m
 from .scene import Scene
 from .scheduler import UplinkScheduler
 from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_estimates
@@ -337,6 +337,43 @@ class ChannelEmulator:
         return out
 
     # -- truth ------------------------------------------------------------------------------
+    def echo_rcs_dbsm(self, target: int, pair: int, times_s: np.ndarray) -> np.ndarray:
+        """Bistatic RCS [dBsm] the rendered echo taps carry, per (time, rx element, tx element),
+        NaN where the echo is not visible: the tracer's tap gains ``g`` (those
+        :meth:`true_channel` adds) give the echo power ``P_t |g|^2``, inverted through the
+        bistatic radar equation (:func:`~isac_cli.channel.link_budget.rcs_for_echo_power_dbsm`)
+        with each element pair's own leg lengths (App. Detector characterization).
+
+        Returns float array [time, rx, tx].
+        """
+        pc = self.pairs[pair]
+        pos, _ = self.trajectories[target].state(np.asarray(times_s, float))
+        e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m, self.rx.centre_m, pos,
+                                   self.rcs_m2[target])
+        r_rx = np.linalg.norm(pos[:, None, :] - self.rx.positions_m[None], axis=-1)[:, :, None]  # [T, rx, 1]
+        r_tx = np.linalg.norm(pos[:, None, :] - pc.tx.positions_m[None], axis=-1)[:, None, :]  # [T, 1, tx]
+        v = np.asarray(e.visible, bool)
+        vis = np.broadcast_to(v.reshape(v.shape + (1,) * (e.gain.ndim - v.ndim)), e.gain.shape)
+        out = np.full(e.gain.shape, np.nan)
+        if vis.any():
+            p_tx_dbm = self.cfg.radio.ue_tx_power_dbm
+            p_echo_dbm = p_tx_dbm + 10 * np.log10(np.abs(e.gain[vis]) ** 2)
+            r_t, r_r = np.broadcast_to(r_tx, e.gain.shape)[vis], np.broadcast_to(r_rx, e.gain.shape)[vis]
+            out[vis] = rcs_for_echo_power_dbsm(p_echo_dbm, p_tx_dbm, r_t, r_r, self.carrier_hz)
+        return out
+
+    def rendered_rcs_per_cpi(self, target: int, pair: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per CPI: the linear mean bistatic RCS [dBsm] of the echo over the CPI's visible samples
+        (occasion x element pair; NaN if none) and their number: the truth stage's
+        ``rendered_rcs_dbsm`` and ``rendered_rcs_samples``. Arrays [cpi]."""
+        t = np.stack([self.occasion_times(c) for c in range(self.num_cpi)])  # [cpi, occ]
+        rcs = self.echo_rcs_dbsm(target, pair, t.ravel()).reshape(self.num_cpi, -1)  # [cpi, occ * rx * tx]
+        lin = 10 ** (rcs / 10)
+        n = np.sum(np.isfinite(lin), axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_db = 10 * np.log10(np.nansum(lin, axis=1) / n)
+        return np.where(n > 0, mean_db, np.nan), n
+
     def truth(self):
         """Truth table rows (list of dicts): one per CPI x target x pair at the CPI centre."""
         import pandas as pd
@@ -344,9 +381,10 @@ class ChannelEmulator:
         cpis = np.arange(self.num_cpi)
         tc = self.cpi_centre(cpis)
         frames = []
-        for tcfg, traj, rcs in zip(self.cfg.targets, self.trajectories, self.rcs_m2):
+        for i, (tcfg, traj, rcs) in enumerate(zip(self.cfg.targets, self.trajectories, self.rcs_m2)):
             pos, vel = traj.state(tc)
             for k, pc in enumerate(self.pairs):
+                rendered = self.rendered_rcs_per_cpi(i, k)
                 obs = pc.pair.observables(pos, vel)
                 e = self.tracer.echo_paths(pc.tx.centre_m[None], self.rx.centre_m[None], pc.tx.centre_m,
                                            self.rx.centre_m, pos, rcs)
@@ -361,10 +399,11 @@ class ChannelEmulator:
                     "blind_zone": beta_deg >= self.cfg.blind_zone_bistatic_angle_deg,
                     "observable": e.visible & (beta_deg < self.cfg.blind_zone_bistatic_angle_deg),
                     "rcs_dbsm": 10 * np.log10(rcs),
+                    "rendered_rcs_dbsm": rendered[0], "rendered_rcs_samples": rendered[1],
                 }))
         if not frames:
             return pd.DataFrame(columns=["cpi", "t_s", "target", "pair", "x_m", "y_m", "z_m", "vx_mps", "vy_mps",
                                          "vz_mps", "excess_range_m", "range_rate_mps", "azimuth_deg",
                                          "elevation_deg", "bistatic_angle_deg", "visible", "blind_zone", "observable",
-                                         "rcs_dbsm"])
+                                         "rcs_dbsm", "rendered_rcs_dbsm", "rendered_rcs_samples"])
         return pd.concat(frames, ignore_index=True).sort_values(["cpi", "target", "pair"], kind="stable").reset_index(drop=True)

@@ -13,9 +13,10 @@ from .tracker import TrackerConfig
 
 
 class MetricsConfig(Strict):
-    """What ``isac aggregate`` computes for the runs of a campaign.
+    """Which metric families (and studies) score each run: one node per name, computed with the run.
 
-    families : names in the metric-family registry (``isac_cli.metrics.registry``)
+    families : names in the metric-family registry (:data:`isac_cli.plugins.METRIC_FAMILIES`,
+        declared by the campaign families)
     on_target_range_cells, on_target_rate_cells : a detection is on target within this many
         range resolution cells ``c / B_SRS`` and range-rate cells ``lambda / T_CPI`` of truth
     ospa_cutoff_m : OSPA / GOSPA cut-off c [m]

@@ -160,7 +160,9 @@ class Supervisor:
 
 
 def _run_dir(out: Path, campaign: str, configuration: str, seed: int) -> Path:
-    return Path(out) / "runs" / campaign / configuration / f"seed-{seed}"
+    from ..campaign.store import run_dir
+
+    return run_dir(out, campaign, configuration, seed)
 
 
 def check_options(transport: str, pace: str, payload: str, store: str) -> None:
@@ -202,7 +204,9 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
     check_options(transport, pace, payload, store)
     listen = parse_listen(dashboard) if dashboard else None
     run_dir = _run_dir(out, camp.name, configuration, seed)
-    run_id = f"{camp.name}/{configuration}/seed-{seed}"
+    from ..campaign.store import run_id as _run_id
+
+    run_id = _run_id(camp.name, configuration, seed)
     spec = Spec.for_run(camp, configuration, seed, run_dir, transport=transport, pace=pace, payload=payload,
                         store=store)
 
@@ -316,31 +320,29 @@ def _read_counts(run_dir: Path) -> dict:
 
 
 def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict) -> None:
-    """run.yaml as the batch executor writes it (stage keys, artifact hashes, resolved config,
-    scene), plus ``driver: live`` and the ``live`` section; written last."""
-    from .. import __version__
-    from ..campaign.stages import STAGES, TIMING_ARTIFACTS, stage_keys
-    from ..campaign.store import file_hash, write_yaml
+    """The run's family nodes and ``run.yaml``, by the batch executor's own functions
+    (:func:`~isac_cli.campaign.executor.compute_families`, :func:`~isac_cli.campaign.executor.write_run`)
+    on the tables the processes wrote, plus ``driver: live`` and the ``live`` section. The
+    wall-clock ``latency`` table is not hashed in the record; a family that reads it is keyed on
+    its sha256."""
+    from ..campaign.executor import RunJob, compute_families, write_run
+    from ..campaign.stages import STAGES, stage_keys
+    from ..campaign.store import StageCache, bytes_hash, cache_root
 
     cfg = camp.configs[configuration]
-    hashes = {}
-    for st in STAGES:
-        for name in st.outputs:
-            p = run_dir / f"{name}.parquet"
-            if not p.exists():
-                raise LiveError(f"{p}: missing after the live run")
-            if name not in TIMING_ARTIFACTS:
-                hashes[name] = file_hash(p)
-    if not (run_dir / "latency.parquet").exists():
-        raise LiveError(f"{run_dir / 'latency.parquet'}: missing after the live run")
-    rec = {"campaign": camp.name, "configuration": configuration, "seed": int(seed), "isac_version": __version__,
-           "stage_keys": stage_keys(cfg, camp.scene, seed), "artifacts": hashes,
-           "config": cfg.model_dump(mode="json"), "scene": camp.scene.model_dump(mode="json"),
-           "driver": "live", "live": live}
-    from ..campaign.store import RECORD_HASH, record_digest
-
-    rec[RECORD_HASH] = record_digest(rec)  # the record's own digest (the batch executor checks it)
-    write_yaml(rec, run_dir / "run.yaml")
+    job = RunJob(camp.name, configuration, int(seed), cfg, camp.scene, Path(run_dir).parents[3])
+    if job.run_dir.resolve() != Path(run_dir).resolve():
+        raise LiveError(f"{run_dir}: not the store's directory of run {job.run_id}")
+    blobs = {}
+    for name in [n for st in STAGES for n in st.outputs] + ["latency"]:
+        p = Path(run_dir) / f"{name}.parquet"
+        if not p.exists():
+            raise LiveError(f"{p}: missing after the live run")
+        blobs[name] = p.read_bytes()
+    keys = stage_keys(cfg, camp.scene, seed)
+    compute_families(job, keys, blobs, StageCache(cache_root(job.out_root)),
+                     artifact_hashes={"latency": bytes_hash(blobs["latency"])})
+    write_run(job, keys, blobs, extra={"driver": "live", "live": live}, unhashed=frozenset({"latency"}))
 
 
 def file_lock(path: Path, on_wait=None):

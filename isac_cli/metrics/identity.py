@@ -3,7 +3,8 @@
 The paper (Sec. Track fragmentation) counts identifiers over a fixed pool of three reusable
 slots, a lower bound on the number of tracks a transit is split into, and names "identity
 switches and IDF1, which are invariant to identifier relabelling" as the sounder basis. This
-module computes them from the ``truth`` and ``tracks`` tables; the family is ``identity``.
+module computes them from the ``truth`` and ``tracks`` tables; the metric family ``identity``
+is the tracker-beyond family's (:mod:`isac_cli.families.tracker_beyond`).
 
 Conventions:
 
@@ -42,7 +43,6 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import linear_sum_assignment
 
-from .registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
 from .run_metrics import Gates, on_target_states, target_observable
 
 
@@ -225,20 +225,3 @@ def identity_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
         float("nan")
     pooled["track_lives"] = float(hyps.identity.nunique()) if len(hyps) else 0.0
     return per, pooled, matches
-
-
-@metric_family("identity", reads=("truth", "detections", "tracks"))
-def identity_family(run: RunData) -> FamilyResult:
-    """IDF1, CLEAR-MOT identity switches and identities per target, invariant to relabelling."""
-    truth, tracks = run.table("truth"), run.table("tracks")
-    res = FamilyResult()
-    if not len(truth):
-        return res
-    cfg = run.config
-    per, pooled, matches = identity_metrics(truth, run.table("detections"), tracks, cfg.tracker.id_policy,
-                                            Gates.from_config(cfg))
-    for target, m in per.items():
-        res.add(m, POOLED_PAIR, target)
-    res.add(pooled, POOLED_PAIR, POOLED_TARGET)
-    res.tables["identity_matches"] = matches
-    return res

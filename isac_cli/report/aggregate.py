@@ -1,9 +1,12 @@
-"""``isac aggregate``: every run under ``outputs/runs`` -> tidy metric tables.
+"""``isac aggregate``: gather every run's stored family rows into tidy metric tables.
 
-Per run, the metric families its manifest lists (``metrics.families``) are computed from
-whatever artifacts the run has. Tidy columns: campaign, configuration, seed, family, pair,
-target, metric, value (float), text (verdicts). The resolved configuration of every
-(campaign, configuration) goes to ``configs.yaml`` beside the tables, so templates read
+Nothing is computed here: each run's family nodes stored their tidy rows when the run was
+computed (``metrics.<family>.parquet`` in the run directory, listed and hashed in its
+``run.yaml``), and each campaign's pooled nodes theirs (``runs/<campaign>/_pooled/<family>/``).
+Gathering verifies every record and every file it reads against its sha256, concatenates the
+rows and writes them with the seed statistics. Tidy columns: campaign, configuration, seed,
+family, pair, target, metric, value (float), text (verdicts). The resolved configuration of
+every (campaign, configuration) goes to ``configs.yaml`` beside the tables, so templates read
 configuration values from the manifests, not from metrics.
 """
 
@@ -11,124 +14,65 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import yaml
 
-from ..campaign.store import (IntegrityError, bytes_hash, parquet_bytes, parse_run_record, parse_yaml_mapping,
-                              read_parquet_bytes, write_bytes)
-from ..config import RunConfig
-from ..metrics.registry import FamilyResult, RunData, compute_family
+from ..campaign import store
+from ..campaign.store import (METRICS_PREFIX, IntegrityError, bytes_hash, parquet_bytes,
+                              parse_yaml_mapping, read_parquet_bytes, write_bytes)
+from ..plugins import POOLED_CONFIGURATION, POOLED_SEED
 
 TIDY_COLUMNS = ["campaign", "configuration", "seed", "family", "pair", "target", "metric", "value", "text"]
 
 
-def run_dirs(runs_root: Path) -> list[Path]:
-    return sorted(p.parent for p in Path(runs_root).glob("*/*/seed-*/run.yaml"))
+def _tidy(frame: pd.DataFrame, campaign: str, configuration: str, seed: int, family: str) -> pd.DataFrame:
+    return frame.assign(campaign=campaign, configuration=configuration, seed=int(seed), family=family)[TIDY_COLUMNS]
 
 
-def load_run(d: Path) -> RunData:
-    """A run directory ``.../<campaign>/<configuration>/seed-<n>`` as :class:`RunData`, its
-    artifacts checked against ``run.yaml`` (:func:`load_verified_run`): what the figures and
-    the studies read is what aggregate and render-tex verified. Raises :class:`IntegrityError`."""
-    d = Path(d)
-    return load_verified_run(d, "/".join(d.parts[-3:]))[0]
+def tidy_frame(rows: list[dict], campaign: str, configuration: str, seed: int, family: str) -> pd.DataFrame:
+    """A family's result rows as tidy rows of the gathered table (what a stored node yields)."""
+    return _tidy(store.rows_frame(rows), campaign, configuration, seed, family)
 
 
-def families_of_run(run: RunData) -> dict[str, FamilyResult]:
-    return {name: compute_family(name, run) for name in run.config.metrics.families}
-
-
-def tidy_rows(run: RunData) -> list[dict]:
-    rec = run.record
-    rows = []
-    for fam, res in families_of_run(run).items():
-        for r in res.rows:
-            v = r["value"]
-            num = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-            rows.append({"campaign": rec["campaign"], "configuration": rec["configuration"], "seed": int(rec["seed"]),
-                         "family": fam, "pair": r["pair"], "target": r["target"], "metric": r["metric"],
-                         "value": float(v) if num else np.nan, "text": "" if num else str(v)})
-    return rows
-
-
-def _parquet_loader(run_id: str, name: str, data: bytes):
-    def load():
-        try:
-            return read_parquet_bytes(data)
-        except Exception as exc:  # an unhashed (timing) table that does not parse
-            raise IntegrityError(f"run {run_id}: {name} unreadable ({type(exc).__name__}); rerun `isac run`")
-
-    return load
-
-
-def load_verified_run(d: Path, run_id: str) -> tuple[RunData, dict[str, str]]:
-    """A run as :class:`RunData`, every artifact its ``run.yaml`` lists checked against the
-    sha256 recorded there (other tables, wall-clock ones, are read as they are), and the
-    hashes of all it read (``{file name: sha256}``). Tables are parsed from
-    the very bytes that were hashed. Raises :class:`IntegrityError` (one line) if the record is
-    damaged or an artifact is missing or altered."""
-    d = Path(d)
-    data = (d / "run.yaml").read_bytes()
-    read = {"run.yaml": bytes_hash(data)}
-    rec, problem = parse_run_record(data)
-    if rec is None:
-        raise IntegrityError(f"run {run_id}: run.yaml {problem}; rerun `isac run`")
-    if f"{rec['campaign']}/{rec['configuration']}/seed-{rec['seed']}" != run_id:
-        raise IntegrityError(f"run {run_id}: run.yaml is the record of another run; rerun `isac run`")
-    try:
-        config = RunConfig.model_validate(rec["config"])
-    except ValueError as exc:
-        raise IntegrityError(f"run {run_id}: run.yaml configuration no longer valid "
-                             f"({str(exc).splitlines()[0]}); rerun `isac run`")
-    blobs = {}
-    for name, h in rec["artifacts"].items():
-        f = d / f"{name}.parquet"
-        try:
-            blobs[name] = f.read_bytes()
-        except FileNotFoundError:
-            raise IntegrityError(f"run {run_id}: {f.name} missing; rerun `isac run`") from None
-        if bytes_hash(blobs[name]) != h:
-            raise IntegrityError(f"run {run_id}: {f.name} altered since the run (hash mismatch); rerun `isac run`")
-    for f in sorted(d.glob("*.parquet")):  # wall-clock tables (timing, live latency): unhashed, read as they are
-        if f.stem not in blobs:
-            blobs[f.stem] = f.read_bytes()
-    loaders = {}
-    for name in sorted(blobs):
-        read[f"{name}.parquet"] = bytes_hash(blobs[name])
-        loaders[name] = _parquet_loader(run_id, f"{name}.parquet", blobs[name])
-    return RunData(rec, config, loaders), read
-
-
-def _collect(runs_root: Path) -> tuple[pd.DataFrame, dict, dict]:
-    """Tidy rows, resolved configs and ``{run id: {file: sha256}}`` of every verified run."""
-    from ..metrics.pooled import pooled_rows, wants_pooled
-
-    rows, confs, inputs, pooled_runs = [], {}, {}, []
-    for d in run_dirs(runs_root):
-        run_id = "/".join(d.relative_to(runs_root).parts)
-        run, read = load_verified_run(d, run_id)
-        rows.extend(tidy_rows(run))
-        if wants_pooled(run):  # campaign-level families (calibration, ROC, paired differences)
-            pooled_runs.append(run)
-        rec = run.record
+def _collect(out: Path, warn=None) -> tuple[pd.DataFrame, dict, dict]:
+    """Tidy rows, resolved configs and ``{run or node id: {file: sha256}}`` of every verified run
+    and pooled node under ``out``."""
+    frames, confs, inputs, stale = [], {}, {}, []
+    for d in store.all_run_dirs(out):
+        rid = store.run_id_of(d)
+        rec, data = store.read_verified_record(d, rid)
+        read = {"run.yaml": bytes_hash(data)}
+        listed = [f for f in rec["config"].get("metrics", {}).get("families", [])]
+        have = {n[len(METRICS_PREFIX):] for n in rec["artifacts"] if n.startswith(METRICS_PREFIX) and n.count(".") == 1}
+        if set(listed) - have:
+            stale.append(rid)
+        for fam in listed:
+            if fam not in have:
+                continue
+            name = store.family_artifact(fam)
+            blob = store.read_verified_artifact(d, rec, name, rid)
+            read[f"{name}.parquet"] = bytes_hash(blob)
+            frames.append(_tidy(read_parquet_bytes(blob), rec["campaign"], rec["configuration"], rec["seed"], fam))
         confs.setdefault(rec["campaign"], {}).setdefault(rec["configuration"], rec["config"])
-        inputs[run_id] = read
-    rows.extend(pooled_rows(pooled_runs))
-    return pd.DataFrame(rows, columns=TIDY_COLUMNS), confs, inputs
+        inputs[rid] = read
+    for d in store.pooled_dirs(out):
+        rec = store.read_node_record(d)
+        blob = store.read_node_artifact(d, rec, "rows")
+        nid = f"{rec['campaign']}/{store.POOLED_DIR}/{rec['family']}"
+        inputs[nid] = {store.NODE_RECORD: bytes_hash((d / store.NODE_RECORD).read_bytes()),
+                       "rows.parquet": bytes_hash(blob)}
+        frames.append(_tidy(read_parquet_bytes(blob), rec["campaign"], POOLED_CONFIGURATION, POOLED_SEED,
+                            rec["family"]))
+    if stale and warn:
+        warn(f"{len(stale)} run(s) lack the stored results of a family their manifest lists (computed before "
+             f"it was added, e.g. {stale[0]}): rerun `isac run` on their campaign")
+    t = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=TIDY_COLUMNS)
+    t = t.astype({"seed": "int64", "pair": "int64", "value": "float64"}) if len(t) else t
+    return t, confs, inputs
 
 
-def tidy(runs_root: Path) -> pd.DataFrame:
-    return _collect(Path(runs_root))[0]
-
-
-def configs(runs_root: Path) -> dict:
-    """``{campaign: {configuration: resolved config}}`` from the run records (first seed)."""
-    out: dict = {}
-    for d in run_dirs(runs_root):
-        rec = yaml.safe_load((d / "run.yaml").read_text())
-        out.setdefault(rec["campaign"], {}).setdefault(rec["configuration"], rec["config"])
-    return out
+def tidy(out: Path) -> pd.DataFrame:
+    return _collect(Path(out))[0]
 
 
 def summarise(t: pd.DataFrame) -> pd.DataFrame:
@@ -145,12 +89,12 @@ def summarise(t: pd.DataFrame) -> pd.DataFrame:
 INPUTS = "inputs.yaml"
 
 
-def write_tables(runs_root: Path, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Verify and tidy every run, then write the tables, ``configs.yaml`` and, last,
+def write_tables(out: Path, out_dir: Path, warn=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Gather and verify every run's rows, then write the tables, ``configs.yaml`` and, last,
     ``inputs.yaml``: the sha256 of every file read (per run) and of every file written.
     Nothing is written if a run fails verification (:class:`IntegrityError`)."""
-    runs_root, out_dir = Path(runs_root), Path(out_dir)
-    t, confs, inputs = _collect(runs_root)
+    out, out_dir = Path(out), Path(out_dir)
+    t, confs, inputs = _collect(out, warn)
     s = summarise(t)
     outputs = {"metrics.parquet": parquet_bytes(t), "metrics.csv": t.to_csv(index=False).encode(),
                "summary.parquet": parquet_bytes(s), "summary.csv": s.to_csv(index=False).encode(),

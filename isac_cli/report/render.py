@@ -70,6 +70,23 @@ def fmt_int(v):
 FILTERS = {"num": fmt_num, "pm": fmt_pm, "int": fmt_int}
 
 
+@dataclass(frozen=True)
+class Source:
+    """Where a macro's value came from: one macro family, the configuration it read under the
+    rendering profile (None: pooled over the campaign) and that configuration's profile, with
+    what was read there (``stat:<metric>``, ``config:<dotted key>``, ``num_runs``), sorted.
+    ``via``: how the read was tied to the macro (:class:`Context`): ``"expression"`` (its own
+    output expression), ``"previous"`` (reads since the previous macro) or ``"preamble"`` (the
+    template's reads before its first output: a superset of what the value needed)."""
+
+    family: str
+    campaign: str
+    configuration: str | None
+    profile: str
+    reads: tuple[str, ...] = ()
+    via: str = "expression"
+
+
 class Selector:
     """Metrics of one macro family (campaign, configuration or all, pair, target) for templates."""
 
@@ -77,6 +94,7 @@ class Selector:
         self.ctx, self.fam = ctx, fam
         # the family's configuration, or its twin under the context's impairment profile
         self.configuration = ctx.configuration_of(fam)
+        self.profile = ctx.used[fam.name][1]
 
     def _rows(self, metric: str, pair: int | None = None, target: str | None = None) -> pd.DataFrame:
         """Rows of ``metric`` (``"family:metric"`` names the metric family too). A bare name
@@ -85,6 +103,7 @@ class Selector:
         pair = f.pair if pair is None else pair
         target = f.target if target is None else target
         family, _, name = metric.rpartition(":")
+        self.ctx.note_read(self, f"stat:{metric}")
         m = (t.campaign == f.campaign) & (t.metric == name) & (t.pair == pair) & (t.target == target)
         if family:
             m &= t.family == family
@@ -122,6 +141,7 @@ class Selector:
 
     def num_runs(self):
         t, f = self.ctx.tidy, self.fam
+        self.ctx.note_read(self, "num_runs")
         m = t.campaign == f.campaign
         if self.configuration is not None:
             m &= t.configuration == self.configuration
@@ -154,6 +174,7 @@ class Selector:
     def config(self, dotted: str):
         """A value of the family's resolved manifest, e.g. ``config("tracker.bridging.horizon_s")``."""
         f = self.fam
+        self.ctx.note_read(self, f"config:{dotted}")
         confs = self.ctx.configs.get(f.campaign, {})
         cfg = confs.get(self.configuration) if self.configuration is not None else next(iter(confs.values()), None)
         if cfg is None:
@@ -170,7 +191,16 @@ class Selector:
 
 
 class Context:
-    """Template context: ``family(name)`` selectors over the tidy metrics and resolved configs."""
+    """Template context: ``family(name)`` selectors over the tidy metrics and resolved configs.
+
+    Provenance: every read of a :class:`Selector` is logged, and each ``cmd(name, value)`` records
+    in :attr:`provenance` (macro -> :class:`Source` tuple) the reads its value came from: those
+    made while evaluating its own output expression; failing that (a value computed earlier by
+    ``{% set %}``), those since the previous ``cmd``; failing that, the template preamble's
+    (reads before its first output). The output boundaries come from :meth:`begin_template` and
+    :meth:`output_chunk`, which :func:`render_all` calls; without them only the reads since the
+    previous ``cmd`` count.
+    """
 
     def __init__(self, tidy: pd.DataFrame, configs: dict | None = None, profile: str | None = None):
         self.tidy = tidy
@@ -178,6 +208,39 @@ class Context:
         self.missing: list[str] = []
         self.profile = profile  # impairment profile to render (None: every family's own configuration)
         self.used: dict[str, tuple[str | None, str]] = {}  # family -> (configuration read, its profile)
+        self.provenance: dict[str, tuple[Source, ...]] = {}  # macro -> the sources of its value
+        self.begin_template()
+
+    def begin_template(self) -> None:
+        """Start a template: forget the previous template's reads."""
+        # read log of (family, campaign, configuration, profile, what); indices into it mark the
+        # previous cmd, the last output chunk and the end of the preamble (None: no output yet)
+        self._reads: list[tuple[str, str, str | None, str, str]] = []
+        self._since_cmd = self._since_chunk = 0
+        self._preamble_end: int | None = None
+
+    def output_chunk(self) -> None:
+        """A piece of template output was produced: later reads belong to later expressions."""
+        self._since_chunk = len(self._reads)
+        if self._preamble_end is None:
+            self._preamble_end = self._since_chunk
+
+    def note_read(self, sel: Selector, what: str) -> None:
+        f = sel.fam
+        self._reads.append((f.name, f.campaign, sel.configuration, sel.profile, what))
+
+    def _sources(self) -> tuple[Source, ...]:
+        log = self._reads
+        reads, via = log[max(self._since_cmd, self._since_chunk):], "expression"
+        if not reads:
+            reads, via = log[self._since_cmd:], "previous"
+        if not reads:
+            reads, via = log[:self._preamble_end or 0], "preamble"
+        grouped: dict[tuple, set[str]] = {}
+        for fam, camp, conf, prof, what in reads:
+            grouped.setdefault((fam, camp, conf, prof), set()).add(what)
+        return tuple(Source(*k, tuple(sorted(v)), via)
+                     for k, v in sorted(grouped.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[0][2] or "")))
 
     def configuration_of(self, fam: MacroFamily) -> str | None:
         """The configuration a family reads under :attr:`profile` (:func:`~.macros.profile_twin`);
@@ -202,6 +265,10 @@ class Context:
         if value is MISSING or text == MISSING_TEX:
             self.missing.append(name)
             text = MISSING_TEX
+        # a macro defined twice (two templates) keeps the sources of both definitions
+        prev = self.provenance.get(name, ())
+        self.provenance[name] = tuple(dict.fromkeys(prev + self._sources()))
+        self._since_cmd = len(self._reads)
         return f"\\newcommand{{\\{name}}}{{{text}}}"
 
 
@@ -211,12 +278,14 @@ class TemplateError(ValueError):
 
 def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
                configs: dict | None = None, inputs: dict | None = None, profile: str | None = None,
-               used: dict | None = None) -> tuple[list[Path], list[str]]:
+               used: dict | None = None, provenance: dict | None = None) -> tuple[list[Path], list[str]]:
     """Render every ``*.tex.j2`` template; returns written files and the missing macro names.
 
     ``profile``: the impairment profile to render (each family reads its configuration's
     profile twin, :meth:`Context.configuration_of`); ``used`` (a dict, filled if given):
-    family -> (configuration read, its profile).
+    family -> (configuration read, its profile). ``provenance`` (a dict, filled if given): macro ->
+    tuple of :class:`Source`, the families / configurations its value was read from
+    (:class:`Context`).
 
     ``inputs`` (``{file read: sha256}``, e.g. of metrics.parquet and configs.yaml) is recorded
     in ``out_dir/inputs.yaml`` with the hash of every template and every file written.
@@ -233,7 +302,13 @@ def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
     for tpl in sorted(Path(templates_dir).glob("*.tex.j2")):
         templates[tpl.name] = hashlib.sha256(tpl.read_bytes()).hexdigest()
         try:
-            texts[tpl.name[:-3]] = env.get_template(tpl.name).render(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING)
+            ctx.begin_template()
+            chunks = []
+            # generate() (the pieces render() joins) so each output expression's reads are told apart
+            for chunk in env.get_template(tpl.name).generate(cmd=ctx.cmd, family=ctx.family, MISSING=MISSING):
+                chunks.append(chunk)
+                ctx.output_chunk()
+            texts[tpl.name[:-3]] = "".join(chunks)
         except (ValueError, KeyError, jinja2.TemplateError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             raise TemplateError(f"{tpl}: {msg}") from None
@@ -247,4 +322,6 @@ def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
         write_text(yaml.safe_dump(record, sort_keys=False), Path(out_dir) / "inputs.yaml")
     if used is not None:
         used.update(ctx.used)
+    if provenance is not None:
+        provenance.update(ctx.provenance)
     return written, ctx.missing

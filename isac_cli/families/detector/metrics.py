@@ -38,13 +38,12 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 
-from ..phy import cfar as cf
-from ..phy.cfar_theory import alpha_ca_gamma, alpha_os_gamma, pfa_os_gamma
-from ..phy.pipeline import SensingPipeline
-from .pooled import pooled_family
-from .registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
-from .run_metrics import Gates
-from .stats import wilson_interval
+from ...metrics.run_metrics import Gates
+from ...metrics.stats import wilson_interval
+from ...phy import cfar as cf
+from ...phy.cfar_theory import alpha_ca_gamma, alpha_os_gamma, pfa_os_gamma
+from ...phy.pipeline import SensingPipeline
+from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family, pooled_family
 
 EDGES_DB = SensingPipeline.MARGIN_EDGES_DB
 STEP_DB = float(EDGES_DB[1] - EDGES_DB[0])
@@ -264,34 +263,16 @@ def pd_metrics(t: pd.DataFrame, range_cell_m: float) -> dict[str, float]:
 
 
 def rendered_rcs_dbsm(emulator, target: int = 0, pair: int = 0, times_s: np.ndarray | None = None) -> float:
-    """Mean bistatic RCS [dBsm] of the echo the emulator renders, from its echo taps.
-
-    The tracer's echo tap gains ``g`` per (time, rx element, tx element) are the ones
-    :meth:`~isac_cli.channel.emulator.ChannelEmulator.true_channel` adds to the channel; the
-    received echo power is ``P_t |g|^2`` and the bistatic radar equation
-    (:func:`~isac_cli.channel.link_budget.rcs_for_echo_power_dbsm`) is inverted per element pair
-    with its own leg lengths ``R_T, R_R``. Returns the linear mean over visible samples (every
-    SRS occasion of the run by default) in dBsm (App. Detector characterization, "Detection
-    probability versus echo SNR").
-    """
-    from ..channel.link_budget import rcs_for_echo_power_dbsm
-
+    """Mean bistatic RCS [dBsm] of the echo the emulator renders, from its echo taps: the linear
+    mean over the visible samples of :meth:`~isac_cli.channel.emulator.ChannelEmulator.echo_rcs_dbsm`
+    (every SRS occasion of the run by default; App. Detector characterization, "Detection
+    probability versus echo SNR")."""
     em = emulator
     if times_s is None:
         times_s = np.concatenate([em.occasion_times(c) for c in range(em.num_cpi)])
-    pc = em.pairs[pair]
-    pos, _ = em.trajectories[target].state(times_s)
-    e = em.tracer.echo_paths(pc.tx.positions_m, em.rx.positions_m, pc.tx.centre_m, em.rx.centre_m, pos,
-                             em.rcs_m2[target])
-    vis = e.visible
-    if not vis.any():
-        return float("nan")
-    r_rx = np.linalg.norm(pos[:, None, :] - em.rx.positions_m[None], axis=-1)[:, :, None]  # [T, rx, 1]
-    r_tx = np.linalg.norm(pos[:, None, :] - pc.tx.positions_m[None], axis=-1)[:, None, :]  # [T, 1, tx]
-    p_tx_dbm = em.cfg.radio.ue_tx_power_dbm
-    p_echo_dbm = p_tx_dbm + 10 * np.log10(np.abs(e.gain[vis]) ** 2)
-    rcs = rcs_for_echo_power_dbsm(p_echo_dbm, p_tx_dbm, r_tx[vis], r_rx[vis], em.carrier_hz)
-    return float(10 * np.log10(np.mean(10 ** (rcs / 10))))
+    rcs = em.echo_rcs_dbsm(target, pair, times_s)
+    rcs = rcs[np.isfinite(rcs)]
+    return float(10 * np.log10(np.mean(10 ** (rcs / 10)))) if len(rcs) else float("nan")
 
 
 def echo_scale_for_rcs(emulator, requested_dbsm: float, target: int = 0, pair: int = 0) -> float:
@@ -300,11 +281,13 @@ def echo_scale_for_rcs(emulator, requested_dbsm: float, target: int = 0, pair: i
     return float(10 ** ((requested_dbsm - rendered_rcs_dbsm(emulator, target, pair)) / 20))
 
 
-def _emulator(run: RunData):
-    from ..channel.emulator import ChannelEmulator
-    from ..channel.scene import Scene
-
-    return ChannelEmulator(run.config.scenario(), Scene.model_validate(run.record["scene"]))
+def truth_rendered_rcs_dbsm(truth: pd.DataFrame) -> float:
+    """The run's mean rendered bistatic RCS [dBsm] from the truth stage's per-CPI means and
+    sample counts (``rendered_rcs_dbsm``, ``rendered_rcs_samples``): the linear mean over every
+    visible sample of the run, as :func:`rendered_rcs_dbsm` computes it from the emulator."""
+    n = truth.rendered_rcs_samples.to_numpy(float)
+    lin = np.where(n > 0, 10 ** (truth.rendered_rcs_dbsm.to_numpy(float) / 10), 0.0)
+    return float(10 * np.log10(np.sum(lin * n) / np.sum(n))) if np.sum(n) > 0 else float("nan")
 
 
 def _speed_mps(tcfg) -> float:
@@ -322,13 +305,13 @@ def detector_pd_family(run: RunData) -> FamilyResult:
     gates = Gates.from_config(cfg)
     cell_m = cfg.numerology().range_resolution_m
     t = detection_table(truth, det, gates)
-    em = _emulator(run)
     names = [tc.name for tc in cfg.targets]
     common = {"clutter_rank": float(cfg.sensing.clutter_rank), "range_cell_m": float(cell_m)}
     for (pair, target), g in t.groupby(["pair", "target"], sort=True):
         i = names.index(target)
+        tt = truth[(truth.pair == pair) & (truth.target == target)]
         m = pd_metrics(g, cell_m)
-        m.update(common, rcs_dbsm=10 * np.log10(em.rcs_m2[i]), rendered_rcs_dbsm=rendered_rcs_dbsm(em, i, int(pair)),
+        m.update(common, rcs_dbsm=float(tt.rcs_dbsm.iloc[0]), rendered_rcs_dbsm=truth_rendered_rcs_dbsm(tt),
                  speed_mps=_speed_mps(cfg.targets[i]))
         res.add(m, int(pair), target)
     m = pd_metrics(t, cell_m)
@@ -342,7 +325,7 @@ def detector_pd_family(run: RunData) -> FamilyResult:
         m["cell_snr_unlisted_cpi"] = float(np.sum(~np.isfinite(snr)))  # no on-target cell among the top N
         res.tables["cell_snr"] = roc
     if len(cfg.targets) == 1:
-        m.update(rcs_dbsm=10 * np.log10(em.rcs_m2[0]), speed_mps=_speed_mps(cfg.targets[0]),
+        m.update(rcs_dbsm=float(truth.rcs_dbsm.iloc[0]), speed_mps=_speed_mps(cfg.targets[0]),
                  rendered_rcs_dbsm=float(np.mean([r["value"] for r in res.rows if r["metric"] == "rendered_rcs_dbsm"])))
     res.add(m)
     res.tables["pd_cpi"] = t

@@ -4,12 +4,16 @@ Live campaign ``multistatic`` (campaigns/multistatic.yaml): configurations ``ula
 ``ula_2ue`` (B), ``upa_1ue`` (C) of the paper's table and the hybrid ``upa_2ue`` (D) the paper
 could not measure; every row is scored by the ``altitude`` family (:mod:`.altitude`).
 
-Macro families and figures: :mod:`.reporting`.
+Macro families and figures: :mod:`.macros`, :mod:`.figures`; the ``altitude`` family and the
+offline harness are the UPA family's (:mod:`isac_cli.families.upa`).
 """
 
 from __future__ import annotations
 
-from . import altitude  # noqa: F401  (registers the altitude family)
+import numpy as np
+
+from ...config import rng_for
+from ...plugins import FamilyResult, RunData, study
 
 # (macro family, configuration of campaign multistatic, row label) of the paper's table, and D
 CELLS = (("MSa", "ula_1ue", "ULA, 1 UE"), ("MSb", "ula_2ue", "ULA, 2 UE"), ("MSc", "upa_1ue", "UPA, 1 UE"),
@@ -17,17 +21,13 @@ CELLS = (("MSa", "ula_1ue", "ULA, 1 UE"), ("MSb", "ula_2ue", "ULA, 2 UE"), ("MSc
 
 
 # -- offline fusion proof (paper App. Multistatic, "Fusion and Observability") ------------------------
-import numpy as np  # noqa: E402
-
-from ..config import rng_for  # noqa: E402
-from ..metrics.registry import FamilyResult, RunData, metric_family  # noqa: E402
 
 
 def snapshot_fix_errors(truth, det, pairs) -> np.ndarray:
     """Per CPI, the height error [m] of the least-squares fix of every pair's bistatic ellipsoid
-    and the gNB azimuth (:func:`~isac_cli.tracking.harness.two_pair_intersection`), started at the
+    and the gNB azimuth (:func:`~isac_cli.families.upa.harness.two_pair_intersection`), started at the
     truth: the geometric conditioning of one CPI's measurements, no filter. Needs two pairs."""
-    from ..tracking.harness import two_pair_intersection
+    from ..upa.harness import two_pair_intersection
 
     t = truth.drop_duplicates(["cpi", "pair"]).set_index(["cpi", "pair"])
     base = np.array([np.linalg.norm(np.subtract(g, u)) for g, u in pairs])
@@ -44,7 +44,7 @@ def snapshot_fix_errors(truth, det, pairs) -> np.ndarray:
     return np.array(out)
 
 
-@metric_family("fusion", reads=())
+@study("fusion")
 def fusion_family(run: RunData) -> FamilyResult:
     """Offline fusion proof: the production 3-D EKF on analytic detections with white noise.
 
@@ -52,20 +52,20 @@ def fusion_family(run: RunData) -> FamilyResult:
     rows, elevation) plus Gaussian noise of exactly the tracker's measurement stds
     (``tracker.sigma_*``: the filter's R, so a consistent filter has NEES 6), drawn from
     ``rng_for(seed, "harness", "noise")``, over the whole trajectory
-    (:func:`~isac_cli.tracking.harness.analytic_detections`). Every track starts at
+    (:func:`~isac_cli.families.upa.harness.analytic_detections`). Every track starts at
     ``tracker.init_height_m`` with std ``init_height_std_m``
-    (:class:`~isac_cli.tracking.harness.AltitudeInitiator`), the elevation notwithstanding.
-    Metrics: :func:`~isac_cli.studies.altitude.harness_metrics` (height / horizontal / position
+    (:class:`~isac_cli.families.upa.harness.AltitudeInitiator`), the elevation notwithstanding.
+    Metrics: :func:`~isac_cli.families.upa.altitude.harness_metrics` (height / horizontal / position
     RMSE, 6-state NEES, final height error and the filter's own final height std), and with two
     pairs ``snapshot_height_rmse_m``, the per-CPI least-squares fix without the filter
     (:func:`snapshot_fix_errors`).
     """
-    from ..channel.scene import Scene
-    from ..tracking.harness import analytic_detections, closest_states, harness_truth, run_tracker
-    from .altitude import harness_metrics
-    from .upa import run_pairs
+    from ...channel.scene import Scene
+    from ..upa.harness import analytic_detections, closest_states, harness_truth, run_tracker
+    from ..upa.altitude import harness_metrics
+    from ..upa.metrics import run_pairs
 
-    cfg, seed = run.config, int(run.record["seed"])
+    cfg, seed = run.config, run.seed
     tc = cfg.tracker
     truth = harness_truth(cfg, Scene.model_validate(run.record["scene"]))
     pairs = run_pairs(cfg)

@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..metrics.registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
-from ..metrics.run_metrics import Gates, _rmse, closest, on_target_states, target_observable
+from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
+from ...metrics.run_metrics import Gates, _rmse, closest, on_target_states, target_observable
 
 
 def scored_states(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, gates: Gates,

@@ -1,5 +1,5 @@
-"""Figures of the paper's Appendix "Detector characterization" (registered in ``FIGURES``), drawn
-only from run artifacts through the metric families of :mod:`isac_cli.metrics.detector`.
+"""Figures of the paper's Appendix "Detector characterization", drawn from the runs' stored
+tables and the pooled nodes of :mod:`.metrics` (nothing is recomputed here).
 
 * ``detector_pd``: (a) P_D versus the rendered mean bistatic RCS, (b) P_D versus excess bistatic
   range at the operating point and pooled over the levels above it (Fig. detpd);
@@ -12,28 +12,37 @@ only from run artifacts through the metric families of :mod:`isac_cli.metrics.de
 
 Error bars are 95 % Wilson score intervals of the pooled counts.
 
-``python -m isac_cli.report.figures_detector calibrate [OUT]`` prints the offset learned on the
-pooled learning seeds of ``detector_pfa`` (step 1 of the two-step calibration, see
-``campaigns/detector_pfa.yaml``); ``... summary [OUT]`` prints the pooled results.
+``isac calibrate cfar [--out OUT]`` prints the offset learned on the pooled learning seeds of
+``detector_pfa`` (step 1 of the two-step calibration, see ``campaigns/detector_pfa.yaml``) and
+the pooled results of the four detector campaigns (:func:`learned_offset`, :func:`summary`).
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..metrics import detector as dm
-from ..metrics.stats import wilson_interval
-from .aggregate import load_run
-from .figures import COL_W, figure
+from ...metrics.stats import wilson_interval
+from ...plugins import FamilyResult, figure
+from ...report.reading import COL_W, campaign_run_dirs, load_run, pooled_result
+from . import metrics as dm
 
 
 def _runs(out: Path, campaign: str) -> list:
-    base = Path(out) / "runs" / campaign
-    return [load_run(d) for d in sorted(base.glob("*/seed-*")) if (d / "run.yaml").exists()]
+    return [load_run(d) for d in campaign_run_dirs(out, campaign)]
+
+
+def roc_summary(res: FamilyResult) -> tuple[dict[str, dict], pd.DataFrame]:
+    """``(summary, curve)`` of :func:`~.metrics.cfar_roc` as the pooled ``cfar_compare`` node
+    stored them (its kind-prefixed rows and its ``roc`` table)."""
+    curve = res.tables.get("roc", pd.DataFrame(columns=["kind", "threshold_db", "pfa", "pd", "censored"]))
+    summary: dict[str, dict] = {}
+    for row in res.rows:
+        kind, _, key = row["metric"].partition("_")
+        summary.setdefault(kind, {})[key] = row["value"]
+    return summary, curve
 
 
 def _db(v: float) -> str:
@@ -54,7 +63,7 @@ def pd_by_configuration(runs: list) -> pd.DataFrame:
     per-CPI table of all its seeds (``cpi`` column of DataFrames)."""
     rows = []
     for r in runs:
-        res = dm.detector_pd_family(r)
+        res = r.family_result("detector_pd")
         m = {x["metric"]: x["value"] for x in res.rows if x["pair"] == -1 and x["target"] == "*"}
         if not m:
             continue
@@ -130,7 +139,7 @@ def fig_cfar_roc(out: Path, plt):
     """ROC of CA / OS / GO: P_D vs realized P_FA over every histogram edge; triangles: the
     closed-form thresholds of nominal 1e-2, 1e-3, 1e-4 (at the axis floor when no false alarm
     was observed); circles: matched realized P_FA."""
-    summary, curve = dm.cfar_roc(_runs(out, "cfar_compare"))
+    summary, curve = roc_summary(pooled_result(out, "cfar_compare", "cfar_compare"))
     fig, ax = plt.subplots(figsize=(COL_W, 2.6))
     colors = {"ca": "tab:blue", "os": "tab:orange", "go": "tab:green"}
     floor = 0.5 * curve.pfa[curve.pfa > 0].min() if len(curve) else 1e-7
@@ -156,8 +165,8 @@ def fig_cfar_roc(out: Path, plt):
 def fig_detector_margins(out: Path, plt):
     """Held-out target-absent raw-margin histogram with the three thresholds, and its survival
     function (realized P_FA vs threshold) against the single-look and Gamma(L) theories."""
-    from ..phy import cfar as cf
-    from ..phy.cfar_theory import pfa_os_gamma
+    from ...phy import cfar as cf
+    from ...phy.cfar_theory import pfa_os_gamma
 
     runs = [r for r in _runs(out, "detector_pfa") if not r.config.targets]
     held = [r for r in runs if dm.calibration_role(r) == "heldout"] or runs
@@ -200,11 +209,14 @@ def fig_detector_margins(out: Path, plt):
     return fig
 
 
-# -- command line: the two-step calibration and a printed summary ------------------------------
+# -- isac calibrate cfar: the two-step calibration and a printed summary -------------------------
 
 def learned_offset(out: Path) -> dict:
-    """Pooled learning / held-out result of ``detector_pfa`` under ``out`` (the pooled family)."""
-    res = dm.detector_pfa_pooled(_runs(out, "detector_pfa"))
+    """Pooled learning / held-out result of ``detector_pfa`` under ``out`` (its pooled node)."""
+    try:
+        res = pooled_result(out, "detector_pfa", "detector_pfa")
+    except FileNotFoundError:
+        return {}
     return {r["metric"]: r["value"] for r in res.rows}
 
 
@@ -225,7 +237,10 @@ def summary(out: Path) -> str:
             lo, hi = wilson_interval(int(r.k), int(r.n))
             lines.append(f"{camp}/{r.configuration}: P_D {r.k / r.n:.3f} [{lo:.3f}, {hi:.3f}] ({int(r.k)}/{int(r.n)}), "
                          f"RCS {r.rcs_dbsm:+.2f} dBsm, v {r.speed_mps:.1f} m/s, K_c {int(r.clutter_rank)}")
-    s, _ = dm.cfar_roc(_runs(out, "cfar_compare"))
+    try:
+        s, _ = roc_summary(pooled_result(out, "cfar_compare", "cfar_compare"))
+    except FileNotFoundError:
+        s = {}
     for kind, v in s.items():
         lines.append(f"cfar_compare/{kind}: ratio at nominal 1e-4 {v['pfa_ratio_nominal_em4']:.3g} "
                      f"[{v['pfa_ratio_nominal_em4_lo']:.3g}, {v['pfa_ratio_nominal_em4_hi']:.3g}]; ratio at nominal 1e-2 "
@@ -233,25 +248,3 @@ def summary(out: Path) -> str:
                      f"{v['pd_matched_em3']:.3f} / {v['pd_matched_em4']:.3f} (lower bound at 1e-4 "
                      f"{v['pd_matched_em4_lo']:.3f}), {int(v['observable_cpi'])} CPIs")
     return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    if not argv or argv[0] not in ("calibrate", "summary"):
-        print("usage: python -m isac_cli.report.figures_detector calibrate|summary [OUT=outputs]", file=sys.stderr)
-        return 2
-    out = Path(argv[1] if len(argv) > 1 else "outputs")
-    if argv[0] == "calibrate":
-        m = learned_offset(out)
-        if "learned_offset_db" not in m:
-            print(f"{out}/runs/detector_pfa: no learning runs (sensing.cfar.calibration_seeds)", file=sys.stderr)
-            return 1
-        print(f"offset_db: {m['learned_offset_db']:.3f}   # threshold {m['learned_threshold_db']:.2f} dB; "
-              f"manifest has {m['manifest_offset_db']:.3f} ({'matches' if m['offset_matches_manifest'] else 'differs'})")
-        return 0
-    print(summary(out))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

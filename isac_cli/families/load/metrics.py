@@ -5,7 +5,8 @@ Campaigns ``load`` (configurations ``idle`` and ``load``, output gain pinned to 
 family reads the ``ul_*`` and output-stage columns the emulator writes to ``cpi.parquet``
 (:meth:`isac_cli.channel.scheduler.LinkTrace.cpi_summary`,
 :meth:`isac_cli.channel.emulator.ChannelEmulator._waveform_cpi`); the pooled ``link`` family
-pairs every loaded configuration with its idle arm by seed. Figures: :mod:`.link_figures`.
+pairs every loaded configuration with its idle arm by seed, from the rows the runs' family
+nodes stored. Figures: :mod:`.figures`.
 
 Throughput is against **radio time** - bits delivered over the radio seconds the CPIs span
 (``ul_radio_s``: one CPI = 64 SRS periods = 0.64 s) - never wall-clock time.
@@ -16,8 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..metrics.pooled import pooled_family
-from ..metrics.registry import FamilyResult, RunData, compute_family, metric_family
+from ...plugins import FamilyResult, RunData, metric_family, pooled_family
 
 REFERENCE_CONFIGURATION = "idle"
 # the sensing metrics of Table comms (measurement family) the paired comparison covers
@@ -108,7 +108,7 @@ def paired_differences(runs: list[RunData], metrics: tuple[str, ...] = PAIRED_ME
         for fam in ("measurement", "link"):
             if fam not in r.config.metrics.families:
                 continue
-            for row in compute_family(fam, r).rows:
+            for row in r.family_result(fam).rows:
                 if row["metric"] in metrics and row["pair"] == -1 and row["target"] == "*":
                     rows.append({"configuration": r.record["configuration"], "seed": int(r.record["seed"]),
                                  "metric": row["metric"], "value": float(row["value"])})

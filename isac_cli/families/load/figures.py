@@ -1,4 +1,4 @@
-"""Figures of the loaded link (:mod:`.link`); imported by :mod:`isac_cli.report.figures` at its end.
+"""Figures of the loaded link (:mod:`.metrics`), from the runs' stored tables.
 
 * ``comm_kpis`` (campaign ``load``): MCS, PRBs and throughput against radio time, idle dashed,
   loaded solid (paper Fig. comms);
@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..report.aggregate import load_run
-from ..report.figures import COL_W, _run_dir, _seed_dirs, figure
-from .link import link_per_cpi, paired_differences, paired_summary
+from ...campaign.store import configuration_dir
+from ...plugins import figure
+from ...report.reading import COL_W, family_result, load_run, run_dir, seed_dirs
+from .metrics import paired_differences, paired_summary
 
 ARM_STYLE = {"idle": dict(ls="--", color="tab:blue", label="idle"),
              "load": dict(ls="-", color="tab:red", label="loaded (10 Mbit/s)")}
@@ -31,12 +32,13 @@ def _style(conf: str) -> dict:
 
 
 def _arms(out: Path, campaign: str) -> list[str]:
-    confs = sorted(p.name for p in (Path(out) / "runs" / campaign).iterdir() if p.is_dir())
+    base = configuration_dir(out, campaign, "_").parent
+    confs = sorted(p.name for p in base.iterdir() if p.is_dir() and not p.name.startswith("_"))
     return sorted(confs, key=lambda c: (c not in ARM_STYLE, c))
 
 
 def _per_cpi(out: Path, campaign: str, conf: str) -> pd.DataFrame:
-    return link_per_cpi(load_run(_run_dir(out, campaign, conf)).table("cpi"))
+    return family_result(run_dir(out, campaign, conf), "link").tables["per_cpi"]
 
 
 @figure("comm_kpis", "load", "load", extra=(("load", "idle"),))
@@ -66,9 +68,9 @@ def fig_agc_trap(out: Path, plt):
     the loaded one; quantisation noise and the SRS estimate's effective SNR per arm."""
     fig, axes = plt.subplots(3, 1, figsize=(COL_W, 4.6), sharex=True)
     for conf in _arms(out, "load_agc"):
-        d = _run_dir(out, "load_agc", conf)
+        d = run_dir(out, "load_agc", conf)
         run = load_run(d)
-        p = link_per_cpi(run.table("cpi"))
+        p = family_result(d, "link").tables["per_cpi"]
         st = _style(conf)
         c = run.table("cpi")
         c = c[(c.pair == 0) & ~c.dropped].sort_values("cpi")
@@ -86,7 +88,7 @@ def fig_agc_trap(out: Path, plt):
 @figure("load_paired", "load", "load", extra=(("load", "idle"),))
 def fig_load_paired(out: Path, plt):
     """Per-seed loaded - idle differences of the sensing RMSEs, with +-1 seed-to-seed sd."""
-    runs = [load_run(d) for conf in ("idle", "load") for d in _seed_dirs(out, "load", conf)]
+    runs = [load_run(d) for conf in ("idle", "load") for d in seed_dirs(out, "load", conf)]
     metrics = ("range_rmse_m", "range_rate_rmse_mps", "azimuth_rmse_deg")
     diffs = paired_differences(runs, metrics=metrics)
     summ = paired_summary(diffs)

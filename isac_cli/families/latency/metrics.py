@@ -19,9 +19,8 @@ mean [ms] (the same detections via E2 -- the paper's ``\\CAMPlatqRefTx``), not `
 
 from __future__ import annotations
 
-from ..metrics.pooled import pooled_family
-from ..metrics.registry import FamilyResult, RunData, metric_family
-from ..metrics.stats import latency_stats
+from ...metrics.stats import latency_stats
+from ...plugins import FamilyResult, RunData, metric_family, pooled_family
 
 STAGES = ("pipe", "tx", "queue", "ekf")
 

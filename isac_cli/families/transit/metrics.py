@@ -1,13 +1,14 @@
-"""Built-in metric families: measurement accuracy and detection (per pair x target, pooled),
-tracking (per target, pooled, and the run-level multi-target metrics)."""
+"""Metric families of the transit campaigns (and of every campaign that tracks): measurement
+accuracy and detection (per pair x target, pooled), tracking (per target, pooled, and the
+run-level multi-target metrics). Paper Sec. Metric definitions, Filter Consistency."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from .registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
-from .run_metrics import Gates, _rmse, measurement_metrics, multitarget_metrics, target_tracking_metrics
+from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
+from ...metrics.run_metrics import Gates, _rmse, measurement_metrics, multitarget_metrics, target_tracking_metrics
 
 
 def _pool_measurements(parts: list[tuple[dict, pd.DataFrame]]) -> dict:

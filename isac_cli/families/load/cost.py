@@ -1,6 +1,6 @@
-"""Per-CPI cost split of the loaded link's waveform level (README, "Loaded link: cost").
+"""Per-CPI cost split of the loaded link's waveform level (a benchmark, never a test).
 
-``python -m isac_cli.studies.link_cost [campaigns/load.yaml] [--cpis N]`` times, in process CPU
+``python -m isac_cli.families.load.cost [campaigns/load.yaml] [--cpis N]`` times, in process CPU
 seconds on one core, each part of one CPI of every configuration: the channel on the SRS tones,
 the SRS symbols' OFDM synthesis, their thermal noise, the PUSCH peak law, the output stage,
 demodulation + comb LS, the estimate diagnostics, the gNB sensing stage and the SM-SENS codec,
@@ -16,14 +16,14 @@ import time
 
 import numpy as np
 
-from ..campaign.manifest import load_campaign
-from ..channel.emulator import ChannelEmulator
-from ..channel.srs import OutputStage, output_stage_detail
-from ..channel.uplink import array_peak, gaussian_clip_count
-from ..config import rng_for
-from ..constants import SC_PER_PRB
-from ..determinism import compute_boundary
-from ..phy.preprocess import comb_ls
+from ...campaign.manifest import load_campaign
+from ...channel.emulator import ChannelEmulator
+from ...channel.srs import OutputStage, output_stage_detail
+from ...channel.uplink import array_peak, gaussian_clip_count
+from ...config import rng_for
+from ...constants import SC_PER_PRB
+from ...determinism import compute_boundary
+from ...phy.preprocess import comb_ls
 
 
 def _cpu(fn, reps: int):
@@ -36,8 +36,8 @@ def _cpu(fn, reps: int):
 @compute_boundary  # one core, as a node of isac run
 def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
     """Mean CPU milliseconds per CPI of each part (see module docstring)."""
-    from ..phy.pipeline import SensingPipeline
-    from ..phy.sm_sens import ReportLimits, decode, encode
+    from ...phy.pipeline import SensingPipeline
+    from ...phy.sm_sens import ReportLimits, decode, encode
 
     em = ChannelEmulator(cfg, scene)
     num = em.numerology

@@ -1,14 +1,14 @@
-"""Offline harness: the tracker fed with measurements generated from truth (ideal channel).
+"""Offline harness of the altitude studies: the tracker fed with measurements generated from truth.
 
-Besides the generic helpers (:func:`cv_truth`, :func:`measurements_from_truth`) it holds the
-offline studies of the altitude appendices (paper Apps. "Elevation sensing with a planar array",
-Observability, and "Multistatic geometry", Fusion proof): the clean-echo detections
+The offline studies of the altitude appendices (paper Apps. "Elevation sensing with a planar
+array", Observability, and "Multistatic geometry", Fusion proof): the clean-echo detections
 (:func:`ideal_channel_detections`), analytic detections with white noise
 (:func:`analytic_detections`), the production xApp started at a stated altitude
 (:func:`run_tracker`, :class:`AltitudeInitiator`), the scoring of its states against the truth
 (:func:`closest_states`) and the least-squares fix of two bistatic ellipsoids and a bearing
 (:func:`two_pair_intersection`). Each is a function of a run configuration, a scene and a seed;
-the metric families of :mod:`isac_cli.studies` call them.
+the studies of this family and of :mod:`isac_cli.families.multistatic` call them (the
+generic truth-plus-noise helpers live in :mod:`isac_cli.tracking.synthetic`).
 """
 
 from __future__ import annotations
@@ -18,57 +18,12 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from ..config import RunConfig
-from ..geometry import azimuth, elevation, excess_range, range_rate
-from ..phy.pipeline import DETECTION_COLUMNS
-from .initiator import MeasurementInversionInitiator
-from .types import TRACK_COLUMNS
-from .xapp import Tracker, reports_from_detections
-
-
-def cv_truth(p0, v0, num_steps: int, dt: float, sigma_a: float = 0.0, rng=None):
-    """Constant-velocity truth, optionally driven by white acceleration noise (the filter's model).
-
-    Returns positions and velocities ``[num_steps, 3]``; the acceleration is held over each
-    interval, which is exactly the discrete white-noise-acceleration model of the EKF.
-    """
-    p, v = np.array(p0, float), np.array(v0, float)
-    P, V = [p.copy()], [v.copy()]
-    for _ in range(num_steps - 1):
-        a = rng.standard_normal(3) * sigma_a if sigma_a > 0 else np.zeros(3)
-        p = p + v * dt + 0.5 * a * dt**2
-        v = v + a * dt
-        P.append(p.copy())
-        V.append(v.copy())
-    return np.array(P), np.array(V)
-
-
-def measurements_from_truth(pos: np.ndarray, vel: np.ndarray, t_s: np.ndarray, pairs, rng,
-                            sigma_range_m: float, sigma_range_rate_mps: float, sigma_azimuth_deg: float,
-                            sigma_elevation_deg: float | None = None, snr_db: float = 30.0,
-                            targets: np.ndarray | None = None) -> pd.DataFrame:
-    """One detection per CPI, target and pair: truth plus Gaussian noise, in the report schema.
-
-    pos, vel : [cpi, 3] (or [cpi, target, 3]); pairs : list of (p_gnb, p_ue).
-    Elevation is NaN unless ``sigma_elevation_deg`` is given.
-    """
-    pos = pos[:, None, :] if pos.ndim == 2 else pos
-    vel = vel[:, None, :] if vel.ndim == 2 else vel
-    rows = []
-    for c in range(pos.shape[0]):
-        for k, (g, u) in enumerate(pairs):
-            for it in range(pos.shape[1]):
-                p, v = pos[c, it], vel[c, it]
-                el = np.nan
-                if sigma_elevation_deg is not None:
-                    el = np.degrees(elevation(p, g)) + sigma_elevation_deg * rng.standard_normal()
-                rows.append({"cpi": c, "t_s": t_s[c], "pair": k, "rank": it,
-                             "excess_range_m": float(excess_range(p, g, u)) + sigma_range_m * rng.standard_normal(),
-                             "range_rate_mps": float(range_rate(p, v, g, u)) + sigma_range_rate_mps * rng.standard_normal(),
-                             "azimuth_deg": np.degrees(azimuth(p, g)) + sigma_azimuth_deg * rng.standard_normal(),
-                             "elevation_deg": el, "snr_db": snr_db, "cfar_margin_db": 10.0, "range_bin": 0,
-                             "doppler_bin": 0})
-    return pd.DataFrame(rows, columns=DETECTION_COLUMNS)
+from ...config import RunConfig
+from ...geometry import azimuth, elevation, excess_range, range_rate
+from ...phy.pipeline import DETECTION_COLUMNS
+from ...tracking.initiator import MeasurementInversionInitiator
+from ...tracking.types import TRACK_COLUMNS
+from ...tracking.xapp import Tracker, reports_from_detections
 
 
 # -- the offline studies of the altitude appendices ---------------------------------------------------
@@ -87,7 +42,7 @@ def harness_scenario(cfg: RunConfig, num_static_taps: int | None = None):
 
 def harness_truth(cfg: RunConfig, scene) -> pd.DataFrame:
     """The truth table (schema of ``truth.parquet``) over the whole trajectory of ``cfg``."""
-    from ..channel.emulator import ChannelEmulator
+    from ...channel.emulator import ChannelEmulator
 
     return ChannelEmulator(harness_scenario(cfg), scene).truth()
 
@@ -124,8 +79,8 @@ def ground_echo_channel(em, c: int, k: int, polarisation: str, material: str | N
     ndarray, complex [rx, tx, occasion, tone]
         In channel-gain units, on the pair's tones, delays from its uplink timing reference.
     """
-    from ..channel.materials import complex_permittivity, fresnel_te, fresnel_tm
-    from ..channel.srs import channel_on_tones
+    from ...channel.materials import complex_permittivity, fresnel_te, fresnel_tm
+    from ...channel.srs import channel_on_tones
 
     zg = em.scene.ground.z_m
     eps = complex_permittivity(material or em.scene.ground.material, em.carrier_hz)
@@ -193,10 +148,10 @@ def ideal_channel_detections(cfg: RunConfig, scene, ground_echo: tuple[str, str 
         NaN: a noiseless map has neither); a CPI whose echo is occluded, or whose true excess
         range lies outside the range gate (where the pipeline could not detect it), has no row.
     """
-    from ..channel.emulator import ChannelEmulator
-    from ..phy.aoa import dual_phase_ramp_upa
-    from ..phy.pipeline import SensingPipeline, parabolic_offsets
-    from ..phy.rdmap import noncoherent_sum, range_doppler
+    from ...channel.emulator import ChannelEmulator
+    from ...phy.aoa import dual_phase_ramp_upa
+    from ...phy.pipeline import SensingPipeline, parabolic_offsets
+    from ...phy.rdmap import noncoherent_sum, range_doppler
 
     em = ChannelEmulator(harness_scenario(cfg, num_static_taps=0), scene)
     sens = cfg.sensing.model_copy(update={"clutter_rank": 0, "cfo_compensation": False})

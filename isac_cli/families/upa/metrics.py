@@ -12,15 +12,15 @@ Metric families
     and the gNB transforms are deterministic functions of both) and checked against the reported
     angles before it is used.
 ``upa_ideal``
-    The ideal-channel observability harness (:mod:`isac_cli.tracking.harness`): the clean
+    The ideal-channel observability harness (:mod:`.harness`): the clean
     per-CPI echo, no noise, CFAR or CFO; angles by the same separable estimator; the 3-D EKF
     initialised at a deliberately wrong altitude. Computed from the run's configuration only.
 ``altitude_bias``
     What could bias the UPA's altitude: the same ideal channel with the echo's ground-reflected
     copy, the tracker referenced to the array's bottom row, or an elevation-scale error.
 
-Macro families and figures: :mod:`.reporting` (the report registries import it themselves, so
-this module imports nothing from :mod:`isac_cli.report`).
+Macro families and figures: :mod:`.figures` (``upa_ideal`` and ``altitude_bias`` are studies:
+nodes of the run computed from its configuration alone, cached and verified like the run).
 """
 
 from __future__ import annotations
@@ -29,9 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..metrics.registry import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
-from ..metrics.run_metrics import Gates
-from . import altitude  # noqa: F401  (registers the altitude family)
+from ...metrics.run_metrics import Gates
+from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family, study
 
 
 @dataclass(frozen=True)
@@ -162,10 +161,10 @@ def detection_snapshots(run: RunData) -> pd.DataFrame:
     Returns the detections table with ``snapshot`` (complex [element], transmit ports summed) and
     ``recompute_err_deg``.
     """
-    from ..channel.emulator import ChannelEmulator
-    from ..channel.scene import Scene
-    from ..phy.aoa import dual_phase_ramp_upa
-    from ..phy.pipeline import SensingPipeline
+    from ...channel.emulator import ChannelEmulator
+    from ...channel.scene import Scene
+    from ...phy.aoa import dual_phase_ramp_upa
+    from ...phy.pipeline import SensingPipeline
 
     cfg, det = run.config, run.table("detections").sort_values(["cpi", "pair", "rank"]).reset_index(drop=True)
     seed = int(run.record["seed"])
@@ -258,25 +257,25 @@ def track_elevation_deg(states: pd.DataFrame, p_gnb: np.ndarray) -> np.ndarray:
     return np.degrees(np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])))
 
 
-@metric_family("upa_ideal", reads=())
+@study("upa_ideal")
 def upa_ideal_family(run: RunData) -> FamilyResult:
     """Ideal-channel observability (paper App. UPA, Observability), from the run's configuration.
 
-    The clean per-CPI echo over the whole trajectory (:func:`~isac_cli.tracking.harness.ideal_channel_detections`:
+    The clean per-CPI echo over the whole trajectory (:func:`~.harness.ideal_channel_detections`:
     no noise, clutter, CFO or CFAR) gives per-CPI angles from the separable estimator; the
     production 3-D EKF runs on those detections, started at ``tracker.init_height_m`` when it is
-    set (the deliberately wrong altitude, :class:`~isac_cli.tracking.harness.AltitudeInitiator`)
+    set (the deliberately wrong altitude, :class:`~.harness.AltitudeInitiator`)
     or by the production initiator when it is null.
 
     Metrics: ``azimuth_rmse_deg``, ``elevation_rmse_deg``, ``range_rmse_m``,
     ``range_rate_rmse_mps`` (per-CPI estimates against the truth at the CPI centre),
     ``elevation_corr`` (of the per-CPI elevation estimates with the truth); the track's
-    altitude metrics (:func:`~isac_cli.studies.altitude.harness_metrics`); ``elevation_track_rmse_deg``
+    altitude metrics (:func:`~.altitude.harness_metrics`); ``elevation_track_rmse_deg``
     and ``elevation_track_corr``: the tracked position's elevation at the gNB against the truth.
     The live run of the campaign (one CPI) is not read: the study needs no artifact.
     """
-    from ..channel.scene import Scene
-    from ..tracking.harness import closest_states, harness_truth, ideal_channel_detections, run_tracker
+    from ...channel.scene import Scene
+    from .harness import closest_states, harness_truth, ideal_channel_detections, run_tracker
     from .altitude import harness_metrics
 
     cfg = run.config
@@ -317,7 +316,7 @@ BIAS_ELEVATION_SCALES = (0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1)
 
 
 def _bias_metrics(det: pd.DataFrame, truth: pd.DataFrame, cfg, pairs) -> dict:
-    from ..tracking.harness import closest_states, run_tracker
+    from .harness import closest_states, run_tracker
 
     m = det.merge(truth, on=["cpi", "pair"], suffixes=("", "_true"))
     cpis = truth.drop_duplicates("cpi")[["cpi", "t_s"]]
@@ -327,26 +326,26 @@ def _bias_metrics(det: pd.DataFrame, truth: pd.DataFrame, cfg, pairs) -> dict:
             "height_bias_m": float(st.dz.mean()) if len(st) else float("nan")}
 
 
-@metric_family("altitude_bias", reads=())
+@study("altitude_bias")
 def altitude_bias_family(run: RunData) -> FamilyResult:
     """What could bias the UPA's altitude (paper App. UPA, "Repeatability without unbiasedness").
 
-    On the ideal channel of the run's configuration (:func:`~isac_cli.tracking.harness.ideal_channel_detections`,
+    On the ideal channel of the run's configuration (:func:`~.harness.ideal_channel_detections`,
     noiseless, so every difference is the mechanism's), the production 3-D EKF's final height
     error, mean height error and the per-CPI elevation bias, as metrics ``<variant>:<metric>``:
 
     * ``echo_only``: the reproduction's echo (one direct point-scatterer tap);
     * ``ground_{tm,te}_{dry,concrete}``: plus the echo's ground-reflected copy on the gNB leg
-      (:func:`~isac_cli.tracking.harness.ground_echo_channel`), vertical (TM) or horizontal (TE)
+      (:func:`~.harness.ground_echo_channel`), vertical (TM) or horizontal (TE)
       polarisation, the scene's very dry ground or Sionna's bundled concrete floor;
     * ``phase_centre_bottom_row``: the tracker's gNB reference at the array's lowest row instead of
       its phase centre (``-(rows - 1) d / 2`` in z);
     * ``scale_<s>``: the estimator assuming a row spacing ``1 / s`` times the true one, an
-      elevation-scale error ``s - 1`` (:func:`~isac_cli.tracking.harness.rescale_elevation`), for
+      elevation-scale error ``s - 1`` (:func:`~.harness.rescale_elevation`), for
       ``s`` in :data:`BIAS_ELEVATION_SCALES`.
     """
-    from ..channel.scene import Scene
-    from ..tracking.harness import harness_truth, ideal_channel_detections, rescale_elevation
+    from ...channel.scene import Scene
+    from .harness import harness_truth, ideal_channel_detections, rescale_elevation
 
     cfg = run.config
     scene = Scene.model_validate(run.record["scene"])

@@ -1,0 +1,77 @@
+"""The one calibration of the testbed profile's per-occasion timing jitter (``isac calibrate jitter``).
+
+The testbed profile (``isac_cli/config/profiles/testbed.yaml``) quotes every parameter from the
+paper's text or derives it from one stated signature by one documented calibration. The jitter
+``timing_jitter_sigma_s`` is the derived one: the rank-1 echo-cell SNR the text states for the
++0 dBsm operating point (17 dB at K_c = 1, App. Detector characterization) fixes it through
+:func:`calibrate_jitter_sigma_s`, a bisection of :func:`echo_cell_snr_db` (the ``detector_pd``
+family's ``cell_snr_db`` definition) over the same seeds and CPIs at every step. It runs the
+channel and the gNB transforms, so it is a command of its own, never part of a metric.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ...channel.emulator import ChannelEmulator
+from ...determinism import compute_boundary
+from ...phy.pipeline import SensingPipeline
+from ..detector.metrics import roc_table
+
+
+@compute_boundary
+def echo_cell_snr_db(cfg, scene, seeds, cpis=None) -> float:
+    """Median echo-cell SNR [dB] of a run configuration over its observable CPIs and ``seeds``.
+
+    The detector characterization's definition (``detector_pd``'s ``cell_snr_db``): per CPI, the
+    largest SNR (cell power over the ring-median noise estimate) among the 512 cells of largest
+    raw CFAR margin that lie on target (:func:`~isac_cli.families.detector.metrics.roc_table`), so it is
+    defined whether or not NMS / keep-strongest report that cell. ``cfg`` : RunConfig; ``cpis``
+    : CPI indices (all by default).
+    """
+    sensing = cfg.sensing.model_copy(update={"export_candidates": 512})
+    snr = []
+    for seed in seeds:
+        em = ChannelEmulator(cfg.scenario(), scene)
+        phy = SensingPipeline.from_config(cfg, sensing)
+        cs = range(em.num_cpi) if cpis is None else cpis
+        truth = em.truth()
+        rows = []
+        for c in cs:
+            for k, h in enumerate(em.cpi(c, seed)[0]):
+                _, d = phy.process(h, k, c, float(em.cpi_centre(c)))
+                rows.append({"cpi": c, "pair": k, **{n: v for n, v in d.items() if n.startswith("cand_")}})
+        roc = roc_table(truth[truth.cpi.isin(list(cs))], pd.DataFrame(rows), cfg)
+        snr.append(roc.onsnr_db.to_numpy())
+    return float(np.median(np.concatenate(snr)))
+
+
+def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None, lo_s: float = 1e-11,
+                             hi_s: float = 1e-8, tol_db: float = 0.05, max_iter: int = 30) -> tuple[float, float]:
+    """Per-occasion timing jitter that puts the rank-``K_c`` echo-cell SNR on ``target_snr_db``.
+
+    The residual a jittered static return leaves after deflation grows as ``sigma_j^2``
+    (:func:`~isac_cli.channel.impairments.jitter_residual_fraction`), so the echo-cell SNR falls monotonically with
+    ``sigma_j``; bisection in ``log sigma_j`` on :func:`echo_cell_snr_db` (same seeds and CPIs at
+    every step, so the noise is common) until the SNR is within ``tol_db``. Every other field of
+    ``cfg`` (the profile's other mechanisms, the target, ``clutter_rank``) is held.
+    Returns ``(sigma_j [s], measured SNR [dB])``.
+    """
+
+    def snr(sigma):
+        c = cfg.model_copy(update={"impairments": cfg.impairments.model_copy(update={"timing_jitter_sigma_s": sigma})})
+        return echo_cell_snr_db(c, scene, seeds, cpis)
+
+    lo, hi = np.log(lo_s), np.log(hi_s)
+    s_mid, v = float(np.exp(0.5 * (lo + hi))), float("nan")
+    for _ in range(max_iter):
+        s_mid = float(np.exp(0.5 * (lo + hi)))
+        v = snr(s_mid)
+        if abs(v - target_snr_db) <= tol_db:
+            break
+        if v > target_snr_db:
+            lo = np.log(s_mid)
+        else:
+            hi = np.log(s_mid)
+    return s_mid, v
