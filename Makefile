@@ -1,4 +1,4 @@
-# make all  : virtual environment, install, run the campaigns, aggregate, render, figures
+# make all  : virtual environment, install, run the campaigns, aggregate, render, figures, claims, report
 # make test : virtual environment, install, test suite
 PY ?= python3
 VENV := .venv
@@ -7,7 +7,7 @@ ISAC := $(BIN)/isac
 CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/altitude_mechanisms.yaml campaigns/load.yaml campaigns/load_agc.yaml campaigns/testbed_rank.yaml campaigns/tracker_testbed.yaml
 STAMP := $(VENV)/.installed
 
-.PHONY: all test venv campaigns aggregate tex figures claims bench clean
+.PHONY: all test venv campaigns aggregate tex figures claims report bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -43,8 +43,12 @@ figures: campaigns
 claims: aggregate
 	$(call timed,$(ISAC) claims,claims)
 
-all: live tex figures claims
-	@echo "results: outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
+# one page of everything: outputs/report/index.html (and report.md)
+report: claims figures tex
+	$(call timed,$(ISAC) report,report)
+
+all: live tex figures claims report
+	@echo "results: outputs/report/index.html (everything), outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
 
 # the latency campaign (\CAMPlat*): live runs (isac live, real processes, radio-time pace) into
 # outputs/runs/latency/, before aggregate reads them
@@ -59,7 +63,7 @@ bench: venv
 	$(BIN)/python benchmarks/channel_stage.py
 
 clean:
-	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures
+	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures outputs/report
 
 # placement / range-gate sweep (beyond the paper): 240 live runs, longer than 5 min, so not in `make all`
 .PHONY: sweep

@@ -228,7 +228,7 @@ def render_tex(
 
     if profile not in impairment_profiles():
         _fail(f"error: --profile: got {profile!r}; expected one of {impairment_profiles()}")
-    from .plugins import FamilyError, load_families
+    from .plugins import FamilyError, load_families, template_dirs
     from .report.render import TemplateError
 
     try:
@@ -237,7 +237,8 @@ def render_tex(
         _fail(f"error: {exc}")
     used: dict = {}
     try:
-        written, missing = render_all(tidy, templates, out / "tex", configs, inputs=read, profile=profile, used=used)
+        written, missing = render_all(tidy, [templates, *template_dirs()], out / "tex", configs, inputs=read,
+                                      profile=profile, used=used)
     except TemplateError as exc:
         _fail(f"error: {exc}")
     for w in written:
@@ -466,6 +467,29 @@ def claims(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hold
         typer.echo(tmd, nl=False)
     counts = ev.groupby(["profile", "verdict"]).size()
     typer.echo("; ".join(f"{p}: " + ", ".join(f"{n} {v}" for v, n in counts[p].items()) for p in ev.profile.unique()))
+
+
+@app.command()
+def report(
+    out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/, figures/, runs/."),
+    templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates."),
+    reference: Optional[Path] = typer.Option(None, "--reference", help="A folder of reference numbers files (*.tex), "
+                                             "e.g. the paper's: shown beside ours with the tolerance verdict."),
+    rel_tol: float = typer.Option(0.1, "--rel-tol", help="Relative tolerance of the reference comparison; the "
+                                  "tolerance is max(2 sd, rel_tol |ref|)."),
+):
+    """Write outputs/report/index.html and report.md: every table, figure and claim, ideal and testbed side by
+    side, each number linked to the runs behind it (reads only what earlier commands wrote)."""
+    from .campaign.store import IntegrityError
+    from .plugins import FamilyError, template_dirs
+    from .report.html import ReportError, write_report
+    from .report.render import TemplateError
+
+    try:
+        files = write_report(out, [templates, *template_dirs()], reference, rel_tol)
+    except (IntegrityError, TemplateError, ReportError, FamilyError) as exc:
+        _fail(f"error: {exc}")
+    typer.echo(f"wrote {len(files)} file(s); open {out / 'report' / 'index.html'}")
 
 
 calibrate_app = typer.Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter, the CFAR offset.")

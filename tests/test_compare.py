@@ -52,3 +52,15 @@ def test_compare_command_markdown_and_csv(tmp_path):
     assert res.output.splitlines()[2].endswith(",outside")
     res = runner.invoke(app, ["compare", "--reference", str(tmp_path / "nowhere"), "--out", str(tmp_path / "out")])
     assert res.exit_code == 2 and "nowhere" in res.output
+
+
+def test_several_definitions_on_one_line_are_read_apart(tmp_path):
+    """hybrid_numbers.tex puts several macros on a line: each is its own value, braces matched."""
+    from isac_cli.report.compare import read_numbers
+
+    (tmp_path / "h.tex").write_text("\\newcommand{\\MheightD}{\\textbf{??}}\\newcommand{\\MheightSDD}{3.1 $\\pm$ 0.2}"
+                                    "  % \\newcommand{\\Hidden}{9}\n\\newcommand{\\Pct}{95\\%}\n")
+    got = read_numbers(tmp_path)
+    assert set(got) == {"MheightD", "MheightSDD", "Pct"}
+    assert got["MheightD"][1].missing and (got["MheightSDD"][1].mean, got["MheightSDD"][1].sd) == (3.1, 0.2)
+    assert got["Pct"][1].mean == 95.0

@@ -26,7 +26,7 @@ from .store import canonical_hash, family_artifact, rows_frame
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 3, "sensing": 6, "tracking": 3}  # bump when a stage changes
+STAGE_VERSION = {"truth": 4, "sensing": 6, "tracking": 3}  # bump when a stage changes (truth 4: the rendered RCS)
 
 
 @dataclass(frozen=True)

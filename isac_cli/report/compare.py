@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 
-MACRO = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}\{(.*)\}\s*(?:%.*)?$")
 NUMBER = re.compile(r"^\s*([-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)\s*(?:\$\\pm\$\s*([-+]?\d+(?:\.\d*)?))?\s*\\?%?\s*$")
 MISSING_VALUES = {r"\textbf{??}", "??", ""}
 
@@ -43,14 +42,36 @@ def parse_value(text: str) -> Value:
     return Value(text.strip(), float(m.group(1)), float(m.group(2)) if m.group(2) else float("nan"))
 
 
+DEFINITION = re.compile(r"\\newcommand\{\\([A-Za-z]+)\}\{")
+COMMENT = re.compile(r"(?<!\\)%")
+
+
+def definitions(text: str) -> list[tuple[str, str]]:
+    """Every ``\\newcommand{\\Name}{value}`` of a TeX text, in order, ``value`` read up to its
+    matching brace (several definitions may share a line; ``%`` comments are skipped)."""
+    out = []
+    for line in text.splitlines():
+        m = COMMENT.search(line)
+        code = line[:m.start()] if m else line
+        pos = 0
+        while (d := DEFINITION.search(code, pos)) is not None:
+            depth, i = 1, d.end()
+            while i < len(code) and depth:
+                depth += {"{": 1, "}": -1}.get(code[i], 0) if code[i - 1] != "\\" else 0
+                i += 1
+            if depth:  # unbalanced: not a definition this reader can trust
+                break
+            out.append((d.group(1), code[d.end():i - 1]))
+            pos = i
+    return out
+
+
 def read_numbers(folder: Path) -> dict[str, tuple[str, Value]]:
     """``{macro: (file name, value)}`` over every ``*.tex`` in ``folder``."""
     out: dict[str, tuple[str, Value]] = {}
     for f in sorted(Path(folder).glob("*.tex")):
-        for line in f.read_text(encoding="utf-8", errors="replace").splitlines():
-            m = MACRO.match(line.strip())
-            if m:
-                out[m.group(1)] = (f.name, parse_value(m.group(2)))
+        for name, value in definitions(f.read_text(encoding="utf-8", errors="replace")):
+            out[name] = (f.name, parse_value(value))
     return out
 
 

@@ -26,15 +26,14 @@ from urllib.parse import quote
 
 import pandas as pd
 
-from ..campaign.store import bytes_hash, write_bytes
+from ..campaign.store import POOLED_DIR, bytes_hash, write_bytes
+from ..plugins import MACRO_FAMILIES, POOLED_CONFIGURATION, load_families
 from . import render as _render
 from .aggregate import read_metrics, summarise
 from .compare import Row, Value, compare, read_numbers, summary
+from .macros import configuration_profile
 
 PROFILES = ("ideal", "testbed")
-NEWCOMMAND_INLINE = re.compile(r"(?<=\S)[ \t]*(?=\\newcommand\{)")  # a definition after others on its line
-TEX_COMMENT = re.compile(r"(?<!\\)%")
-POOLED_CONFIGURATION = "_pooled"  # configuration of campaign-level (pooled-family) metric rows
 REPORT_DIR = "report"
 CAMPAIGN_DIR = "campaigns"  # per-campaign run pages, below REPORT_DIR
 
@@ -88,31 +87,11 @@ class Rendering:
 # -- inputs ----------------------------------------------------------------------------------------
 
 def _profile_of(cfg: dict) -> str:
-    """A resolved configuration's impairment profile (the rule of ``macros.configuration_profile``;
-    kept here so the report does not depend on where macro families live)."""
-    return str((cfg.get("impairments") or {}).get("profile", "ideal"))
+    """A resolved configuration's impairment profile."""
+    return configuration_profile(cfg)
 
 
-def read_numbers_split(folder: Path) -> dict[str, tuple[str, Value]]:
-    """:func:`~.compare.read_numbers` with every ``\\newcommand`` on a line of its own first (in a
-    temporary copy): it reads one macro per line, and the templates put several on one line
-    (``hybrid_numbers.tex``), which it would read as one macro holding the rest of the line."""
-    with tempfile.TemporaryDirectory(prefix="isac-report-numbers-") as tmp:
-        for f in sorted(Path(folder).glob("*.tex")):
-            text = f.read_text(encoding="utf-8", errors="replace")
-            (Path(tmp) / f.name).write_text("".join(map(_one_macro_per_line, text.splitlines(True))),
-                                            encoding="utf-8")
-        return read_numbers(Path(tmp))
-
-
-def _one_macro_per_line(line: str) -> str:
-    """``line`` with a line break before each ``\\newcommand`` that follows another, outside its comment."""
-    m = TEX_COMMENT.search(line)
-    code, comment = (line[:m.start()], line[m.start():]) if m else (line, "")
-    return NEWCOMMAND_INLINE.sub("\n", code) + comment
-
-
-def render_profiles(tidy: pd.DataFrame, configs: dict, templates: Path) -> dict[str, Rendering]:
+def render_profiles(tidy: pd.DataFrame, configs: dict, templates) -> dict[str, Rendering]:
     """Render every template under each of :data:`PROFILES` into a temporary folder and read it back."""
     out = {}
     for profile in PROFILES:
@@ -120,7 +99,7 @@ def render_profiles(tidy: pd.DataFrame, configs: dict, templates: Path) -> dict[
         with tempfile.TemporaryDirectory(prefix=f"isac-report-{profile}-") as tmp:
             written, _ = _render.render_all(tidy, templates, Path(tmp), configs, profile=profile, used=used,
                                             provenance=prov)
-            numbers = read_numbers_split(Path(tmp))
+            numbers = read_numbers(Path(tmp))
             files_with_macros = {f for f, _ in numbers.values()}
             tables = {w.name: w.read_text(encoding="utf-8") for w in sorted(written)
                       if w.name not in files_with_macros}
@@ -151,10 +130,9 @@ def _read_table(path: Path) -> tuple[pd.DataFrame | None, str]:
 
 
 def _family_doc(name: str) -> str:
-    fams = getattr(_render, "MACRO_FAMILIES", None)
     try:
-        return fams.get(name).doc if fams is not None else ""
-    except (KeyError, AttributeError):  # a family made up by a template or a claim
+        return MACRO_FAMILIES.get(name).doc
+    except KeyError:  # a family made up by a template or a claim
         return ""
 
 
@@ -591,15 +569,15 @@ class _Report:
                          for m, ps in sorted(by_macro.items()))
 
 
-def write_report(out: Path, templates: Path, reference: Path | None = None, rel_tol: float = 0.1) -> list[Path]:
+def write_report(out: Path, templates, reference: Path | None = None, rel_tol: float = 0.1) -> list[Path]:
     """Write ``out/report/index.html`` and ``out/report/report.md`` (+ one page per campaign,
     ``out/report/campaigns/<campaign>.html``) atomically; return the files written.
 
     Parameters
     ----------
     out : the output root (``metrics/``, ``runs/``, ``figures/`` below it), as the other commands.
-    templates : the folder of ``*.tex.j2`` templates (rendered under each profile into temporary
-        folders, never into ``out/tex``).
+    templates : the folder of ``*.tex.j2`` templates, or a list of folders (rendered under each
+        profile into temporary folders, never into ``out/tex``).
     reference : a folder of reference numbers files (``*.tex``, e.g. the paper's), or None.
     rel_tol : relative tolerance of the reference comparison (:func:`~.compare.compare`:
         ``max(2 sd, rel_tol * |reference|)``).
@@ -616,24 +594,26 @@ def write_report(out: Path, templates: Path, reference: Path | None = None, rel_
     and ``index.html`` last, so the index never links a page not yet written. Pages of campaigns
     no longer in the metrics are removed.
     """
-    out, templates = Path(out), Path(templates)
+    out = Path(out)
+    dirs = [Path(d) for d in (templates if isinstance(templates, (list, tuple)) else [templates])]
     if not (isinstance(rel_tol, (int, float)) and math.isfinite(rel_tol) and rel_tol >= 0):
         raise ReportError(f"--rel-tol: got {rel_tol!r}; expected a finite number >= 0")
-    if not templates.is_dir():
-        raise ReportError(f"{templates}: template folder not found")
+    for d in dirs:
+        if not d.is_dir():
+            raise ReportError(f"{d}: template folder not found")
     ref, ref_hashes = None, {}
     if reference is not None:
         reference = Path(reference)
         if not reference.is_dir():
             raise ReportError(f"{reference}: not a folder of numbers files")
-        ref = read_numbers_split(reference)
+        ref = read_numbers(reference)
         if not ref:
             raise ReportError(f"{reference}: no \\newcommand macro in any *.tex file")
         ref_hashes = {f.name: bytes_hash(f.read_bytes()) for f in sorted(reference.glob("*.tex"))}
     tidy, configs, hashes = read_metrics(out / "metrics")
-    renders = render_profiles(tidy, configs, templates)
+    renders = render_profiles(tidy, configs, dirs)
     groups = run_groups(tidy, configs)
-    tpl_hashes = {f.name: bytes_hash(f.read_bytes()) for f in sorted(templates.glob("*.tex.j2"))}
+    tpl_hashes = {f.name: bytes_hash(f.read_bytes()) for d in dirs for f in sorted(d.glob("*.tex.j2"))}
     mdir = out / "metrics"
     claims_csv, claims_note = _read_table(mdir / "claims.csv")
     profiles_csv, profiles_note = _read_table(mdir / "profiles.csv")

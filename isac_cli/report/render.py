@@ -276,10 +276,13 @@ class TemplateError(ValueError):
     """A template that cannot be rendered (one line: the template and the reason)."""
 
 
-def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
+def render_all(tidy: pd.DataFrame, templates_dir, out_dir: Path,
                configs: dict | None = None, inputs: dict | None = None, profile: str | None = None,
                used: dict | None = None, provenance: dict | None = None) -> tuple[list[Path], list[str]]:
     """Render every ``*.tex.j2`` template; returns written files and the missing macro names.
+
+    ``templates_dir``: a folder of templates, or a list of folders (the project's and those the
+    families ship, :func:`isac_cli.plugins.template_dirs`); two templates of one name are an error.
 
     ``profile``: the impairment profile to render (each family reads its configuration's
     profile twin, :meth:`Context.configuration_of`); ``used`` (a dict, filled if given):
@@ -294,12 +297,19 @@ def render_all(tidy: pd.DataFrame, templates_dir: Path, out_dir: Path,
 
     import yaml
 
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir)), undefined=jinja2.StrictUndefined,
+    dirs = [Path(d) for d in (templates_dir if isinstance(templates_dir, (list, tuple)) else [templates_dir])]
+    found: dict[str, Path] = {}
+    for d in dirs:
+        for tpl in sorted(d.glob("*.tex.j2")):
+            if tpl.name in found:
+                raise TemplateError(f"{tpl}: a template of this name is also in {found[tpl.name].parent}")
+            found[tpl.name] = tpl
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader([str(d) for d in dirs]), undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, autoescape=False)
     env.filters.update(FILTERS)
     ctx = Context(tidy, configs, profile)
     written, templates, outputs, texts = [], {}, {}, {}
-    for tpl in sorted(Path(templates_dir).glob("*.tex.j2")):
+    for tpl in sorted(found.values(), key=lambda t: t.name):
         templates[tpl.name] = hashlib.sha256(tpl.read_bytes()).hexdigest()
         try:
             ctx.begin_template()
