@@ -70,3 +70,27 @@ def test_every_camplat_macro_is_rendered(tmp_path):
     q = np.concatenate([_table("both", s).query("stage == 'queue'").ms.to_numpy() for s in (1001, 1002)])
     assert macros["CAMPlatqueueP"] == f"{np.percentile(q, 95):.1f}"
     assert macros["CAMPlatqueue"] == f"{q.mean():.1f} $\\pm$ {q.std(ddof=1):.1f}"
+
+
+def test_a_live_record_keys_its_latency_family_on_the_latency_table(tmp_path):
+    """The live writer (the batch executor's functions) keys the latency family on the sha256 of
+    the wall-clock latency table and records that hash: the run is complete as recorded, and a
+    latency table altered afterwards makes it incomplete, naming the file."""
+    from isac_cli.campaign.executor import check_run, execute, plan
+    from isac_cli.live.supervisor import _write_record
+
+    camp = load_campaign(ROOT / "campaigns" / "latency.yaml")
+    job = plan(camp, tmp_path)[0]
+    job = type(job)(job.campaign, job.configuration, job.seed, job.cfg.model_copy(update={"num_cpi": 2}),
+                    job.scene, job.out_root)
+    camp.configs[job.configuration] = job.cfg
+    assert execute(job) == "done"  # the batch stages; the latency family finds no table: no rows
+    assert pd.read_parquet(job.run_dir / "metrics.latency.parquet").empty
+    _table("e2", 1).to_parquet(job.run_dir / "latency.parquet", index=False)
+    _write_record(camp, job.configuration, job.seed, job.run_dir, {"transport": "e2"})
+    assert check_run(job) == (True, None)
+    rows = pd.read_parquet(job.run_dir / "metrics.latency.parquet").set_index("metric").value
+    assert rows["pipe_n"] == 20 and rows["pipe_max_ms"] == 29
+    _table("e2", 2).assign(ms=lambda t: t.ms + 1).to_parquet(job.run_dir / "latency.parquet", index=False)
+    complete, problem = check_run(job)
+    assert not complete and "latency.parquet: missing or altered" in problem

@@ -69,11 +69,17 @@ def _run_record(job: RunJob, keys: dict[str, str], hashes: dict[str, str], extra
     return {RECORD_HASH: record_digest(rec), **rec}
 
 
+INPUT_HASHES = "input_hashes"  # run.yaml: sha256 of the unhashed tables a family node is keyed on
+
+
 def write_run(job: RunJob, keys: dict[str, str], blobs: dict[str, bytes], extra: dict | None = None,
-              unhashed: frozenset = frozenset()) -> None:
+              unhashed: frozenset = frozenset(), input_hashes: dict[str, str] | None = None) -> None:
     """The one run-record writer (batch and live): every artifact's bytes to the run directory
     (atomic, each), then ``run.yaml`` last with the node keys and the sha256 of every artifact
-    but the wall-clock ones (``TIMING_ARTIFACTS`` and ``unhashed``)."""
+    but the wall-clock ones (``TIMING_ARTIFACTS`` and ``unhashed``); ``input_hashes``: those of
+    the wall-clock tables a family node read (its key depends on them)."""
+    if input_hashes:
+        extra = {**(extra or {}), INPUT_HASHES: dict(sorted(input_hashes.items()))}
     hashes = {}
     for name in sorted(blobs):
         p = job.run_dir / f"{name}.parquet"
@@ -135,7 +141,14 @@ def check_run(job: RunJob) -> tuple[bool, str | None]:
         return False, None if problem == LEGACY_RECORD else f"{rec_path}: {problem}"
     if (rec["campaign"], rec["configuration"], rec["seed"]) != (job.campaign, job.configuration, job.seed):
         return False, f"{rec_path}: the record of another run"
-    if rec["stage_keys"] != job.node_keys() or \
+    # artifacts no stage produces (a live run's latency) key the families that read them by their
+    # sha256, recorded as the run's input hashes: the file must still be what was recorded
+    inputs = rec.get(INPUT_HASHES) or {}
+    for name, h in sorted(inputs.items()):
+        p = d / f"{name}.parquet"
+        if not p.exists() or file_hash(p) != h:
+            return False, f"{p}: missing or altered since the run (hash mismatch)"
+    if rec["stage_keys"] != node_keys(job.cfg, job.scene, job.seed, inputs) or \
             rec["config"] != job.cfg.model_dump(mode="json") or rec["scene"] != job.scene.model_dump(mode="json"):
         return False, None
     names = [n for st in STAGES for n in st.outputs]

@@ -326,7 +326,7 @@ def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict
     wall-clock ``latency`` table is not hashed in the record; a family that reads it is keyed on
     its sha256."""
     from ..campaign.executor import RunJob, compute_families, write_run
-    from ..campaign.stages import STAGES, stage_keys
+    from ..campaign.stages import STAGES, family_nodes, stage_keys
     from ..campaign.store import StageCache, bytes_hash, cache_root
 
     cfg = camp.configs[configuration]
@@ -340,9 +340,11 @@ def _write_record(camp, configuration: str, seed: int, run_dir: Path, live: dict
             raise LiveError(f"{p}: missing after the live run")
         blobs[name] = p.read_bytes()
     keys = stage_keys(cfg, camp.scene, seed)
-    compute_families(job, keys, blobs, StageCache(cache_root(job.out_root)),
-                     artifact_hashes={"latency": bytes_hash(blobs["latency"])})
-    write_run(job, keys, blobs, extra={"driver": "live", "live": live}, unhashed=frozenset({"latency"}))
+    read = {a for node in family_nodes(cfg) for a in node.family.reads}
+    inputs = {"latency": bytes_hash(blobs["latency"])} if "latency" in read else {}
+    compute_families(job, keys, blobs, StageCache(cache_root(job.out_root)), artifact_hashes=inputs)
+    write_run(job, keys, blobs, extra={"driver": "live", "live": live}, unhashed=frozenset({"latency"}),
+              input_hashes=inputs)
 
 
 def file_lock(path: Path, on_wait=None):
