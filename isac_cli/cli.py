@@ -500,7 +500,7 @@ app.add_typer(calibrate_app, name="calibrate")
 def calibrate_jitter(
     manifest: Path = typer.Argument(..., help="Campaign manifest holding the configuration to calibrate."),
     configuration: str = typer.Option(..., "--config", "-c", help="The configuration (its other impairments held)."),
-    target_snr_db: float = typer.Option(17.0, "--target-snr-db", help="Median echo-cell SNR to reach [dB] (the "
+    target_snr_db: float = typer.Option(17.0, "--target-snr-db", help="Median echo-cell SNR to reach, in dB (the "
                                         "paper's rank-1 value, App. Detector characterization)."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Seeds (default: the manifest's first three)."),
     every: int = typer.Option(1, "--every", help="Use every n-th CPI (1: all)."),

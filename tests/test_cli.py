@@ -170,3 +170,29 @@ def test_a_bad_cfar_backend_is_one_line_before_anything_runs(tmp_path, monkeypat
     [line] = [ln for ln in res.output.splitlines() if ln.strip()]
     assert line == "error: ISAC_CFAR_BACKEND='bogus': expected auto, numpy or numba"
     assert not (tmp_path / "o").exists()
+
+
+def test_calibrate_commands_refuse_what_they_cannot_calibrate(tmp_path):
+    res = runner.invoke(app, ["calibrate", "cfar", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "detector_pfa: no pooled learning result" in res.output
+    res = runner.invoke(app, ["calibrate", "jitter", str(SMOKE), "-c", "nope"])
+    assert res.exit_code == 2 and "--config: got 'nope'; expected one of ['baseline']" in res.output
+
+
+def test_calibrate_jitter_lands_on_its_target(monkeypatch):
+    """The bisection stops within its tolerance of the target: with a stand-in SNR law (SNR falls
+    as 20 log10 of the jitter, as the residual's sigma^2 growth gives) the result is the law's
+    inverse at the target."""
+    import numpy as np
+
+    from isac_cli.families.testbed import calibration as cal
+
+    def law(cfg, scene, seeds, cpis=None):  # 17 dB at sigma = 1 ns
+        return 17.0 - 20 * np.log10(cfg.impairments.timing_jitter_sigma_s / 1e-9)
+
+    monkeypatch.setattr(cal, "echo_cell_snr_db", law)
+    from isac_cli.campaign.manifest import load_campaign
+
+    c = load_campaign(SMOKE)
+    sigma, snr = cal.calibrate_jitter_sigma_s(c.configs["baseline"], c.scene, 17.0, [7])
+    assert abs(snr - 17.0) <= 0.05 and sigma == pytest.approx(1e-9, rel=0.006)
