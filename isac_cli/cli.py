@@ -516,10 +516,7 @@ def calibrate_jitter(
         _fail(f"error: --every: got {every}; expected an integer >= 1")
     seeds = list(seed or c.header.seeds[:3])
     cfg = c.configs[configuration]
-    num = cfg.scenario()
-    from .channel.emulator import ChannelEmulator
-
-    cpis = range(0, int(ChannelEmulator(num, c.scene).num_cpi), every)
+    cpis = range(0, int(cfg.resolved_num_cpi), every)
     sigma, snr = calibrate_jitter_sigma_s(cfg, c.scene, target_snr_db, seeds, cpis)
     typer.echo(f"timing_jitter_sigma_s: {sigma:.4g}   # median echo-cell SNR {snr:.2f} dB (target {target_snr_db:g} dB) "
                f"over seeds {seeds}, {len(cpis)} CPI(s) each, {c.name}/{configuration}")

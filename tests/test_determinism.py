@@ -6,7 +6,6 @@ import os
 import subprocess
 import sys
 
-import pytest
 import scipy.linalg  # noqa: F401  (its own OpenBLAS: listed before the pools are counted)
 from threadpoolctl import threadpool_info, threadpool_limits
 

@@ -3,7 +3,6 @@ bistatic Jacobian, the two-pair fix, the schema-2 report through a two-UE sensin
 harness's detections, initiator and scoring, and the manifests. Known answers only."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from isac_cli.campaign.manifest import load_campaign

@@ -84,20 +84,12 @@ def machine_memory_bytes() -> int:
 # -- trajectories and CPIs -----------------------------------------------------------------
 
 def trajectory_duration_s(traj) -> float:
-    if traj.kind == "transit":
-        return float(np.linalg.norm(np.subtract(traj.end_m, traj.start_m)) / traj.speed_mps)
     return float(traj.duration_s)
 
 
 def num_cpis(cfg: RunConfig) -> int:
-    """CPIs of a run: ``num_cpi`` if given, else the shortest trajectory over the CPI length
-    (the channel emulator's rule)."""
-    if cfg.num_cpi is not None:
-        return cfg.num_cpi
-    if not cfg.targets:
-        return 0
-    dur = min(trajectory_duration_s(t.trajectory) for t in cfg.targets)
-    return int(math.floor(dur / cfg.numerology().cpi_s + 1e-9))
+    """CPIs of a run (:attr:`~isac_cli.config.run.ScenarioConfig.resolved_num_cpi`; 0 when unknown)."""
+    return int(cfg.resolved_num_cpi or 0)
 
 
 def _shortest_target(cfg: RunConfig) -> int:

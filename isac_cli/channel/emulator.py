@@ -70,13 +70,9 @@ class ChannelEmulator:
         self.t_cpi = self.t_srs * self.n_occ
         self.trajectories = [make_trajectory(t.trajectory) for t in cfg.targets]
         self.rcs_m2 = [target_rcs_m2(t) for t in cfg.targets]
-        if cfg.num_cpi is not None:
-            self.num_cpi = cfg.num_cpi
-        elif self.trajectories:
-            dur = min(tr.duration_s for tr in self.trajectories)
-            self.num_cpi = int(np.floor(dur / self.t_cpi + 1e-9))
-        else:
+        if cfg.resolved_num_cpi is None:
             raise ValueError("num_cpi must be given when there are no targets")
+        self.num_cpi = int(cfg.resolved_num_cpi)
         # Link budget: per-tone transmit power and per-subcarrier thermal noise.
         n_sc_total = self.numerology.num_subcarriers
         noise_dbm = thermal_noise_dbm(r.noise_bandwidth_hz, r.gnb_noise_figure_db) + r.interference_margin_db

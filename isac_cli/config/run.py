@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
 from pydantic import Field, model_validator
 
 from ..constants import SC_PER_PRB
@@ -28,8 +31,33 @@ class MetricsConfig(Strict):
     ospa_cutoff_m: float = Field(20.0, gt=0)
 
 
+@dataclass(frozen=True)
+class Gates:
+    """Resolution-derived gates of the metrics (defaults: the paper's numerology).
+
+    on_target_range_m, on_target_rate_mps : on-target window in excess range [m] and range
+    rate [m/s]; sign_min_rate_mps : true |range rate| above which the sign is scored [m/s];
+    ospa_cutoff_m : OSPA/GOSPA cut-off c [m].
+    """
+
+    on_target_range_m: float = 16.04
+    on_target_rate_mps: float = 0.564
+    sign_min_rate_mps: float = 0.0706
+    ospa_cutoff_m: float = 20.0
+
+    @classmethod
+    def from_config(cls, cfg) -> "Gates":
+        num, m = cfg.numerology(), cfg.metrics
+        return cls(m.on_target_range_cells * num.range_resolution_m, m.on_target_rate_cells * num.doppler_resolution_mps,
+                   num.doppler_bin_mps, m.ospa_cutoff_m)
+
+
 class ScenarioConfig(Strict):
-    """What the channel stage needs: radio, SRS, geometry, targets, channel and impairments."""
+    """What the channel stage needs: radio, SRS, geometry, targets, channel and impairments.
+
+    Derived values (properties; plain, not cached, so a ``model_copy(update=...)`` never
+    carries a stale one): :attr:`resolved_num_cpi`, :attr:`bistatic_pairs`, :attr:`has_elevation`.
+    """
 
     radio: RadioConfig = RadioConfig()
     srs: SrsConfig = SrsConfig()
@@ -40,6 +68,28 @@ class ScenarioConfig(Strict):
     impairments: ImpairmentConfig = ImpairmentConfig()
     num_cpi: int | None = Field(None, gt=0)
     blind_zone_bistatic_angle_deg: float = Field(150.0, gt=0, le=180)
+
+    @property
+    def resolved_num_cpi(self) -> int | None:
+        """CPIs of the run: ``num_cpi`` when given, else the shortest trajectory over T_CPI
+        (None without targets: a target-absent run must state ``num_cpi``)."""
+        if self.num_cpi is not None:
+            return self.num_cpi
+        if not self.targets:
+            return None
+        dur = min(t.trajectory.duration_s for t in self.targets)
+        return int(np.floor(dur / (self.srs.period_s * self.srs.num_occasions) + 1e-9))
+
+    @property
+    def bistatic_pairs(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``(p_gnb [3], p_ue [3])`` of every bistatic pair [m], indexed like ``pair``."""
+        g = np.array(self.gnb.position_m, float)
+        return [(g.copy(), np.array(u.position_m, float)) for u in self.ues]
+
+    @property
+    def has_elevation(self) -> bool:
+        """Whether the gNB array has a vertical aperture (more than one row): elevation is measured."""
+        return self.gnb.array.num_rows > 1
 
     @model_validator(mode="after")
     def _phase_offsets_match_array(self):
@@ -99,3 +149,8 @@ class RunConfig(ScenarioConfig):
 
     def numerology(self) -> Numerology:
         return Numerology(self.radio, self.srs, self.sensing.num_range_bins, self.sensing.num_doppler_bins)
+
+    @property
+    def gates(self) -> Gates:
+        """The metrics' on-target gates from this run's numerology (:class:`Gates`)."""
+        return Gates.from_config(self)

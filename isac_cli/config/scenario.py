@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Literal, Union
@@ -43,6 +45,11 @@ class TransitConfig(Strict):
     start_m: Vec3
     end_m: Vec3
     speed_mps: float = Field(gt=0)
+
+    @property
+    def duration_s(self) -> float:
+        """Time from start to end [s]."""
+        return float(np.linalg.norm(np.subtract(self.end_m, self.start_m)) / self.speed_mps)
 
     @model_validator(mode="after")
     def _has_length(self):

@@ -274,11 +274,11 @@ def main(spec: Spec) -> int:
     try:
         camp, cfg = load_run(spec)
         src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed)
-        from ..channel.emulator import ChannelEmulator
+        from ..campaign.stages import STAGES, run_stage
         from ..phy.sm_sens import DetectionReport, decode
         from .store import open_store
 
-        truth = ChannelEmulator(src.scenario, camp.scene).truth()  # the truth stage, as compute_truth
+        truth = run_stage(STAGES[0], cfg, camp.scene, spec.seed, {})["truth"]  # the batch truth stage itself
         run_id = f"{camp.name}/{spec.configuration}/seed-{spec.seed}"
         store = open_store(spec.store, Path(spec.run_dir), run_id)
         meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)

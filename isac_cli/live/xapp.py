@@ -218,10 +218,9 @@ def main(spec: Spec) -> int:
     ric = qc = store = live = None
     try:
         camp, cfg = load_run(spec)
-        from ..channel.emulator import ChannelEmulator
         from .store import open_store
 
-        num_cpi = int(ChannelEmulator(cfg.scenario(), camp.scene).num_cpi)
+        num_cpi = int(cfg.resolved_num_cpi)
         store = open_store(spec.store, Path(spec.run_dir), f"{camp.name}/{spec.configuration}/seed-{spec.seed}")
         inbox: queue_mod.Queue = queue_mod.Queue()
         primary = "e2" if spec.uses_e2 else "queue"

@@ -32,34 +32,13 @@ Conventions (stated once, used everywhere):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
+from ..config.run import Gates  # noqa: F401  (the metrics' gates, derived from the configuration)
 from .multitarget import gospa, ospa
 from .stats import chi2_verdict
-
-
-@dataclass(frozen=True)
-class Gates:
-    """Resolution-derived gates of the metrics (defaults: the paper's numerology).
-
-    on_target_range_m, on_target_rate_mps : on-target window in excess range [m] and range
-    rate [m/s]; sign_min_rate_mps : true |range rate| above which the sign is scored [m/s];
-    ospa_cutoff_m : OSPA/GOSPA cut-off c [m].
-    """
-
-    on_target_range_m: float = 16.04
-    on_target_rate_mps: float = 0.564
-    sign_min_rate_mps: float = 0.0706
-    ospa_cutoff_m: float = 20.0
-
-    @classmethod
-    def from_config(cls, cfg) -> "Gates":
-        num, m = cfg.numerology(), cfg.metrics
-        return cls(m.on_target_range_cells * num.range_resolution_m, m.on_target_rate_cells * num.doppler_resolution_mps,
-                   num.doppler_bin_mps, m.ospa_cutoff_m)
 
 
 def _pearson(a, b) -> float:

@@ -26,8 +26,8 @@ from urllib.parse import quote
 
 import pandas as pd
 
-from ..campaign.store import POOLED_DIR, bytes_hash, write_bytes
-from ..plugins import MACRO_FAMILIES, POOLED_CONFIGURATION, load_families
+from ..campaign.store import bytes_hash, write_bytes
+from ..plugins import MACRO_FAMILIES, POOLED_CONFIGURATION
 from . import render as _render
 from .aggregate import read_metrics, summarise
 from .compare import Row, Value, compare, read_numbers, summary

@@ -302,7 +302,7 @@ def detector_pd_family(run: RunData) -> FamilyResult:
     cfg, res = run.config, FamilyResult()
     if not len(truth):
         return res
-    gates = Gates.from_config(cfg)
+    gates = cfg.gates
     cell_m = cfg.numerology().range_resolution_m
     t = detection_table(truth, det, gates)
     names = [tc.name for tc in cfg.targets]
@@ -368,7 +368,7 @@ def roc_table(truth: pd.DataFrame, cpi: pd.DataFrame, cfg) -> pd.DataFrame:
     them (the echo-cell SNR, independent of NMS and of any threshold), and ``censor_db``. At a
     threshold ``t`` the CPI is detected iff ``onmax_db >= t``; it is *censored* (undecidable)
     iff no on-target cell is listed and ``t <= censor_db``."""
-    gates = Gates.from_config(cfg)
+    gates = cfg.gates
     num = cfg.numerology()
     nd = cfg.sensing.num_doppler_bins
     obs = truth[truth.observable][["cpi", "pair", "target", "excess_range_m", "range_rate_mps"]]

@@ -63,12 +63,11 @@ def fusion_family(run: RunData) -> FamilyResult:
     from ...channel.scene import Scene
     from ..upa.harness import analytic_detections, closest_states, harness_truth, run_tracker
     from ..upa.altitude import harness_metrics
-    from ..upa.metrics import run_pairs
 
     cfg, seed = run.config, run.seed
     tc = cfg.tracker
     truth = harness_truth(cfg, Scene.model_validate(run.record["scene"]))
-    pairs = run_pairs(cfg)
+    pairs = cfg.bistatic_pairs
     sigma_el = tc.sigma_elevation_deg if (cfg.gnb.array.num_rows > 1 and tc.use_elevation) else None
     det = analytic_detections(truth, pairs, rng_for(seed, "harness", "noise"), tc.sigma_range_m,
                               tc.sigma_range_rate_mps, tc.sigma_azimuth_deg, sigma_el)

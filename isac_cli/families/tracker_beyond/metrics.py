@@ -4,7 +4,6 @@ invariant to relabelling (:mod:`isac_cli.metrics.identity`; paper Sec. Track fra
 from __future__ import annotations
 
 from ...metrics.identity import identity_metrics
-from ...metrics.run_metrics import Gates
 from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
 
 
@@ -17,7 +16,7 @@ def identity_family(run: RunData) -> FamilyResult:
         return res
     cfg = run.config
     per, pooled, matches = identity_metrics(truth, run.table("detections"), tracks, cfg.tracker.id_policy,
-                                            Gates.from_config(cfg))
+                                            cfg.gates)
     for target, m in per.items():
         res.add(m, POOLED_PAIR, target)
     res.add(pooled, POOLED_PAIR, POOLED_TARGET)

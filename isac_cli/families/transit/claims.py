@@ -4,7 +4,6 @@ quantities with the one-mechanism-at-a-time configurations beside them."""
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 
 from ...plugins import MacroFamily, claim, report_table

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
-from ...metrics.run_metrics import Gates, _rmse, measurement_metrics, multitarget_metrics, target_tracking_metrics
+from ...metrics.run_metrics import _rmse, measurement_metrics, multitarget_metrics, target_tracking_metrics
 
 
 def _pool_measurements(parts: list[tuple[dict, pd.DataFrame]]) -> dict:
@@ -35,7 +35,7 @@ def measurement_family(run: RunData) -> FamilyResult:
     if not len(truth):
         res.add({"detections": float(len(det))})
         return res
-    gates = Gates.from_config(run.config)
+    gates = run.config.gates
     parts = []
     for (pair, target), _ in truth.groupby(["pair", "target"], sort=True):
         m, errs = measurement_metrics(truth, det, gates, pair=int(pair), target=target)
@@ -58,7 +58,7 @@ def tracking_family(run: RunData) -> FamilyResult:
         res.add({"track_ids": float(tracks.track.nunique()) if len(tracks) else 0.0})
         return res
     cfg = run.config
-    gates = Gates.from_config(cfg)
+    gates = cfg.gates
     use_el = cfg.tracker.kind == "3d" and cfg.tracker.use_elevation and bool(det.elevation_deg.notna().any())
     per, switches, scored = [], [], []
     for target in sorted(truth.target.unique()):

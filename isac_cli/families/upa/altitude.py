@@ -85,7 +85,7 @@ def altitude_family(run: RunData) -> FamilyResult:
     res = FamilyResult()
     if not len(truth):
         return res
-    gates = Gates.from_config(run.config)
+    gates = run.config.gates
     frames = []
     for target in sorted(truth.target.unique()):
         s = scored_states(truth, det, tracks, gates, target)

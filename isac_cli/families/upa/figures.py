@@ -21,7 +21,7 @@ def _table(d: Path, family: str, table: str):
 def fig_upa_angle_vs_geometry(out: Path, plt):
     """Per-CPI azimuth and elevation error along the transit (first seed), segments shaded."""
     run = load_run(run_dir(out, "upa"))
-    e = computefamily_result("upa_angles", run).tables["angles"]
+    e = family_result(run_dir(out, "upa"), "upa_angles").tables["angles"]
     e = e[e.pair == 0]
     t = run.table("truth")
     t = t[t.pair == 0]

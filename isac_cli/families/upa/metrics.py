@@ -118,7 +118,7 @@ def upa_angles_family(run: RunData) -> FamilyResult:
     res = FamilyResult()
     if not len(truth):
         return res
-    e = angle_errors(truth, det, Gates.from_config(run.config))
+    e = angle_errors(truth, det, run.config.gates)
     for (pair, target), g in e.groupby(["pair", "target"]):
         res.add(angle_metrics(g), int(pair), target)
     res.add(angle_metrics(e), POOLED_PAIR, POOLED_TARGET)
@@ -213,7 +213,7 @@ def upa_coherence_family(run: RunData) -> FamilyResult:
     rows, cols = phase_ramp_coherence(np.stack(d.snapshot.to_numpy()), a.num_rows, a.num_cols)
     d = d.assign(row_coherence=rows, col_coherence=cols).drop(columns=["snapshot"])
     truth = run.table("truth")
-    gates = Gates.from_config(run.config)
+    gates = run.config.gates
     j = d.merge(truth[["cpi", "pair", "excess_range_m", "range_rate_mps"]].drop_duplicates(["cpi", "pair"]),
                 on=["cpi", "pair"], how="left", suffixes=("", "_true"))
     on = ((j.excess_range_m - j.excess_range_m_true).abs() <= gates.on_target_range_m) & \
@@ -244,11 +244,6 @@ def _pearson(a, b) -> float:
     a, b = a[ok] - a[ok].mean(), b[ok] - b[ok].mean()
     den = np.sqrt(np.sum(a * a) * np.sum(b * b))
     return float(np.sum(a * b) / den) if den > 0 else float("nan")
-
-
-def run_pairs(cfg) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(p_gnb [3], p_ue [3]) of every pair of a run configuration, indexed like ``pair``."""
-    return [(np.array(cfg.gnb.position_m, float), np.array(u.position_m, float)) for u in cfg.ues]
 
 
 def track_elevation_deg(states: pd.DataFrame, p_gnb: np.ndarray) -> np.ndarray:
@@ -291,7 +286,7 @@ def upa_ideal_family(run: RunData) -> FamilyResult:
            "range_rate_rmse_mps": _rms(m.range_rate_mps - m.range_rate_mps_true),
            "elevation_corr": _pearson(m.elevation_deg, m.elevation_deg_true)}
     cpis = truth.drop_duplicates("cpi")[["cpi", "t_s"]]
-    tracks = run_tracker(cfg.tracker, run_pairs(cfg), det, cpis, cfg.tracker.init_height_m)
+    tracks = run_tracker(cfg.tracker, cfg.bistatic_pairs, det, cpis, cfg.tracker.init_height_m)
     st = closest_states(truth, tracks)
     out.update(harness_metrics(st, len(cpis)))
     g = np.array(cfg.gnb.position_m, float)
@@ -350,7 +345,7 @@ def altitude_bias_family(run: RunData) -> FamilyResult:
     cfg = run.config
     scene = Scene.model_validate(run.record["scene"])
     truth = harness_truth(cfg, scene)
-    pairs = run_pairs(cfg)
+    pairs = cfg.bistatic_pairs
     base = ideal_channel_detections(cfg, scene)
     variants = {"echo_only": _bias_metrics(base, truth, cfg, pairs)}
     for name, pol, mat in BIAS_GROUND_ECHO:
