@@ -14,7 +14,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import yaml
 
 from ..campaign import store
@@ -34,10 +37,32 @@ def tidy_frame(rows: list[dict], campaign: str, configuration: str, seed: int, f
     return _tidy(store.rows_frame(rows), campaign, configuration, seed, family)
 
 
+class _Rows:
+    """Stored rows tables with the ids of their run, concatenated once (Arrow, not per-frame pandas)."""
+
+    def __init__(self):
+        self.tables, self.ids = [], []
+
+    def add(self, blob: bytes, campaign: str, configuration: str, seed: int, family: str) -> None:
+        tb = pq.read_table(pa.BufferReader(blob))
+        if tb.num_rows:
+            self.tables.append(tb.select(["metric", "value", "text", "pair", "target"]))
+            self.ids.append((campaign, configuration, int(seed), family, tb.num_rows))
+
+    def frame(self) -> pd.DataFrame:
+        if not self.tables:
+            return pd.DataFrame(columns=TIDY_COLUMNS)
+        rows = pa.concat_tables(self.tables).to_pandas()
+        n = [i[4] for i in self.ids]
+        for j, col in enumerate(("campaign", "configuration", "seed", "family")):
+            rows[col] = np.repeat(np.array([i[j] for i in self.ids], dtype=np.int64 if col == "seed" else object), n)
+        return rows[TIDY_COLUMNS].astype({"seed": "int64", "pair": "int64", "value": "float64"})
+
+
 def _collect(out: Path, warn=None) -> tuple[pd.DataFrame, dict, dict]:
     """Tidy rows, resolved configs and ``{run or node id: {file: sha256}}`` of every verified run
     and pooled node under ``out``."""
-    frames, confs, inputs, stale = [], {}, {}, []
+    frames, confs, inputs, stale = _Rows(), {}, {}, []
     for d in store.all_run_dirs(out):
         rid = store.run_id_of(d)
         rec, data = store.read_verified_record(d, rid)
@@ -52,7 +77,7 @@ def _collect(out: Path, warn=None) -> tuple[pd.DataFrame, dict, dict]:
             name = store.family_artifact(fam)
             blob = store.read_verified_artifact(d, rec, name, rid)
             read[f"{name}.parquet"] = bytes_hash(blob)
-            frames.append(_tidy(read_parquet_bytes(blob), rec["campaign"], rec["configuration"], rec["seed"], fam))
+            frames.add(blob, rec["campaign"], rec["configuration"], rec["seed"], fam)
         confs.setdefault(rec["campaign"], {}).setdefault(rec["configuration"], rec["config"])
         inputs[rid] = read
     for d in store.pooled_dirs(out):
@@ -61,14 +86,11 @@ def _collect(out: Path, warn=None) -> tuple[pd.DataFrame, dict, dict]:
         nid = f"{rec['campaign']}/{store.POOLED_DIR}/{rec['family']}"
         inputs[nid] = {store.NODE_RECORD: bytes_hash((d / store.NODE_RECORD).read_bytes()),
                        "rows.parquet": bytes_hash(blob)}
-        frames.append(_tidy(read_parquet_bytes(blob), rec["campaign"], POOLED_CONFIGURATION, POOLED_SEED,
-                            rec["family"]))
+        frames.add(blob, rec["campaign"], POOLED_CONFIGURATION, POOLED_SEED, rec["family"])
     if stale and warn:
         warn(f"{len(stale)} run(s) lack the stored results of a family their manifest lists (computed before "
              f"it was added, e.g. {stale[0]}): rerun `isac run` on their campaign")
-    t = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=TIDY_COLUMNS)
-    t = t.astype({"seed": "int64", "pair": "int64", "value": "float64"}) if len(t) else t
-    return t, confs, inputs
+    return frames.frame(), confs, inputs
 
 
 def tidy(out: Path) -> pd.DataFrame:
@@ -89,6 +111,11 @@ def summarise(t: pd.DataFrame) -> pd.DataFrame:
 INPUTS = "inputs.yaml"
 
 
+def _yaml(obj) -> bytes:
+    """YAML bytes by libyaml's emitter where it is built in (the pure-Python one is ~10x slower)."""
+    return yaml.dump(obj, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False).encode()
+
+
 def write_tables(out: Path, out_dir: Path, warn=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Gather and verify every run's rows, then write the tables, ``configs.yaml`` and, last,
     ``inputs.yaml``: the sha256 of every file read (per run) and of every file written.
@@ -98,11 +125,11 @@ def write_tables(out: Path, out_dir: Path, warn=None) -> tuple[pd.DataFrame, pd.
     s = summarise(t)
     outputs = {"metrics.parquet": parquet_bytes(t), "metrics.csv": t.to_csv(index=False).encode(),
                "summary.parquet": parquet_bytes(s), "summary.csv": s.to_csv(index=False).encode(),
-               "configs.yaml": yaml.safe_dump(confs, sort_keys=False).encode()}
+               "configs.yaml": _yaml(confs)}
     for name, data in outputs.items():
         write_bytes(data, out_dir / name)
     record = {"runs": inputs, "outputs": {name: bytes_hash(data) for name, data in outputs.items()}}
-    write_bytes(yaml.safe_dump(record, sort_keys=False).encode(), out_dir / INPUTS)
+    write_bytes(_yaml(record), out_dir / INPUTS)
     return t, s
 
 
