@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from isac_cli.channel.emulator import ChannelEmulator
-from isac_cli.channel.srs import OutputStage, srs_sequence, srs_subcarriers, waveform_estimates, zadoff_chu_base
+from isac_cli.channel.srs import OutputStage, srs_sequence, srs_subcarriers, waveform_grid, zadoff_chu_base
+from isac_cli.phy.preprocess import comb_ls, srs_estimate
 from isac_cli.channel.tracer import segments_blocked
 from isac_cli.geometry import azimuth, elevation
 from conftest import run_config
@@ -86,11 +87,14 @@ def test_waveform_equals_estimate_noiseless(flat_scene):
     em = ChannelEmulator(run_config(), flat_scene)
     h = em.true_channel(0)
     pc = em.pairs[0]
-    est, _, clipped = waveform_estimates([h[0][:, 0]], [pc.sequence], [pc.subcarriers], em.tone_power_mw,
-                                         em.noise_sc_mw, None, OutputStage("none"), fft_size=em.numerology.fft_size,
-                                         cp_len=em.numerology.cp_length, num_prb=106)
-    err = np.linalg.norm(est[0] - h[0][:, 0]) / np.linalg.norm(h[0])
-    assert err < 1e-6 and clipped == 0
+    grids, res = waveform_grid([h[0][:, 0]], [pc.sequence], [pc.subcarriers], em.tone_power_mw,
+                               em.noise_sc_mw, None, OutputStage("none"), fft_size=em.numerology.fft_size,
+                               cp_len=em.numerology.cp_length, num_prb=106)
+    g = grids[0]
+    est = comb_ls(g.grid, g.reference, g.bins)  # the gNB's comb LS on the received grid
+    err = np.linalg.norm(est - h[0][:, 0]) / np.linalg.norm(h[0])
+    assert err < 1e-6 and res.clipped == 0
+    assert g.grid.shape[-1] == em.numerology.fft_size and srs_estimate(g).shape == h[0].shape
 
 
 def test_two_ues_separated_by_comb(flat_scene):
@@ -98,9 +102,11 @@ def test_two_ues_separated_by_comb(flat_scene):
                           dict(name="b", position_m=[-20, 50, 1.5], comb_offset=1, cyclic_shift=4)])
     em = ChannelEmulator(cfg, flat_scene)
     h = em.true_channel(0)
-    est, _, _ = waveform_estimates([x[:, 0] for x in h], [p.sequence for p in em.pairs],
-                                   [p.subcarriers for p in em.pairs], em.tone_power_mw, em.noise_sc_mw, None,
-                                   OutputStage("none"), fft_size=1536, cp_len=108, num_prb=106)
+    grids, _ = waveform_grid([x[:, 0] for x in h], [p.sequence for p in em.pairs],
+                             [p.subcarriers for p in em.pairs], em.tone_power_mw, em.noise_sc_mw, None,
+                             OutputStage("none"), fft_size=1536, cp_len=108, num_prb=106)
+    assert grids[0].grid is grids[1].grid  # one received grid, two combs in it
+    est = [comb_ls(g.grid, g.reference, g.bins) for g in grids]
     for k in range(2):
         assert np.linalg.norm(est[k] - h[k][:, 0]) / np.linalg.norm(h[k]) < 1e-6
     assert not np.allclose(h[0], h[1])
@@ -111,9 +117,9 @@ def test_noise_level_matches_link_budget(flat_scene, fidelity):
     cfg = run_config(channel=dict(fidelity=fidelity, output_stage=dict(kind="agc")),
                      impairments=dict(cfo_hz=0.0, cfo_random_phase=False))
     em = ChannelEmulator(cfg, flat_scene)
-    est, diag = em.cpi(2, seed=11)
+    received, diag = em.cpi(2, seed=11)
     h = em.true_channel(2)
-    w = est[0].astype(complex) - h[0]
+    w = srs_estimate(received[0]).astype(complex) - h[0]
     n = w.size
     var = np.mean(np.abs(w) ** 2)
     # the sample variance of n complex Gaussians has relative std 1/sqrt(n); 5 sigma

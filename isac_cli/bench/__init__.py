@@ -75,7 +75,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     from ..channel.scene import Scene
     from ..phy import cfar as cf
     from ..phy.pipeline import SensingPipeline
-    from ..phy.preprocess import clutter_vectors, estimate_cfo_phase_step
+    from ..phy.preprocess import clutter_vectors, estimate_cfo_phase_step, srs_estimate
     from ..phy.rdmap import noncoherent_sum, range_dft_matrix
 
     cfg = RunConfig.model_validate({
@@ -88,7 +88,7 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     phy = SensingPipeline.from_config(cfg)
     if not phy.cfg.gated_map:
         raise RuntimeError("the default sensing config no longer gates the map; the bench compares against it")
-    h = em.cpi(0, seed)[0][0]
+    h = srs_estimate(em.cpi(0, seed)[0][0])
     x = h.reshape(-1, *h.shape[2:]).astype(np.complex64)  # [port, occasion, tone]
     nr, nd = phy.cfg.num_range_bins, phy.cfg.num_doppler_bins
     bins = phy.map_bins

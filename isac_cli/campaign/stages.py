@@ -21,6 +21,7 @@ import pandas as pd
 from ..channel.scene import Scene
 from ..config import RunConfig, ScenarioConfig, SensingConfig, TrackerConfig
 from ..determinism import compute_boundary
+from ..phy.preprocess import srs_estimate
 from ..plugins import RunData, compute_family
 from .store import canonical_hash, family_artifact, rows_frame
 
@@ -133,11 +134,14 @@ class SensingSource:
         return hs, diag, (time.perf_counter() - t0) * 1e3
 
     @compute_boundary
-    def sense(self, c: int, k: int, h):
-        """The sensing pipeline of one pair: ``(report, sdiag, sensing_ms)``."""
+    def sense(self, c: int, k: int, received):
+        """The gNB of one pair: its SRS channel estimate of what it received
+        (:func:`~isac_cli.phy.preprocess.srs_estimate`), then the sensing pipeline; returns
+        ``(report, sdiag, sensing_ms, h)`` with ``h : complex64 [port, occasion, tone]``."""
         ts = time.perf_counter()
+        h = srs_estimate(received)
         report, sdiag = self.phy.process(h, k, c, self.t_s(c))
-        return report, sdiag, (time.perf_counter() - ts) * 1e3
+        return report, sdiag, (time.perf_counter() - ts) * 1e3, h
 
     @compute_boundary
     def record(self, c: int, k: int, h, decoded, sdiag: dict, diag: dict, payload_len: int, channel_ms: float,
@@ -188,8 +192,8 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
         got = src.channel(c)
         if got is not None:
             hs, diag, channel_ms = got
-            for k, h in enumerate(hs):
-                report, sdiag, sensing_ms = src.sense(c, k, h)
+            for k, received in enumerate(hs):
+                report, sdiag, sensing_ms, h = src.sense(c, k, received)
                 # SM-SENS transport: the xApp sees exactly what the wire format carries
                 tt = time.perf_counter()
                 payload = encode(report, src.limits)

@@ -1,7 +1,10 @@
-"""The channel stage: scene + trajectories + radio -> per-CPI SRS channel estimates.
+"""The channel stage: scene + trajectories + radio -> what the gNB receives of each CPI.
 
-``ChannelEmulator.cpi(c, seed)`` returns, for CPI ``c``, one estimate array per bistatic pair,
-``H : complex64 [rx, tx, occasion, tone]``, plus per-CPI diagnostics. Geometry (static paths,
+``ChannelEmulator.cpi(c, seed)`` returns, for CPI ``c``, one received SRS per bistatic pair --
+at estimate fidelity the LS estimate's statistics ``H : complex64 [rx, tx, occasion, tone]``, at
+waveform fidelity the demodulated resource grid (:class:`~isac_cli.channel.srs.SrsGrid`) that
+the gNB's comb least squares (:func:`isac_cli.phy.preprocess.srs_estimate`) estimates -- plus
+per-CPI diagnostics. Geometry (static paths,
 echo delays and gains per occasion) is deterministic given scene and trajectories; only the
 noise and CFO phases draw on the run seed.
 """
@@ -21,7 +24,8 @@ from .kinematics import make_trajectory
 from .link_budget import rcs_for_echo_power_dbsm, sphere_rcs_m2, thermal_noise_dbm, wavelength_m
 from .scene import Scene
 from .scheduler import UplinkScheduler
-from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_estimates
+from ..phy.preprocess import comb_ls
+from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_grid
 from .tracer import TRACERS, truncate_static
 from .uplink import UplinkFrame, array_peak, gaussian_clip_count, pusch_grid
 
@@ -145,8 +149,14 @@ class ChannelEmulator:
         p = self.cfg.impairments.cpi_drop_probability
         return bool(p > 0 and rng_for(seed, "channel", "dropout", c).random() < p)
 
-    def cpi(self, c: int, seed: int) -> tuple[list[np.ndarray], dict]:
-        """SRS channel estimates per pair for CPI ``c`` and its channel diagnostics."""
+    def cpi(self, c: int, seed: int) -> tuple[list, dict]:
+        """What the gNB receives of CPI ``c`` per pair, and the CPI's channel diagnostics.
+
+        At estimate fidelity: the LS estimate's statistics, ``H : complex64 [rx, tx, occasion,
+        tone]`` (the true channel plus the estimate's noise); at waveform fidelity: the received
+        grid (:class:`~isac_cli.channel.srs.SrsGrid`). The gNB's
+        :func:`~isac_cli.phy.preprocess.srs_estimate` turns either into ``H``.
+        """
         cfg = self.cfg
         h_true = self.true_channel(c)
         t = self.occasion_times(c)
@@ -186,7 +196,8 @@ class ChannelEmulator:
     def _waveform_cpi(self, c: int, seed: int, h_true: list[np.ndarray]):
         """SRS symbols generated exactly, the PUSCH symbols of the same stretch of the uplink
         stream seen by the output stage through their peak law (or generated, ``pusch_samples:
-        exact``), quantised, demodulated and LS-estimated. Returns the estimates, the per-CPI
+        exact``), quantised and demodulated. Returns the received grids (one
+        :class:`~isac_cli.channel.srs.SrsGrid` per pair: the gNB estimates them), the per-CPI
         output-stage diagnostics and per-pair diagnostics with the estimate's effective SNR."""
         cfg = self.cfg
         if any(pc.tx.num_elements != 1 for pc in self.pairs):
@@ -202,10 +213,10 @@ class ChannelEmulator:
             else:
                 peaks = array_peak(rng_for(seed, "channel", "pusch_peak", c), cov, n_samples, coherent)
             other = peaks.max(axis=1)  # [occ]
-        est, res = waveform_estimates(
+        grids, res = waveform_grid(
             [h[:, 0] for h in h_true], [pc.sequence for pc in self.pairs], [pc.subcarriers for pc in self.pairs],
             self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c), st,
-            fft_size=num.fft_size, cp_len=num.cp_length, num_prb=cfg.radio.num_prb, other_peak=other, detail=True)
+            fft_size=num.fft_size, cp_len=num.cp_length, num_prb=cfg.radio.num_prb, other_peak=other)
         d = {"output_gain_db": res.gain_db, "clipped_samples": res.clipped, "clipped_srs_samples": res.clipped,
              "quant_noise_rel_db": float(10 * np.log10(res.quant_noise_mw / self.noise_sc_mw))
              if res.quant_noise_mw > 0 else float("-inf")}
@@ -219,14 +230,16 @@ class ChannelEmulator:
                                              peaks[..., None], lim) if cfg.channel.uplink.pusch_samples == "model" else 0
                 d["clipped_samples"] = int(res.clipped + np.sum(n_clip))
         pair_diag = []
-        for k, (pc, h, e) in enumerate(zip(self.pairs, h_true, est)):
+        for k, (pc, h, g) in enumerate(zip(self.pairs, h_true, grids)):
+            # the effective SNR of the comb-LS estimate the gNB will form (its own function, full precision)
+            e = comb_ls(g.grid, g.reference, g.bins)
             sig = float(np.mean(np.abs(h[:, 0]) ** 2))
             err = float(np.mean(np.abs(e - h[:, 0]) ** 2))
             pd_ = dict(self.pair_diagnostics[k])
             pd_["srs_snr_eff_db"] = float(10 * np.log10(sig / err)) if err > 0 else float("inf")
             pd_["srs_snr_thermal_db"] = float(10 * np.log10(sig / self.tone_noise_var(pc.tx.num_elements)))
             pair_diag.append(pd_)
-        return [e[:, None].astype(np.complex64) for e in est], d, pair_diag
+        return grids, d, pair_diag
 
     @cached_property
     def uplink_frame(self):

@@ -173,11 +173,28 @@ def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, 
     return r.y, r.gain_db, r.clipped
 
 
-def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
-                       tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
-                       stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int,
-                       other_peak: np.ndarray | None = None, detail: bool = False):
-    """Waveform-level SRS: RE mapping, OFDM with CP, noise, output stage, demodulation, LS.
+@dataclass(frozen=True)
+class SrsGrid:
+    """One UE's SRS as the gNB's front end delivers it at waveform level: the demodulated
+    resource grid and where that UE's symbols sit in it. The estimation (comb least squares) is
+    the receiver's: :func:`isac_cli.phy.preprocess.srs_estimate`.
+
+    grid : complex [rx, occasion, subcarrier], shared by the UEs of the CPI
+    bins : int [tone], the grid indices of the UE's SRS tones
+    reference : complex [tone], the transmitted SRS symbols, amplitude included
+    """
+
+    grid: np.ndarray
+    bins: np.ndarray
+    reference: np.ndarray
+
+
+def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
+                  tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
+                  stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int,
+                  other_peak: np.ndarray | None = None) -> tuple[list[SrsGrid], OutputResult]:
+    """Waveform-level SRS up to the received grid: RE mapping, OFDM with CP, noise, output stage,
+    OFDM demodulation (TS 38.211 §5.3.1).
 
     h_true : per UE, complex [rx, occasion, tone] (single SRS port per UE)
     seqs, subcarriers : per UE, SRS sequence and carrier subcarrier indices [tone]
@@ -185,8 +202,8 @@ def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarr
     subcarrier [mW]. With ortho FFTs the per-sample noise variance equals ``noise_sc_mw``.
     fft_size, cp_len, num_prb : OFDM numerology (:class:`isac_cli.config.Numerology`)
     other_peak : per-occasion peak of the ungenerated samples the AGC sees (PUSCH symbols)
-    Returns per-UE LS estimates [rx, occasion, tone], output gain [dB], clip count; with
-    ``detail`` the estimates and the :class:`OutputResult`.
+    Returns one :class:`SrsGrid` per UE (one grid shared by all) and the output stage's
+    :class:`OutputResult`.
     """
     n_rx, n_occ, _ = h_true[0].shape
     centre = num_prb * SC_PER_PRB // 2
@@ -205,9 +222,4 @@ def waveform_estimates(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarr
         x = x + np.sqrt(noise_sc_mw / 2) * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
     res = output_stage_detail(x, stage, other_peak)
     yf = np.fft.fft(res.y[..., cp_len:], axis=-1, norm="ortho")
-    from ..phy.preprocess import comb_ls
-
-    est = [comb_ls(yf, amp * s, b) for b, s in zip(bins, seqs)]
-    if detail:
-        return est, res
-    return est, res.gain_db, res.clipped
+    return [SrsGrid(yf, b, amp * s) for b, s in zip(bins, seqs)], res

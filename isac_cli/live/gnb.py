@@ -325,8 +325,8 @@ def main(spec: Spec) -> int:
                                                                               src.num_pairs, True), c)
             else:
                 hs, diag, channel_ms = got
-                for k, h in enumerate(hs):
-                    report, sdiag, sensing_ms = src.sense(c, k, h)
+                for k, received in enumerate(hs):
+                    report, sdiag, sensing_ms, h = src.sense(c, k, received)
                     hdr = e2sm.IndicationHeader(c, t_s, time.monotonic_ns(), sensing_ms, src.num_pairs, False)
                     plain, enc_ms = _emit(spec, agent, queue, src, report, hdr, c)
                     td = time.perf_counter()

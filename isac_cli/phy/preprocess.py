@@ -17,6 +17,20 @@ def comb_ls(y_grid: np.ndarray, sequence: np.ndarray, bins: np.ndarray) -> np.nd
     return y_grid[..., bins] / sequence
 
 
+def srs_estimate(received) -> np.ndarray:
+    """The gNB's SRS channel estimate ``H : complex64 [port, occasion, tone]`` of what the channel
+    stage delivered for one pair.
+
+    At waveform fidelity that is the demodulated resource grid
+    (:class:`~isac_cli.channel.srs.SrsGrid`: ``grid``, ``bins``, ``reference``), estimated here by
+    :func:`comb_ls` (one SRS port per UE: port = rx element). At estimate fidelity the channel
+    emulates the LS estimate's statistics directly and delivers ``H`` itself, returned as is.
+    """
+    if isinstance(received, np.ndarray):
+        return received
+    return comb_ls(received.grid, received.reference, received.bins)[:, None].astype(np.complex64)
+
+
 def estimate_cfo_phase_step(h: np.ndarray) -> float:
     """Phase advance per SRS occasion of the dominant static return [rad].
 

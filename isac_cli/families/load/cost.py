@@ -95,9 +95,10 @@ def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
                                            pk[..., None], lim)
             ms += _cpu(clips, 1)[0]
         add("output stage (gain, quantise, clip, error)", ms)
-        ms, est = _cpu(lambda: comb_ls(np.fft.fft(res.y[..., num.cp_length:], axis=-1, norm="ortho"),
-                                       amp * pc.sequence, b), 1)
-        add("demodulation + comb LS", ms)
+        ms, yf = _cpu(lambda: np.fft.fft(res.y[..., num.cp_length:], axis=-1, norm="ortho"), 1)
+        add("OFDM demodulation (the received grid)", ms)
+        ms, est = _cpu(lambda: comb_ls(yf, amp * pc.sequence, b), 1)
+        add("comb LS (the gNB's estimate)", ms)
         ms, _ = _cpu(lambda: float(np.mean(np.abs(est - h) ** 2)), 1)
         add("estimate diagnostics (effective SNR)", ms)
         H = est[:, None].astype(np.complex64)

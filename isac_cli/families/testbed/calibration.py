@@ -17,6 +17,7 @@ import pandas as pd
 from ...channel.emulator import ChannelEmulator
 from ...determinism import compute_boundary
 from ...phy.pipeline import SensingPipeline
+from ...phy.preprocess import srs_estimate
 from ..detector.metrics import roc_table
 
 
@@ -39,8 +40,8 @@ def echo_cell_snr_db(cfg, scene, seeds, cpis=None) -> float:
         truth = em.truth()
         rows = []
         for c in cs:
-            for k, h in enumerate(em.cpi(c, seed)[0]):
-                _, d = phy.process(h, k, c, float(em.cpi_centre(c)))
+            for k, received in enumerate(em.cpi(c, seed)[0]):
+                _, d = phy.process(srs_estimate(received), k, c, float(em.cpi_centre(c)))
                 rows.append({"cpi": c, "pair": k, **{n: v for n, v in d.items() if n.startswith("cand_")}})
         roc = roc_table(truth[truth.cpi.isin(list(cs))], pd.DataFrame(rows), cfg)
         snr.append(roc.onsnr_db.to_numpy())

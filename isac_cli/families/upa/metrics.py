@@ -165,6 +165,7 @@ def detection_snapshots(run: RunData) -> pd.DataFrame:
     from ...channel.scene import Scene
     from ...phy.aoa import dual_phase_ramp_upa
     from ...phy.pipeline import SensingPipeline
+    from ...phy.preprocess import srs_estimate
 
     cfg, det = run.config, run.table("detections").sort_values(["cpi", "pair", "rank"]).reset_index(drop=True)
     seed = int(run.record["seed"])
@@ -177,7 +178,7 @@ def detection_snapshots(run: RunData) -> pd.DataFrame:
     for c, g in det.groupby("cpi", sort=True):
         hs, _ = em.cpi(int(c), seed)
         for k, gk in g.groupby("pair"):
-            x, _ = phy.clean(hs[int(k)])
+            x, _ = phy.clean(srs_estimate(hs[int(k)]))
             X = phy.rd_map(x, gated=cfg.sensing.gated_map)
             rb = gk.range_bin.to_numpy()
             rows = (rb - phy.map_bins[0]) % nbins if cfg.sensing.gated_map else rb
