@@ -425,7 +425,9 @@ def dashboard(
         rec = yaml.safe_load((run_dir / "run.yaml").read_text()) if (run_dir / "run.yaml").exists() else None
         if rec is None:
             _fail(f"error: {run_dir / 'run.yaml'}: needed to name the run in --store {store}")
-        run_id = f"{rec['campaign']}/{rec['configuration']}/seed-{rec['seed']}"
+        from .campaign.store import run_id as _run_id
+
+        run_id = _run_id(rec["campaign"], rec["configuration"], rec["seed"])
     try:
         src = open_source(run_dir, store, run_id, live=follow)
     except (FileNotFoundError, OSError, ValueError) as exc:

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .store import SQLITE_NAME, SqliteStore, TrackStore, open_store
+from ..campaign.store import run_id
 
 STATIC = Path(__file__).with_name("static")
 
@@ -137,7 +138,7 @@ def record_meta(rec: dict, num_cpi: int, t_cpi_s: float) -> dict:
 
     live = rec.get("live") or {}
     cfg = rec["config"]
-    return {"run_id": f"{rec['campaign']}/{rec['configuration']}/seed-{rec['seed']}", "campaign": rec["campaign"],
+    return {"run_id": run_id(rec["campaign"], rec["configuration"], rec["seed"]), "campaign": rec["campaign"],
             "configuration": rec["configuration"], "seed": rec["seed"], "num_cpi": num_cpi, "t_cpi_s": t_cpi_s,
             "transport": live.get("transport", "batch"), "pace": live.get("pace", "-"),
             "payload": live.get("payload", "-"), "gnb_m": list(cfg["gnb"]["position_m"]),
@@ -238,8 +239,8 @@ def serve_main(spec) -> int:
     threading.Thread(target=watch, daemon=True, name="parent-watch").start()
     try:
         host, _, port = spec.extra["listen"].rpartition(":")
-        run_id = f"{spec.campaign}/{spec.configuration}/seed-{spec.seed}"
-        src = open_source(Path(spec.run_dir), spec.store, run_id, live=True)
+        rid = run_id(spec.campaign, spec.configuration, spec.seed)
+        src = open_source(Path(spec.run_dir), spec.store, rid, live=True)
         serve(src, host, int(port), on_ready=lambda url: say(f"ready url={url}"))
         return 0
     except Exception as exc:

@@ -35,6 +35,7 @@ from .e2ap import E2apError, E2Message
 from .framing import close_socket, frame, frames
 from ..campaign.stages import SensingSource
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
+from ..campaign.store import run_id
 
 log = Log("gnb")
 
@@ -261,7 +262,7 @@ def truth_rows(truth: pd.DataFrame, c: int) -> list[dict]:
 
 
 def run_meta(spec: Spec, camp, cfg, num_cpi: int, t_cpi: float) -> dict:
-    return {"run_id": f"{camp.name}/{spec.configuration}/seed-{spec.seed}", "campaign": camp.name,
+    return {"run_id": run_id(camp.name, spec.configuration, spec.seed), "campaign": camp.name,
             "configuration": spec.configuration, "seed": spec.seed, "num_cpi": num_cpi, "t_cpi_s": t_cpi,
             "transport": spec.transport, "pace": spec.pace, "payload": spec.payload,
             "gnb_m": list(cfg.gnb.position_m), "ues": [{"name": u.name, "position_m": list(u.position_m)} for u in cfg.ues],
@@ -279,8 +280,7 @@ def main(spec: Spec) -> int:
         from .store import open_store
 
         truth = run_stage(STAGES[0], cfg, camp.scene, spec.seed, {})["truth"]  # the batch truth stage itself
-        run_id = f"{camp.name}/{spec.configuration}/seed-{spec.seed}"
-        store = open_store(spec.store, Path(spec.run_dir), run_id)
+        store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
         meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)
         meta["scene"] = _scene(camp.scene)
         store.put_meta(meta)

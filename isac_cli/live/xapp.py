@@ -33,6 +33,7 @@ from . import e2ap, e2sm
 from .e2ap import E2apError, E2Message
 from .framing import close_socket, frames, send_frame
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
+from ..campaign.store import run_id
 
 log = Log("xapp")
 
@@ -221,7 +222,7 @@ def main(spec: Spec) -> int:
         from .store import open_store
 
         num_cpi = int(cfg.resolved_num_cpi)
-        store = open_store(spec.store, Path(spec.run_dir), f"{camp.name}/{spec.configuration}/seed-{spec.seed}")
+        store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
         inbox: queue_mod.Queue = queue_mod.Queue()
         primary = "e2" if spec.uses_e2 else "queue"
         if spec.uses_e2:

@@ -32,6 +32,7 @@ from . import render as _render
 from .aggregate import read_metrics, summarise
 from .compare import Row, Value, compare, read_numbers, summary
 from .macros import configuration_profile
+from ..campaign import store
 
 PROFILES = ("ideal", "testbed")
 REPORT_DIR = "report"
@@ -224,14 +225,14 @@ class _Report:
 
     # runs on disk --------------------------------------------------------------------------------
     def run_files(self, g: RunGroup, seed: int) -> list[str]:
-        d = self.out / "runs" / g.campaign / g.configuration / f"seed-{seed}"
+        d = store.run_dir(self.out, g.campaign, g.configuration, seed)
         names = sorted(p.name for p in d.glob("*.parquet")) if d.is_dir() else []
         return (["run.yaml"] if (d / "run.yaml").is_file() else []) + names
 
     def pooled_files(self, campaign: str) -> list[Path]:
         """Files of a campaign's pooled (campaign-level) nodes on disk, if the store keeps any
         (``runs/<campaign>/_pooled/<family>/...``), relative to ``runs/<campaign>/_pooled``."""
-        d = self.out / "runs" / campaign / POOLED_CONFIGURATION
+        d = store.runs_root(self.out) / campaign / store.POOLED_DIR
         if not d.is_dir():
             return []
         # lock files and other dot files are the store's, not results
@@ -241,10 +242,10 @@ class _Report:
         """Run directories on disk the metrics do not hold (run after the last `isac aggregate`)."""
         have = {(g.campaign, g.configuration, s) for g in self.groups.values() for s in g.seeds}
         found = []
-        for rec in sorted((self.out / "runs").glob("*/*/seed-*/run.yaml")):
-            camp, conf, seed = rec.parts[-4], rec.parts[-3], rec.parts[-2][len("seed-"):]
+        for d in store.all_run_dirs(self.out):
+            camp, conf, seed = d.parts[-3], d.parts[-2], d.parts[-1][len("seed-"):]
             if not seed.isdigit() or (camp, conf, int(seed)) not in have:
-                found.append(f"{camp}/{conf}/{rec.parts[-2]}")
+                found.append(f"{camp}/{conf}/{d.name}")
         return found
 
     # a source's target ---------------------------------------------------------------------------
@@ -507,7 +508,7 @@ class _Report:
             href = _url(CAMPAIGN_DIR, self.pages[camp]) + "#" + _slug(f"conf-{conf}")
             seeds = " ".join(str(s) for s in g.seeds) if g.seeds else "pooled over the campaign's runs"
             rows_h.append([_e(camp), f'<a href="{_e(href)}">{_e(conf)}</a>', _e(g.profile), _e(seeds)])
-            md_seeds = ", ".join(f"[{s}]({_url('..', 'runs', camp, conf, f'seed-{s}', 'run.yaml')})"
+            md_seeds = ", ".join(f"[{s}]({_url('..', store.RUNS, camp, conf, store.seed_name(s), 'run.yaml')})"
                                  for s in g.seeds if "run.yaml" in self.run_files(g, s)) or _md(seeds)
             rows_m.append([_code(camp), _code(conf), _md(g.profile), md_seeds])
         h.append(_html_table(["campaign", "configuration", "profile", "seeds"], rows_h))
@@ -536,9 +537,9 @@ class _Report:
                 rows = []
                 for s in g.seeds:
                     files = self.run_files(g, s)
-                    links = [f'<a href="{_e(_url("..", "..", "runs", camp, conf, f"seed-{s}", n))}">{_e(n)}</a>'
+                    links = [f'<a href="{_e(_url("..", "..", store.RUNS, camp, conf, store.seed_name(s), n))}">{_e(n)}</a>'
                              for n in files]
-                    rows.append([_e(f"seed-{s}"), " ".join(links) or '<span class="missing">directory missing</span>'])
+                    rows.append([_e(store.seed_name(s)), " ".join(links) or '<span class="missing">directory missing</span>'])
                 body.append(_html_table(["seed directory", "files"], rows))
             else:
                 body.append("<p>Campaign-level rows, pooled over the runs of the configurations of this campaign "
@@ -546,7 +547,7 @@ class _Report:
                 files = self.pooled_files(camp)
                 if files:
                     body.append("<p>" + " ".join(
-                        f'<a href="{_e(_url("..", "..", "runs", camp, POOLED_CONFIGURATION, *f.parts))}">'
+                        f'<a href="{_e(_url("..", "..", store.RUNS, camp, store.POOLED_DIR, *f.parts))}">'
                         f"{_e(f.as_posix())}</a>" for f in files) + "</p>")
             if readers.get(conf):
                 body.append("<p>Macros read from here: " + self._macro_links(readers[conf], back) + "</p>")
