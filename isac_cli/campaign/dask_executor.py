@@ -13,7 +13,6 @@ BLAS/OpenMP thread whatever the worker's settings (:mod:`isac_cli.determinism`).
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import uuid
 
@@ -60,7 +59,7 @@ def run_jobs(jobs: list, scheduler: str = LOCAL, force: bool = False, on_done=No
             futs = {}
             for j in batch:
                 # workers have their own working directory: send absolute paths
-                remote = dataclasses.replace(j, out_root=j.out_root.resolve())
+                remote = j.resolved()
                 f = client.submit(_execute_on_worker, remote, force, fresh, pure=False, retries=2,
                                   key=f"isac-run-{j.run_id}-{uuid.uuid4().hex[:8]}")
                 futs[f] = j

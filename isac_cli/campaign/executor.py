@@ -10,6 +10,7 @@ on one ``--out`` (or two workers of a cluster) never compute the same thing twic
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import multiprocessing
 import os
 import signal
@@ -48,6 +49,10 @@ class RunJob:
 
     def node_keys(self) -> dict[str, str]:
         return node_keys(self.cfg, self.scene, self.seed)
+
+    def resolved(self) -> "RunJob":
+        """The same job with an absolute output root (a worker has its own working directory)."""
+        return dataclasses.replace(self, out_root=Path(self.out_root).resolve())
 
     def execute(self, force: bool = False, fresh: frozenset = frozenset(), counts: dict | None = None) -> str:
         return execute(self, force, fresh, counts)

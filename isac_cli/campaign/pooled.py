@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..determinism import one_thread
@@ -45,6 +45,10 @@ class PooledJob:
 
     def node_keys(self) -> dict[str, str]:
         return {}  # known once its runs are: computed in execute
+
+    def resolved(self) -> "PooledJob":
+        """The same node with absolute output roots (its own and its runs')."""
+        return replace(self, out_root=Path(self.out_root).resolve(), runs=tuple(r.resolved() for r in self.runs))
 
     def _key(self, digests: dict[str, str]) -> str:
         fam = POOLED_FAMILIES.get(self.family)

@@ -1,10 +1,10 @@
 """The detector family: target-absent false-alarm rates and the two-step CFAR calibration, P_D
-against RCS, range and crossing speed, and the CA / OS / GO comparison (campaigns/detector_pfa,
-detector_pd, detector_speed, cfar_compare; paper App. Detector characterization)."""
+against RCS and range (campaigns/detector_pfa, detector_pd; paper App. Detector
+characterization), and the margin-histogram and candidate machinery the cfar and speed
+families build on."""
 
 from ...plugins import Family
 
 FAMILY = Family("detector", __name__,
-                metrics={"detector_pfa": "metrics", "detector_pd": "metrics", "cfar_compare": "metrics"},
-                pooled={"detector_pfa": "metrics", "cfar_compare": "metrics"},
+                metrics={"detector_pfa": "metrics", "detector_pd": "metrics"}, pooled={"detector_pfa": "metrics"},
                 modules=("macros", "figures", "claims"), doc=__doc__)

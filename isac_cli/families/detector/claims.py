@@ -28,19 +28,6 @@ def _kc2(one: Selector, two: Selector, zero: Selector):
     return s1 - s2 >= T["kc2_loss_min_db"], f"K_c = 0/1/2: {s0}{s1:.1f} / {s2:.1f} dB (paper 32 / 17 / 15)"
 
 
-@claim("os_cfar", "OS holds the nominal P_FA best (App. Comparison of CFAR estimators)",
-       "OS's realized/nominal P_FA ratio at 1e-4 is strictly the closest of CA / OS / GO to 1 (in log; a tie, "
-       "e.g. no false alarm at all, does not hold)", ("CAMPcfarAbsCA", "CAMPcfarAbsOS", "CAMPcfarAbsGO"), order=100)
-def _os_cfar(CA: Selector, OS: Selector, GO: Selector):
-    r = {k: value(S.pooled("pfa_ratio_nominal_em4", "cells")[0]) for k, S in (("CA", CA), ("OS", OS), ("GO", GO))}
-    dist = {k: abs(np.log10(max(v, 1e-12))) for k, v in r.items()}
-    best = min(dist.values())
-    tie = sum(d == best for d in dist.values()) > 1
-    cells = value(OS.total("cells"))
-    text = ", ".join(f"{k} {v:.2g}x" for k, v in r.items()) + f" ({cells:.3g} cells each)" + ("; a tie" if tie else "")
-    return dist["OS"] == best and not tie, text
-
-
 @claim("pd_rcs_speed", "P_D monotone in RCS and flat in speed (App. Detector characterization)",
        f"P_D non-decreasing over -20..+20 dBsm (tolerance {T['pd_monotone_tol']:g}) and max - min P_D over the "
        f"crossing speeds <= {T['speed_pd_spread_max']:g}",

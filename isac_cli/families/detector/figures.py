@@ -25,24 +25,13 @@ import numpy as np
 import pandas as pd
 
 from ...metrics.stats import wilson_interval
-from ...plugins import FamilyResult, figure
+from ...plugins import figure
 from ...report.reading import COL_W, campaign_run_dirs, load_run, pooled_result
 from . import metrics as dm
 
 
-def _runs(out: Path, campaign: str) -> list:
+def runs_of(out: Path, campaign: str) -> list:
     return [load_run(d) for d in campaign_run_dirs(out, campaign)]
-
-
-def roc_summary(res: FamilyResult) -> tuple[dict[str, dict], pd.DataFrame]:
-    """``(summary, curve)`` of :func:`~.metrics.cfar_roc` as the pooled ``cfar_compare`` node
-    stored them (its kind-prefixed rows and its ``roc`` table)."""
-    curve = res.tables.get("roc", pd.DataFrame(columns=["kind", "threshold_db", "pfa", "pd", "censored"]))
-    summary: dict[str, dict] = {}
-    for row in res.rows:
-        kind, _, key = row["metric"].partition("_")
-        summary.setdefault(kind, {})[key] = row["value"]
-    return summary, curve
 
 
 def _db(v: float) -> str:
@@ -51,7 +40,7 @@ def _db(v: float) -> str:
     return "+0" if s == "-0" else s
 
 
-def _wilson_bars(k: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def wilson_bars(k: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Point estimates and asymmetric (2, m) error bars of proportions k/n."""
     p = np.where(n > 0, k / np.maximum(n, 1), np.nan)
     ci = np.array([wilson_interval(int(a), int(b)) if b else (np.nan, np.nan) for a, b in zip(k, n)]).T
@@ -84,13 +73,13 @@ def pd_by_configuration(runs: list) -> pd.DataFrame:
 def fig_detector_pd(out: Path, plt):
     """(a) P_D vs rendered mean bistatic RCS; (b) P_D vs excess bistatic range (bins of one range
     resolution cell) at the operating point and pooled over the levels above it."""
-    t = pd_by_configuration(_runs(out, "detector_pd"))
+    t = pd_by_configuration(runs_of(out, "detector_pd"))
     op = t[t.configuration == "rcs_0"].iloc[0]
     ladder = t[t.clutter_rank == op.clutter_rank].sort_values("rcs_dbsm")
     fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.4))
     ax = axes[0]
     ax.axvspan(-20, -10, color="0.9", label="small-UAV regime")
-    p, err = _wilson_bars(ladder.k.to_numpy(), ladder.n.to_numpy())
+    p, err = wilson_bars(ladder.k.to_numpy(), ladder.n.to_numpy())
     ax.errorbar(ladder.rcs_dbsm, p, yerr=err, fmt="o-", color="tab:blue", ms=4, capsize=2)
     ax.set_xlabel("rendered mean bistatic RCS [dBsm]")
     ax.set_ylabel("$P_D$ (observable CPIs)")
@@ -107,7 +96,7 @@ def fig_detector_pd(out: Path, plt):
         c = pd.concat(frames, ignore_index=True)
         b = np.floor(c.excess_range_m / cell).astype(int)
         g = c.groupby(b).detected.agg(["sum", "count"])
-        p, err = _wilson_bars(g["sum"].to_numpy(), g["count"].to_numpy())
+        p, err = wilson_bars(g["sum"].to_numpy(), g["count"].to_numpy())
         ax.errorbar((g.index.to_numpy() + 0.5) * cell, p, yerr=err, fmt=style, ms=4, capsize=2, label=lab)
     ax.set_xlabel(f"true excess bistatic range [m] (bins of {cell:.1f} m)")
     ax.set_ylabel("$P_D$")
@@ -118,49 +107,6 @@ def fig_detector_pd(out: Path, plt):
     return fig
 
 
-@figure("detector_speed", "detector_speed", "v2")
-def fig_detector_speed(out: Path, plt):
-    """P_D versus crossing speed v_y (pooled over seeds, Wilson intervals)."""
-    t = pd_by_configuration(_runs(out, "detector_speed")).sort_values("speed_mps")
-    fig, ax = plt.subplots(figsize=(COL_W, 2.2))
-    p, err = _wilson_bars(t.k.to_numpy(), t.n.to_numpy())
-    ax.errorbar(t.speed_mps, p, yerr=err, fmt="o-", ms=4, capsize=2)
-    for v, n in zip(t.speed_mps, t.n):
-        ax.annotate(f"{int(n)}", (v, 1.0), textcoords="offset points", xytext=(0, 6), ha="center", fontsize=6)
-    ax.set_xlabel("crossing speed $v_y$ [m/s]")
-    ax.set_ylabel("$P_D$ (observable CPIs)")
-    ax.set_ylim(min(0.0, np.nanmin(p - err[0]) - 0.05), 1.08)
-    ax.set_title("CPIs per speed (all seeds) above the points", fontsize=7)
-    return fig
-
-
-@figure("cfar_roc", "cfar_compare", "present_os")
-def fig_cfar_roc(out: Path, plt):
-    """ROC of CA / OS / GO: P_D vs realized P_FA over every histogram edge; triangles: the
-    closed-form thresholds of nominal 1e-2, 1e-3, 1e-4 (at the axis floor when no false alarm
-    was observed); circles: matched realized P_FA."""
-    summary, curve = roc_summary(pooled_result(out, "cfar_compare", "cfar_compare"))
-    fig, ax = plt.subplots(figsize=(COL_W, 2.6))
-    colors = {"ca": "tab:blue", "os": "tab:orange", "go": "tab:green"}
-    floor = 0.5 * curve.pfa[curve.pfa > 0].min() if len(curve) else 1e-7
-    for kind, c in curve.groupby("kind"):
-        s = summary[kind]
-        ax.plot(c.pfa, c.pd, "-", color=colors.get(kind), label=f"{kind.upper()}")
-        for key in dm.NOMINAL_PFAS:
-            x = s[f"pfa_nominal_{key}"]
-            ax.plot(max(x, floor), s[f"pd_nominal_{key}"], "<" if x == 0 else "^", color=colors.get(kind), ms=5)
-            ax.plot(s[f"pfa_matched_{key}"], s[f"pd_matched_{key}"], "o", mfc="none", color=colors.get(kind), ms=5)
-    ax.set_xscale("log")
-    ax.set_xlim(floor * 0.8, 1.0)
-    ax.set_ylim(min(0.0, float(curve.pd.min()) - 0.05) if len(curve) else 0.0, 1.05)
-    ax.set_xlabel("realized $P_{FA}$ (target-absent cell tests)")
-    ax.set_ylabel("$P_D$ (observable CPIs)")
-    n_cpi = int(next(iter(summary.values()))["observable_cpi"]) if summary else 0
-    ax.set_title(f"{n_cpi} CPIs; triangles: nominal $10^{{-2,-3,-4}}$; circles: matched", fontsize=7)
-    ax.legend(loc="lower right")
-    return fig
-
-
 @figure("detector_margins", "detector_pfa")
 def fig_detector_margins(out: Path, plt):
     """Held-out target-absent raw-margin histogram with the three thresholds, and its survival
@@ -168,7 +114,7 @@ def fig_detector_margins(out: Path, plt):
     from ...phy import cfar as cf
     from ...phy.cfar_theory import pfa_os_gamma
 
-    runs = [r for r in _runs(out, "detector_pfa") if not r.config.targets]
+    runs = [r for r in runs_of(out, "detector_pfa") if not r.config.targets]
     held = [r for r in runs if dm.calibration_role(r) == "heldout"] or runs
     counts = sum((dm.margin_counts(r.table("margins")) for r in held), np.zeros(len(dm.EDGES_DB) - 1, np.int64))
     cfg = held[0].config
@@ -232,11 +178,13 @@ def summary(out: Path) -> str:
             lines.append(f"  held-out P_FA {name:12s} {m.get(f'heldout_pfa_{name}', np.nan):.3e} "
                          f"[{m.get(f'heldout_pfa_{name}_lo', np.nan):.3e}, {m.get(f'heldout_pfa_{name}_hi', np.nan):.3e}]")
     for camp in ("detector_pd", "detector_speed"):
-        t = pd_by_configuration(_runs(out, camp))
+        t = pd_by_configuration(runs_of(out, camp))
         for _, r in t.iterrows():
             lo, hi = wilson_interval(int(r.k), int(r.n))
             lines.append(f"{camp}/{r.configuration}: P_D {r.k / r.n:.3f} [{lo:.3f}, {hi:.3f}] ({int(r.k)}/{int(r.n)}), "
                          f"RCS {r.rcs_dbsm:+.2f} dBsm, v {r.speed_mps:.1f} m/s, K_c {int(r.clutter_rank)}")
+    from ..cfar.figures import roc_summary
+
     try:
         s, _ = roc_summary(pooled_result(out, "cfar_compare", "cfar_compare"))
     except FileNotFoundError:

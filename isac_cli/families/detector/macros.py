@@ -1,4 +1,4 @@
-"""Macro families of detector_numbers.tex, cfar_numbers.tex, cfar_table.tex and speed_numbers.tex
+"""Macro families of detector_numbers.tex
 (paper App. Detector characterization). ``_pooled``: the campaign-level rows of the pooled
 families (:mod:`isac_cli.campaign.pooled`)."""
 
@@ -13,14 +13,3 @@ macro_family("CAMPpdP10", "detector_pd", "rcs_p10", doc="RCS ladder, +10 dBsm (h
 macro_family("CAMPpdP20", "detector_pd", "rcs_p20", doc="RCS ladder, +20 dBsm (high-SNR level)")
 macro_family("CAMPpdRankZero", "detector_pd", "rank0_rcs_0", doc="operating point at deflation rank K_c = 0")
 macro_family("CAMPpdRankTwo", "detector_pd", "rank2_rcs_0", doc="operating point at deflation rank K_c = 2")
-macro_family("CAMPspdA", "detector_speed", "v1p5", doc="crossing speed 1.5 m/s")
-macro_family("CAMPspdB", "detector_speed", "v2", doc="crossing speed 2 m/s")
-macro_family("CAMPspdC", "detector_speed", "v3", doc="crossing speed 3 m/s")
-macro_family("CAMPspdD", "detector_speed", "v5", doc="crossing speed 5 m/s")
-macro_family("CAMPcfarAbsCA", "cfar_compare", "absent_ca", doc="CA-CFAR, target absent")
-macro_family("CAMPcfarAbsOS", "cfar_compare", "absent_os", doc="OS-CFAR, target absent")
-macro_family("CAMPcfarAbsGO", "cfar_compare", "absent_go", doc="GO-CFAR, target absent")
-macro_family("CAMPcfarCA", "cfar_compare", "present_ca", doc="CA-CFAR, +0 dBsm operating transit")
-macro_family("CAMPcfarOS", "cfar_compare", "present_os", doc="OS-CFAR, +0 dBsm operating transit")
-macro_family("CAMPcfarGO", "cfar_compare", "present_go", doc="GO-CFAR, +0 dBsm operating transit")
-macro_family("CAMPcfarPooled", "cfar_compare", "_pooled", doc="pooled ROC: P_D at matched realized P_FA")
