@@ -384,17 +384,21 @@ def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict,
     return rec, data
 
 
-def read_verified_artifact(d: Path, rec: dict, name: str, rid: str | None = None) -> bytes:
-    """The bytes of artifact ``name`` of the run at ``d``, checked against ``rec``'s sha256."""
-    rid = rid or run_id_of(d)
-    f = Path(d) / f"{name}.parquet"
+def _verified_bytes(f: Path, expected: str | None, who: str, since: str) -> bytes:
+    """The bytes of ``f`` if their sha256 is ``expected``, else IntegrityError (one line)."""
     try:
         data = f.read_bytes()
     except FileNotFoundError:
-        raise IntegrityError(f"run {rid}: {name}.parquet missing; rerun `isac run`") from None
-    if bytes_hash(data) != rec["artifacts"].get(name):
-        raise IntegrityError(f"run {rid}: {name}.parquet altered since the run (hash mismatch); rerun `isac run`")
+        raise IntegrityError(f"{who}: {f.name} missing; rerun `isac run`") from None
+    if bytes_hash(data) != expected:
+        raise IntegrityError(f"{who}: {f.name} altered since {since}; rerun `isac run`")
     return data
+
+
+def read_verified_artifact(d: Path, rec: dict, name: str, rid: str | None = None) -> bytes:
+    """The bytes of artifact ``name`` of the run at ``d``, checked against ``rec``'s sha256."""
+    return _verified_bytes(Path(d) / f"{name}.parquet", rec["artifacts"].get(name), f"run {rid or run_id_of(d)}",
+                           "the run (hash mismatch)")
 
 
 def _parquet_loader(rid: str, name: str, data: bytes):
@@ -472,15 +476,9 @@ def read_node_record(d: Path) -> dict:
 
 
 def read_node_artifact(d: Path, rec: dict, name: str) -> bytes:
-    rid = "/".join(Path(d).parts[-3:])
-    f = Path(d) / f"{name}.parquet"
-    try:
-        data = f.read_bytes()
-    except FileNotFoundError:
-        raise IntegrityError(f"pooled node {rid}: {f.name} missing; rerun `isac run`") from None
-    if bytes_hash(data) != rec["artifacts"].get(name):
-        raise IntegrityError(f"pooled node {rid}: {f.name} altered since it was computed; rerun `isac run`")
-    return data
+    """The bytes of table ``name`` of the pooled node at ``d``, checked against its record."""
+    return _verified_bytes(Path(d) / f"{name}.parquet", rec["artifacts"].get(name),
+                           f"pooled node {'/'.join(Path(d).parts[-3:])}", "it was computed")
 
 
 def load_pooled_result(out: Path, campaign: str, family: str):
