@@ -43,7 +43,7 @@ from .stitching import StitchingTrackManager
 from .types import TRACK_COLUMNS, PairMeasurements, Track, track_row
 from .updater import BistaticEKFUpdater, Updater
 
-__all__ = ["Track", "Tracker", "TrackerConfig", "reports_from_detections", "track_detections"]
+__all__ = ["Track", "Tracker", "TrackerConfig", "reports_by_cpi", "reports_from_detections", "track_detections"]
 
 
 class Tracker:
@@ -204,23 +204,42 @@ class Tracker:
         return rows
 
 
-def reports_from_detections(rows: pd.DataFrame) -> list[DetectionReport]:
-    """One CPI's rows of the ``detections`` table -> one :class:`DetectionReport` per pair.
+REPORT_FIELDS = ("excess_range_m", "range_rate_mps", "azimuth_deg", "elevation_deg", "snr_db", "cfar_margin_db")
 
-    Within a pair the rows are ordered by ``rank``, which must be ``0 .. n-1`` (the report's
+
+def reports_by_cpi(detections: pd.DataFrame) -> dict[int, list[DetectionReport]]:
+    """The ``detections`` table -> ``{cpi: [DetectionReport per pair, ascending pair]}``, in one
+    vectorised pass (column arrays, group boundaries from a stable sort; no per-CPI pandas).
+
+    Within a (CPI, pair) the rows are ordered by ``rank``, which must be ``0 .. n-1`` (the report's
     tuple index is the rank); the timestamp is ``round(t_s * 1e6)`` [us].
     """
-    reports = []
-    for pair, d in rows.groupby("pair"):
-        d = d.sort_values("rank")
-        ranks = d["rank"].to_numpy()
-        if not np.array_equal(ranks, np.arange(len(d))):
-            raise ValueError(f"pair {pair}: detection ranks {ranks.tolist()} are not 0..{len(d) - 1}")
-        dets = tuple(Detection(float(r.excess_range_m), float(r.range_rate_mps), float(r.azimuth_deg),
-                               float(r.elevation_deg), float(r.snr_db), float(r.cfar_margin_db), int(r.range_bin),
-                               int(r.doppler_bin)) for r in d.itertuples(index=False))
-        reports.append(DetectionReport(int(round(float(d.t_s.iloc[0]) * 1e6)), int(pair), dets))
-    return reports
+    if not len(detections):
+        return {}
+    order = np.lexsort((detections["rank"].to_numpy(), detections["pair"].to_numpy(), detections["cpi"].to_numpy()))
+    cpi, pair, rank = (detections[c].to_numpy()[order] for c in ("cpi", "pair", "rank"))
+    t_s = detections["t_s"].to_numpy()[order]
+    cols = [detections[c].to_numpy()[order].tolist() for c in REPORT_FIELDS]
+    bins = [detections[c].to_numpy()[order].tolist() for c in ("range_bin", "doppler_bin")]
+    starts = np.flatnonzero(np.r_[True, (np.diff(cpi) != 0) | (np.diff(pair) != 0)])
+    ends = np.r_[starts[1:], len(cpi)]
+    expected = np.arange(len(cpi)) - np.repeat(starts, ends - starts)  # 0 .. n-1 within each group
+    bad = np.flatnonzero(rank != expected)
+    if len(bad):
+        g = np.searchsorted(starts, bad[0], side="right") - 1
+        a, b = starts[g], ends[g]
+        raise ValueError(f"pair {pair[a]}: detection ranks {rank[a:b].tolist()} are not 0..{b - a - 1}")
+    out: dict[int, list[DetectionReport]] = {}
+    for a, b in zip(starts.tolist(), ends.tolist()):
+        dets = tuple(Detection(*(float(col[i]) for col in cols), int(bins[0][i]), int(bins[1][i])) for i in range(a, b))
+        out.setdefault(int(cpi[a]), []).append(DetectionReport(int(round(float(t_s[a]) * 1e6)), int(pair[a]), dets))
+    return out
+
+
+def reports_from_detections(rows: pd.DataFrame) -> list[DetectionReport]:
+    """One CPI's rows of the ``detections`` table -> one :class:`DetectionReport` per pair
+    (:func:`reports_by_cpi` of those rows)."""
+    return next(iter(reports_by_cpi(rows).values()), [])
 
 
 @compute_boundary
@@ -233,11 +252,9 @@ def track_detections(tcfg: TrackerConfig, pairs, has_elevation: bool, detections
     """
     tracker = Tracker(tcfg, pairs, has_elevation)
     rows, diag, timing = [], [], []
-    by_cpi = {c: g for c, g in detections.groupby("cpi")} if len(detections) else {}
+    by_cpi = reports_by_cpi(detections)
     for c, t_s in zip(cpis.cpi.to_numpy(), cpis.t_s.to_numpy()):
-        g = by_cpi.get(c)
-        reports = reports_from_detections(g) if g is not None else []
-        rows.extend(tracker.step(int(c), float(t_s), reports))
+        rows.extend(tracker.step(int(c), float(t_s), by_cpi.get(int(c), [])))
         diag.append({"cpi": int(c), "t_s": float(t_s), "num_tracks": len(tracker.tracks)})
         timing.append({"cpi": int(c), "ekf_ms": tracker.last_step_ms})
     return {"tracks": pd.DataFrame(rows, columns=TRACK_COLUMNS), "tracker_cpi": pd.DataFrame(diag),

@@ -23,7 +23,7 @@ from ...geometry import azimuth, elevation, excess_range, range_rate
 from ...phy.pipeline import DETECTION_COLUMNS
 from ...tracking.initiator import MeasurementInversionInitiator
 from ...tracking.types import TRACK_COLUMNS
-from ...tracking.xapp import Tracker, reports_from_detections
+from ...tracking.xapp import Tracker, reports_by_cpi
 
 
 # -- the offline studies of the altitude appendices ---------------------------------------------------
@@ -287,11 +287,10 @@ def run_tracker(tcfg, pairs, detections: pd.DataFrame, cpis: pd.DataFrame,
         init = AltitudeInitiator(probe.R, probe.dim, start_height_m, tcfg.init_height_std_m,
                                  tcfg.init_velocity_std_mps)
     tracker = Tracker(tcfg, pairs, has_el, initiator=init)
-    by_cpi = {c: g for c, g in detections.groupby("cpi")} if len(detections) else {}
+    by_cpi = reports_by_cpi(detections)
     rows = []
     for c, t_s in zip(cpis.cpi.to_numpy(), cpis.t_s.to_numpy()):
-        g = by_cpi.get(c)
-        rows.extend(tracker.step(int(c), float(t_s), reports_from_detections(g) if g is not None else []))
+        rows.extend(tracker.step(int(c), float(t_s), by_cpi.get(int(c), [])))
     return pd.DataFrame(rows, columns=TRACK_COLUMNS)
 
 
