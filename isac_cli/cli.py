@@ -10,8 +10,6 @@ from typing import Optional
 
 import typer
 
-from .campaign.manifest import ManifestError, load_campaign
-
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="UL-SRS bistatic ISAC reproduction pipeline: channel -> gNB sensing -> xApp tracker.")
 
@@ -37,6 +35,8 @@ def _check_cfar_backend():
 
 
 def _load(manifest: Path):
+    from .campaign.manifest import ManifestError, load_campaign  # here, so `isac --help` imports no numpy
+
     try:
         return load_campaign(manifest)
     except ManifestError as exc:
