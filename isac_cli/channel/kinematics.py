@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.signal import lfilter
 
 from ..registry import Registry
 
@@ -69,6 +68,8 @@ class GaussMarkovHover:
         drive = np.sqrt(1 - a**2) * self.sigma_v_mps * w
         # AR(1) v[k] = a v[k-1] + drive[k], started from the stationary draw v[0] = sigma_v w[0]
         v0 = self.sigma_v_mps * w[0]
+        from scipy.signal import lfilter  # here: importing scipy.signal costs ~0.7 s, and only a hover needs it
+
         v = lfilter([1.0], [1.0, -a], drive[1:], axis=0, zi=(a * v0)[None, :])[0]
         v = np.vstack([v0, v])
         p = self.centre_m + np.vstack([np.zeros(3), np.cumsum(v[:-1] * self.dt_s, axis=0)])
