@@ -196,3 +196,18 @@ def test_calibrate_jitter_lands_on_its_target(monkeypatch):
     c = load_campaign(SMOKE)
     sigma, snr = cal.calibrate_jitter_sigma_s(c.configs["baseline"], c.scene, 17.0, [7])
     assert abs(snr - 17.0) <= 0.05 and sigma == pytest.approx(1e-9, rel=0.006)
+
+
+def test_a_family_dropped_from_the_manifest_leaves_no_stored_output(tmp_path):
+    out = tmp_path / "out"
+    m = _manifest(tmp_path, lambda d: None)
+    assert runner.invoke(app, ["run", str(m), "--out", str(out), "-j", "1"]).exit_code == 0
+    run_dir = out / "runs" / "smoke" / "baseline" / "seed-7"
+    assert (run_dir / "metrics.tracking.parquet").exists()
+    m = _manifest(tmp_path, lambda d: d.update(metrics={"families": ["measurement"]}))
+    res = runner.invoke(app, ["run", str(m), "--out", str(out), "-j", "1"])
+    assert res.exit_code == 0 and "1 run(s) computed" in res.output
+    assert sorted(p.name for p in run_dir.glob("metrics.*")) == ["metrics.measurement.errors.parquet",
+                                                                 "metrics.measurement.parquet"]
+    rec = yaml.safe_load((run_dir / "run.yaml").read_text())
+    assert not [a for a in rec["artifacts"] if a.startswith("metrics.tracking")]

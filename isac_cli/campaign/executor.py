@@ -85,6 +85,10 @@ def write_run(job: RunJob, keys: dict[str, str], blobs: dict[str, bytes], extra:
     the wall-clock tables a family node read (its key depends on them)."""
     if input_hashes:
         extra = {**(extra or {}), INPUT_HASHES: dict(sorted(input_hashes.items()))}
+    for old in job.run_dir.glob(f"{METRICS_PREFIX}*.parquet"):  # a family the manifest no longer lists
+        if old.name[:-len(".parquet")] not in blobs:
+            with contextlib.suppress(OSError):
+                old.unlink()
     hashes = {}
     for name in sorted(blobs):
         p = job.run_dir / f"{name}.parquet"

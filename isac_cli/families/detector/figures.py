@@ -27,6 +27,7 @@ import pandas as pd
 from ...metrics.stats import wilson_interval
 from ...plugins import figure
 from ...report.reading import COL_W, campaign_run_dirs, load_run, pooled_result
+from ..cfar.figures import roc_summary
 from . import metrics as dm
 
 
@@ -183,8 +184,6 @@ def summary(out: Path) -> str:
             lo, hi = wilson_interval(int(r.k), int(r.n))
             lines.append(f"{camp}/{r.configuration}: P_D {r.k / r.n:.3f} [{lo:.3f}, {hi:.3f}] ({int(r.k)}/{int(r.n)}), "
                          f"RCS {r.rcs_dbsm:+.2f} dBsm, v {r.speed_mps:.1f} m/s, K_c {int(r.clutter_rank)}")
-    from ..cfar.figures import roc_summary
-
     try:
         s, _ = roc_summary(pooled_result(out, "cfar_compare", "cfar_compare"))
     except FileNotFoundError:
