@@ -131,8 +131,8 @@ class ChannelEmulator:
         t = self.occasion_times(c)
         hs = []
         for pc in self.pairs:
-            h = np.broadcast_to(pc.h_static[:, :, None, :], (*pc.h_static.shape[:2], self.n_occ,
-                                                              pc.h_static.shape[2])).copy()
+            static = pc.h_static[:, :, None, :]  # [rx, tx, 1, tone], the same at every occasion
+            h = None
             for traj, rcs in zip(self.trajectories, self.rcs_m2):
                 pos, _ = traj.state(t)
                 e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m,
@@ -140,7 +140,12 @@ class ChannelEmulator:
                 # echo arrays [occ, rx, tx] -> [rx, tx, occ, tone]
                 he = channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], e.gain.transpose(1, 2, 0)[None],
                                       self.carrier_hz, pc.tone_hz, pc.ref_delay_s)
-                h += he
+                if h is None:  # static + first echo, out of place (no broadcast copy of the static part)
+                    h = np.add(static, he)
+                else:
+                    h += he
+            if h is None:
+                h = np.broadcast_to(static, (*static.shape[:2], self.n_occ, static.shape[3])).copy()
             hs.append(h)
         return hs
 
@@ -167,19 +172,27 @@ class ChannelEmulator:
             phase = 2 * np.pi * cfg.impairments.cfo_hz * (t - t[0])
             if cfg.impairments.cfo_random_phase:
                 phase = phase + cfo_rng.uniform(0, 2 * np.pi)
-            h_true[k] = h * np.exp(1j * phase)[None, None, :, None]
+            h *= np.exp(1j * phase)[None, None, :, None]  # in place: h is this CPI's own array
             if cfg.impairments.rx_phase_offsets_deg is not None:
                 rx_ph = np.exp(1j * np.radians(np.asarray(cfg.impairments.rx_phase_offsets_deg)))
-                h_true[k] = h_true[k] * rx_ph[:, None, None, None]
+                h *= rx_ph[:, None, None, None]
             # timing jitter/drift, phase noise, residual-CFO walk, chain mismatch (a no-op when off)
-            h_true[k] = impairments.impair(h_true[k], cfg.impairments, seed, k, c, t, self.t_srs,
+            h_true[k] = impairments.impair(h, cfg.impairments, seed, k, c, t, self.t_srs,
                                            self.pairs[k].tone_hz)
         if cfg.channel.fidelity == "estimate":
             for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
                 rng = rng_for(seed, "channel", f"noise{k}", c)
-                var = self.tone_noise_var(pc.tx.num_elements)
-                w = np.sqrt(var / 2) * (rng.standard_normal(h.shape) + 1j * rng.standard_normal(h.shape))
-                out.append((h + w).astype(np.complex64))
+                s = np.sqrt(self.tone_noise_var(pc.tx.num_elements) / 2)
+                # H + s (a + j b), a and b in that order, rounded to complex64 per component (the
+                # same numbers as the complex expression, without its three complex128 temporaries)
+                est = np.empty(h.shape, np.complex64)
+                a = rng.standard_normal(h.shape)
+                np.multiply(a, s, out=a)
+                np.add(h.real, a, out=est.real, casting="same_kind")
+                rng.standard_normal(h.shape, out=a)
+                np.multiply(a, s, out=a)
+                np.add(h.imag, a, out=est.imag, casting="same_kind")
+                out.append(est)
             gain_db, clipped = 0.0, 0
         else:
             out, wdiag, pair_diag = self._waveform_cpi(c, seed, h_true)
