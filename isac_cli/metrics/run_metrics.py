@@ -209,13 +209,25 @@ def target_tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.D
     return out, switches, m.assign(target=target)
 
 
+def _xy_by_cpi(rows: pd.DataFrame) -> dict[int, np.ndarray]:
+    """``{cpi: positions [n, 2] (x_m, y_m)}`` in the rows' order within each CPI (a stable sort and
+    one split: what ``groupby("cpi")`` gives, without a pandas frame per CPI)."""
+    if not len(rows):
+        return {}
+    cpi = rows.cpi.to_numpy()
+    order = np.argsort(cpi, kind="stable")
+    c, xy = cpi[order], rows[["x_m", "y_m"]].to_numpy()[order]
+    starts = np.flatnonzero(np.r_[True, c[1:] != c[:-1]])
+    return {int(c[a]): v for a, v in zip(starts, np.split(xy, starts[1:]))}
+
+
 def multitarget_metrics(truth: pd.DataFrame, tracks: pd.DataFrame, dim_z: int = 3, gates: Gates = Gates()) -> dict:
     """Run-level metrics over all targets: identifiers, OSPA / GOSPA, NIS."""
     meas = _measured(tracks)
     out = {"track_ids": float(meas.track.nunique()) if len(meas) else 0.0}
     truths = truth[truth.observable].drop_duplicates(["cpi", "target"])
-    tcpi = {c: g[["x_m", "y_m"]].to_numpy() for c, g in truths.groupby("cpi")}
-    ecpi = {c: g[["x_m", "y_m"]].to_numpy() for c, g in meas.groupby("cpi")} if len(meas) else {}
+    tcpi = _xy_by_cpi(truths)
+    ecpi = _xy_by_cpi(meas)
     none = np.zeros((0, 2))
     o, g = [], {"distance": [], "localisation": [], "missed": [], "false": []}
     c_m = gates.ospa_cutoff_m
