@@ -134,6 +134,29 @@ def _dup_radio_text() -> str:
             "ues:\n  - {name: ue1, position_m: [55.0, 0.0, 1.5]}\nnum_cpi: 3\nconfigurations: {baseline: {}}\n")
 
 
+def _laughs() -> str:
+    """A "billion laughs" document: nine levels of ten aliases each expand to 10^9 strings."""
+    lines = ["a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
+    for i in range(1, 10):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]")
+    return "\n".join(lines) + "\ncampaign: x\n"
+
+
+def extends_chain(tmp: Path):
+    """A chain of 40 manifests, each extending the next."""
+    for i in range(40):
+        (tmp / f"m{i}.yaml").write_text(f"extends: m{i + 1}.yaml\ncampaign: c{i}\n")
+    d = _smoke()
+    _write(tmp, d, "m40.yaml")
+    return tmp / "m0.yaml", tmp / "m16.yaml"  # the line names the manifest whose extends: passes the limit
+
+
+def huge_file(tmp: Path):
+    p = tmp / "bad.yaml"
+    p.write_text("campaign: x\nnotes: {pad: '" + "x" * (2 << 20) + "'}\n")
+    return p, p
+
+
 SLOW = 82.0 / (1e6 * 0.64)  # m/s: the smoke transit (82 m) lasts 10^6 CPIs of 0.64 s
 
 CASES = {
@@ -229,6 +252,14 @@ CASES = {
                              "impairments.rx_phase_offsets_deg"),
     "override-bad-window": (mutated(lambda d: d["configurations"].update(abl={"sensing": {"doppler_window": "x"}})),
                             "configurations.abl.sensing.doppler_window"),
+    # -- resource guards (a hang, a RecursionError or a TypeError before) ------------------------
+    "yaml-alias-bomb": (raw(_laughs()), "more than 200000 nodes once its aliases are expanded"),
+    "yaml-deep-nesting": (raw("campaign: " + "[" * 5000 + "]" * 5000 + "\n"), "(file): got nesting deeper"),
+    "yaml-nesting-over-limit": (raw("campaign: " + "[" * 80 + "]" * 80 + "\n"), "levels of nesting"),
+    "yaml-list-as-key": (raw("? [1, 2]\n: x\ncampaign: x\n"), "a mapping key must be a scalar"),
+    "extends-chain-too-long": (extends_chain, "chain of more than 16 manifests"),
+    "file-over-1-mib": (huge_file, "expected: a YAML manifest of at most 1048576 bytes"),
+    "seeds-10^5": (mutated(lambda d: d.update(seeds=list(range(100_000)))), "seeds: got [0, 1, 2"),
     # -- extends -------------------------------------------------------------------------
     "extends-cycle": (extends_cycle, "extends"),
     "extends-self": (extends_self, "extends"),
@@ -361,3 +392,21 @@ def test_every_listed_window_name_is_one_scipy_builds_from_the_name_alone():
     for name in sorted(WINDOW_NAMES):
         w = get_window(name, 16, fftbins=False)
         assert w.shape == (16,) and np.all(np.isfinite(w)), name
+
+
+def test_yaml_merge_keys_are_the_document_they_expand_to(tmp_path):
+    """`<<: *base` (legal YAML, as yaml.safe_load reads it): the manifest validates and resolves to
+    what the written-out configurations give; explicit keys beside the merge win."""
+    from isac_cli.campaign.manifest import load_campaign
+
+    head = f"campaign: merge\nscene: {FLAT}\nseeds: [7]\nues:\n  - {{name: ue1, position_m: [55.0, 0.0, 1.5]}}\nnum_cpi: 3\n"
+    (tmp_path / "merged.yaml").write_text(
+        head + "configurations:\n  a: &base {sensing: {clutter_rank: 2}, tracker: {sigma_range_m: 5.0}}\n"
+        "  b: {<<: *base, tracker: {sigma_range_m: 6.0}}\n")
+    (tmp_path / "written.yaml").write_text(
+        head + "configurations:\n  a: {sensing: {clutter_rank: 2}, tracker: {sigma_range_m: 5.0}}\n"
+        "  b: {sensing: {clutter_rank: 2}, tracker: {sigma_range_m: 6.0}}\n")
+    assert runner.invoke(app, ["validate", str(tmp_path / "merged.yaml")]).exit_code == 0
+    m, w = load_campaign(tmp_path / "merged.yaml"), load_campaign(tmp_path / "written.yaml")
+    assert m.configs == w.configs
+    assert m.configs["b"].sensing.clutter_rank == 2 and m.configs["b"].tracker.sigma_range_m == 6.0

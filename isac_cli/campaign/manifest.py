@@ -29,6 +29,14 @@ class ManifestError(Exception):
         super().__init__(" ".join(str(msg).split()))  # always one line, whatever the value held
 
 
+# resource guards: a manifest is a few kB; these bound what a hostile or mistaken file can cost
+MAX_FILE_BYTES = 1 << 20  # a manifest or scene file
+MAX_NODES = 200_000  # YAML nodes after alias expansion (a "billion laughs" document expands to 10^9)
+MAX_DEPTH = 64  # nesting of mappings and sequences
+MAX_EXTENDS = 16  # length of an extends: chain
+MAX_SEEDS = 10_000
+
+
 NAME_RULE = "a name of letters, digits, '_', '-', '.' not starting with '.' (it names a folder under --out)"
 
 
@@ -42,7 +50,7 @@ class CampaignHeader(Strict):
     campaign: str
     description: str = ""
     scene: str
-    seeds: list[Seed] = Field(min_length=1)
+    seeds: list[Seed] = Field(min_length=1, max_length=MAX_SEEDS)
     configurations: dict[str, dict[str, Any] | None] = Field(min_length=1)
     notes: dict[str, str] = {}
 
@@ -112,6 +120,8 @@ def _first_error(path: Path, exc: ValidationError, prefix: str = "") -> Manifest
         msg = msg[len("Value error, "):]
     field = prefix + ".".join(parts) if parts else prefix.rstrip(".") or "(top level)"
     shown = "{...}" if isinstance(value, dict) else repr(list(value) if isinstance(value, tuple) else value)
+    if len(shown) > 120:  # a value as long as a file is not a one-line message
+        shown = shown[:100] + f"... ({len(shown)} characters)"
     return ManifestError(f"{path}: {field}: got {shown}; expected: {msg}")
 
 
@@ -137,14 +147,45 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     """SafeLoader that refuses duplicate mapping keys (a duplicate configuration would win silently)."""
 
 
+MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
 def _unique_mapping(loader, node, deep=False):
     seen = set()
     for key_node, _ in node.value:
+        if key_node.tag == MERGE_TAG:  # `<<: *base`: merged by construct_mapping (explicit keys win)
+            continue
         key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
+        try:
+            dup = key in seen
+        except TypeError:  # a list or mapping as a key
+            raise yaml.constructor.ConstructorError(None, None, f"a mapping key must be a scalar, not "
+                                                    f"a {type(key).__name__}", key_node.start_mark) from None
+        if dup:
             raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
         seen.add(key)
     return loader.construct_mapping(node, deep)
+
+
+def _expanded_size(root) -> tuple[int, int]:
+    """(nodes after alias expansion, nesting depth) of a composed YAML document, without
+    expanding it: each node's expanded size is computed once (aliases share node objects)."""
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in size:
+            continue
+        kids = [c for pair in node.value for c in pair] if isinstance(node, yaml.MappingNode) else \
+            list(node.value) if isinstance(node, yaml.SequenceNode) else []
+        if not done:
+            stack.append((node, True))
+            stack.extend((k, False) for k in kids if id(k) not in size)
+            continue
+        size[id(node)] = min(1 + sum(size[id(k)] for k in kids), MAX_NODES + 1)
+        depth[id(node)] = 1 + max((depth[id(k)] for k in kids), default=0)
+    return size[id(root)], depth[id(root)]
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
@@ -157,6 +198,9 @@ def read_yaml(path: Path, what: str = "manifest"):
         raise ManifestError(f"{path}: (file): got a directory; expected: a YAML {what} file (this path is a directory)")
     if not path.is_file():
         raise ManifestError(f"{path}: (file): got no such file; expected: an existing YAML {what} file")
+    if path.stat().st_size > MAX_FILE_BYTES:
+        raise ManifestError(f"{path}: (file): got {path.stat().st_size} bytes; expected: a YAML {what} of at most "
+                            f"{MAX_FILE_BYTES} bytes")
     data = path.read_bytes()
     try:
         text = data.decode("utf-8")
@@ -168,7 +212,20 @@ def read_yaml(path: Path, what: str = "manifest"):
                             f"expected: a UTF-8 YAML {what}")
     loader = _UniqueKeyLoader(text)
     try:
-        node = loader.get_single_node()
+        try:
+            node = loader.get_single_node()
+        except RecursionError:
+            raise ManifestError(f"{path}: (file): got nesting deeper than the YAML parser follows; expected: a "
+                                f"{what} nested at most {MAX_DEPTH} levels") from None
+        if node is not None:
+            n, depth = _expanded_size(node)
+            if n > MAX_NODES:
+                raise ManifestError(f"{path}: (file): got a document of more than {MAX_NODES} nodes once its aliases "
+                                    f"are expanded; expected: a {what} (aliases that multiply, as in a 'billion "
+                                    "laughs' document, are refused)")
+            if depth > MAX_DEPTH:
+                raise ManifestError(f"{path}: (file): got {depth} levels of nesting; expected: a {what} nested at "
+                                    f"most {MAX_DEPTH} levels")
         dup = _duplicate_key(node)
         if dup is not None:
             where, mark, first = dup
@@ -194,7 +251,7 @@ def _duplicate_key(node, path: tuple = (), seen_nodes: set | None = None):
     if isinstance(node, yaml.MappingNode):
         keys: dict = {}
         for k, v in node.value:
-            key = k.value if isinstance(k, yaml.ScalarNode) else None
+            key = k.value if isinstance(k, yaml.ScalarNode) and k.tag != MERGE_TAG else None
             if key is not None:
                 if key in keys:
                     return ".".join((*path, str(key))), k.start_mark, keys[key]
@@ -230,6 +287,9 @@ def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     if not isinstance(ext, str):
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: the path of a base manifest")
     base_path = (path.parent / ext).resolve()
+    if len(chain) >= MAX_EXTENDS:
+        raise ManifestError(f"{path}: extends: got a chain of more than {MAX_EXTENDS} manifests; expected: at most "
+                            f"{MAX_EXTENDS} (a base of a base of ...)")
     if base_path in chain or base_path == path.resolve():
         cycle = " -> ".join(p.name for p in (*chain, path.resolve(), base_path))
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: no cycle ({cycle})")

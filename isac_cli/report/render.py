@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import jinja2
+from jinja2.sandbox import SandboxedEnvironment
 import numpy as np
 import pandas as pd
 
@@ -304,8 +305,9 @@ def render_all(tidy: pd.DataFrame, templates_dir, out_dir: Path,
             if tpl.name in found:
                 raise TemplateError(f"{tpl}: a template of this name is also in {found[tpl.name].parent}")
             found[tpl.name] = tpl
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader([str(d) for d in dirs]), undefined=jinja2.StrictUndefined,
-                             keep_trailing_newline=True, autoescape=False)
+    # sandboxed: a template (a plug-in's included) reads metrics; it cannot reach Python internals
+    env = SandboxedEnvironment(loader=jinja2.FileSystemLoader([str(d) for d in dirs]), undefined=jinja2.StrictUndefined,
+                               keep_trailing_newline=True, autoescape=False)
     env.filters.update(FILTERS)
     ctx = Context(tidy, configs, profile)
     written, templates, outputs, texts = [], {}, {}, {}
