@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import errno
+import functools
 import os
 import sys
 import time
@@ -10,7 +12,33 @@ from typing import Optional
 
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+class _Typer(typer.Typer):
+    """The app's Typer: every command's file-system errors (a full disk, a read-only or missing
+    directory, a path through a file, a file-size limit) are one line naming the path, exit 2;
+    the atomic writes have left nothing half written."""
+
+    def command(self, *args, **kwargs):
+        deco = super().command(*args, **kwargs)
+
+        def wrap(fn):
+            @functools.wraps(fn)
+            def guarded(*a, **k):
+                try:
+                    return fn(*a, **k)
+                except OSError as exc:
+                    if exc.errno is None:  # not a file-system error (e.g. a socket's own message)
+                        raise
+                    where = exc.filename or "(output)"
+                    typer.echo(f"error: {where}: {exc.strerror or exc} (errno {errno.errorcode.get(exc.errno, exc.errno)})",
+                               err=True)
+                    raise typer.Exit(2)
+
+            return deco(guarded)
+
+        return wrap
+
+
+app = _Typer(add_completion=False, no_args_is_help=True,
                   help="UL-SRS bistatic ISAC reproduction pipeline: channel -> gNB sensing -> xApp tracker.")
 
 OUT_DEFAULT = Path("outputs")
@@ -494,7 +522,7 @@ def report(
     typer.echo(f"wrote {len(files)} file(s); open {out / 'report' / 'index.html'}")
 
 
-calibrate_app = typer.Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter, the CFAR offset.")
+calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter, the CFAR offset.")
 app.add_typer(calibrate_app, name="calibrate")
 
 

@@ -211,3 +211,16 @@ def test_a_family_dropped_from_the_manifest_leaves_no_stored_output(tmp_path):
                                                                  "metrics.measurement.parquet"]
     rec = yaml.safe_load((run_dir / "run.yaml").read_text())
     assert not [a for a in rec["artifacts"] if a.startswith("metrics.tracking")]
+
+
+@pytest.mark.parametrize("cmd", [["run", str(SMOKE), "-j", "1"], ["aggregate"], ["render-tex"], ["figures"], ["claims"],
+                                 ["report"]])
+def test_out_through_a_file_is_one_line_naming_the_path(tmp_path, cmd):
+    """--out below a regular file (ENOTDIR): one line, exit 2, no traceback."""
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    out = f / "out"
+    res = runner.invoke(app, [*cmd, "--out", str(out)])
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert res.exit_code == 2 and len(lines) == 1 and "Traceback" not in res.output, res.output
+    assert lines[0].startswith("error: ") and str(f) in lines[0], res.output
