@@ -259,7 +259,18 @@ CASES = {
     "yaml-list-as-key": (raw("? [1, 2]\n: x\ncampaign: x\n"), "a mapping key must be a scalar"),
     "extends-chain-too-long": (extends_chain, "chain of more than 16 manifests"),
     "file-over-1-mib": (huge_file, "expected: a YAML manifest of at most 1048576 bytes"),
-    "seeds-10^5": (mutated(lambda d: d.update(seeds=list(range(100_000)))), "seeds: got [0, 1, 2"),
+    "seeds-over-10^4": (mutated(lambda d: d.update(seeds=list(range(10_001)))), "seeds: got [0, 1, 2"),
+    # -- silently wrong before (issue 19): aliasing, a run longer than the flight, leaving the scene --
+    "target-faster-than-nyquist": (mutated(lambda d: _traj(d, speed_mps=40.0)),
+                                   "targets.0.trajectory: got a 2.05 s transit (82 m at 40 m/s); expected: a bistatic "
+                                   "range rate within the unambiguous"),
+    "num-cpi-beyond-trajectory": (mutated(lambda d: d.update(num_cpi=100)), "num_cpi: got 100; expected: at most 64 CPIs"),
+    "ue-outside-scene": (mutated(lambda d: d["ues"][0].update(position_m=[150.0, 0.0, 1.5])),
+                         "ues.0.position_m: got [150, 0, 1.5]; expected: a UE inside the scene's boundary"),
+    "hover-walks-out-of-scene": (mutated(lambda d: (d.pop("num_cpi"), _hover(d, centre_m=[95.0, 0.0, 55.0],
+                                                                             sigma_v_mps=0.5, tau_s=30.0,
+                                                                             duration_s=200.0, seed=0))),
+                                 "targets.0.trajectory: got a 200 s hover; expected: a target inside the scene's"),
     # -- extends -------------------------------------------------------------------------
     "extends-cycle": (extends_cycle, "extends"),
     "extends-self": (extends_self, "extends"),

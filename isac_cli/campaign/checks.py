@@ -349,18 +349,91 @@ def _geometry_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
 
 
 def _trajectory_issues(cfg: RunConfig) -> Iterable[Issue]:
-    cpi_s = cfg.numerology().cpi_s
+    num = cfg.numerology()
+    cpi_s = num.cpi_s
+    short = True
     for i, t in enumerate(cfg.targets):
         dur = trajectory_duration_s(t.trajectory)
         if not dur >= cpi_s:
+            short = False
             yield Issue(f"targets.{i}.trajectory", _describe_trajectory(t.trajectory),
                         f"a trajectory lasting at least one CPI ({cpi_s:.4g} s = srs.period_s x srs.num_occasions)")
+        elif cfg.num_cpi is not None and cfg.num_cpi * cpi_s > dur * (1 + 1e-9):
+            short = False  # the target would fly on past its end (or its random walk run out)
+            yield Issue("num_cpi", _v(cfg.num_cpi), f"at most {int(np.floor(dur / cpi_s + 1e-9))} CPIs: "
+                        f"targets.{i} ({_describe_trajectory(t.trajectory)}) ends after {dur / cpi_s:.4g} CPIs of "
+                        f"{cpi_s:.4g} s")
     if cfg.num_cpi is None and not cfg.targets:
         yield Issue("num_cpi", "None", "a CPI count (there is no target trajectory to take it from)")
+    if short and cfg.targets:
+        yield from _aliasing_issues(cfg, num)
     n = num_cpis(cfg)
     for j, c in enumerate(cfg.sensing.rd_snapshot_cpis):
         if not 0 <= c < max(n, 1):
             yield Issue(f"sensing.rd_snapshot_cpis.{j}", _v(c), f"a CPI index in 0..{n - 1} (the run has {n} CPIs)")
+
+
+MAX_CHECK_SAMPLES = 20_001  # times at which a long run's trajectories are checked
+
+
+def _run_times_s(cfg: RunConfig, num) -> np.ndarray:
+    """The SRS occasions of the run [s] (the times the channel renders); for a long run, that
+    many instants spread evenly over it (trajectories vary on scales of seconds)."""
+    n = num_cpis(cfg) * cfg.srs.num_occasions
+    if n <= MAX_CHECK_SAMPLES:
+        return np.arange(n) * cfg.srs.period_s
+    return np.linspace(0.0, (n - 1) * cfg.srs.period_s, MAX_CHECK_SAMPLES)
+
+
+def _aliasing_issues(cfg: RunConfig, num) -> Iterable[Issue]:
+    """A target whose bistatic range rate leaves +-lambda PRF / 2 at some SRS occasion: its
+    Doppler would alias (40 m/s reads as -0.49 m/s), so it is refused, not silently folded."""
+    from ..channel.kinematics import make_trajectory
+    from ..geometry import range_rate
+
+    nyq = num.range_rate_nyquist_mps
+    t = _run_times_s(cfg, num)
+    if not len(t):
+        return
+    for i, tc in enumerate(cfg.targets):
+        pos, vel = make_trajectory(tc.trajectory).state(t)
+        for k, (g, u) in enumerate(cfg.bistatic_pairs):
+            rr = np.abs(range_rate(pos, vel, g, u))
+            j = int(np.argmax(rr))
+            if rr[j] > nyq:
+                yield Issue(f"targets.{i}.trajectory", _describe_trajectory(tc.trajectory),
+                            f"a bistatic range rate within the unambiguous +-lambda PRF / 2 = +-{nyq:.4g} m/s "
+                            f"(pair {k} sees {rr[j]:.4g} m/s at t = {t[j]:.4g} s; its Doppler would alias)")
+                return
+
+
+def _scene_bounds_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
+    """The gNB, the UEs and every target position of the run inside the scene's boundary."""
+    (x0, x1), (y0, y1) = scene.boundary_x_m, scene.boundary_y_m
+
+    def outside(p) -> bool:
+        p = np.atleast_2d(np.asarray(p, float))
+        return bool(np.any((p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0) | (p[:, 1] > y1)))
+
+    box = f"the scene's boundary x {_v([x0, x1])}, y {_v([y0, y1])}"
+    if outside(cfg.gnb.position_m):
+        yield Issue("gnb.position_m", _v(list(cfg.gnb.position_m)), f"a gNB inside {box}")
+    for i, u in enumerate(cfg.ues):
+        if outside(u.position_m):
+            yield Issue(f"ues.{i}.position_m", _v(list(u.position_m)), f"a UE inside {box}")
+    if not cfg.targets or num_cpis(cfg) < 1:
+        return
+    from ..channel.kinematics import make_trajectory
+
+    t = _run_times_s(cfg, cfg.numerology())
+    for i, tc in enumerate(cfg.targets):
+        tr = tc.trajectory
+        pos = np.array([tr.start_m, tr.end_m], float) if tr.kind == "transit" and num_cpis(cfg) * \
+            cfg.numerology().cpi_s <= tr.duration_s * (1 + 1e-9) else make_trajectory(tr).state(t)[0]
+        if outside(pos):
+            p = pos[np.argmax((pos[:, 0] < x0) | (pos[:, 0] > x1) | (pos[:, 1] < y0) | (pos[:, 1] > y1))]
+            yield Issue(f"targets.{i}.trajectory", _describe_trajectory(tr),
+                        f"a target inside {box} for the whole run (it reaches ({', '.join(f'{v:.2f}' for v in p)}) m)")
 
 
 def _radio_issues(cfg: RunConfig) -> Iterable[Issue]:
@@ -452,7 +525,8 @@ def memory_issue(cost: Cost, limit_bytes: float, physical_bytes: float | None = 
 def config_issues(cfg: RunConfig, scene: Scene, memory_bytes: float | None = None) -> list[Issue]:
     """Problems of one resolved configuration, the first group that has any: geometry, radio,
     sensing, tracker, then memory (before the trajectory checks, so a CPI made enormous by
-    ``srs.num_occasions`` is blamed on that field), then trajectories and CPI counts.
+    ``srs.num_occasions`` is blamed on that field), then trajectories, CPI counts and range-rate
+    aliasing, then everything of the run inside the scene's boundary.
     ``memory_bytes``: physical memory to check against (default: this machine's; 0 skips the
     memory check). Registered names are the manifest loader's check."""
     phys = machine_memory_bytes() if memory_bytes is None else memory_bytes
@@ -462,7 +536,7 @@ def config_issues(cfg: RunConfig, scene: Scene, memory_bytes: float | None = Non
         return [m] if m is not None else []
 
     for gen in (lambda c: _geometry_issues(c, scene), _radio_issues, _sensing_issues, _tracker_issues, memory,
-                _trajectory_issues):
+                _trajectory_issues, lambda c: _scene_bounds_issues(c, scene)):
         out = list(gen(cfg))
         if out:
             return out  # later checks may assume the earlier ones passed
