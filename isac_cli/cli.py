@@ -446,6 +446,8 @@ def dashboard(
         host, port = parse_listen(listen.replace("--dashboard", "--listen"))
     except LiveError as exc:
         _fail(f"error: {str(exc).replace('--dashboard', '--listen')}")
+    if not run_dir.is_dir():  # never create a directory (and an empty store to wait on) for a typo
+        _fail(f"error: --run {run_dir}: no such run directory")
     run_id = None
     if store:
         import yaml

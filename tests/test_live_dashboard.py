@@ -64,9 +64,11 @@ def test_state_endpoint_is_a_function_of_the_store(recorded):
     assert len(a["tracks"]) == (tracks.cpi == 5).sum()
     assert [t["cpi"] for t in a["truth"]] == list(range(6))  # the truth path up to the CPI
     assert _get(url + "api/state")["cpi"] == 11  # no cpi: the newest
-    with pytest.raises(urllib.error.HTTPError) as ei:
-        _get(url + "api/state?cpi=five")
-    assert ei.value.code == 400
+    for bad in ("five", "%C2%B2", "--5", "1" * 5000, "1.5"):  # '²' passes str.isdigit; 5000 digits int()
+        with pytest.raises(urllib.error.HTTPError) as ei:
+            _get(url + f"api/state?cpi={bad}")
+        assert ei.value.code == 400, bad
+    assert _get(url + "api/state?cpi=-3")["cpi"] == 0  # before the first CPI: clamped
     meta = _get(url + "api/meta")
     assert meta["run_id"] == "dash12/baseline/seed-7" and ["UE", "ue1", "(55, 0, 1.5)"] in meta["params"]
 
@@ -112,3 +114,14 @@ def test_dashboard_in_headless_chromium(recorded, tmp_path):
         browser.close()
     assert shot.stat().st_size > 10_000
     print(f"screenshot: {shot}")
+
+
+def test_dashboard_of_a_missing_run_is_one_line_and_creates_nothing(tmp_path):
+    from typer.testing import CliRunner
+
+    from isac_cli.cli import app
+
+    typo = tmp_path / "runs" / "flat_los" / "baselin" / "seed-1001"
+    res = CliRunner().invoke(app, ["dashboard", "--run", str(typo), "--follow"])
+    assert res.exit_code == 2 and res.output.strip() == f"error: --run {typo}: no such run directory"
+    assert not (tmp_path / "runs").exists()

@@ -17,6 +17,8 @@ for a batch run, an in-memory SQLite store filled from its Parquet artifacts -- 
 
 from __future__ import annotations
 
+import re
+
 import math
 import os
 import threading
@@ -184,6 +186,9 @@ def open_source(run_dir: Path | None = None, store: str | None = None, run_id: s
     return Source(store_from_artifacts(d), live)
 
 
+CPI_QUERY = re.compile(r"-?[0-9]{1,9}")
+
+
 def make_app(source: Source):
     from fastapi import FastAPI, HTTPException, Query
     from fastapi.responses import FileResponse, JSONResponse
@@ -202,8 +207,8 @@ def make_app(source: Source):
     def state(cpi: str | None = Query(None)):
         if cpi in (None, "", "latest"):
             return JSONResponse(source.state(None))
-        if not cpi.lstrip("-").isdigit():
-            raise HTTPException(400, f"cpi={cpi!r}: expected an integer or 'latest'")
+        if not CPI_QUERY.fullmatch(cpi):  # ASCII digits only ('²' is a digit to str.isdigit), bounded
+            raise HTTPException(400, f"cpi={cpi[:40]!r}: expected an integer of at most 9 digits or 'latest'")
         return JSONResponse(source.state(int(cpi)))
 
     return app
