@@ -413,3 +413,16 @@ def test_the_suite_writes_no_state_into_the_tree(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert "1 failed, 1 passed" in res.stdout, res.stdout + res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pyproject.toml", "tests"]
+
+
+def test_aggregate_refuses_a_run_directory_without_its_record(aggregated):
+    """An interrupted run (its directory without run.yaml) is one line, exit 2, not silently left out."""
+    metrics = aggregated / "metrics" / "metrics.parquet"
+    old = metrics.read_bytes()
+    hole = aggregated / "runs" / "smoke" / "baseline" / "seed-9"
+    hole.mkdir()
+    (hole / "truth.parquet").write_bytes(b"partial")
+    res = _run("aggregate", "--out", aggregated)
+    [line] = _lines(res.output)
+    assert res.exit_code == 2 and "run smoke/baseline/seed-9: no run.yaml" in line
+    assert metrics.read_bytes() == old

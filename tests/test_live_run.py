@@ -235,7 +235,10 @@ class Proc:
 
 def _long_manifest(tmp_path: Path, num_cpi: int) -> Path:
     m = tmp_path / "long.yaml"
-    m.write_text(f"campaign: smoke_long\nextends: {SMOKE}\nnum_cpi: {num_cpi}\nconfigurations: {{baseline: {{}}}}\n")
+    # the smoke transit slowed to 0.5 m/s lasts 256 CPIs: a stream longer than the test needs
+    m.write_text(f"campaign: smoke_long\nextends: {SMOKE}\nnum_cpi: {num_cpi}\nconfigurations: {{baseline: {{}}}}\n"
+                 "targets:\n  - {name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 55.0], "
+                 "end_m: [27.0, 42.0, 55.0], speed_mps: 0.5}, rcs: {kind: explicit, rcs_dbsm: 13.9}}\n")
     return m
 
 

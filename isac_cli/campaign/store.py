@@ -262,8 +262,11 @@ POOLED_DIR = "_pooled"  # runs/<campaign>/_pooled/<family>/: a campaign's pooled
 NODE_RECORD = "node.yaml"
 
 
+SEED_PREFIX = "seed-"
+
+
 def seed_name(seed: int) -> str:
-    return f"seed-{int(seed)}"
+    return f"{SEED_PREFIX}{int(seed)}"
 
 
 def run_id(campaign: str, configuration: str, seed: int) -> str:
@@ -290,7 +293,7 @@ def run_dir(out: Path, campaign: str, configuration: str, seed: int) -> Path:
 
 def _seed_of(d: Path) -> int:
     try:
-        return int(d.name.removeprefix("seed-"))
+        return int(d.name.removeprefix(SEED_PREFIX))
     except ValueError:
         return 1 << 62
 
@@ -298,7 +301,7 @@ def _seed_of(d: Path) -> int:
 def seed_dirs(out: Path, campaign: str, configuration: str) -> list[Path]:
     """The run directories of (campaign, configuration) that hold a run.yaml, in seed order."""
     base = configuration_dir(out, campaign, configuration)
-    return sorted((d for d in base.glob("seed-*") if (d / "run.yaml").exists()), key=_seed_of)
+    return sorted((d for d in base.glob(f"{SEED_PREFIX}*") if (d / "run.yaml").exists()), key=_seed_of)
 
 
 def campaign_run_dirs(out: Path, campaign: str) -> list[Path]:
@@ -313,6 +316,14 @@ def all_run_dirs(out: Path) -> list[Path]:
     root = runs_root(out)
     camps = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
     return [d for c in camps for d in campaign_run_dirs(out, c)]
+
+
+def incomplete_run_dirs(out: Path) -> list[Path]:
+    """Run directories without a ``run.yaml``: a run interrupted, failed or still being computed
+    (its record is written last)."""
+    root = runs_root(out)
+    return sorted(d for d in root.glob(f"*/*/{SEED_PREFIX}*") if d.is_dir() and not (d / "run.yaml").exists()
+                  and d.parent.name != POOLED_DIR)
 
 
 def run_id_of(d: Path) -> str:

@@ -63,6 +63,10 @@ def _collect(out: Path, warn=None) -> tuple[pd.DataFrame, dict, dict]:
     """Tidy rows, resolved configs and ``{run or node id: {file: sha256}}`` of every verified run
     and pooled node under ``out``."""
     frames, confs, inputs, stale = _Rows(), {}, {}, []
+    missing = store.incomplete_run_dirs(out)
+    if missing:  # never gather around a hole: the tables would silently lack its rows
+        raise IntegrityError(f"run {store.run_id_of(missing[0])}: no run.yaml (interrupted, failed or still being "
+                             f"computed; {len(missing)} such run(s)); rerun `isac run` on its campaign or remove it")
     for d in store.all_run_dirs(out):
         rid = store.run_id_of(d)
         rec, data = store.read_verified_record(d, rid)
