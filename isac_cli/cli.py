@@ -298,11 +298,30 @@ def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hol
 
 
 @app.command()
-def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median reported).")):
-    """Time each sensing stage against the floor of its own transforms, and OS-CFAR against ndimage."""
+def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median reported)."),
+          part: str = typer.Option("all", "--part", help="all, sensing (the gated / full map in detail) or stages "
+                                   "(every stage beside its floor).")):
+    """Time every stage against the floor of its own work (channel, sensing, OS-CFAR, codec, tracker)."""
     from .bench import sensing_bench
 
     _check_cfar_backend()
+    if part not in ("all", "sensing", "stages"):
+        _fail(f"error: --part: got {part!r}; expected all, sensing or stages")
+    if part in ("all", "stages"):
+        from .bench.stages import stage_bench
+
+        sb = stage_bench(max(5, repeat // 2))
+        typer.echo(f"stages beside their floors, {sb['repeat']} rounds in alternation (load average "
+                   f"{sb['load_before']:.2f} before, {sb['load_after']:.2f} after):")
+        for row in sb["rows"]:
+            tgt = "" if row["target"] is None else (f"; target <= {row['target']:g}: "
+                                                    f"{'MET' if row['met'] else 'NOT MET'}")
+            typer.echo(f"  {row['name']:20s} stage {row['stage_ms']:8.2f} ms  floor {row['floor_ms']:8.2f} ms  "
+                       f"ratio min {row['ratio_min']:.2f} / median {row['ratio_median']:.2f} / max "
+                       f"{row['ratio_max']:.2f}{tgt}")
+            typer.echo(f"  {'':20s} floor: {row['floor_def']}")
+        if part == "stages":
+            return
     r = sensing_bench(repeat)
 
     def ms(s):

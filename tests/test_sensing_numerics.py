@@ -250,3 +250,17 @@ def test_bench_compares_each_stage_with_its_own_floor():
     assert r["os_backend"] == cf.os_backend()
     assert r["warm_ratio"]["median"] == pytest.approx(r["warm_stage"]["median_ms"] / r["warm_floor"]["median_ms"])
     assert (r["numpy_stage"] is None) == (r["os_backend"] == "numpy")
+
+
+def test_stage_bench_puts_every_stage_beside_a_floor():
+    """`isac bench` covers the channel at both fidelities, the codec and the tracker (GNN, JPDA):
+    each row's ratio statistics are of the per-round ratios, and MET follows its median."""
+    from isac_cli.bench.stages import TARGETS, stage_bench
+
+    r = stage_bench(repeat=2)
+    rows = {row["name"]: row for row in r["rows"]}
+    assert list(rows) == list(TARGETS)
+    for name, row in rows.items():
+        assert 0 < row["ratio_min"] <= row["ratio_median"] <= row["ratio_max"]
+        assert row["stage_ms"] > 0 and row["floor_ms"] > 0 and row["floor_def"]
+        assert row["met"] is (None if TARGETS[name] is None else row["ratio_median"] <= TARGETS[name])

@@ -1,0 +1,256 @@
+"""Every stage beside the floor of its own work (``isac bench``; never a timed test).
+
+A *floor* is the arithmetic a stage cannot avoid, done alone on the same inputs; the ratio
+stage / floor says how much the stage spends beyond it. Stage and floor are timed in
+alternation (so machine drift hits both), ``repeat`` rounds, and the ratio is taken per round:
+its minimum, median and maximum are reported with the load average. A stage meets its target
+when its median ratio does.
+
+* **channel, estimate fidelity** (flat-LOS transit, one CPI, one pair): the stage is
+  :meth:`~isac_cli.channel.emulator.ChannelEmulator.cpi`. Floor: the per-path, per-element
+  phasor synthesis of the echo on every tone and occasion (:func:`~isac_cli.channel.srs.channel_on_tones`
+  on the tracer's delays and gains, computed beforehand), the static part added, and the
+  estimate noise (two Gaussian draws of the estimate's shape, added into complex64).
+* **channel, waveform fidelity** (the idle loaded-link arm, 16-bit AGC): floor as above plus the
+  OFDM modulation and demodulation of the CPI's grid (one inverse and one forward FFT of
+  ``[rx, occasion, fft size]``) and the thermal noise on the time samples.
+* **report codec**: SM-SENS encode + decode of a 16-detection report. Floor: the same 16 x 8
+  fields packed to and read back from float32 / int16 bytes with numpy.
+* **tracker step, GNN and JPDA** (the flat-LOS run's detections, every CPI): the stage is
+  :meth:`~isac_cli.tracking.xapp.Tracker.step`. Floor: Stone Soup's extended Kalman predictor
+  and updater (the ``dev`` extra) doing the same predicts and updates with the same bistatic
+  measurement function and numeric Jacobian; without Stone Soup the line says so.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..determinism import compute_boundary
+
+TARGETS = {"channel (estimate)": 2.0, "channel (waveform)": 2.0, "report codec": None, "tracker step (GNN)": 1.5,
+           "tracker step (JPDA)": 1.5}
+
+
+@dataclass(frozen=True)
+class Pair:
+    """One stage and its floor: ``stage()`` and ``floor()`` do the same work once; ``floor_def``
+    says what the floor is."""
+
+    name: str
+    stage: Callable[[], object]
+    floor: Callable[[], object]
+    floor_def: str
+
+
+def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
+    """Time every stage and floor in alternation; per pair: medians [ms] and the ratio's
+    min / median / max over the rounds, with the target and whether the median meets it."""
+    for p in pairs:  # warm-up (caches, compiled kernels, allocator)
+        p.stage(), p.floor()
+    ts = {p.name: ([], []) for p in pairs}
+    for _ in range(repeat):
+        for p in pairs:
+            t0 = time.perf_counter()
+            p.stage()
+            t1 = time.perf_counter()
+            p.floor()
+            t2 = time.perf_counter()
+            ts[p.name][0].append(t1 - t0)
+            ts[p.name][1].append(t2 - t1)
+    out = []
+    for p in pairs:
+        s, f = (np.asarray(v) for v in ts[p.name])
+        r = s / f
+        target = TARGETS.get(p.name)
+        out.append({"name": p.name, "floor_def": p.floor_def, "stage_ms": float(np.median(s) * 1e3),
+                    "floor_ms": float(np.median(f) * 1e3), "ratio_min": float(r.min()),
+                    "ratio_median": float(np.median(r)), "ratio_max": float(r.max()), "target": target,
+                    "met": None if target is None else bool(np.median(r) <= target)})
+    return out
+
+
+def _flat_config(**over):
+    from ..config import RunConfig
+
+    base = {"ues": [{"name": "ue1", "position_m": [55, 0, 1.5]}],
+            "targets": [{"name": "uav", "trajectory": {"kind": "transit", "start_m": [27, -40, 55],
+                                                       "end_m": [27, 42, 55], "speed_mps": 2.0},
+                         "rcs": {"kind": "explicit", "rcs_dbsm": 13.9}}],
+            "impairments": {"cfo_hz": 1.5, "cfo_random_phase": True}}
+    base.update(over)
+    return RunConfig.model_validate(base)
+
+
+def _channel_pairs(seed: int, c: int = 20) -> list[Pair]:
+    from ..channel.emulator import ChannelEmulator
+    from ..channel.scene import Scene
+    from ..channel.srs import channel_on_tones
+    from ..config import rng_for
+
+    out = []
+    for name, over in (("channel (estimate)", {}),
+                       ("channel (waveform)", {"channel": {"fidelity": "waveform",
+                                                           "output_stage": {"kind": "agc", "bits": 16}}})):
+        em = ChannelEmulator(_flat_config(**over).scenario(), Scene(name="flat"))
+        pc = em.pairs[0]
+        t = em.occasion_times(c)
+        pos, _ = em.trajectories[0].state(t)
+        e = em.tracer.echo_paths(pc.tx.positions_m, em.rx.positions_m, pc.tx.centre_m, em.rx.centre_m, pos,
+                                 em.rcs_m2[0])
+        delay, gain = e.delay_s.transpose(1, 2, 0)[None], e.gain.transpose(1, 2, 0)[None]
+        static = pc.h_static[:, :, None, :]
+        s = np.sqrt(em.tone_noise_var(pc.tx.num_elements) / 2)
+        num = em.numerology
+        waveform = name.endswith("(waveform)")
+
+        def floor(delay=delay, gain=gain, static=static, s=s, pc=pc, em=em, num=num, waveform=waveform):
+            h = np.add(static, channel_on_tones(delay, gain, em.carrier_hz, pc.tone_hz, pc.ref_delay_s))
+            rng = rng_for(seed, "bench", "noise", c)
+            if waveform:  # grid, OFDM there and back, noise on the time samples
+                grid = np.zeros((h.shape[0], h.shape[2], num.fft_size), complex)
+                grid[..., : h.shape[3]] = h[:, 0]
+                x = np.fft.ifft(grid, axis=-1, norm="ortho")
+                x += rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)
+                return np.fft.fft(x, axis=-1, norm="ortho")
+            est = np.empty(h.shape, np.complex64)
+            a = rng.standard_normal(h.shape) * s
+            np.add(h.real, a, out=est.real, casting="same_kind")
+            rng.standard_normal(h.shape, out=a)
+            np.add(h.imag, a * s, out=est.imag, casting="same_kind")
+            return est
+
+        out.append(Pair(name, lambda em=em: em.cpi(c, seed), floor,
+                        "echo phasors on every tone and occasion + static part + noise"
+                        + (" + OFDM IFFT/FFT of the grid" if waveform else "")))
+    return out
+
+
+def _codec_pair() -> Pair:
+    from ..phy.sm_sens import Detection, DetectionReport, ReportLimits, decode, encode
+
+    rng = np.random.default_rng(0)
+    dets = tuple(Detection(float(rng.uniform(0, 80)), float(rng.uniform(-4, 4)), float(rng.uniform(-60, 60)),
+                           float("nan"), float(rng.uniform(10, 40)), float(rng.uniform(0, 20)), int(i), int(i + 3))
+                 for i in range(16))
+    rep = DetectionReport(1_000_000, 0, dets)
+    lim = ReportLimits(85.0, 4.6)
+    vals = np.array([[d.excess_range_m, d.range_rate_mps, d.azimuth_deg, d.elevation_deg, d.snr_db, d.cfar_margin_db]
+                     for d in dets])
+    bins = np.array([[d.range_bin, d.doppler_bin] for d in dets])
+
+    def floor():
+        b = vals.astype(np.float32).tobytes() + bins.astype(np.int16).tobytes()
+        return np.frombuffer(b[: vals.size * 4], np.float32), np.frombuffer(b[vals.size * 4:], np.int16)
+
+    return Pair("report codec", lambda: decode(encode(rep, lim)), floor,
+                "the 16 x 8 fields to float32 / int16 bytes and back (numpy)")
+
+
+def _tracker_pairs(seed: int) -> list[Pair]:
+    """The tracker over one flat-LOS run's reports, GNN and JPDA, against Stone Soup's EKF."""
+    from ..campaign.stages import SensingSource
+    from ..channel.scene import Scene
+    from ..phy.sm_sens import decode, encode
+    from ..tracking.xapp import Tracker
+
+    cfg = _flat_config(num_cpi=24)
+    src = SensingSource(cfg.scenario(), cfg.sensing, Scene(name="flat"), seed)
+    per_cpi = []
+    for c in range(src.num_cpi):
+        got = src.channel(c)
+        reports = []
+        for k, rx in enumerate(got[0]):
+            rep, _, _, _ = src.sense(c, k, rx)
+            reports.append(decode(encode(rep, src.limits)))
+        per_cpi.append((c, src.t_s(c), reports))
+    pairs = cfg.bistatic_pairs
+    ss = _stone_soup_floor(cfg, pairs, per_cpi)
+    out = []
+    for name, over in (("tracker step (GNN)", {}), ("tracker step (JPDA)", {"associator": "jpda"})):
+        tcfg = cfg.tracker.model_copy(update=over)
+
+        def stage(tcfg=tcfg):
+            tr = Tracker(tcfg, pairs, False)
+            for c, t_s, reports in per_cpi:
+                tr.step(c, t_s, reports)
+
+        if ss is None:
+            out.append(Pair(name, stage, stage, "Stone Soup not installed (the dev extra): no floor, ratio 1"))
+        else:
+            out.append(Pair(name, stage, ss, "Stone Soup ExtendedKalmanPredictor + Updater, the same predicts and "
+                                             "updates (bistatic model, numeric Jacobian)"))
+    return out
+
+
+def _stone_soup_floor(cfg, pairs, per_cpi):
+    """A callable doing, with Stone Soup's EKF, one predict per CPI and one update per detection
+    of the strongest report's first detection (the work the GNN tracker's filter does on a
+    single target), or None without Stone Soup."""
+    try:
+        from datetime import datetime, timedelta
+
+        from stonesoup.models.measurement.nonlinear import NonLinearGaussianMeasurement
+        from stonesoup.models.transition.linear import CombinedLinearGaussianTransitionModel, ConstantVelocity
+        from stonesoup.predictor.kalman import ExtendedKalmanPredictor
+        from stonesoup.types.detection import Detection
+        from stonesoup.types.hypothesis import SingleHypothesis
+        from stonesoup.types.state import GaussianState
+        from stonesoup.updater.kalman import ExtendedKalmanUpdater
+    except ImportError:
+        return None
+    from ..tracking.models import BistaticModel
+
+    t = cfg.tracker
+    model = BistaticModel(np.asarray(pairs[0][0]), np.asarray(pairs[0][1]), 2, t.height_prior_m)
+    R = np.diag([t.sigma_range_m ** 2, t.sigma_range_rate_mps ** 2, np.radians(t.sigma_azimuth_deg) ** 2])
+
+    class Bistatic(NonLinearGaussianMeasurement):
+        @property
+        def ndim_meas(self) -> int:
+            return 3
+
+        def function(self, state, noise=False, **kwargs):
+            x = np.asarray(state.state_vector, float).ravel()[[0, 2, 1, 3]]  # Stone Soup: [px, vx, py, vy]
+            return model.hx(x).reshape(-1, 1)
+
+        def covar(self, **kwargs):
+            return R
+
+    meas = Bistatic(ndim_state=4, mapping=(0, 1, 2, 3), noise_covar=R)
+    trans = CombinedLinearGaussianTransitionModel([ConstantVelocity(t.sigma_a_mps2 ** 2)] * 2)
+    pred, upd = ExtendedKalmanPredictor(trans), ExtendedKalmanUpdater(meas)
+    t0 = datetime(2026, 1, 1)
+    L = model.baseline_m
+    zs = [(t_s, np.array([[r.detections[0].excess_range_m + L], [r.detections[0].range_rate_mps],
+                          [np.radians(r.detections[0].azimuth_deg)]]) if r.detections else None)
+          for _, t_s, reps in per_cpi for r in reps[:1]]
+
+    def floor():
+        state = GaussianState(np.array([[27.0], [0.0], [-40.0], [2.0]]), np.diag([64.0, 1.0, 64.0, 1.0]), timestamp=t0)
+        for t_s, z in zs:
+            p = pred.predict(state, timestamp=t0 + timedelta(seconds=t_s))
+            if z is None:
+                state = p
+                continue
+            hyp = upd.predict_measurement(p, measurement_model=meas)
+            state = upd.update(SingleHypothesis(p, Detection(z, timestamp=p.timestamp, measurement_model=meas),
+                                                hyp))
+        return state
+
+    return floor
+
+
+@compute_boundary  # one BLAS thread, as every node of isac run
+def stage_bench(repeat: int = 10, seed: int = 1001) -> dict:
+    """Every stage of this module's docstring against its floor; ``{"load": ..., "rows": [...]}``."""
+    pairs = [*_channel_pairs(seed), _codec_pair(), *_tracker_pairs(seed)]
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    rows = alternate(pairs, repeat)
+    return {"repeat": repeat, "load_before": load, "load_after": os.getloadavg()[0] if hasattr(os, "getloadavg")
+            else float("nan"), "rows": rows}
