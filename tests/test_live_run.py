@@ -63,6 +63,9 @@ def test_live_equals_batch(batch, live_e2):
     d, _ = live_e2
     a, b = _record(batch), _record(d)
     assert b["driver"] == "live" and b["stage_keys"] == a["stage_keys"]
+    # the one-time start-up ran before the first CPI (recorded apart from the latency samples) and
+    # changed nothing the run records (the byte-identity below)
+    assert isinstance(b["live"]["gnb_startup_ms"], int) and b["live"]["gnb_startup_ms"] >= 0
     # every hashed artifact is byte-identical: truth, detections, per-CPI rows and the tracks
     assert {k: b["artifacts"][k] for k in HASHED} == {k: a["artifacts"][k] for k in HASHED}
     pd.testing.assert_frame_equal(pd.read_parquet(d / "tracks.parquet"), pd.read_parquet(batch / "tracks.parquet"))

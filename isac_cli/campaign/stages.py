@@ -134,6 +134,17 @@ class SensingSource:
         return hs, diag, (time.perf_counter() - t0) * 1e3
 
     @compute_boundary
+    def warm_up(self) -> float:
+        """CPI 0's channel and the gNB pipeline run once, recording nothing: the one-time costs
+        (the compiled OS-CFAR's load, transform tables) fall before the first measured CPI.
+        Both are pure functions of (configuration, seed, CPI), so nothing recorded changes.
+        Returns its duration [ms]."""
+        t0 = time.perf_counter()
+        received, _ = self.em.cpi(0, self.seed)
+        self.phy.process(srs_estimate(received[0]), 0, 0, self.t_s(0))
+        return (time.perf_counter() - t0) * 1e3
+
+    @compute_boundary
     def sense(self, c: int, k: int, received):
         """The gNB of one pair: its SRS channel estimate of what it received
         (:func:`~isac_cli.phy.preprocess.srs_estimate`), then the sensing pipeline; returns

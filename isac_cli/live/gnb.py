@@ -290,6 +290,7 @@ def main(spec: Spec) -> int:
         if spec.ric_e2_port:
             agent = E2Agent(spec.host, spec.ric_e2_port, e2sm.ran_function_definition(
                 src.num_pairs, src.t_cpi, src.num_cpi), changed.set, spec.start_timeout_s)
+        startup_ms = src.warm_up()  # outside the measured window: the latency tables carry no start-up
         say(f"ready queue={queue.port if queue else 0}")
 
         def receivers_ready() -> bool:
@@ -338,7 +339,8 @@ def main(spec: Spec) -> int:
             f"{queue.sent if queue else 0} queue frame(s) sent")
         if spec.write_artifacts:
             _write_artifacts(Path(spec.run_dir), {"truth": truth, **src.tables()})
-        say(f"done sent_e2={agent.sent if agent else 0} sent_queue={queue.sent if queue else 0}")
+        say(f"done sent_e2={agent.sent if agent else 0} sent_queue={queue.sent if queue else 0} "
+            f"startup_ms={int(round(startup_ms))}")
         # keep serving E2 (the xApp's SUBSCRIPTION DELETE) until the supervisor stops us
         while not stop.is_set():
             stop.wait(0.2)
