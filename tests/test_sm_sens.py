@@ -13,6 +13,12 @@ from isac_cli.phy.sm_sens import (HEADER_V1, HEADER_V2, MAX_DETECTIONS, RANGE_LI
                                   ReportError, ReportLimits, decode, encode)
 
 FAST = settings(database=None, deadline=None)
+_decode = decode
+
+
+def decode(data, **kw):
+    """These tests read both schemas: schema 1 is opted into (the default refuses it, tested below)."""
+    return _decode(data, allow_schema1=True, **kw)
 
 L85 = ReportLimits(85.0, 4.52)
 L200 = ReportLimits(200.0, 4.52)
@@ -411,3 +417,23 @@ def test_fuzz_framed_both_versions(raw):
     except ReportError:
         return
     _check_valid(raw, rep)
+
+
+def test_schema1_is_refused_unless_asked_for():
+    legacy = encode(EDGE_REPORTS[1], schema_version=1)
+    with pytest.raises(ReportError, match="schema-1 report refused: it carries no integrity check"):
+        _decode(legacy)
+    assert _decode(legacy, allow_schema1=True).pair == EDGE_REPORTS[1].pair
+
+
+def test_the_receiver_applies_its_own_limits():
+    """A sender declaring wider limits than the receiver's cannot pass a detection the receiver's
+    configuration could not produce (9000 m under declared limits of 10 km)."""
+    mine = ReportLimits(85.0, 4.52)
+    far = DetectionReport(5, 0, (Detection(9000.0, 0.5, 10.0, float("nan"), 20.0, 5.0, 1, 2),))
+    raw = encode(far, ReportLimits(10_000.0, 4.52))
+    assert _decode(raw).detections[0].excess_range_m == 9000.0  # no expectation: the header is taken
+    with pytest.raises(ReportError, match="declares limits 10000 m / 4.52 m/s; this receiver's are 85 m / 4.52"):
+        _decode(raw, expected_limits=mine)
+    ok = encode(DetectionReport(5, 0, (Detection(40.0, 0.5, 10.0, float("nan"), 20.0, 5.0, 1, 2),)), mine)
+    assert _decode(ok, expected_limits=mine).detections[0].excess_range_m == 40.0

@@ -100,15 +100,13 @@ class SensingSource:
     def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int):
         from ..channel.emulator import ChannelEmulator
         from ..phy.pipeline import SensingPipeline
-        from ..phy.sm_sens import ReportLimits
+        from ..phy.sm_sens import run_limits
 
         self.scenario, self.sensing, self.seed = scenario, sensing, int(seed)
         self.em = ChannelEmulator(scenario, scene)
         self.phy = SensingPipeline.from_config(scenario, sensing)
-        range_max_m, rate_max_mps = self.phy.report_limits_m
-        # the report's fields carry what the gates can produce: the range gate and +-lambda PRF / 2
-        # (1 ppm headroom so the Nyquist bin's float32 value never rounds past the limit)
-        self.limits = ReportLimits(range_max_m, rate_max_mps * (1 + 1e-6))
+        # the report's fields carry what the gates can produce (the receiver expects the same)
+        self.limits = run_limits(*self.phy.report_limits_m)
         self.num_pairs = len(self.em.pairs)
         self.num_cpi = int(self.em.num_cpi)
         self.t_cpi = float(self.em.t_cpi)

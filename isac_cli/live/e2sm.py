@@ -177,10 +177,12 @@ def _asn_detection(d: Detection) -> dict:
     return out
 
 
-def decode_report(data: bytes, fmt: str) -> DetectionReport:
+def decode_report(data: bytes, fmt: str, expected_limits: ReportLimits | None = None) -> DetectionReport:
+    """A received report, in either payload format; ``expected_limits``: the receiver's own field
+    limits (a report declaring others is refused, :func:`isac_cli.phy.sm_sens.decode`)."""
     _check_format(fmt)
     if fmt == "plain":
-        return sm_sens.decode(data)
+        return sm_sens.decode(data, expected_limits=expected_limits)
     msg = _dec("E2SM-SENS-IndicationMessage", data)
     body = msg["report"]
     crc = zlib.crc32(body) & 0xFFFFFFFF
@@ -197,6 +199,9 @@ def decode_report(data: bytes, fmt: str) -> DetectionReport:
     dets = tuple(Detection(float(d["excessRange-m"]), float(d["rangeRate-mps"]), float(d["azimuth-deg"]),
                            float(d.get("elevation-deg", math.nan)), float(d["snr-dB"]), float(d["cfarMargin-dB"]),
                            int(d["rangeBin"]), int(d["dopplerBin"])) for d in r["detections"])
+    if expected_limits is not None and lim != expected_limits:
+        raise ReportError(f"the report declares limits {lim.range_max_m:g} m / {lim.range_rate_max_mps:g} m/s; this "
+                          f"receiver's are {expected_limits.range_max_m:g} m / {expected_limits.range_rate_max_mps:g} m/s")
     rep = DetectionReport(r["timestamp-us"], r["pair"], dets, r["schemaVersion"], lim)
     # the plain codec's field checks, on exactly these values; a value float32 cannot hold
     # unchanged is not a report either format carries

@@ -34,6 +34,7 @@ from .e2ap import E2apError, E2Message
 from .framing import close_socket, frames, send_frame
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 from ..campaign.store import run_id
+from ..phy.sm_sens import run_limits
 
 log = Log("xapp")
 
@@ -66,8 +67,8 @@ def _connect(host: str, port: int, what: str, timeout_s: float) -> socket.socket
 class RicClient:
     """The xApp's E2 side: subscribe, receive indications, delete."""
 
-    def __init__(self, spec: Spec, inbox: queue_mod.Queue, fmt: str):
-        self.spec, self.inbox, self.fmt = spec, inbox, fmt
+    def __init__(self, spec: Spec, inbox: queue_mod.Queue, fmt: str, limits=None):
+        self.spec, self.inbox, self.fmt, self.limits = spec, inbox, fmt, limits
         self.rid = (int(spec.xapp_id), 1)
         self.sock = _connect(spec.host, spec.ric_xapp_port, "RIC", spec.start_timeout_s)
         self.control: queue_mod.Queue = queue_mod.Queue()
@@ -93,7 +94,7 @@ class RicClient:
                 if msg.request_id != self.rid:
                     raise ValueError(f"RIC request id {msg.request_id}, subscribed as {self.rid}")
                 h = e2sm.decode_header(msg.get("RICindicationHeader"), self.fmt)
-                rep = e2sm.decode_report(msg.get("RICindicationMessage"), self.fmt)
+                rep = e2sm.decode_report(msg.get("RICindicationMessage"), self.fmt, self.limits)
                 rx = time.monotonic_ns()
             except ValueError as exc:  # ReportError is a ValueError
                 log(f"rejected RIC INDICATION SN {msg.get('RICindicationSN')}: {exc}")
@@ -156,8 +157,8 @@ class RicClient:
 
 
 class QueueClient:
-    def __init__(self, spec: Spec, inbox: queue_mod.Queue):
-        self.inbox = inbox
+    def __init__(self, spec: Spec, inbox: queue_mod.Queue, limits=None):
+        self.inbox, self.limits = inbox, limits
         self.sock = _connect(spec.host, spec.gnb_queue_port, "gNB queue", spec.start_timeout_s)
         self.received = 0
         threading.Thread(target=self._read, daemon=True, name="queue-reader").start()
@@ -167,7 +168,7 @@ class QueueClient:
         for data in frames(self.sock, lambda exc: log(f"queue connection to the gNB lost: {exc}")):
             try:
                 h = e2sm.decode_header(data[:n], "plain")
-                rep = e2sm.decode_report(data[n:], "plain")
+                rep = e2sm.decode_report(data[n:], "plain", self.limits)
                 rx = time.monotonic_ns()
             except ValueError as exc:
                 log(f"rejected a queue frame: {exc}")
@@ -222,13 +223,15 @@ def main(spec: Spec) -> int:
         from .store import open_store
 
         num_cpi = int(cfg.resolved_num_cpi)
+        # the receiver's own limits, from the run's configuration (never the sender's header)
+        limits = run_limits(float(cfg.sensing.range_gate_m[1]), cfg.numerology().range_rate_nyquist_mps)
         store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
         inbox: queue_mod.Queue = queue_mod.Queue()
         primary = "e2" if spec.uses_e2 else "queue"
         if spec.uses_e2:
-            ric = RicClient(spec, inbox, spec.payload)
+            ric = RicClient(spec, inbox, spec.payload, limits)
         if spec.uses_queue:
-            qc = QueueClient(spec, inbox)
+            qc = QueueClient(spec, inbox, limits)
         if ric is not None:
             ric.subscribe()
         say("ready")

@@ -129,6 +129,12 @@ class ReportLimits:
 
 
 SCHEMA1_LIMITS = ReportLimits(RANGE_LIMITS_M[1], RANGE_RATE_LIMIT_MPS)
+
+
+def run_limits(range_gate_max_m: float, range_rate_nyquist_mps: float) -> ReportLimits:
+    """The limits a run's reports carry, sender and receiver alike: the range gate and
+    +-lambda PRF / 2, with 1 ppm headroom so the Nyquist bin's float32 value never rounds past it."""
+    return ReportLimits(range_gate_max_m, range_rate_nyquist_mps * (1 + 1e-6))
 DEFAULT_LIMITS = ReportLimits()
 
 
@@ -287,9 +293,16 @@ def _decode_v2(data: bytes) -> DetectionReport:
     return DetectionReport(ts, pair, dets, 2, lim)
 
 
-def decode(data: bytes) -> DetectionReport:
-    """Parse bytes of either schema version into a report; raises :class:`ReportError` on anything
-    malformed (and never any other exception for a bytes-like input)."""
+def decode(data: bytes, *, allow_schema1: bool = False, expected_limits: ReportLimits | None = None) -> DetectionReport:
+    """Parse a report's bytes; raises :class:`ReportError` on anything malformed (and never any
+    other exception for a bytes-like input).
+
+    Schema 1 carries no integrity check (most single-bit flips decode to a plausible report), so
+    it is read only with ``allow_schema1`` (legacy captures). ``expected_limits``: the
+    receiver's own field limits (what its configuration lets the sender produce); a schema-2
+    header declaring other limits is refused, so a sender cannot widen what the receiver accepts
+    (a 9000 m detection under declared limits of 10 km).
+    """
     if not isinstance(data, (bytes, bytearray, memoryview)):
         raise ReportError(f"expected bytes, got {type(data).__name__}")
     try:
@@ -302,7 +315,16 @@ def decode(data: bytes) -> DetectionReport:
         raise ReportError(f"bad magic {data[:2]!r}, expected {MAGIC!r}")
     version = data[2]
     if version == 1:
-        return _decode_v1(data)
-    if version == 2:
-        return _decode_v2(data)
-    raise ReportError(f"unsupported schema version {version} (supported: 1, 2)")
+        if not allow_schema1:
+            raise ReportError("schema-1 report refused: it carries no integrity check (decode it with "
+                              "allow_schema1=True to read a legacy capture)")
+        rep = _decode_v1(data)
+    elif version == 2:
+        rep = _decode_v2(data)
+    else:
+        raise ReportError(f"unsupported schema version {version} (supported: 1, 2)")
+    if expected_limits is not None and rep.limits != expected_limits:
+        raise ReportError(f"the report declares limits {rep.limits.range_max_m:g} m / {rep.limits.range_rate_max_mps:g} "
+                          f"m/s; this receiver's are {expected_limits.range_max_m:g} m / "
+                          f"{expected_limits.range_rate_max_mps:g} m/s")
+    return rep
