@@ -62,11 +62,15 @@ def _check_cfar_backend():
         _fail(f"error: {exc}")
 
 
-def _load(manifest: Path):
+ALLOW_OUTSIDE = typer.Option(False, "--allow-outside", help="Let extends: and scene: read files outside the "
+                             "manifest's folder and the project tree.")
+
+
+def _load(manifest: Path, allow_outside: bool = False):
     from .campaign.manifest import ManifestError, load_campaign  # here, so `isac --help` imports no numpy
 
     try:
-        return load_campaign(manifest)
+        return load_campaign(manifest, allow_outside=allow_outside)
     except ManifestError as exc:
         _fail(f"error: {exc}")
 
@@ -74,6 +78,7 @@ def _load(manifest: Path):
 @app.command()
 def validate(
     manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files."),
+    allow_outside: bool = ALLOW_OUTSIDE,
     show: bool = typer.Option(False, "--show", help="Print each resolved manifest (extends merged) as YAML; "
                                                     "the status lines become YAML comments."),
 ):
@@ -87,7 +92,7 @@ def validate(
     from .campaign.checks import estimate_cost, format_bytes, format_seconds, machine_memory_bytes
 
     for i, m in enumerate(manifests):
-        c = _load(m)
+        c = _load(m, allow_outside)
         seeds = len(c.header.seeds)
         lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
         costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
@@ -111,6 +116,7 @@ def validate(
 @app.command()
 def run(
     manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files."),
+    allow_outside: bool = ALLOW_OUTSIDE,
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ and cache/ go below it)."),
     jobs: int = typer.Option(0, "--jobs", "-j", help="Worker processes; 0 = all cores."),
     force: bool = typer.Option(False, "--force", help="Recompute completed runs and cached stages."),
@@ -138,7 +144,7 @@ def run(
         except ImportError:
             _fail("error: --scheduler needs the dask extra: pip install 'isac[dask]'")
 
-    camps = [_load(m) for m in manifests]
+    camps = [_load(m, allow_outside) for m in manifests]
     jobs_list = []
     for c in camps:
         for j in plan(c, out):
@@ -385,6 +391,7 @@ def compare(
 @app.command()
 def live(
     manifest: Path = typer.Argument(..., help="Campaign manifest YAML file."),
+    allow_outside: bool = ALLOW_OUTSIDE,
     configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ goes below it, as for `isac run`)."),
@@ -416,7 +423,7 @@ def live(
             parse_listen(dashboard)
     except LiveError as exc:
         _fail(f"error: {exc}")
-    c = _load(manifest)
+    c = _load(manifest, allow_outside)
     runs = [(conf, s) for conf, s in c.runs() if (not configuration or conf in configuration)
             and (not seed or s in seed)]
     if not runs:
@@ -550,6 +557,7 @@ app.add_typer(calibrate_app, name="calibrate")
 @calibrate_app.command("jitter")
 def calibrate_jitter(
     manifest: Path = typer.Argument(..., help="Campaign manifest holding the configuration to calibrate."),
+    allow_outside: bool = ALLOW_OUTSIDE,
     configuration: str = typer.Option(..., "--config", "-c", help="The configuration (its other impairments held)."),
     target_snr_db: float = typer.Option(17.0, "--target-snr-db", help="Median echo-cell SNR to reach, in dB (the "
                                         "paper's rank-1 value, App. Detector characterization)."),
@@ -560,7 +568,7 @@ def calibrate_jitter(
     from .families.testbed.calibration import calibrate_jitter_sigma_s
 
     _check_cfar_backend()
-    c = _load(manifest)
+    c = _load(manifest, allow_outside)
     if configuration not in c.configs:
         _fail(f"error: --config: got {configuration!r}; expected one of {sorted(c.configs)}")
     if every < 1:

@@ -151,6 +151,20 @@ def extends_chain(tmp: Path):
     return tmp / "m0.yaml", tmp / "m16.yaml"  # the line names the manifest whose extends: passes the limit
 
 
+def _outside_base(tmp: Path) -> Path:
+    """A valid base manifest outside both the manifest's folder and the project tree."""
+    elsewhere = tmp.parent / f"{tmp.name}-elsewhere"
+    elsewhere.mkdir(exist_ok=True)
+    return _write(elsewhere, _smoke(), "base.yaml")
+
+
+def extends_outside(tmp: Path):
+    base = _outside_base(tmp)
+    p = tmp / "bad.yaml"
+    p.write_text(f"extends: {base}\ncampaign: out\n")
+    return p, p
+
+
 def huge_file(tmp: Path):
     p = tmp / "bad.yaml"
     p.write_text("campaign: x\nnotes: {pad: '" + "x" * (2 << 20) + "'}\n")
@@ -258,6 +272,7 @@ CASES = {
     "yaml-nesting-over-limit": (raw("campaign: " + "[" * 80 + "]" * 80 + "\n"), "levels of nesting"),
     "yaml-list-as-key": (raw("? [1, 2]\n: x\ncampaign: x\n"), "a mapping key must be a scalar"),
     "extends-chain-too-long": (extends_chain, "chain of more than 16 manifests"),
+    "extends-outside-the-trees": (extends_outside, "(pass --allow-outside to read files elsewhere)"),
     "file-over-1-mib": (huge_file, "expected: a YAML manifest of at most 1048576 bytes"),
     "seeds-over-10^4": (mutated(lambda d: d.update(seeds=list(range(10_001)))), "seeds: got [0, 1, 2"),
     # -- silently wrong before (issue 19): aliasing, a run longer than the flight, leaving the scene --
@@ -421,3 +436,12 @@ def test_yaml_merge_keys_are_the_document_they_expand_to(tmp_path):
     m, w = load_campaign(tmp_path / "merged.yaml"), load_campaign(tmp_path / "written.yaml")
     assert m.configs == w.configs
     assert m.configs["b"].sensing.clutter_rank == 2 and m.configs["b"].tracker.sigma_range_m == 6.0
+
+
+def test_allow_outside_reads_a_base_elsewhere(tmp_path):
+    base = _outside_base(tmp_path)
+    p = tmp_path / "m.yaml"
+    p.write_text(f"extends: {base}\ncampaign: out\n")
+    assert runner.invoke(app, ["validate", str(p)]).exit_code == 2
+    res = runner.invoke(app, ["validate", "--allow-outside", str(p)])
+    assert res.exit_code == 0 and res.output.startswith(f"ok: {p}: campaign out"), res.output

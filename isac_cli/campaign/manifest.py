@@ -267,7 +267,21 @@ def _duplicate_key(node, path: tuple = (), seen_nodes: set | None = None):
     return None
 
 
-def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
+PROJECT_ROOT = Path(__file__).resolve().parents[2]  # the checkout (campaigns/, scenes/, tests/) or site-packages
+
+
+def _inside(p: Path, roots: tuple[Path, ...] | None) -> bool:
+    return roots is None or any(p == r or p.is_relative_to(r) for r in roots)
+
+
+def _outside_error(path: Path, field: str, value: str, target: Path, roots: tuple[Path, ...]) -> ManifestError:
+    """Named without reading the file: a manifest must not make isac read (and echo) any file."""
+    where = " or ".join(str(r) for r in roots)
+    return ManifestError(f"{path}: {field}: got {value!r} (resolves to {target}); expected: a file inside {where} "
+                         "(pass --allow-outside to read files elsewhere)")
+
+
+def _resolve(path: Path, chain: tuple[Path, ...] = (), roots: tuple[Path, ...] | None = None) -> dict:
     """The manifest at ``path`` with its ``extends:`` chain deep-merged (base first).
 
     Paths (``scene``, ``extends``) are relative to the file that states them. An extending
@@ -287,6 +301,8 @@ def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     if not isinstance(ext, str):
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: the path of a base manifest")
     base_path = (path.parent / ext).resolve()
+    if not _inside(base_path, roots):
+        raise _outside_error(path, "extends", ext, base_path, roots)
     if len(chain) >= MAX_EXTENDS:
         raise ManifestError(f"{path}: extends: got a chain of more than {MAX_EXTENDS} manifests; expected: at most "
                             f"{MAX_EXTENDS} (a base of a base of ...)")
@@ -295,7 +311,7 @@ def _resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: no cycle ({cycle})")
     if not base_path.is_file():
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: an existing manifest (looked for {base_path})")
-    base = _resolve(base_path, (*chain, path.resolve()))
+    base = _resolve(base_path, (*chain, path.resolve()), roots)
     if "campaign" not in raw:
         raise ManifestError(f"{path}: campaign: missing; expected: an extending manifest to name its own campaign")
     merged = deep_merge(base, {k: v for k, v in raw.items() if k != "configurations"})
@@ -347,14 +363,17 @@ def _check_configs(path: Path, body: RunConfig, configs: dict[str, RunConfig], s
         raise ManifestError(base.line(path) if base is not None else first.line(path, f"configurations.{name}."))
 
 
-def load_campaign(path: str | Path, memory_bytes: float | None = None) -> Campaign:
+def load_campaign(path: str | Path, memory_bytes: float | None = None, allow_outside: bool = False) -> Campaign:
     """Read, resolve (``extends:``) and validate a manifest; raise :class:`ManifestError` on any problem.
 
     ``memory_bytes``: physical memory the feasibility check assumes (default: this machine's;
-    0 skips it).
+    0 skips it). ``extends:`` and ``scene:`` must resolve inside the manifest's own folder or the
+    project tree (:data:`PROJECT_ROOT`) unless ``allow_outside``: a manifest from elsewhere
+    cannot make isac read, and quote in an error, an arbitrary file.
     """
     path = Path(path)
-    raw = _resolve(path)
+    roots = None if allow_outside else (path.resolve().parent, PROJECT_ROOT)
+    raw = _resolve(path, roots=roots)
     head = {k: v for k, v in raw.items() if k in HEADER_KEYS}
     body = {k: v for k, v in raw.items() if k not in HEADER_KEYS}
     try:
@@ -362,6 +381,8 @@ def load_campaign(path: str | Path, memory_bytes: float | None = None) -> Campai
     except ValidationError as exc:
         raise _first_error(path, exc) from None
     scene_path = Path(header.scene)
+    if not _inside(scene_path.resolve(), roots):
+        raise _outside_error(path, "scene", header.scene, scene_path.resolve(), roots)
     if scene_path.is_dir():
         raise ManifestError(f"{path}: scene: got {header.scene!r}; expected: a scene file (that is a directory)")
     if not scene_path.is_file():
