@@ -94,3 +94,26 @@ def test_a_live_record_keys_its_latency_family_on_the_latency_table(tmp_path):
     _table("e2", 2).assign(ms=lambda t: t.ms + 1).to_parquet(job.run_dir / "latency.parquet", index=False)
     complete, problem = check_run(job)
     assert not complete and "latency.parquet: missing or altered" in problem
+
+
+def test_an_incomplete_live_run_is_recorded_as_such_and_never_taken_as_complete(tmp_path):
+    """A live run that did not track every CPI the gNB sent says why in run.yaml; `isac run`
+    sees it as incomplete (and recomputes it), aggregate refuses it."""
+    from isac_cli.campaign.executor import check_run, execute, plan
+    from isac_cli.campaign.store import IntegrityError
+    from isac_cli.live.supervisor import _write_record
+    from isac_cli.report.aggregate import tidy
+
+    camp = load_campaign(ROOT / "campaigns" / "latency.yaml")
+    job = plan(camp, tmp_path)[0]
+    job = type(job)(job.campaign, job.configuration, job.seed, job.cfg.model_copy(update={"num_cpi": 2}),
+                    job.scene, job.out_root)
+    camp.configs[job.configuration] = job.cfg
+    assert execute(job) == "done"
+    _table("e2", 1).to_parquet(job.run_dir / "latency.parquet", index=False)
+    _write_record(camp, job.configuration, job.seed, job.run_dir, {"incomplete": "1 of the 2 CPIs the gNB sent were tracked"})
+    complete, problem = check_run(job)
+    assert not complete and "an incomplete live run (1 of the 2 CPIs the gNB sent were tracked)" in problem
+    with pytest.raises(IntegrityError, match="an incomplete live run"):
+        tidy(tmp_path)
+    assert execute(job) == "done" and check_run(job) == (True, None)  # recomputed, as a batch run

@@ -25,7 +25,7 @@ from .. import __version__
 from .manifest import Campaign, RunConfig
 from ..plugins import METRICS_PREFIX
 from .stages import STAGES, TIMING_ARTIFACTS, family_nodes, family_run_data, node_keys, run_stage, stage_keys
-from .store import (LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, cache_root, file_hash, file_lock,
+from .store import (INCOMPLETE, LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, cache_root, file_hash, file_lock,
                     read_parquet_bytes, read_run_record, record_digest, run_dir, run_id, warn, write_bytes, write_yaml)
 from ..channel.scene import Scene
 
@@ -150,6 +150,9 @@ def check_run(job: RunJob) -> tuple[bool, str | None]:
         return False, None if problem == LEGACY_RECORD else f"{rec_path}: {problem}"
     if (rec["campaign"], rec["configuration"], rec["seed"]) != (job.campaign, job.configuration, job.seed):
         return False, f"{rec_path}: the record of another run"
+    why = (rec.get("live") or {}).get(INCOMPLETE) if isinstance(rec.get("live"), dict) else None
+    if why:
+        return False, f"{rec_path}: an incomplete live run ({why})"
     # artifacts no stage produces (a live run's latency) key the families that read them by their
     # sha256, recorded as the run's input hashes: the file must still be what was recorded
     inputs = rec.get(INPUT_HASHES) or {}

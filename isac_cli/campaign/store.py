@@ -78,6 +78,7 @@ def read_yaml_mapping(path: Path) -> dict | None:
 
 
 RECORD_HASH = "record_sha256"
+INCOMPLETE = "incomplete"  # run.yaml live section: why a live run is not a complete run
 LEGACY_RECORD = "written before records carried a digest"  # recomputed without a warning
 RUN_RECORD_KEYS = {"campaign": str, "configuration": str, "seed": int, "stage_keys": dict, "artifacts": dict,
                    "config": dict, "scene": dict}
@@ -392,6 +393,9 @@ def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict,
         raise IntegrityError(f"run {rid}: run.yaml {problem}; rerun `isac run`")
     if run_id(rec["campaign"], rec["configuration"], rec["seed"]) != rid:
         raise IntegrityError(f"run {rid}: run.yaml is the record of another run; rerun `isac run`")
+    why = (rec.get("live") or {}).get(INCOMPLETE) if isinstance(rec.get("live"), dict) else None
+    if why:
+        raise IntegrityError(f"run {rid}: an incomplete live run ({why}); rerun it")
     return rec, data
 
 

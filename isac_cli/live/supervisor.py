@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from ..campaign.store import INCOMPLETE
 from .proc import PACES, TRANSPORTS, Spec
 
 ROLE_ORDER = ("ric", "gnb", "xapp", "dashboard")
@@ -269,10 +270,21 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
                                           for r, c in bad.items()))
             counts = _read_counts(run_dir)
             counts.update({f"gnb_{k}": int(v) for k, v in sup.children["gnb"].summary.items()})
-            _write_record(camp, configuration, seed, run_dir, {
-                "transport": transport, "pace": pace, "payload": payload, "store": store,
-                "framing": "TCP loopback, 4-byte length prefix (no SCTP on this host)", **counts,
-                "wall_s": round(time.perf_counter() - t0, 3)})
+            num_cpi = int(camp.configs[configuration].resolved_num_cpi)
+            # complete only when every CPI the gNB sent was tracked and nothing else arrived
+            why = [] if counts.get("cpis_tracked") == num_cpi else \
+                [f"{counts.get('cpis_tracked')} of the {num_cpi} CPIs the gNB sent were tracked"]
+            if counts.get("reports_rejected"):  # something not of the gNB's stream reached the xApp
+                why.append(f"{counts['reports_rejected']} report(s) out of sequence rejected")
+            live_rec = {"transport": transport, "pace": pace, "payload": payload, "store": store,
+                        "framing": "TCP loopback, 4-byte length prefix (no SCTP on this host)", **counts,
+                        "wall_s": round(time.perf_counter() - t0, 3)}
+            if why:
+                live_rec[INCOMPLETE] = "; ".join(why)
+            _write_record(camp, configuration, seed, run_dir, live_rec)
+            if why:
+                raise LiveError(f"{run_id} incomplete ({live_rec[INCOMPLETE]}); its record says so and "
+                                "`isac run` recomputes it")
             info(f"live: {run_id} complete in {time.perf_counter() - t0:.1f} s: {counts.get('cpis_tracked')} CPI(s) "
                  f"tracked, {counts.get('indications_received')} RIC INDICATION(s) and "
                  f"{counts.get('queue_received')} queue report(s) received; artifacts in {run_dir}")

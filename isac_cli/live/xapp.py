@@ -35,6 +35,7 @@ from .framing import close_socket, frames, send_frame
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 from ..campaign.store import run_id
 from ..phy.sm_sens import run_limits
+from .sequence import CpiSequencer
 
 log = Log("xapp")
 
@@ -237,7 +238,7 @@ def main(spec: Spec) -> int:
         say("ready")
         live = LiveTracker(cfg, store, num_cpi)
         latency: list[dict] = []
-        pending: dict[int, list[Received]] = {}
+        seq = CpiSequencer(num_cpi, len(cfg.ues))
         queue_copies: dict[tuple[int, int], bytes] = {}
         e2_copies: dict[tuple[int, int], bytes] = {}
         mismatches = 0
@@ -268,29 +269,29 @@ def main(spec: Spec) -> int:
                 continue
             h = item.header
             tx_stage = "tx" if item.path == "e2" else "queue"
-            latency.append({"cpi": h.cpi, "t_s": h.cpi_time_s, "pair": int(item.report.pair), "stage": tx_stage,
-                            "ms": (item.rx_ns - h.gnb_ns) / 1e6, "transport": spec.transport})
             key = (h.cpi, int(item.report.pair))
+            tx = {"cpi": h.cpi, "t_s": h.cpi_time_s, "pair": key[1], "stage": tx_stage,
+                  "ms": (item.rx_ns - h.gnb_ns) / 1e6, "transport": spec.transport}
             if item.path == "queue":
                 queue_copies[key] = item.payload
                 if h.cpi == last:
                     last_queue_seen = True
-                if primary == "e2":
+                if primary == "e2":  # the queue copy of a both-transport run: compared, never tracked
+                    latency.append(tx)
                     continue
+            got = seq.offer(h.cpi, key[1], h.pairs_in_cpi, item)  # each CPI once, in order
+            if seq.last_reason is not None:
+                log(f"rejected a report of CPI {h.cpi} pair {key[1]} on {item.path}: {seq.last_reason}")
+                continue
+            latency.append(tx)
             if spec.uses_queue and spec.uses_e2 and item.path == "e2":
                 e2_copies[key] = _plain(item.report, item.payload)
             if not h.dropped:
-                latency.append({"cpi": h.cpi, "t_s": h.cpi_time_s, "pair": int(item.report.pair), "stage": "pipe",
+                latency.append({"cpi": h.cpi, "t_s": h.cpi_time_s, "pair": key[1], "stage": "pipe",
                                 "ms": float(h.pipeline_ms), "transport": spec.transport})
-            for c in [c for c in pending if c < h.cpi]:
-                log(f"CPI {c}: only {len(pending[c])} of {h.pairs_in_cpi} report(s) arrived; skipped")
-                del pending[c]
             with_detections += len(item.report) > 0
-            got = pending.setdefault(h.cpi, [])
-            got.append(item)
-            if len(got) < h.pairs_in_cpi:
+            if got is None:
                 continue
-            del pending[h.cpi]
             if not live.stepped:
                 log(f"tracking from CPI {h.cpi}")
             ms = live.step(h.cpi, h.cpi_time_s, [g.report for g in got])
@@ -314,9 +315,12 @@ def main(spec: Spec) -> int:
             tables = live.tables()
             tables["latency"] = pd.DataFrame(latency, columns=LATENCY_COLUMNS)
             _write_artifacts(Path(spec.run_dir), tables)
+        if seq.num_rejected:
+            log(f"rejected {seq.num_rejected} report(s): " + "; ".join(f"{n} {w}" for w, n in seq.rejected.items()))
         _write_counts(Path(spec.run_dir), {"indications_received": n_e2, "queue_received": n_q,
                                            "cpis_tracked": len(live.stepped), "both_mismatches": mismatches,
-                                           "reports_with_detections": with_detections})
+                                           "reports_with_detections": with_detections,
+                                           "reports_rejected": seq.num_rejected})
         if mismatches:
             raise ValueError(f"both transports: {mismatches} report(s) differ between E2 and the queue")
         say("done")
