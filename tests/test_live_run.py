@@ -4,6 +4,7 @@ No test asserts a duration: timing figures come from the latency campaign. Runs 
 or a short fixed period where a test must act mid-run.
 """
 
+import dataclasses
 import json
 import os
 import queue
@@ -25,7 +26,7 @@ pytest.importorskip("asn1tools", reason="the live extra (asn1tools) is not insta
 
 from isac_cli.campaign.executor import execute, plan  # noqa: E402
 from isac_cli.campaign.manifest import load_campaign  # noqa: E402
-from isac_cli.live import e2ap  # noqa: E402
+from isac_cli.live import admission, e2ap  # noqa: E402
 from isac_cli.live.framing import frame  # noqa: E402
 from isac_cli.live.proc import Spec  # noqa: E402
 
@@ -196,11 +197,17 @@ def test_both_transports_asn1_payload_store_dashboard(batch, redis_url, tmp_path
 class Proc:
     """One live process started directly (no supervisor), its stdout/stderr lines collected."""
 
-    def __init__(self, role: str, spec: Spec):
+    def __init__(self, role: str, spec: Spec, secret: bytes | None = None):
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self.role = role
+        fds: tuple[int, ...] = ()
+        if secret is not None:  # as the supervisor hands it over: a pipe named in the spec
+            fds = (admission.hand_over(secret),)
+            spec = dataclasses.replace(spec, extra={**spec.extra, "secret_fd": fds[0]})
         self.p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()], cwd=ROOT,
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, pass_fds=fds)
+        for fd in fds:
+            os.close(fd)
         self.out: queue.Queue = queue.Queue()
         self.err: list[str] = []
         threading.Thread(target=lambda: [self.out.put(x.strip()) for x in self.p.stdout], daemon=True).start()
@@ -262,7 +269,7 @@ def test_malformed_frames_rejected_and_ric_keeps_serving(tmp_path):
         s = conn()
         s.sendall(frame(b"\xff\x00garbage"))
         s.sendall(frame(e2ap.encode(e2ap.E2Message("E2setupRequest", {
-            "TransactionID": 9, "GlobalE2node-ID": e2ap.global_gnb_id(7), "RANfunctionsAdded": [{
+            "TransactionID": 9, "GlobalE2node-ID": e2ap.global_gnb_id(spec.e2_node_id), "RANfunctionsAdded": [{
                 "ranFunctionID": 99, "ranFunctionDefinition": b"x", "ranFunctionRevision": 1,
                 "ranFunctionOID": "1.3.6.1.3"}]}))))
         n = struct.unpack(">I", s.recv(4))[0]
@@ -295,6 +302,70 @@ def test_malformed_frames_rejected_and_ric_keeps_serving(tmp_path):
         assert gnb.stop() == 0
     finally:
         assert ric.stop() == 0
+
+
+def _recv(s: socket.socket) -> bytes:
+    head = s.recv(4, socket.MSG_WAITALL)
+    if len(head) < 4:
+        return b""
+    return s.recv(struct.unpack(">I", head)[0], socket.MSG_WAITALL)
+
+
+def _setup_request(node_id: int, tid: int = 3) -> bytes:
+    return frame(e2ap.encode(e2ap.E2Message("E2setupRequest", {
+        "TransactionID": tid, "GlobalE2node-ID": e2ap.global_gnb_id(node_id), "RANfunctionsAdded": [{
+            "ranFunctionID": 200, "ranFunctionDefinition": b"x", "ranFunctionRevision": 1,
+            "ranFunctionOID": "1.3.6.1.3"}]})))
+
+
+def test_ric_admits_only_this_runs_processes(tmp_path):
+    """A RIC holding the run's secret refuses a rogue E2 node (E2 SETUP FAILURE, one line), one
+    that answers the challenge with the wrong secret or role, and a node with the right secret
+    but another global E2 node id; the run's own gNB and xApp, handed the secret, complete a run."""
+    secret = admission.new_secret()
+    spec = _spec(SMOKE, tmp_path, pace="max")
+    ric = Proc("ric", spec, secret)
+    ports = ric.ready()
+    e2_port, xapp_port = int(ports["e2"]), int(ports["xapp"])
+    try:
+        # 1. a rogue node that speaks E2AP straight away
+        s = socket.create_connection(("127.0.0.1", e2_port), timeout=10)
+        assert _recv(s).startswith(admission.MAGIC)  # the challenge comes first
+        s.sendall(_setup_request(spec.e2_node_id))
+        resp = e2ap.decode(_recv(s))
+        assert resp.name == "E2setupFailure" and resp.get("TransactionID") == 3
+        assert _recv(s) == b""  # and the connection is closed
+        s.close()
+        # 2. a wrong secret, and the right secret under the wrong role (an xApp's answer on the node port)
+        for key, role in ((admission.new_secret(), "node"), (secret, "xapp")):
+            s = socket.create_connection(("127.0.0.1", e2_port), timeout=10)
+            s.sendall(frame(admission.answer(key, role, _recv(s))))
+            assert _recv(s) == b""  # refused: closed without a word
+            s.close()
+        # 3. the right secret, another node id: E2 SETUP FAILURE
+        s = socket.create_connection(("127.0.0.1", e2_port), timeout=10)
+        s.sendall(frame(admission.answer(secret, "node", _recv(s))))
+        s.sendall(_setup_request(spec.e2_node_id + 1))
+        assert e2ap.decode(_recv(s)).name == "E2setupFailure"
+        s.close()
+        ric.wait_count("refused", 4)
+        assert len(ric.lines("not one of this run's processes")) == 3, ric.err
+        assert len(ric.lines("is not this run's declared node")) == 1, ric.err
+        # ... the run's own processes get through and complete the run
+        spec = _spec(SMOKE, tmp_path, pace="max", ric_e2_port=e2_port, ric_xapp_port=xapp_port)
+        gnb = Proc("gnb", spec, secret)
+        xapp = Proc("xapp", spec, secret)
+        assert xapp.p.wait(60) == 0, xapp.err
+        assert "done: 3 CPI(s) tracked" in " ".join(xapp.err)
+        assert gnb.stop() == 0
+        # an xApp without the secret is refused and says so in one line
+        rogue = Proc("xapp", spec)
+        assert rogue.p.wait(60) != 0
+        assert rogue.err[-1] == "xapp: error: ConnectionError: the RIC closed the connection", rogue.err
+    finally:
+        assert ric.stop() == 0
+    assert ric.err[-1].endswith("3 indication(s) relayed, 0 frame(s) rejected, 5 connection(s) or E2 SETUP(s) "
+                                "refused"), ric.err
 
 
 def test_killed_xapp_leaves_gnb_and_ric_running_and_a_new_one_resubscribes(tmp_path):

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import e2ap, e2sm
+from . import admission, e2ap, e2sm
 from .e2ap import E2apError, E2Message
-from .framing import close_socket, frame, frames
+from .framing import close_socket, frame, frames, recv_frame, send_frame, Closed, FrameError
 from ..campaign.stages import SensingSource
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 from ..campaign.store import run_id
@@ -52,7 +52,8 @@ class E2Agent:
     """The gNB's E2 agent: E2 SETUP with the RIC, then RIC SUBSCRIPTION / DELETE for SM-SENS, and
     one RIC INDICATION per report for every subscription."""
 
-    def __init__(self, host: str, port: int, ran_function_definition: bytes, on_change, timeout_s: float):
+    def __init__(self, host: str, port: int, ran_function_definition: bytes, on_change, timeout_s: float,
+                 secret: bytes | None = None, node_id: int = 0xE2):
         self.subs: dict[tuple[int, int], Subscription] = {}
         self.lock = threading.Lock()
         self.send_lock = threading.Lock()
@@ -69,12 +70,18 @@ class E2Agent:
                 if time.monotonic() > deadline:
                     raise ConnectionError(f"cannot reach the RIC at {host}:{port} ({exc.strerror or exc})") from None
                 time.sleep(0.1)
-        self.sock.settimeout(None)
         self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        if secret is not None:  # the RIC's admission challenge comes first (live.admission)
+            self.sock.settimeout(timeout_s)
+            try:
+                send_frame(self.sock, admission.answer(secret, "node", recv_frame(self.sock)))
+            except (OSError, ValueError, Closed, FrameError) as exc:
+                raise ConnectionError(f"the RIC at {host}:{port} did not admit this E2 node: {exc}") from None
+        self.sock.settimeout(None)
         self.reader = threading.Thread(target=self._read, daemon=True, name="e2-agent")
         self.reader.start()
         self._send(E2Message("E2setupRequest", {
-            "TransactionID": 1, "GlobalE2node-ID": e2ap.global_gnb_id(0xE2),
+            "TransactionID": 1, "GlobalE2node-ID": e2ap.global_gnb_id(node_id),
             "RANfunctionsAdded": [{"ranFunctionID": e2sm.RAN_FUNCTION_ID, "ranFunctionDefinition": ran_function_definition,
                                    "ranFunctionRevision": e2sm.RAN_FUNCTION_REVISION,
                                    "ranFunctionOID": e2sm.RAN_FUNCTION_OID}]}))
@@ -273,6 +280,7 @@ def main(spec: Spec) -> int:
     stop = install_signals()
     agent = queue = store = None
     try:
+        secret = admission.read_secret(spec.extra)
         camp, cfg = load_run(spec)
         src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed)
         from ..campaign.stages import STAGES, run_stage
@@ -289,7 +297,7 @@ def main(spec: Spec) -> int:
             queue = QueueServer(spec.host, spec.gnb_queue_port, changed.set, spec.extra.get("fds", {}).get("queue"))
         if spec.ric_e2_port:
             agent = E2Agent(spec.host, spec.ric_e2_port, e2sm.ran_function_definition(
-                src.num_pairs, src.t_cpi, src.num_cpi), changed.set, spec.start_timeout_s)
+                src.num_pairs, src.t_cpi, src.num_cpi), changed.set, spec.start_timeout_s, secret, spec.e2_node_id)
         startup_ms = src.warm_up()  # outside the measured window: the latency tables carry no start-up
         say(f"ready queue={queue.port if queue else 0}")
 

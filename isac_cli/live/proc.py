@@ -39,6 +39,7 @@ class Spec:
     ric_xapp_port: int = 0
     gnb_queue_port: int = 0
     xapp_id: int = 1
+    e2_node_id: int = 0xE2       # the run's declared gNB id (global E2 node id): the only node the RIC admits
     start_timeout_s: float = 60.0
     write_artifacts: bool = True
     campaign: str = ""

@@ -20,7 +20,7 @@ import asyncio
 import socket
 from dataclasses import dataclass, field
 
-from . import e2ap
+from . import admission, e2ap
 from .e2ap import E2apError, E2Message
 from .framing import Closed, FrameError, frame, read_frame
 from .proc import Log, Spec, fatal, install_signals, say
@@ -51,7 +51,10 @@ class Route:
 
 
 class Ric:
-    def __init__(self):
+    def __init__(self, secret: bytes | None = None, node_id: int = 0xE2):
+        self.secret = secret  # None: started without a supervisor (admission by node id alone)
+        self.node_id = e2ap.global_gnb_id(node_id)
+        self.refused = 0
         self.nodes: list[Peer] = []
         self.routes: dict[tuple[int, int], Route] = {}
         self.relayed = 0
@@ -64,6 +67,10 @@ class Ric:
         peer = Peer(kind, f"{kind} {host}:{port}", writer)
         self.peers.add(peer)
         try:
+            if self.secret is not None and not await self.admit(peer, reader):
+                self.peers.discard(peer)
+                writer.close()
+                return
             while True:
                 try:
                     data = await read_frame(reader)
@@ -93,6 +100,37 @@ class Ric:
         await self.gone(peer)
         writer.close()
 
+    async def admit(self, peer: Peer, reader: asyncio.StreamReader) -> bool:
+        """The admission challenge (:mod:`.admission`): the peer must answer with the run's secret
+        before any E2AP; an E2 SETUP sent instead gets an E2 SETUP FAILURE. One line if refused."""
+        payload, nonce = admission.challenge()
+        await peer.send(payload)
+        try:
+            got = await asyncio.wait_for(read_frame(reader), timeout=10.0)
+        except (Closed, FrameError, asyncio.TimeoutError, ConnectionError, OSError) as exc:
+            self.refused += 1
+            log(f"refused {peer.name}: no answer to the admission challenge ({type(exc).__name__})")
+            return False
+        if admission.verify(self.secret, peer.kind, nonce, got):
+            return True
+        self.refused += 1
+        try:
+            msg = e2ap.decode(got)
+        except E2apError:
+            msg = None
+        if msg is not None and msg.name == "E2setupRequest":
+            await self._setup_failure(peer, msg, ("protocol", "message-not-compatible-with-receiver-state"))
+        log(f"refused {peer.name}: not one of this run's processes (it did not answer the admission "
+            f"challenge{'; sent ' + msg.name if msg is not None else ''})")
+        return False
+
+    async def _setup_failure(self, peer: Peer, msg: E2Message, cause: tuple) -> None:
+        try:
+            await peer.send(e2ap.encode(E2Message("E2setupFailure", {"TransactionID": msg.get("TransactionID"),
+                                                                      "Cause": e2ap.cause(*cause)})))
+        except (ConnectionError, OSError):
+            pass
+
     async def gone(self, peer: Peer) -> None:
         if peer.kind == "node":
             if peer in self.nodes:
@@ -116,6 +154,12 @@ class Ric:
     # --- E2 node side --------------------------------------------------------------------
     async def from_node(self, node: Peer, msg: E2Message, data: bytes) -> None:
         if msg.name == "E2setupRequest":
+            if msg.get("GlobalE2node-ID") != self.node_id:
+                self.refused += 1
+                await self._setup_failure(node, msg, ("misc", "unspecified"))
+                log(f"refused E2 SETUP from {node.name}: global E2 node id {msg.get('GlobalE2node-ID')!r} is not "
+                    f"this run's declared node")
+                return
             funcs = {f["ranFunctionID"]: f["ranFunctionRevision"] for f in msg.get("RANfunctionsAdded")}
             node.functions = funcs
             if node not in self.nodes:
@@ -195,7 +239,7 @@ async def _amain(spec: Spec) -> int:
             loop.call_soon_threadsafe(stop_event.set)
 
     install_signals(on_term)
-    ric = Ric()
+    ric = Ric(admission.read_secret(spec.extra), spec.e2_node_id)
     fds = spec.extra.get("fds", {})
 
     async def listen(kind: str, fd_key: str, port: int):
@@ -216,7 +260,8 @@ async def _amain(spec: Spec) -> int:
     for peer in list(ric.peers):  # end the open connections before the loop goes
         peer.writer.close()
     await asyncio.sleep(0.05)
-    log(f"stopped: {ric.relayed} indication(s) relayed, {ric.rejected} frame(s) rejected")
+    log(f"stopped: {ric.relayed} indication(s) relayed, {ric.rejected} frame(s) rejected, {ric.refused} "
+        "connection(s) or E2 SETUP(s) refused")
     return 0
 
 

@@ -28,9 +28,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..campaign.store import INCOMPLETE
+from . import admission
 from .proc import PACES, TRANSPORTS, Spec
 
 ROLE_ORDER = ("ric", "gnb", "xapp", "dashboard")
+ADMITTED = ("ric", "gnb", "xapp")  # the processes that hold the run secret (live.admission)
 READY_TIMEOUT_S = 60.0
 
 
@@ -65,6 +67,7 @@ def _status(code: int) -> str:
 class Supervisor:
     def __init__(self, err=None):
         self.children: dict[str, Child] = {}
+        self.secret = admission.new_secret()  # this run's; reaches each child through a pipe only
         lock = threading.Lock()  # one relay thread per process: whole lines, never interleaved
 
         def emit(m: str) -> None:
@@ -75,9 +78,17 @@ class Supervisor:
 
     def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = ()) -> Child:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
-                             bufsize=1, env=env, pass_fds=pass_fds)
+        secret_fds: tuple[int, ...] = ()
+        if role in ADMITTED:
+            secret_fds = (admission.hand_over(self.secret),)
+            spec = replace(spec, extra={**spec.extra, "secret_fd": secret_fds[0]})
+        try:
+            p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+                                 bufsize=1, env=env, pass_fds=(*pass_fds, *secret_fds))
+        finally:
+            for fd in secret_fds:
+                os.close(fd)  # the child holds its own copy
         ch = Child(role, p)
         self.children[role] = ch
 

@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import e2ap, e2sm
+from . import admission, e2ap, e2sm
 from .e2ap import E2apError, E2Message
-from .framing import close_socket, frames, send_frame
+from .framing import close_socket, frames, recv_frame, send_frame, Closed, FrameError
 from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
 from ..campaign.store import run_id
 from ..phy.sm_sens import run_limits
@@ -68,10 +68,17 @@ def _connect(host: str, port: int, what: str, timeout_s: float) -> socket.socket
 class RicClient:
     """The xApp's E2 side: subscribe, receive indications, delete."""
 
-    def __init__(self, spec: Spec, inbox: queue_mod.Queue, fmt: str, limits=None):
+    def __init__(self, spec: Spec, inbox: queue_mod.Queue, fmt: str, limits=None, secret: bytes | None = None):
         self.spec, self.inbox, self.fmt, self.limits = spec, inbox, fmt, limits
         self.rid = (int(spec.xapp_id), 1)
         self.sock = _connect(spec.host, spec.ric_xapp_port, "RIC", spec.start_timeout_s)
+        if secret is not None:  # the RIC's admission challenge comes first (live.admission)
+            self.sock.settimeout(spec.start_timeout_s)
+            try:
+                send_frame(self.sock, admission.answer(secret, "xapp", recv_frame(self.sock)))
+            except (OSError, ValueError, Closed, FrameError) as exc:
+                raise ConnectionError(f"the RIC did not admit this xApp: {exc}") from None
+            self.sock.settimeout(None)
         self.control: queue_mod.Queue = queue_mod.Queue()
         self.closed = threading.Event()
         self.received = 0
@@ -220,6 +227,7 @@ def main(spec: Spec) -> int:
     stop = install_signals()
     ric = qc = store = live = None
     try:
+        secret = admission.read_secret(spec.extra)
         camp, cfg = load_run(spec)
         from .store import open_store
 
@@ -230,7 +238,7 @@ def main(spec: Spec) -> int:
         inbox: queue_mod.Queue = queue_mod.Queue()
         primary = "e2" if spec.uses_e2 else "queue"
         if spec.uses_e2:
-            ric = RicClient(spec, inbox, spec.payload, limits)
+            ric = RicClient(spec, inbox, spec.payload, limits, secret)
         if spec.uses_queue:
             qc = QueueClient(spec, inbox, limits)
         if ric is not None:
