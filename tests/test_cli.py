@@ -84,6 +84,7 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     first = _digest(run_dir)
     for name in TIMING_ARTIFACTS:
         first.pop(f"{name}.parquet")
+    first.pop("wallclock.yaml")  # the CPU times' hashes
 
     res = runner.invoke(app, ["run", str(SMOKE), "--out", str(out), "--jobs", "1"])
     assert res.exit_code == 0 and "0 run(s) computed, 1 skipped" in res.output
@@ -94,6 +95,7 @@ def test_smoke_run_skip_and_force_bit_identical(tmp_path):
     second = _digest(run_dir)
     for name in TIMING_ARTIFACTS:
         second.pop(f"{name}.parquet")
+    second.pop("wallclock.yaml")  # the CPU times' hashes
     assert first == second
 
 

@@ -113,12 +113,24 @@ def test_damaged_cache_entry_is_recomputed_with_a_warning(computed, how):
 
 # --- 2. completed runs ------------------------------------------------------------------------
 
+def _scale_column(p: Path, column: str, factor: float):
+    """A valid Parquet file with wrong content: one column scaled."""
+    df = pd.read_parquet(p)
+    df[column] = df[column] * factor
+    df.to_parquet(p, index=False)
+
+
 @pytest.mark.parametrize("target, how", [("detections.parquet", h) for h in DAMAGE.values()] + [
     ("run.yaml", lambda p: p.write_text("")),
     ("run.yaml", _truncate),
     ("run.yaml", lambda p: p.write_text("- just\n- a list\n")),
     ("run.yaml", lambda p: p.write_bytes(b"\xff\xfe\x00garbage: [")),
-], ids=list(DAMAGE) + ["yaml-empty", "yaml-truncated", "yaml-list", "yaml-binary"])
+    ("timing.parquet", lambda p: _scale_column(p, "sensing_ms", 1e3)),
+    ("tracker_timing.parquet", _truncate),
+    ("wallclock.yaml", _delete),
+    ("wallclock.yaml", lambda p: p.write_text(p.read_text().replace("run_record_sha256: ", "run_record_sha256: 0"))),
+], ids=list(DAMAGE) + ["yaml-empty", "yaml-truncated", "yaml-list", "yaml-binary", "timing-edited",
+                       "tracker-timing-truncated", "wallclock-missing", "wallclock-of-another-record"])
 def test_damaged_run_is_recomputed_not_skipped(computed, target, how):
     m, out = computed
     run_dir = out.joinpath(*RUN)
@@ -426,3 +438,21 @@ def test_aggregate_refuses_a_run_directory_without_its_record(aggregated):
     [line] = _lines(res.output)
     assert res.exit_code == 2 and "run smoke/baseline/seed-9: no run.yaml" in line
     assert metrics.read_bytes() == old
+
+
+def test_wall_clock_tables_are_read_only_as_recorded(aggregated):
+    """The CPU-time tables are not in run.yaml (whose bytes every process reproduces) but in
+    wallclock.yaml, tied to that run.yaml: an edited timing table is refused like any artifact."""
+    from isac_cli.campaign.store import IntegrityError
+    from isac_cli.report.reading import load_run
+
+    run_dir = aggregated.joinpath(*RUN)
+    wall = yaml.safe_load((run_dir / "wallclock.yaml").read_text())
+    assert set(wall["tables"]) == {"timing", "tracker_timing"}
+    assert wall["run_record_sha256"] == yaml.safe_load((run_dir / "run.yaml").read_text())["record_sha256"]
+    assert set(wall["tables"]).isdisjoint(yaml.safe_load((run_dir / "run.yaml").read_text())["artifacts"])
+    first = load_run(run_dir).table("timing")
+    assert len(first) > 0 and (first["sensing_ms"] > 0).all()
+    _scale_column(run_dir / "timing.parquet", "sensing_ms", 1e3)
+    with pytest.raises(IntegrityError, match=r"run smoke/baseline/seed-7: timing.parquet altered since the run"):
+        load_run(run_dir).table("timing")

@@ -25,8 +25,9 @@ from .. import __version__
 from .manifest import Campaign, RunConfig
 from ..plugins import METRICS_PREFIX
 from .stages import STAGES, TIMING_ARTIFACTS, family_nodes, family_run_data, node_keys, run_stage, stage_keys
-from .store import (INCOMPLETE, LEGACY_RECORD, RECORD_HASH, StageCache, bytes_hash, cache_root, file_hash, file_lock,
-                    read_parquet_bytes, read_run_record, record_digest, run_dir, run_id, warn, write_bytes, write_yaml)
+from .store import (INCOMPLETE, LEGACY_RECORD, RECORD_HASH, WALLCLOCK, IntegrityError, StageCache, bytes_hash,
+                    cache_root, file_hash, file_lock, read_parquet_bytes, read_run_record, read_wallclock,
+                    record_digest, run_dir, run_id, wallclock_record, warn, write_bytes, write_yaml)
 from ..channel.scene import Scene
 
 
@@ -80,23 +81,26 @@ INPUT_HASHES = "input_hashes"  # run.yaml: sha256 of the unhashed tables a famil
 def write_run(job: RunJob, keys: dict[str, str], blobs: dict[str, bytes], extra: dict | None = None,
               unhashed: frozenset = frozenset(), input_hashes: dict[str, str] | None = None) -> None:
     """The one run-record writer (batch and live): every artifact's bytes to the run directory
-    (atomic, each), then ``run.yaml`` last with the node keys and the sha256 of every artifact
-    but the wall-clock ones (``TIMING_ARTIFACTS`` and ``unhashed``); ``input_hashes``: those of
-    the wall-clock tables a family node read (its key depends on them)."""
+    (atomic, each), the sha256 of the wall-clock ones (``TIMING_ARTIFACTS`` and ``unhashed``) to
+    ``wallclock.yaml``, then ``run.yaml`` last with the node keys and the sha256 of every other
+    artifact; ``input_hashes``: those of the wall-clock tables a family node read (its key
+    depends on them)."""
     if input_hashes:
         extra = {**(extra or {}), INPUT_HASHES: dict(sorted(input_hashes.items()))}
     for old in job.run_dir.glob(f"{METRICS_PREFIX}*.parquet"):  # a family the manifest no longer lists
         if old.name[:-len(".parquet")] not in blobs:
             with contextlib.suppress(OSError):
                 old.unlink()
-    hashes = {}
+    hashes, wall = {}, {}
     for name in sorted(blobs):
         p = job.run_dir / f"{name}.parquet"
-        if not (p.exists() and file_hash(p) == bytes_hash(blobs[name])):  # a live process wrote it already
+        h = bytes_hash(blobs[name])
+        if not (p.exists() and file_hash(p) == h):  # a live process wrote it already
             write_bytes(blobs[name], p)
-        if name not in TIMING_ARTIFACTS and name not in unhashed:
-            hashes[name] = bytes_hash(blobs[name])
-    write_yaml(_run_record(job, keys, hashes, extra), job.run_dir / "run.yaml")
+        (wall if name in TIMING_ARTIFACTS or name in unhashed else hashes)[name] = h
+    rec = _run_record(job, keys, hashes, extra)
+    write_yaml(wallclock_record(rec, wall), job.run_dir / WALLCLOCK)
+    write_yaml(rec, job.run_dir / "run.yaml")
 
 
 def count_node(counts: dict | None, kind: str, computed: bool) -> None:
@@ -167,11 +171,16 @@ def check_run(job: RunJob) -> tuple[bool, str | None]:
     if not {n for n in names if n not in TIMING_ARTIFACTS} <= set(rec["artifacts"]) or \
             not {node.name for node in family_nodes(job.cfg)} <= set(rec["artifacts"]):
         return False, f"{rec_path}: artifact list does not match the run's nodes"
-    for n in sorted(set(names) | set(rec["artifacts"])):
+    try:
+        wall = read_wallclock(d, rec, job.run_id)
+    except IntegrityError:
+        return False, f"{d / WALLCLOCK}: missing, or not the wall-clock record of this run.yaml"
+    expected = {**wall, **rec["artifacts"]}
+    for n in sorted(set(names) | set(expected)):
         p = d / f"{n}.parquet"
         if not p.exists():
             return False, f"{p}: missing"
-        if n in rec["artifacts"] and file_hash(p) != rec["artifacts"][n]:
+        if n not in expected or file_hash(p) != expected[n]:
             return False, f"{p}: altered or truncated since the run (hash mismatch)"
     return True, None
 

@@ -399,6 +399,30 @@ def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict,
     return rec, data
 
 
+WALLCLOCK = "wallclock.yaml"  # run directory: sha256 of the wall-clock tables, tied to run.yaml's digest
+
+
+def wallclock_record(run_record: dict, hashes: dict[str, str]) -> dict:
+    """The wall-clock tables' record: their sha256, and the digest of the ``run.yaml`` written with
+    them. Kept apart from ``run.yaml``, whose bytes are the same in every process that computes
+    the run, while these tables (CPU times) differ from run to run."""
+    return {"run_record_sha256": run_record[RECORD_HASH], "tables": dict(sorted(hashes.items()))}
+
+
+def read_wallclock(d: Path, rec: dict, rid: str) -> dict[str, str]:
+    """``{table: sha256}`` of the run's wall-clock tables, from an intact ``wallclock.yaml``
+    written with ``rec``; IntegrityError (one line) otherwise."""
+    try:
+        w = parse_yaml_mapping((Path(d) / WALLCLOCK).read_bytes())
+    except FileNotFoundError:
+        raise IntegrityError(f"run {rid}: {WALLCLOCK} missing; rerun `isac run`") from None
+    tables = w.get("tables") if w else None
+    if not w or w.get("run_record_sha256") != rec.get(RECORD_HASH) or not isinstance(tables, dict) or \
+            not all(isinstance(k, str) and isinstance(h, str) for k, h in tables.items()):
+        raise IntegrityError(f"run {rid}: {WALLCLOCK} is not the wall-clock record of this run.yaml; rerun `isac run`")
+    return tables
+
+
 def _verified_bytes(f: Path, expected: str | None, who: str, since: str) -> bytes:
     """The bytes of ``f`` if their sha256 is ``expected``, else IntegrityError (one line)."""
     try:
@@ -428,8 +452,8 @@ def _parquet_loader(rid: str, name: str, data: bytes):
 
 def load_verified_run(d: Path, rid: str | None = None):
     """A run as :class:`~isac_cli.plugins.RunData` with every artifact its ``run.yaml`` lists
-    checked against the recorded sha256 (the unhashed wall-clock tables are read as they are),
-    and ``{file name: sha256}`` of all it read. Tables parse from the very bytes hashed."""
+    checked against the recorded sha256 (the wall-clock tables against ``wallclock.yaml``), and
+    ``{file name: sha256}`` of all it read. Tables parse from the very bytes hashed."""
     from ..config import RunConfig
     from ..plugins import RunData
 
@@ -443,9 +467,9 @@ def load_verified_run(d: Path, rid: str | None = None):
         raise IntegrityError(f"run {rid}: run.yaml configuration no longer valid "
                              f"({str(exc).splitlines()[0]}); rerun `isac run`") from None
     blobs = {name: read_verified_artifact(d, rec, name, rid) for name in rec["artifacts"]}
-    for f in sorted(d.glob("*.parquet")):  # wall-clock tables (timing, live latency): unhashed
-        if f.stem not in blobs:
-            blobs[f.stem] = f.read_bytes()
+    for name, h in sorted(read_wallclock(d, rec, rid).items()):  # wall-clock tables (timing, live latency)
+        if name not in blobs:
+            blobs[name] = _verified_bytes(d / f"{name}.parquet", h, f"run {rid}", "the run (hash mismatch)")
     loaders = {}
     for name in sorted(blobs):
         read[f"{name}.parquet"] = bytes_hash(blobs[name])
