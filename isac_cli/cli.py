@@ -412,9 +412,10 @@ def live(
     _check_cfar_backend()
     try:
         from .live.supervisor import LiveError, check_options, parse_listen, run_live
-        from .live import e2ap
+        from .live import e2ap, e2sm
 
-        e2ap.spec()
+        e2ap.codec()
+        e2sm.spec()
     except ImportError as exc:
         _fail(f"error: isac live needs the live extra: pip install 'isac[live]' ({exc.name} missing)")
     try:

@@ -1,8 +1,9 @@
-"""Live plane codecs: E2AP subset (aligned PER), E2SM-SENS in both payload formats, framing."""
+"""Live plane codecs: O-RAN E2AP (pycrate's module, aligned PER), E2SM-SENS in both payload formats, framing."""
 
 import math
 import socket
 import struct
+from pathlib import Path
 
 import pytest
 
@@ -15,19 +16,26 @@ from isac_cli.live.framing import MAX_FRAME, Closed, FrameError, frame, recv_fra
 from isac_cli.phy import sm_sens  # noqa: E402
 from isac_cli.phy.sm_sens import Detection, DetectionReport, ReportError, ReportLimits  # noqa: E402
 
+pytest.importorskip("pycrate_asn1dir", reason="the live extra (pycrate) is not installed")
+
 RID = e2ap.request_id(4242, 7)
 CAUSE = e2ap.cause("ricRequest", "ran-function-id-invalid")
 FUNC = {"ranFunctionID": e2sm.RAN_FUNCTION_ID, "ranFunctionDefinition": e2sm.ran_function_definition(2, 0.64, 64),
         "ranFunctionRevision": 1, "ranFunctionOID": e2sm.RAN_FUNCTION_OID}
 ACTION = {"ricActionID": 1, "ricActionType": "report", "ricActionDefinition": e2sm.action_definition("asn1")}
+ADDED = e2ap.component_config_addition()
+ACKED = e2ap.component_config_ack(ADDED)
 
 MESSAGES = [
-    e2ap.E2Message("E2setupRequest", {"TransactionID": 3, "GlobalE2node-ID": e2ap.global_gnb_id(0xE2), "RANfunctionsAdded": [FUNC]}),
-    e2ap.E2Message("E2setupResponse", {"TransactionID": 3, "GlobalRIC-ID": e2ap.global_ric_id(5),
-                                       "RANfunctionsAccepted": [{"ranFunctionID": 200, "ranFunctionRevision": 1}]}),
+    e2ap.E2Message("E2setupRequest", {"TransactionID": 3, "GlobalE2node-ID": e2ap.global_gnb_id(0xE2),
+                                      "RANfunctionsAdded": [FUNC], "E2nodeComponentConfigAddition": ADDED}),
     e2ap.E2Message("E2setupResponse", {"TransactionID": 3, "GlobalRIC-ID": e2ap.global_ric_id(5),
                                        "RANfunctionsAccepted": [{"ranFunctionID": 200, "ranFunctionRevision": 1}],
-                                       "RANfunctionsRejected": [{"ranFunctionID": 2, "cause": CAUSE}]}),
+                                       "E2nodeComponentConfigAdditionAck": ACKED}),
+    e2ap.E2Message("E2setupResponse", {"TransactionID": 3, "GlobalRIC-ID": e2ap.global_ric_id(5),
+                                       "RANfunctionsAccepted": [{"ranFunctionID": 200, "ranFunctionRevision": 1}],
+                                       "RANfunctionsRejected": [{"ranFunctionID": 2, "cause": CAUSE}],
+                                       "E2nodeComponentConfigAdditionAck": ACKED}),
     e2ap.E2Message("E2setupFailure", {"TransactionID": 3, "Cause": ("misc", "unspecified")}),
     e2ap.E2Message("RICsubscriptionRequest", {"RICrequestID": RID, "RANfunctionID": 200, "RICsubscriptionDetails": {
         "ricEventTriggerDefinition": e2sm.event_trigger(1), "ricAction-ToBeSetup-List": [ACTION]}}),
@@ -47,38 +55,73 @@ MESSAGES = [
 ]
 
 
+def _raw_pdu():
+    from pycrate_asn1dir import E2AP
+
+    return E2AP.E2AP_PDU_Descriptions.E2AP_PDU
+
+
+def _raw_encode(val) -> bytes:
+    pdu = _raw_pdu()
+    with e2ap.codec().lock:
+        pdu.set_val(val)
+        return pdu.to_aper()
+
+
+def _raw_decode(data: bytes):
+    pdu = _raw_pdu()
+    with e2ap.codec().lock:
+        pdu.from_aper(data)
+        return pdu.get_val()
+
+
+@pytest.fixture(scope="module")
+def subset():
+    """The former in-repo E2AP subset (asn1tools, open types as octets): an independent PER reader."""
+    return asn1tools.compile_files(str(Path(__file__).parent / "data" / "e2ap_subset.asn"), "per")
+
+
 @pytest.mark.parametrize("msg", MESSAGES, ids=lambda m: m.name)
 def test_e2ap_round_trip(msg):
     data = e2ap.encode(msg)
     assert e2ap.decode(data) == msg
-    # the PDU names the procedure: initiating / successful / unsuccessful and the E2AP code
-    code, outcome = e2ap.MESSAGES[msg.name]
-    pdu_outcome, pdu = e2ap.spec().decode("E2AP-PDU", data)
-    assert (pdu_outcome, pdu["procedureCode"]) == (outcome, code)
 
 
-def test_e2ap_procedure_codes_and_ie_ids_are_e2aps():
-    # O-RAN E2AP: E2setup 1, RICindication 5, RICsubscription 8, RICsubscriptionDelete 9;
-    # IE ids RICrequestID 29, RANfunctionID 5, RICactionID 15, header 25, message 26
-    assert {c: p[0] for c, p in e2ap.PROCEDURES.items()} == {1: "E2setup", 5: "RICindication", 8: "RICsubscription",
-                                                          9: "RICsubscriptionDelete"}
-    ies = e2ap.MESSAGE_IES["RICindication"]
-    assert [ies[n].id for n in ("RICrequestID", "RANfunctionID", "RICactionID", "RICindicationHeader",
-                                "RICindicationMessage")] == [29, 5, 15, 25, 26]
-    # the ASN.1 module's value assignments (id-... ::= n) agree with the tables
-    import re
+@pytest.mark.parametrize("msg", MESSAGES, ids=lambda m: m.name)
+def test_e2ap_pdus_are_the_oran_modules_own(msg, subset):
+    """Our PDUs decode with pycrate's O-RAN E2AP module itself and re-encode byte-identically;
+    an independent aligned-PER implementation (asn1tools on the subset) reads the same procedure,
+    criticality and IE ids and re-encodes the same bytes."""
+    data = e2ap.encode(msg)
+    outcome, pdu = _raw_decode(data)
+    assert _raw_encode((outcome, pdu)) == data
+    code, want_outcome = e2ap.codec().messages[msg.name]
+    assert (outcome, pdu["procedureCode"], pdu["value"][0]) == (want_outcome, code, msg.name)
+    ies = e2ap.codec().message_ies[msg.name]
+    assert [f["id"] for f in pdu["value"][1]["protocolIEs"]] == [ies[n].id for n in ies if n in msg.ies]
+    sub_outcome, sub_pdu = subset.decode("E2AP-PDU", data)
+    assert subset.encode("E2AP-PDU", (sub_outcome, sub_pdu)) == data
+    assert (sub_outcome, sub_pdu["procedureCode"], sub_pdu["criticality"]) == (outcome, code, pdu["criticality"])
+    if msg.name != "E2setupRequest" and msg.name != "E2setupResponse":  # the subset lacks IEs 50 / 52
+        body = subset.decode(msg.name, sub_pdu["value"])
+        assert [(f["id"], f["criticality"]) for f in body["protocolIEs"]] == \
+            [(f["id"], f["criticality"]) for f in pdu["value"][1]["protocolIEs"]]
 
-    text = e2ap.ASN_FILE.read_text()
-    ie_ids = {m[0]: int(m[1]) for m in re.findall(r"id-([A-Za-z0-9-]+)\s+ProtocolIE-ID ::= (\d+)", text)}
-    codes = {m[0]: int(m[1]) for m in re.findall(r"id-([A-Za-z0-9-]+)\s+ProcedureCode ::= (\d+)", text)}
-    assert codes == {p[0]: c for c, p in e2ap.PROCEDURES.items()}
-    for name, ie in e2ap._IES.items():
-        assert ie_ids[name] == ie.id, name
-        if ie.item is not None:  # E2AP names this one item IE id after "IEcause"
-            assert ie_ids[ie.item[2].replace("IDcause", "IEcause")] == ie.item[0], ie.item
-    for fields in e2ap.NESTED_LISTS.values():
-        for item_id, _, item_type in fields.values():
-            assert ie_ids[item_type] == item_id
+
+def test_e2ap_procedure_codes_ie_ids_and_criticalities_are_e2aps():
+    c = e2ap.codec()
+    # O-RAN E2AP: E2setup 1, RICindication 5 (criticality ignore), RICsubscription 8, RICsubscriptionDelete 9
+    assert {n: c.messages[n][0] for n in ("E2setupRequest", "RICindication", "RICsubscriptionRequest",
+                                          "RICsubscriptionDeleteRequest")} == \
+        {"E2setupRequest": 1, "RICindication": 5, "RICsubscriptionRequest": 8, "RICsubscriptionDeleteRequest": 9}
+    assert c.procedures[5]["criticality"] == "ignore" and c.procedures[1]["criticality"] == "reject"
+    ind = c.message_ies["RICindication"]
+    assert [ind[n].id for n in ("RICrequestID", "RANfunctionID", "RICactionID", "RICindicationHeader",
+                                "RICindicationMessage", "RICcallProcessID")] == [29, 5, 15, 25, 26, 20]
+    setup, resp = c.message_ies["E2setupRequest"], c.message_ies["E2setupResponse"]
+    assert (setup["E2nodeComponentConfigAddition"].id, setup["E2nodeComponentConfigAddition"].mandatory) == (50, True)
+    assert (resp["E2nodeComponentConfigAdditionAck"].id, resp["E2nodeComponentConfigAdditionAck"].mandatory) == (52, True)
+    assert c.message_ies["E2setupFailure"]["Cause"].criticality == "ignore"
 
 
 def test_e2ap_indication_wire_prefix():
@@ -86,6 +129,64 @@ def test_e2ap_indication_wire_prefix():
     # octet, criticality ignore (2 bits, aligned) -> 00 05 40
     data = e2ap.encode(MESSAGES[-1])
     assert data[:3] == b"\x00\x05\x40"
+
+
+def _field(ie_id: int, crit: str, value) -> dict:
+    return {"id": ie_id, "criticality": crit, "value": value}
+
+
+INDICATION_FIELDS = [
+    _field(29, "reject", ("RICrequestID", RID)), _field(5, "reject", ("RANfunctionID", 200)),
+    _field(15, "reject", ("RICactionID", 1)), _field(28, "reject", ("RICindicationType", "report")),
+    _field(25, "reject", ("RICindicationHeader", b"h")), _field(26, "reject", ("RICindicationMessage", b"m")),
+]
+
+
+def _indication(fields) -> bytes:
+    return _raw_encode(("initiatingMessage", {"procedureCode": 5, "criticality": "ignore",
+                                              "value": ("RICindication", {"protocolIEs": fields})}))
+
+
+def test_e2ap_accepts_the_optional_ies_it_does_not_use():
+    """Messages built by the O-RAN module with IEs and fields this plane never sends decode
+    whole: nothing dropped."""
+    ind = e2ap.decode(_indication(INDICATION_FIELDS + [_field(20, "reject", ("RICcallProcessID", b"cp-7"))]))
+    assert ind.get("RICcallProcessID") == b"cp-7" and ind.get("RICindicationMessage") == b"m"
+    node = ("gNB", {"global-gNB-ID": {"plmn-id": e2ap.PLMN, "gnb-id": ("gnb-ID", (0xE2, 24))}, "gNB-DU-ID": 17})
+    setup = _raw_encode(("initiatingMessage", {"procedureCode": 1, "criticality": "reject", "value": (
+        "E2setupRequest", {"protocolIEs": [
+            _field(49, "reject", ("TransactionID", 4)), _field(3, "reject", ("GlobalE2node-ID", node)),
+            _field(10, "reject", ("RANfunctions-List", [_field(8, "ignore", ("RANfunction-Item", FUNC))])),
+            _field(50, "reject", ("E2nodeComponentConfigAddition-List", [
+                _field(51, "reject", ("E2nodeComponentConfigAddition-Item", ADDED[0]))]))]})}))
+    msg = e2ap.decode(setup)
+    assert msg.get("GlobalE2node-ID")[1]["gNB-DU-ID"] == 17
+    assert msg.get("E2nodeComponentConfigAddition") == ADDED and msg.get("RANfunctionsAdded") == [FUNC]
+    later = {**ACTION, "ricSubsequentAction": {"ricSubsequentActionType": "continue", "ricTimeToWait": "w10ms"}}
+    sub = e2ap.E2Message("RICsubscriptionRequest", {"RICrequestID": RID, "RANfunctionID": 200, "RICsubscriptionDetails": {
+        "ricEventTriggerDefinition": e2sm.event_trigger(1), "ricAction-ToBeSetup-List": [later]}})
+    assert e2ap.decode(e2ap.encode(sub)).get("RICsubscriptionDetails")["ricAction-ToBeSetup-List"] == [later]
+
+
+@pytest.mark.parametrize("crit", ["reject", "ignore", "notify"])
+def test_e2ap_unknown_ie_follows_its_criticality(crit):
+    """E2AP §10.3.5: an IE the message does not define is rejected, ignored, or ignored and
+    reported, by the criticality the sender gave it."""
+    data = _indication(INDICATION_FIELDS + [_field(200, crit, ("_unk_004", b"\x01\x02"))])
+    if crit == "reject":
+        with pytest.raises(e2ap.E2apError, match="unknown IE id 200 with criticality reject"):
+            e2ap.decode(data)
+        return
+    msg = e2ap.decode(data)
+    assert msg.get("RICindicationMessage") == b"m" and 200 not in msg.ies
+    assert msg.notify == ((200,) if crit == "notify" else ())
+    if crit == "notify":  # the report it earns: an ERROR INDICATION naming IE 200 as not understood
+        err = e2ap.decode(e2ap.encode(e2ap.error_indication(msg)))
+        diag = err.get("CriticalityDiagnostics")
+        assert err.name == "ErrorIndication" and err.request_id == (4242, 7)
+        assert (diag["procedureCode"], diag["triggeringMessage"]) == (5, "initiating-message")
+        assert diag["iEsCriticalityDiagnostics"] == [{"iECriticality": "notify", "iE-ID": 200,
+                                                      "typeOfError": "not-understood"}]
 
 
 @pytest.mark.parametrize("bad", [b"", b"\x00", b"\xff\xff\xff", b"\x00\x07\x00\x00", b"\x00\x05\x40\x7f\x00"])
@@ -96,28 +197,34 @@ def test_e2ap_malformed_is_one_line_error(bad):
 
 
 @pytest.mark.parametrize("msg", MESSAGES, ids=lambda m: m.name)
-def test_e2ap_every_truncation_rejected(msg):
+def test_e2ap_every_truncation_and_trailing_byte_rejected(msg):
     data = e2ap.encode(msg)
     for n in range(len(data)):
         with pytest.raises(e2ap.E2apError):
             e2ap.decode(data[:n])
+    with pytest.raises(e2ap.E2apError, match="1 byte"):
+        e2ap.decode(data + b"\x00")
 
 
 def test_e2ap_missing_mandatory_ie():
-    with pytest.raises(e2ap.E2apError, match="mandatory IE RANfunctionID missing"):
+    with pytest.raises(e2ap.E2apError, match="mandatory IE RANfunctionID .id 5. missing"):
         e2ap.encode(e2ap.E2Message("RICsubscriptionDeleteRequest", {"RICrequestID": RID}))
-    # a PDU whose message lacks it, built by hand from the module
-    body = e2ap.spec().encode("RICsubscriptionDeleteRequest", {"protocolIEs": [
-        {"id": 29, "criticality": "reject", "value": e2ap.spec().encode("RICrequestID", RID)}]})
-    pdu = e2ap.spec().encode("E2AP-PDU", ("initiatingMessage", {"procedureCode": 9, "criticality": "reject",
-                                                                "value": body}))
-    with pytest.raises(e2ap.E2apError, match="mandatory IE RANfunctionID missing"):
+    with pytest.raises(e2ap.E2apError, match="mandatory IE E2nodeComponentConfigAddition .id 50. missing"):
+        e2ap.encode(e2ap.E2Message("E2setupRequest", {"TransactionID": 3, "GlobalE2node-ID": e2ap.global_gnb_id(1),
+                                                      "RANfunctionsAdded": [FUNC]}))
+    # a PDU whose message lacks it, built with the O-RAN module itself
+    pdu = _raw_encode(("initiatingMessage", {"procedureCode": 9, "criticality": "reject", "value": (
+        "RICsubscriptionDeleteRequest", {"protocolIEs": [_field(29, "reject", ("RICrequestID", RID))]})}))
+    with pytest.raises(e2ap.E2apError, match="mandatory IE RANfunctionID .id 5. missing"):
         e2ap.decode(pdu)
 
 
 def test_e2ap_constraint_violation_on_encode():
-    with pytest.raises(e2ap.E2apError, match="RANfunctionID"):
+    with pytest.raises(e2ap.E2apError, match="RICsubscriptionDeleteRequest"):
         e2ap.encode(e2ap.E2Message("RICsubscriptionDeleteRequest", {"RICrequestID": RID, "RANfunctionID": 5000}))
+    with pytest.raises(e2ap.E2apError, match="no component 'colour'"):
+        e2ap.encode(e2ap.E2Message("RICsubscriptionDeleteRequest", {"RICrequestID": {**RID, "colour": 1},
+                                                                    "RANfunctionID": 5}))
 
 
 # --- E2SM-SENS ------------------------------------------------------------------------------

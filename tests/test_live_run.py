@@ -23,6 +23,7 @@ import pytest
 import yaml
 
 pytest.importorskip("asn1tools", reason="the live extra (asn1tools) is not installed")
+pytest.importorskip("pycrate_asn1dir", reason="the live extra (pycrate) is not installed")
 
 from isac_cli.campaign.executor import execute, plan  # noqa: E402
 from isac_cli.campaign.manifest import load_campaign  # noqa: E402
@@ -271,7 +272,7 @@ def test_malformed_frames_rejected_and_ric_keeps_serving(tmp_path):
         s.sendall(frame(e2ap.encode(e2ap.E2Message("E2setupRequest", {
             "TransactionID": 9, "GlobalE2node-ID": e2ap.global_gnb_id(spec.e2_node_id), "RANfunctionsAdded": [{
                 "ranFunctionID": 99, "ranFunctionDefinition": b"x", "ranFunctionRevision": 1,
-                "ranFunctionOID": "1.3.6.1.3"}]}))))
+                "ranFunctionOID": "1.3.6.1.3"}], "E2nodeComponentConfigAddition": e2ap.component_config_addition()}))))
         n = struct.unpack(">I", s.recv(4))[0]
         resp = e2ap.decode(s.recv(n, socket.MSG_WAITALL))
         assert resp.name == "E2setupResponse" and resp.get("TransactionID") == 9
@@ -315,7 +316,7 @@ def _setup_request(node_id: int, tid: int = 3) -> bytes:
     return frame(e2ap.encode(e2ap.E2Message("E2setupRequest", {
         "TransactionID": tid, "GlobalE2node-ID": e2ap.global_gnb_id(node_id), "RANfunctionsAdded": [{
             "ranFunctionID": 200, "ranFunctionDefinition": b"x", "ranFunctionRevision": 1,
-            "ranFunctionOID": "1.3.6.1.3"}]})))
+            "ranFunctionOID": "1.3.6.1.3"}], "E2nodeComponentConfigAddition": e2ap.component_config_addition()})))
 
 
 def test_ric_admits_only_this_runs_processes(tmp_path):

@@ -5,7 +5,7 @@ length-prefixed TCP (:mod:`.framing`; no SCTP on this host) -> RIC relay process
 (the batch tracker, :class:`isac_cli.tracking.xapp.Tracker`) -> track store (SQLite in the run
 directory, or Redis) -> dashboard (FastAPI, polling a JSON state endpoint).
 
-Modules: :mod:`.e2ap` (E2AP subset, ASN.1 ``e2ap.asn``), :mod:`.e2sm` (E2SM-SENS: plain SM-SENS
+Modules: :mod:`.e2ap` (O-RAN E2AP through pycrate's compiled module), :mod:`.e2sm` (E2SM-SENS: plain SM-SENS
 report or ASN.1 ``e2sm_sens.asn``), :mod:`.framing`; the processes :mod:`.gnb`, :mod:`.ric`,
 :mod:`.xapp`, their launcher :mod:`.supervisor`; :mod:`.store`, :mod:`.dashboard`, and the
 ``latency`` metric family (:mod:`.metrics`). Needs the ``live`` extra.

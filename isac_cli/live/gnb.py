@@ -84,7 +84,8 @@ class E2Agent:
             "TransactionID": 1, "GlobalE2node-ID": e2ap.global_gnb_id(node_id),
             "RANfunctionsAdded": [{"ranFunctionID": e2sm.RAN_FUNCTION_ID, "ranFunctionDefinition": ran_function_definition,
                                    "ranFunctionRevision": e2sm.RAN_FUNCTION_REVISION,
-                                   "ranFunctionOID": e2sm.RAN_FUNCTION_OID}]}))
+                                   "ranFunctionOID": e2sm.RAN_FUNCTION_OID}],
+            "E2nodeComponentConfigAddition": e2ap.component_config_addition()}))
         if not self.setup_done.wait(timeout_s):
             raise TimeoutError(f"no E2 SETUP RESPONSE from the RIC within {timeout_s:g} s")
 

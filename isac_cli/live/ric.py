@@ -86,6 +86,10 @@ class Ric:
                     self.rejected += 1
                     log(f"rejected a frame from {peer.name}: {exc}")
                     continue
+                if msg.notify:  # unknown IEs of criticality notify: skipped, and reported (E2AP 10.3.5)
+                    log(f"{msg.name} from {peer.name}: unknown IE(s) {list(msg.notify)} (notify) skipped; "
+                        "ERROR INDICATION sent")
+                    await peer.send(e2ap.encode(e2ap.error_indication(msg)))
                 try:
                     await (self.from_node(peer, msg, data) if kind == "node" else self.from_xapp(peer, msg))
                 except (ConnectionError, OSError) as exc:
@@ -157,8 +161,8 @@ class Ric:
             if msg.get("GlobalE2node-ID") != self.node_id:
                 self.refused += 1
                 await self._setup_failure(node, msg, ("misc", "unspecified"))
-                log(f"refused E2 SETUP from {node.name}: global E2 node id {msg.get('GlobalE2node-ID')!r} is not "
-                    f"this run's declared node")
+                log(f"refused E2 SETUP from {node.name}: global E2 node id "
+                    f"{e2ap.node_id_text(msg.get('GlobalE2node-ID'))} is not this run's declared node")
                 return
             funcs = {f["ranFunctionID"]: f["ranFunctionRevision"] for f in msg.get("RANfunctionsAdded")}
             node.functions = funcs
@@ -166,7 +170,8 @@ class Ric:
                 self.nodes.append(node)
             await node.send(e2ap.encode(E2Message("E2setupResponse", {
                 "TransactionID": msg.get("TransactionID"), "GlobalRIC-ID": e2ap.global_ric_id(1),
-                "RANfunctionsAccepted": [{"ranFunctionID": f, "ranFunctionRevision": r} for f, r in funcs.items()]})))
+                "RANfunctionsAccepted": [{"ranFunctionID": f, "ranFunctionRevision": r} for f, r in funcs.items()],
+                "E2nodeComponentConfigAdditionAck": e2ap.component_config_ack(msg.get("E2nodeComponentConfigAddition"))})))
             log(f"E2 SETUP from {node.name}: RAN function(s) {sorted(funcs)} accepted")
             return
         if node not in self.nodes:
