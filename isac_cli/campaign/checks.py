@@ -436,12 +436,74 @@ def _scene_bounds_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
                         f"a target inside {box} for the whole run (it reaches ({', '.join(f'{v:.2f}' for v in p)}) m)")
 
 
+RCS_LIMITS_DBSM = (-100.0, 100.0)  # an insect is about -40 dBsm, a ship about +70: beyond is a typo
+
+
 def _radio_issues(cfg: RunConfig) -> Iterable[Issue]:
     if cfg.channel.fidelity == "waveform":
         for i, u in enumerate(cfg.ues):
             if u.num_tx_ports != 1:
                 yield Issue(f"ues.{i}.num_tx_ports", _v(u.num_tx_ports), "1 at channel.fidelity: waveform "
                             "(one SRS port per UE)")
+    for i, t in enumerate(cfg.targets):
+        r = t.rcs
+        dbsm = r.rcs_dbsm if r.kind == "explicit" else (  # pi r^2 S^2 in logs: no overflow for any radius
+            10 * math.log10(math.pi) + 20 * math.log10(r.radius_m) + 20 * math.log10(r.scattering_coefficient))
+        if not RCS_LIMITS_DBSM[0] <= dbsm <= RCS_LIMITS_DBSM[1]:
+            f, v = ("rcs_dbsm", r.rcs_dbsm) if r.kind == "explicit" else ("radius_m", r.radius_m)
+            got = "" if r.kind == "explicit" else f" (this sphere: {dbsm:.4g} dBsm)"
+            yield Issue(f"targets.{i}.rcs.{f}", _v(v), f"an RCS within {RCS_LIMITS_DBSM[0]:g}..{RCS_LIMITS_DBSM[1]:g} "
+                        f"dBsm{got}")
+    yield from _report_limit_issues(cfg)
+    yield from _uplink_issues(cfg)
+
+
+def _report_limit_issues(cfg: RunConfig) -> Iterable[Issue]:
+    """The SM-SENS report limits the run's sender and receiver derive (``sm_sens.run_limits``,
+    the very call of the sensing stage) must be ones the report can carry."""
+    from ..phy.sm_sens import RANGE_RATE_MAX_CAP_MPS, ReportError, run_limits
+
+    nyq = cfg.numerology().range_rate_nyquist_mps
+    try:
+        run_limits(float(cfg.sensing.range_gate_m[1]), nyq)
+    except ReportError:
+        if nyq * (1 + 1e-6) > RANGE_RATE_MAX_CAP_MPS or not math.isfinite(nyq):
+            f, v = (("srs.period_s", cfg.srs.period_s) if "period_s" in cfg.srs.model_fields_set
+                    else ("radio.carrier_hz", cfg.radio.carrier_hz))
+            yield Issue(f, _v(v), f"a carrier and SRS period whose unambiguous range rate lambda / (2 srs.period_s) "
+                        f"= {nyq:.5g} m/s fits the SM-SENS report's {RANGE_RATE_MAX_CAP_MPS:g} m/s")
+
+
+def _uplink_issues(cfg: RunConfig) -> Iterable[Issue]:
+    """The loaded link's slot grid and grant sizes, through the objects the channel stage builds."""
+    ul = cfg.channel.uplink
+    if ul is None:
+        return
+    from ..channel.uplink import UplinkFrame
+
+    frame = UplinkFrame(ul.tdd_pattern, cfg.radio.scs_hz, cfg.srs.period_s, ul.srs_slot, ul.srs_symbol,
+                        ul.dmrs_additional_position, ul.dmrs_type_a_position)
+    try:
+        frame.slots_per_period
+    except ValueError as exc:
+        yield Issue("srs.period_s", _v(cfg.srs.period_s), f"a whole number of TDD periods ({exc})")
+        return
+    period = frame.period_pattern
+    if "U" not in period:
+        yield Issue("channel.uplink.tdd_pattern", _v(ul.tdd_pattern), "a pattern with at least one uplink slot 'U' "
+                    "(the SRS is sent in one)")
+        return
+    if ul.srs_slot is not None and not (ul.srs_slot < len(period) and period[ul.srs_slot] == "U"):
+        ups = [j for j, k in enumerate(period) if k == "U"]
+        yield Issue("channel.uplink.srs_slot", _v(ul.srs_slot), f"an uplink slot of the SRS period {period!r}: one "
+                    f"of {ups}")
+        return
+    nprb = cfg.radio.num_prb
+    if ul.max_prb is not None and ul.max_prb > nprb:
+        yield Issue("channel.uplink.max_prb", _v(ul.max_prb), f"at most the carrier's radio.num_prb = {nprb} PRB")
+    elif ul.min_grant_prb > (ul.max_prb or nprb):
+        yield Issue("channel.uplink.min_grant_prb", _v(ul.min_grant_prb),
+                    f"at most channel.uplink.max_prb = {ul.max_prb or nprb} PRB")
 
 
 # Windows scipy.signal.get_window builds from the name alone (a fixed list, so `isac validate`
