@@ -181,3 +181,28 @@ def test_numerology_derives_the_paper_resolutions():
     m = Numerology(RadioConfig(num_prb=273, carrier_hz=3.5e9), SrsConfig(period_s=5e-3))
     assert (m.fft_size, m.cp_length) == (4096, 288)
     assert m.range_rate_nyquist_mps == pytest.approx(299792458 / 3.5e9 / (2 * 5e-3))
+
+
+def test_channel_on_tones_split_phasors_match_the_sum_of_exponentials():
+    """On a uniform comb the tone phasor is split into coarse x fine factors; the response must
+    equal sum_p g_p exp(-j2pi(f_c tau_p + f_k (tau_p - tau_ref))) evaluated directly, on the comb
+    and (through the direct path) on an irregular grid."""
+    from isac_cli.channel.srs import channel_on_tones, srs_subcarriers, tone_offsets_hz
+
+    rng = np.random.default_rng(3)
+    tone = tone_offsets_hz(srs_subcarriers(624, 2, 1, 106), 30e3, 106)
+    delay = 2e-7 + 1e-6 * rng.random((3, 4, 1, 64))  # [path, rx, tx, occasion]
+    gain = rng.standard_normal(delay.shape) + 1j * rng.standard_normal(delay.shape)
+    ref, fc = 1.7e-7, 3.31968e9
+
+    def direct(t):
+        ph = np.exp(-2j * np.pi * (fc * delay[..., None] + (delay - ref)[..., None] * t))
+        return np.sum(gain[..., None] * ph, axis=0)
+
+    got = channel_on_tones(delay, gain, fc, tone, ref)
+    assert got.shape == (4, 1, 64, 624)
+    # phase arguments reach ~1e4 rad: rounding of the reference itself is ~1e-12 relative
+    np.testing.assert_allclose(got, direct(tone), rtol=0, atol=1e-11 * np.abs(got).max())
+    irregular = np.sort(rng.uniform(-9e6, 9e6, 50))
+    np.testing.assert_allclose(channel_on_tones(delay, gain, fc, irregular, ref), direct(irregular),
+                               rtol=0, atol=1e-11 * np.abs(got).max())

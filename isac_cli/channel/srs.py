@@ -75,11 +75,30 @@ def channel_on_tones(delay_s: np.ndarray, gain: np.ndarray, carrier_hz: float, t
     from the uplink timing reference ``tau_ref`` (the direct path).
 
     delay_s, gain : arrays [path, ...]; returns complex [..., tone].
+
+    On a uniform tone grid ``f_k = f_0 + k df`` (every SRS comb) the tone phasor splits
+    exactly as ``exp(-j 2 pi t f_0) exp(-j 2 pi t df n_b a) exp(-j 2 pi t df b)`` with
+    ``k = n_b a + b``, ``n_b = ceil(sqrt(K))``: 2 sqrt(K) exponentials per path instead of K,
+    and the sum over paths is a batched matrix product. The result agrees with the direct
+    form to rounding (relative ~1e-14, the precision of the phase arguments themselves).
     """
     carrier_phase = np.exp(-2j * np.pi * np.mod(carrier_hz * delay_s, 1.0))
     g = gain * carrier_phase
-    ph = np.exp(-2j * np.pi * (delay_s - ref_delay_s)[..., None] * tone_hz)
-    return np.einsum("p...,p...k->...k", g, ph)
+    tau = delay_s - ref_delay_s
+    tone_hz = np.asarray(tone_hz, float)
+    num_tones = tone_hz.shape[-1]
+    step = tone_hz[1] - tone_hz[0] if tone_hz.ndim == 1 and num_tones >= 16 else 0.0
+    if not step or not np.all(np.diff(tone_hz) == step):
+        ph = np.exp(-2j * np.pi * tau[..., None] * tone_hz)
+        return np.einsum("p...,p...k->...k", g, ph)
+    nb = int(np.ceil(np.sqrt(num_tones)))
+    na = -(-num_tones // nb)
+    g0 = g * np.exp(-2j * np.pi * tau * tone_hz[0])
+    coarse = np.exp(-2j * np.pi * tau[..., None] * (step * nb * np.arange(na)))  # [path, ..., a]
+    fine = np.exp(-2j * np.pi * tau[..., None] * (step * np.arange(nb)))  # [path, ..., b]
+    coarse *= g0[..., None]
+    h = np.einsum("p...a,p...b->...ab", coarse, fine)
+    return h.reshape(*h.shape[:-2], na * nb)[..., :num_tones]
 
 
 @dataclass(frozen=True)
