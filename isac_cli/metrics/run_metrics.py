@@ -129,6 +129,13 @@ def on_target_states(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFr
     """
     if not len(tracks):
         return tracks.assign(on=[])
+    t, measured = _track_verdicts(truth_t, det, tracks, gates)
+    return _states_on_target(t, measured, coasted, target_observable(truth_t))
+
+
+def _track_verdicts(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, gates: Gates):
+    """``(t, measured)``: the track rows with ``on`` (updated in their CPI by a detection on the
+    target) and the mask of measured updates; shared by both variants of :func:`on_target_states`."""
     d = det.merge(truth_t[["cpi", "pair", "excess_range_m", "range_rate_mps"]], on=["cpi", "pair"],
                   suffixes=("", "_true"))
     d["on"] = ((d.excess_range_m - d.excess_range_m_true).abs() <= gates.on_target_range_m) & \
@@ -138,8 +145,13 @@ def on_target_states(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFr
     t["on"] = t["on"].fillna(False).astype(bool)
     measured = (t.status == "confirmed") & (t.detection >= 0) & ~t.bridged
     t["on"] &= measured
+    return t, measured
+
+
+def _states_on_target(t: pd.DataFrame, measured: pd.Series, coasted: bool, tob: pd.DataFrame) -> pd.DataFrame:
     if coasted:
         # a coasted state inherits the verdict of its track's latest measured update
+        t = t.copy()  # the verdicts may be shared with the other variant
         upd = t[measured].sort_values("cpi")[["cpi", "track", "on"]].rename(columns={"on": "last_on", "cpi": "cpi_u"})
         co = t[t.status == "coasted"].sort_values("cpi")
         co = pd.merge_asof(co, upd, left_on="cpi", right_on="cpi_u", by="track", allow_exact_matches=False)
@@ -148,7 +160,6 @@ def on_target_states(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFr
         t = pd.concat([t[t.on], keep.drop(columns=["cpi_u", "last_on"]).assign(on=True)], ignore_index=True)
     else:
         t = t[t.on]
-    tob = target_observable(truth_t)
     obs = tob[tob.observable][["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]]
     j = obs.merge(t, on="cpi", suffixes=("_true", ""))
     return j.assign(dx=j.x_m - j.x_m_true, dy=j.y_m - j.y_m_true)
@@ -181,11 +192,16 @@ def target_tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.D
     n_obs = int(tob.observable.sum())
     non_blind = tt[~tt.blind_zone].cpi.nunique() if "blind_zone" in tt else len(tob)
     out: dict = {"observable_cpi": float(n_obs)}
-    m = closest(on_target_states(tt, det, tracks, coasted=False, gates=gates))
+    if len(tracks):  # both variants from one set of verdicts and one observability table
+        t, measured = _track_verdicts(tt, det, tracks, gates)
+        plain, with_coasted = (_states_on_target(t, measured, c, tob) for c in (False, True))
+    else:
+        plain = with_coasted = tracks.assign(on=[])
+    m = closest(plain)
     out["dx_rmse_m"], out["dy_rmse_m"] = _rmse(m.dx), _rmse(m.dy)
     out["continuity_pct"] = 100.0 * len(m) / n_obs if n_obs else float("nan")
     out["continuity_all_pct"] = 100.0 * len(m) / non_blind if non_blind else float("nan")
-    mc = closest(on_target_states(tt, det, tracks, coasted=True, gates=gates))
+    mc = closest(with_coasted)
     out["continuity_coasted_pct"] = 100.0 * len(mc) / n_obs if n_obs else float("nan")
     out["target_track_ids"] = float(m.track.nunique()) if len(m) else 0.0
     ids = m.track.to_numpy()
