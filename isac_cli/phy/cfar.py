@@ -28,6 +28,7 @@ from functools import lru_cache
 from typing import Literal
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from ..registry import Registry
 
@@ -314,6 +315,69 @@ def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, n
     words = _packed_level_counts(slab, levels, w, n, nd)  # [nd, n, W]
     c = (words[..., None] >> (np.arange(64 // b, dtype=np.uint64) * np.uint64(b))) & np.uint64(2 ** b - 1)
     return c.reshape(nd, n, -1)[..., :len(levels)].astype(np.int64).transpose(1, 2, 0)
+
+
+def os_statistic_slab(slab: np.ndarray, w: CfarWindow, k: int, n: int, nd: int) -> np.ndarray:
+    """Exact k-th smallest ring value of the ``n x nd`` cells of a padded slab: [n, nd], slab dtype.
+
+    Cell (i, c) is centred at slab cell (t_r + i, t_d + c), as in :func:`_packed_level_counts`.
+    Bracket first, select inside it: the slab's values sorted once give a ladder of ``L ~
+    1.5 sqrt(M)`` levels at equal-rank steps (M slab cells); packed ring counts at those levels
+    give each cell the bracket ``[L_j, L_j+1)`` holding ``X_(k)`` and the count ``c_j`` of ring
+    values below ``L_j``; ``X_(k)`` is then the ``(k - c_j)``-th of the ring's values inside the
+    bracket, found by walking the bracket's ~M/L sorted slab cells with a ring-membership table
+    (no window is gathered or partitioned). The value is a slab element, so it is the one
+    ``np.partition`` of the ring gives, bit for bit. L only balances the two costs (counts grow
+    with L, the walk with M/L). A slab with a non-finite value falls back to the partition.
+    """
+    R, D = slab.shape
+    if not np.isfinite(slab).all():
+        vals = sliding_window_view(slab, (2 * w.train_r + 1, 2 * w.train_d + 1))[:n, :nd][:, :, w.ring()]
+        return np.partition(vals, k - 1, axis=-1)[..., k - 1]
+    flat = slab.ravel()
+    order = np.argsort(flat, kind="stable")
+    sv = flat[order]
+    M = flat.size
+    num_levels = max(1, int(1.5 * np.sqrt(M)))
+    lv = np.unique(sv[(np.arange(num_levels) * M) // num_levels])  # equal-rank steps; ties merge
+    starts = np.searchsorted(sv, lv, side="left")  # sorted index of each bracket's first cell
+    ends = np.append(starts[1:], M)
+    pr, pd = np.divmod(order, D)
+    key = (pr * (2 * D) + pd).astype(np.int32)  # sorted slab cell -> (row, col) flat in a [., 2D] table
+    words = _packed_level_counts(slab, lv, w, n, nd)  # [nd, n, W]
+    j = _levels_below_rank(words, k, w) - 1  # bracket index (L_0 = min, whose count is 0 < k)
+    b = _lane_bits(w)
+    lanes = 64 // b
+    wj = np.take_along_axis(words, (j // lanes)[..., None], axis=2)[..., 0]
+    below = (wj >> ((j % lanes).astype(np.uint64) * np.uint64(b))) & np.uint64(2 ** b - 1)
+    j = j.T.ravel()
+    need = (k - below.T.astype(np.int32)).ravel()  # rank of X_(k) among the ring's bracket values
+    # ring membership of slab cell (r, d) for the cell whose window corner is (i, c): table at
+    # (r - i + R, d - c + D), the footprint at offsets 0 .. 2t
+    fp = w.ring()
+    lut = np.zeros((2 * R + 1, 2 * D), bool)
+    lut[R:R + fp.shape[0], D:D + fp.shape[1]] = fp
+    lut = lut.ravel()
+    ci, cc = np.divmod(np.arange(n * nd, dtype=np.int32), nd)
+    base = (R - ci) * (2 * D) + (D - cc)
+    out = np.empty(n * nd, slab.dtype)
+    size = ends - starts
+    step = max(1, (1 << 20) // max(1, int(size.max())))  # cells per chunk: ~1 M table lookups
+    for lo in range(0, n * nd, step):
+        hi = min(lo + step, n * nd)
+        jc = j[lo:hi]
+        width = int(size[jc].max())
+        sidx = starts[jc].astype(np.int32)[:, None] + np.arange(width, dtype=np.int32)
+        inside = sidx < ends[jc].astype(np.int32)[:, None]
+        np.minimum(sidx, M - 1, out=sidx)
+        kk = key[sidx]
+        kk += base[lo:hi, None]
+        ring = lut[kk]
+        ring &= inside
+        cs = np.cumsum(ring, axis=1, dtype=np.int32)
+        sel = np.argmax(cs >= need[lo:hi, None], axis=1)
+        out[lo:hi] = sv[sidx[np.arange(hi - lo), sel]]
+    return out.reshape(n, nd)
 
 
 # Level ladder of os_detect [dB] about the slab's k/N_ref quantile: fine where the ring's

@@ -6,7 +6,6 @@ from functools import lru_cache
 
 import numpy as np
 import pandas as pd
-from numpy.lib.stride_tricks import sliding_window_view
 from scipy.special import gammaincinv
 
 from ..config import Numerology, SensingConfig
@@ -110,9 +109,9 @@ class SensingPipeline:
     def gated_statistic(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """The CFAR statistic (before alpha) of every cell of ``rows``: float64 [len(rows), doppler].
 
-        OS-CFAR: the exact k-th smallest ring value of each cell from one strided view of the
-        circular slab (no index arithmetic per cell; the same values as
-        :meth:`~isac_cli.phy.cfar.OsCfar.statistic`, about ten times faster). Other kinds: the
+        OS-CFAR: the exact k-th smallest ring value of each cell of the circular slab by the
+        bracket-then-select algorithm of :func:`~isac_cli.phy.cfar.os_statistic_slab` (the same
+        values as :meth:`~isac_cli.phy.cfar.OsCfar.statistic`, bit for bit). Other kinds: the
         detector's own (summed-area-table) statistic.
         """
         if self.detector.kind != "os":
@@ -122,9 +121,7 @@ class SensingPipeline:
         nr, nd = p.shape
         slab = p[np.ix_(np.arange(rows[0] - w.train_r, rows[-1] + w.train_r + 1) % nr,
                         np.arange(-w.train_d, nd + w.train_d) % nd)]  # circular, rows consecutive
-        win = sliding_window_view(slab, (2 * w.train_r + 1, 2 * w.train_d + 1))  # [rows, doppler, 2tr+1, 2td+1]
-        vals = win[:, :, w.ring()]  # [rows, doppler, N_ref], ring order of CfarWindow.ring
-        return np.partition(vals, self.k - 1, axis=-1)[..., self.k - 1].astype(np.float64)
+        return cf.os_statistic_slab(slab, w, self.k, len(rows), nd).astype(np.float64)
 
     def raw_margins_db(self, p: np.ndarray, rows: np.ndarray, stat: np.ndarray | None = None) -> np.ndarray:
         """Raw margin ``10 log10(P / statistic)`` (before alpha) of every cell of ``rows``:
