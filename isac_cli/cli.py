@@ -307,7 +307,11 @@ def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hol
 def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median reported)."),
           part: str = typer.Option("all", "--part", help="all, sensing (the gated / full map in detail) or stages "
                                    "(every stage beside its floor).")):
-    """Time every stage against the floor of its own work (channel, sensing, OS-CFAR, codec, tracker)."""
+    """Time every stage against the floor of its own work (channel, sensing, OS-CFAR, codec, tracker, metrics).
+
+    Stage and floor run in alternation; each line gives both medians, the per-round ratio's
+    min / median / max and, where the stage has one, whether the median meets its target.
+    """
     from .bench import sensing_bench
 
     _check_cfar_backend()
@@ -326,6 +330,10 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
                        f"ratio min {row['ratio_min']:.2f} / median {row['ratio_median']:.2f} / max "
                        f"{row['ratio_max']:.2f}{tgt}")
             typer.echo(f"  {'':20s} floor: {row['floor_def']}")
+        judged = [row for row in sb["rows"] if row["target"] is not None]
+        missed = [row["name"] for row in judged if not row["met"]]
+        typer.echo(f"targets: {len(judged) - len(missed)} of {len(judged)} met at the median ratio"
+                   + (f" (not met: {', '.join(missed)})" if missed else ""))
         if part == "stages":
             return
     r = sensing_bench(repeat)

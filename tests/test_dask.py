@@ -99,3 +99,16 @@ def test_a_killed_worker_s_runs_are_rescheduled(tmp_path):
     assert all(is_complete(j) for j in jobs)
     assert _artifacts(out) == _artifacts(ref)
     assert list(out.rglob("*.tmp")) == []
+
+
+@pytest.mark.parametrize("num_jobs,num_workers", [(0, 2), (1, 2), (7, 2), (8, 2), (75, 2), (75, 3), (9, 16)])
+def test_chunks_cover_each_job_once_in_order_and_balanced(num_jobs, num_workers):
+    from isac_cli.campaign.dask_executor import TASKS_PER_WORKER, chunks
+
+    jobs = list(range(num_jobs))
+    got = chunks(jobs, num_workers)
+    assert [j for c in got for j in c] == jobs
+    assert len(got) == min(num_jobs, num_workers * TASKS_PER_WORKER)
+    if got:
+        sizes = [len(c) for c in got]
+        assert min(sizes) >= 1 and max(sizes) - min(sizes) <= 1

@@ -64,19 +64,21 @@ def _ratio(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
     return {"min": float(a.min() / b.min()), "median": float(np.median(a) / np.median(b))}
 
 
-@compute_boundary  # one BLAS thread, as every node of isac run
-def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
-    """Time one 4-port 4096 x 128 CPI: each sensing stage vs the floor of its own work;
-    OS-CFAR vs ndimage. See the module docstring for what each floor is."""
+def sensing_case(seed: int = 0):
+    """The benchmarked CPI: the flat-LOS transit's first CPI through the default (gated) sensing
+    config, with the stage and floor functions of the module docstring. Returns a namespace:
+    ``phy``, ``h`` (estimates), ``x`` [port, occasion, tone] complex64, ``bins`` (gated range
+    bins), ``gated_floor``, ``full_floor``, ``gated_fft``, ``gated_stage``, ``full_stage``."""
+    from types import SimpleNamespace
+
     import scipy.fft as sfft
 
     from ..config import RunConfig
     from ..channel.emulator import ChannelEmulator
     from ..channel.scene import Scene
-    from ..phy import cfar as cf
     from ..phy.pipeline import SensingPipeline
-    from ..phy.preprocess import clutter_vectors, estimate_cfo_phase_step, srs_estimate
-    from ..phy.rdmap import noncoherent_sum, range_dft_matrix
+    from ..phy.preprocess import srs_estimate
+    from ..phy.rdmap import range_dft_matrix
 
     cfg = RunConfig.model_validate({
         "ues": [{"name": "ue1", "position_m": [55, 0, 1.5]}], "num_cpi": 1,
@@ -105,6 +107,24 @@ def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
     def gated_fft():  # for reference only: the same bins by the full IFFT (not a floor)
         r = sfft.ifft(x, n=nr, axis=2, norm="forward", workers=1)[:, :, bins]
         sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
+
+    return SimpleNamespace(phy=phy, h=h, x=x, bins=bins, nr=nr, nd=nd, full_floor=full_floor,
+                           gated_floor=gated_floor, gated_fft=gated_fft,
+                           gated_stage=lambda: phy.process(h, 0, 0, 0.0),
+                           full_stage=lambda: phy.process(h, 0, 0, 0.0, keep_maps=True))
+
+
+@compute_boundary  # one BLAS thread, as every node of isac run
+def sensing_bench(repeat: int = 20, seed: int = 0) -> dict:
+    """Time one 4-port 4096 x 128 CPI: each sensing stage vs the floor of its own work;
+    OS-CFAR vs ndimage. See the module docstring for what each floor is."""
+    from ..phy import cfar as cf
+    from ..phy.preprocess import clutter_vectors, estimate_cfo_phase_step
+    from ..phy.rdmap import noncoherent_sum
+
+    case = sensing_case(seed)
+    phy, h, x, bins, nr, nd = case.phy, case.h, case.x, case.bins, case.nr, case.nd
+    full_floor, gated_floor, gated_fft = case.full_floor, case.gated_floor, case.gated_fft
 
     pg = noncoherent_sum(phy.gated_rd_map(h)[0])
     rank = phy.cfg.clutter_rank

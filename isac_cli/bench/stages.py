@@ -14,12 +14,26 @@ when its median ratio does.
 * **channel, waveform fidelity** (the idle loaded-link arm, 16-bit AGC): floor as above plus the
   OFDM modulation and demodulation of the CPI's grid (one inverse and one forward FFT of
   ``[rx, occasion, fft size]``) and the thermal noise on the time samples.
+* **sensing, gated and full map** (the same CPI as ``isac bench --part sensing``): the stage is
+  :meth:`~isac_cli.phy.pipeline.SensingPipeline.process`; floors as in :mod:`isac_cli.bench`
+  (gated: the pruned range DFT matrix product of the gated bins + the 128-point Doppler DFT;
+  full: the 4096-point range IDFT + Doppler DFT of every bin).
+* **OS-CFAR** (the gated power map of that CPI, every gated cell): the stage is the exact
+  OS decisions (:func:`~isac_cli.phy.cfar.os_detect`). Floor: CA-CFAR decisions on the same
+  cells (the ring sums by one summed-area table), the least any ring statistic reads.
 * **report codec**: SM-SENS encode + decode of a 16-detection report. Floor: the same 16 x 8
   fields packed to and read back from float32 / int16 bytes with numpy.
 * **tracker step, GNN and JPDA** (the flat-LOS run's detections, every CPI): the stage is
   :meth:`~isac_cli.tracking.xapp.Tracker.step`. Floor: Stone Soup's extended Kalman predictor
   and updater (the ``dev`` extra) doing the same predicts and updates with the same bistatic
   measurement function and numeric Jacobian; without Stone Soup the line says so.
+* **metrics (tracking)** (one flat-LOS run's truth, detections and tracks): the stage is the
+  tracking family's per-run computation (:func:`~isac_cli.metrics.run_metrics.target_tracking_metrics`
+  and :func:`~isac_cli.metrics.run_metrics.multitarget_metrics`: on-target verdicts, nearest state
+  per CPI, RMSE, continuity, identities, NEES, OSPA/GOSPA, NIS). Floor: on numpy columns, the
+  nearest measured state to the truth in each CPI (one sorted join, one per-CPI minimum), its
+  dx/dy RMSE, continuity, identity switches and NEES; no target verdicts and no assignment, so
+  it is below the stage's work. No target (none is set for it).
 """
 
 from __future__ import annotations
@@ -33,8 +47,9 @@ import numpy as np
 
 from ..determinism import compute_boundary
 
-TARGETS = {"channel (estimate)": 2.0, "channel (waveform)": 2.0, "report codec": None, "tracker step (GNN)": 1.5,
-           "tracker step (JPDA)": 1.5}
+TARGETS = {"channel (estimate)": 2.0, "channel (waveform)": 2.0, "sensing (gated)": 2.0, "sensing (full map)": None,
+           "OS-CFAR": None, "report codec": None, "tracker step (GNN)": 1.5,
+           "tracker step (JPDA)": 1.5, "metrics (tracking)": None}
 
 
 @dataclass(frozen=True)
@@ -129,6 +144,24 @@ def _channel_pairs(seed: int, c: int = 20) -> list[Pair]:
                         "echo phasors on every tone and occasion + static part + noise"
                         + (" + OFDM IFFT/FFT of the grid" if waveform else "")))
     return out
+
+
+def _sensing_pairs(seed: int) -> list[Pair]:
+    from . import sensing_case
+    from ..phy import cfar as cf
+    from ..phy.rdmap import noncoherent_sum
+
+    case = sensing_case(seed)
+    phy = case.phy
+    pg = noncoherent_sum(phy.gated_rd_map(case.h)[0])
+    rows, w, k, alpha = phy.local_rows, phy.window, phy.k, phy.alpha
+    return [Pair("sensing (gated)", case.gated_stage, case.gated_floor,
+                 f"pruned range DFT [tone x {len(case.bins)} bins] matrix product + Doppler DFT of those bins"),
+            Pair("sensing (full map)", case.full_stage, case.full_floor,
+                 f"range IDFT {case.nr} + Doppler DFT {case.nd} of every bin"),
+            Pair("OS-CFAR", lambda: cf.os_detect(pg, rows, w, k, alpha),
+                 lambda: pg[rows] > alpha * cf.ca_statistic(pg, rows, w),
+                 f"CA-CFAR decisions on the same {len(rows) * pg.shape[1]} cells (summed-area ring sums)")]
 
 
 def _codec_pair() -> Pair:
@@ -246,10 +279,58 @@ def _stone_soup_floor(cfg, pairs, per_cpi):
     return floor
 
 
+def _metrics_pair(seed: int) -> Pair:
+    import tempfile
+    from pathlib import Path
+
+    from ..campaign.executor import RunJob
+    from ..campaign.store import load_run
+    from ..channel.scene import Scene
+    from ..metrics.run_metrics import multitarget_metrics, target_tracking_metrics
+
+    cfg = _flat_config(num_cpi=64)
+    with tempfile.TemporaryDirectory(prefix="isac-bench-") as tmp:
+        job = RunJob("bench", "flat", seed, cfg, Scene(name="flat"), Path(tmp))
+        job.execute(False, frozenset(), {})
+        run = load_run(job.run_dir)
+        truth, det, tracks = (run.table(n) for n in ("truth", "detections", "tracks"))
+    g = cfg.gates
+
+    def stage():
+        target_tracking_metrics(truth, det, tracks, g)
+        return multitarget_metrics(truth, tracks, 3, g)
+
+    tt = truth.sort_values(["cpi", "pair"]).drop_duplicates("cpi")
+    t_cpi, t_xy = tt.cpi.to_numpy(), tt[["x_m", "y_m", "vx_mps", "vy_mps"]].to_numpy()
+    t_obs = tt.observable.to_numpy()
+
+    def floor():
+        ok = (tracks.status.to_numpy() == "confirmed") & (tracks.detection.to_numpy() >= 0) & \
+            ~tracks.bridged.to_numpy()
+        c = tracks.cpi.to_numpy()[ok]
+        xy = tracks[["x_m", "y_m", "vx_mps", "vy_mps"]].to_numpy()[ok]
+        i = np.searchsorted(t_cpi, c)
+        e = xy - t_xy[i]
+        d = np.hypot(e[:, 0], e[:, 1])
+        o = np.lexsort((d, c))
+        c, e, d, tid = c[o], e[o], d[o], tracks.track.to_numpy()[ok][o]
+        first = np.r_[True, c[1:] != c[:-1]]
+        en, ids = e[first], tid[first]
+        cov = np.stack(tracks["cov"].to_numpy()[ok][o][first]) if len(en) else np.zeros((0, 16))
+        n = int(round(np.sqrt(cov.shape[1])))
+        cov = cov.reshape(len(en), n, n)[:, :4, :4]
+        nees = np.einsum("ni,ni->n", en, np.linalg.solve(cov, en[..., None])[..., 0]) if len(en) else en[:, 0]
+        return (np.sqrt(np.mean(en[:, :2] ** 2, axis=0)), len(en) / max(1, int(t_obs.sum())),
+                int(np.sum(ids[1:] != ids[:-1])), float(np.mean(nees)) if len(nees) else np.nan)
+
+    return Pair("metrics (tracking)", stage, floor,
+                "nearest measured state per CPI on numpy columns: dx/dy RMSE, continuity, switches, NEES")
+
+
 @compute_boundary  # one BLAS thread, as every node of isac run
 def stage_bench(repeat: int = 10, seed: int = 1001) -> dict:
     """Every stage of this module's docstring against its floor; ``{"load": ..., "rows": [...]}``."""
-    pairs = [*_channel_pairs(seed), _codec_pair(), *_tracker_pairs(seed)]
+    pairs = [*_channel_pairs(seed), *_sensing_pairs(seed), _codec_pair(), *_tracker_pairs(seed), _metrics_pair(seed)]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     rows = alternate(pairs, repeat)
     return {"repeat": repeat, "load_before": load, "load_after": os.getloadavg()[0] if hasattr(os, "getloadavg")

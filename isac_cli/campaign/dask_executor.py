@@ -1,7 +1,9 @@
 """Runs on a Dask cluster: ``isac run ... --scheduler tcp://host:8786`` or ``--scheduler local``.
 
 Optional (``pip install 'isac[dask]'``). Same contract as :func:`executor.run_jobs`: each
-worker executes one job (a run with its family nodes, or a campaign's pooled node), the first
+task executes a chunk of jobs in turn (runs with their family nodes, or campaign pooled nodes;
+at most :data:`TASKS_PER_WORKER` tasks per worker and wave, so small runs do not each pay a
+scheduler round trip), the first
 run of each shared sensing key goes in a first wave, pooled nodes in the last, ``on_done(job, status)`` is called on the client as runs finish. The
 workers must see ``--out`` at the same absolute path (a shared filesystem); the run and
 cache-entry ``flock`` locks keep two workers (or a worker and a local ``isac run``) from
@@ -21,9 +23,33 @@ from .executor import _keys_of, _sigint_blocked, batches
 LOCAL = "local"
 
 
-def _execute_on_worker(job, force: bool, fresh: frozenset):
-    counts: dict = {}
-    return job.execute(force, fresh, counts), counts
+def _execute_on_worker(jobs: list, force: bool, fresh: frozenset) -> list:
+    """Execute a chunk of jobs in turn on one worker: ``[(status, counts)]`` in the chunk's order."""
+    out = []
+    for job in jobs:
+        counts: dict = {}
+        out.append((job.execute(force, fresh, counts), counts))
+    return out
+
+
+# Tasks per worker and wave: enough for the scheduler to balance uneven runs, few enough that
+# the per-task cost (submission, pickling, a scheduler round trip: ~0.1-0.3 s on a LocalCluster)
+# stays small beside a 1-2 s run.
+TASKS_PER_WORKER = 4
+
+
+def chunks(batch: list, num_workers: int, per_worker: int = TASKS_PER_WORKER) -> list[list]:
+    """Split one wave into at most ``num_workers * per_worker`` contiguous chunks of near-equal
+    length (every job once, in order)."""
+    n = max(1, min(len(batch), num_workers * per_worker))
+    size, extra = divmod(len(batch), n)
+    out, i = [], 0
+    for c in range(n):
+        step = size + (c < extra)
+        if step:
+            out.append(batch[i:i + step])
+        i += step
+    return out
 
 
 def connect(scheduler: str, n_workers: int = 2):
@@ -33,9 +59,15 @@ def connect(scheduler: str, n_workers: int = 2):
 
     if scheduler != LOCAL:  # connect timeout: distributed.comm.timeouts.connect (30 s)
         return Client(scheduler), None
+    import dask
+
     # workers (spawned by the cluster's event-loop thread, created here) inherit a blocked
-    # SIGINT: Ctrl-C is handled by the client, not by a traceback in every worker
-    with _sigint_blocked():
+    # SIGINT: Ctrl-C is handled by the client, not by a traceback in every worker.
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers; setting any malloc
+    # threshold turns off glibc's dynamic mmap threshold, so every temporary above 128 KiB is
+    # an mmap/munmap with fresh page faults: a flat-LOS run's channel stage took 1.35x as long
+    # (and 2.4x the system time) as in the process pool. The local workers keep glibc's default.
+    with _sigint_blocked(), dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
     return Client(cluster), cluster
@@ -55,21 +87,22 @@ def run_jobs(jobs: list, scheduler: str = LOCAL, force: bool = False, on_done=No
     futs: dict = {}
     try:
         fresh: frozenset = frozenset()
+        num_workers = len(client.scheduler_info().get("workers", {})) or n_workers
         for batch in batches(jobs):
             futs = {}
-            for j in batch:
+            for chunk in chunks(batch, num_workers):
                 # workers have their own working directory: send absolute paths
-                remote = j.resolved()
+                remote = [j.resolved() for j in chunk]
                 f = client.submit(_execute_on_worker, remote, force, fresh, pure=False, retries=2,
-                                  key=f"isac-run-{j.run_id}-{uuid.uuid4().hex[:8]}")
-                futs[f] = j
+                                  key=f"isac-run-{chunk[0].run_id}+{len(chunk) - 1}-{uuid.uuid4().hex[:8]}")
+                futs[f] = chunk
             for f in as_completed(list(futs)):
-                j, (status, counts) = futs[f], f.result()
-                results.append((j, status))
-                if on_nodes:
-                    on_nodes(counts)
-                if on_done:
-                    on_done(j, status)
+                for j, (status, counts) in zip(futs[f], f.result()):
+                    results.append((j, status))
+                    if on_nodes:
+                        on_nodes(counts)
+                    if on_done:
+                        on_done(j, status)
             fresh = frozenset().union(*(_keys_of(j) for j in batch)) if batch else fresh
     except BaseException:
         try:
