@@ -363,3 +363,16 @@ def test_os_detect_rejects_a_multiplier_that_is_not_positive(alpha):
     p = np.ones((40, 16), np.float32)
     with pytest.raises(ValueError, match="alpha must be > 0"):
         cf.os_detect(p, np.arange(10, 20), cf.CfarWindow(2, 1, 4, 2), 10, alpha)
+
+
+@pytest.mark.parametrize("kind", ["hann", "hamming", "blackman"])
+def test_native_cosine_windows_are_scipys_bits(kind):
+    """The windows built without importing scipy.signal equal get_window's, bit for bit."""
+    from scipy.signal import get_window
+
+    from isac_cli.phy.rdmap import _general_cosine, _COSINE_WINDOWS
+
+    for n in (1, 2, 3, 16, 64, 127, 128, 624, 4096):
+        ref = get_window(kind, n, fftbins=False)
+        got = _general_cosine(n, _COSINE_WINDOWS[kind])
+        assert got.dtype == ref.dtype and np.array_equal(got, ref), (kind, n)

@@ -143,8 +143,9 @@ class Campaign:
         return [(c, s) for c in self.configs for s in self.header.seeds]
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate mapping keys (a duplicate configuration would win silently)."""
+class _UniqueKeyLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """SafeLoader (libyaml's parser where PyYAML has it: ~6x faster) that refuses duplicate
+    mapping keys (a duplicate configuration would win silently)."""
 
 
 MERGE_TAG = "tag:yaml.org,2002:merge"
@@ -237,6 +238,9 @@ def read_yaml(path: Path, what: str = "manifest"):
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if "maximum nesting depth" in problem:  # libyaml's own limit (the Python parser recurses instead)
+            raise ManifestError(f"{path}: (file): got nesting deeper than the YAML parser follows{where}; expected: "
+                                f"a {what} nested at most {MAX_DEPTH} levels") from None
         raise ManifestError(f"{path}: (file): got invalid YAML{where} ({problem}); expected: a YAML {what}") from None
     finally:
         loader.dispose()

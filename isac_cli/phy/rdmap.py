@@ -18,11 +18,30 @@ def _window(kind: str | None, n: int, dtype) -> np.ndarray | None:
     return _window_cached(kind, n, np.dtype(dtype).str)
 
 
+# Symmetric general-cosine windows ``w = sum_k a_k cos(k x)``, x = linspace(-pi, pi, n), with
+# scipy.signal.windows' coefficients and its order of operations (so the same bits; checked in
+# tests/test_phy.py): the common windows without importing scipy.signal (~0.7 s, most of scipy).
+_COSINE_WINDOWS = {"hann": (0.5, 0.5), "hamming": (0.54, 1.0 - 0.54), "blackman": (0.42, 0.50, 0.08)}
+
+
+def _general_cosine(n: int, a: tuple[float, ...]) -> np.ndarray:
+    if n <= 1:
+        return np.ones(n)
+    fac = np.linspace(-np.pi, np.pi, n, dtype=np.float64)
+    w = np.zeros(n, dtype=np.float64)
+    for k, ak in enumerate(np.asarray(a, np.float64)):
+        w += ak * np.cos(k * fac)
+    return w
+
+
 @lru_cache(maxsize=32)
 def _window_cached(kind: str, n: int, dtype: str) -> np.ndarray:
-    from scipy.signal import get_window
+    if kind in _COSINE_WINDOWS:
+        w = _general_cosine(n, _COSINE_WINDOWS[kind]).astype(dtype)
+    else:
+        from scipy.signal import get_window
 
-    w = get_window(kind, n, fftbins=False).astype(dtype)
+        w = get_window(kind, n, fftbins=False).astype(dtype)
     w.flags.writeable = False
     return w
 
