@@ -303,6 +303,19 @@ CASES = {
                      "channel.uplink.max_prb: got 1000; expected: at most the carrier's radio.num_prb = 106 PRB"),
     "min-grant-above-max": (mutated(lambda d: d.update(channel={"uplink": {"max_prb": 4, "min_grant_prb": 5}})),
                             "channel.uplink.min_grant_prb: got 5; expected: at most channel.uplink.max_prb = 4"),
+    # -- waypoint and random paths (issue 21) ------------------------------------------------
+    "waypoint-zero-length-leg": (mutated(lambda d: d["targets"][0].update(trajectory={
+        "kind": "waypoints", "points_m": [[27, -40, 55], [27, -40, 55], [27, 0, 55]], "speed_mps": 2.0})),
+        "targets.0.trajectory.points_m.1: got [27.0, -40.0, 55.0]; expected: a point other than points_m.0"),
+    "random-faster-than-nyquist": (mutated(lambda d: d["targets"][0].update(trajectory={
+        "kind": "random", "duration_s": 20.0, "area_m": [[-30, 30], [-30, 30]], "speed_mps": [2.0, 15.0]})),
+        "targets.0.trajectory.speed_mps: got [2, 15]; expected: speeds up to"),
+    "random-duration-infeasible": (mutated(lambda d: d["targets"][0].update(trajectory={
+        "kind": "random", "duration_s": 1000.0, "area_m": [[0, 20], [0, 20]], "altitude_m": [50, 60]})),
+        "targets.0.trajectory.duration_s: got 1000.0; expected: a duration a path of 2 leg(s)"),
+    "random-below-ground": (mutated(lambda d: d["targets"][0].update(trajectory={
+        "kind": "random", "duration_s": 20.0, "area_m": [[-30, 30], [-30, 30]], "altitude_m": [-5, 50]})),
+        "targets.0.trajectory.altitude_m: got [-5, 50]; expected: altitudes above the ground"),
     # -- extends -------------------------------------------------------------------------
     "extends-cycle": (extends_cycle, "extends"),
     "extends-self": (extends_self, "extends"),

@@ -100,7 +100,24 @@ def _describe_trajectory(traj) -> str:
     if traj.kind == "transit":
         length = float(np.linalg.norm(np.subtract(traj.end_m, traj.start_m)))
         return f"a {trajectory_duration_s(traj):.4g} s transit ({length:.4g} m at {traj.speed_mps:.4g} m/s)"
+    if traj.kind == "waypoints":
+        return (f"a {traj.duration_s:.4g} s waypoint path ({len(traj.points_m) - 1} legs, {traj.length_m:.4g} m at "
+                f"{traj.speed_mps:.4g} m/s)")
+    if traj.kind == "random":
+        return f"a {traj.duration_s:.4g} s random path (seed {traj.seed}, {traj.num_turns + 1} legs)"
     return f"a {traj.duration_s:.4g} s hover"
+
+
+def polyline_m(traj) -> np.ndarray | None:
+    """The vertices [n, 3] [m] of a straight-leg trajectory (transit, waypoints, a random path's
+    first draw), None for a hover."""
+    if traj.kind == "transit":
+        return np.array([traj.start_m, traj.end_m], float)
+    if traj.kind == "waypoints":
+        return np.array(traj.points_m, float)
+    if traj.kind == "random":
+        return traj.points(0)[0]
+    return None
 
 
 # -- cost estimate -------------------------------------------------------------------------
@@ -318,22 +335,36 @@ def _geometry_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
     for i, t in enumerate(cfg.targets):
         tr = t.trajectory
         f = f"targets.{i}.trajectory"
-        if tr.kind == "transit":
-            for end in ("start_m", "end_m"):
-                p = getattr(tr, end)
+        verts = polyline_m(tr) if tr.kind != "random" else None  # a random path: its draws are checked below
+        if verts is not None:
+            names_v = (("start_m", "end_m") if tr.kind == "transit" else
+                       tuple(f"points_m.{j}" for j in range(len(verts))))
+            for name, p in zip(names_v, verts):
                 if p[2] < z_g:
-                    yield Issue(f"{f}.{end}", _v(list(p)), f"a target above the ground (z >= {z_g:g} m)")
-            path = f"transit {_v(tr.start_m)} -> {_v(tr.end_m)}"
-            for what, p in nodes:
-                d = _segment_point_distance(tr.start_m, tr.end_m, p)
-                if d < MIN_CLEARANCE_M:
-                    yield Issue(f, path, f"a path at least {MIN_CLEARANCE_M:g} m from {what} at {_v(p)} "
-                                f"(it passes {d:.3g} m away)")
-            for k, b in enumerate(scene.buildings):
-                s = _segment_enters_box(tr.start_m, tr.end_m, lo[k], hi[k])
-                if s is not None:
-                    at = np.asarray(tr.start_m) + s * np.subtract(tr.end_m, tr.start_m)
-                    yield Issue(f, path, f"a path clear of building {b.name!r} (it enters the box at {_v(list(at))})")
+                    yield Issue(f"{f}.{name}", _v(list(p)), f"a target above the ground (z >= {z_g:g} m)")
+            for a, b_ in zip(verts[:-1], verts[1:]):
+                path = f"{'transit' if tr.kind == 'transit' else 'leg'} {_v(list(a))} -> {_v(list(b_))}"
+                for what, p in nodes:
+                    d = _segment_point_distance(a, b_, p)
+                    if d < MIN_CLEARANCE_M:
+                        yield Issue(f, path, f"a path at least {MIN_CLEARANCE_M:g} m from {what} at {_v(p)} "
+                                    f"(it passes {d:.3g} m away)")
+                for k, b in enumerate(scene.buildings):
+                    s = _segment_enters_box(a, b_, lo[k], hi[k])
+                    if s is not None:
+                        at = np.asarray(a) + s * np.subtract(b_, a)
+                        yield Issue(f, path, f"a path clear of building {b.name!r} (it enters the box at "
+                                    f"{_v(list(at))})")
+        elif tr.kind == "random":
+            if tr.altitude_m[0] < z_g:
+                yield Issue(f"{f}.altitude_m", _v(list(tr.altitude_m)), f"altitudes above the ground (>= {z_g:g} m)")
+            if len(names):
+                (x0, x1), (y0, y1) = tr.area_m
+                over = [b.name for b in scene.buildings if b.x_m[0] < x1 and b.x_m[1] > x0 and b.y_m[0] < y1
+                        and b.y_m[1] > y0 and b.height_m > tr.altitude_m[0]]
+                if over:
+                    yield Issue(f"{f}.area_m", _v([list(a) for a in tr.area_m]), f"a box clear of the buildings "
+                                f"or altitudes above them (building {over[0]!r} reaches into it)")
         else:
             c = tr.centre_m
             if c[2] < z_g:
@@ -385,18 +416,39 @@ def _run_times_s(cfg: RunConfig, num) -> np.ndarray:
     return np.linspace(0.0, (n - 1) * cfg.srs.period_s, MAX_CHECK_SAMPLES)
 
 
+def _trajectories(cfg: RunConfig):
+    """The run's trajectories (:func:`~isac_cli.channel.kinematics.make_trajectories`), or the
+    message of the target whose random path cannot be drawn."""
+    from ..channel.kinematics import make_trajectories
+
+    try:
+        return make_trajectories(cfg.targets), None
+    except ValueError as exc:
+        return None, str(exc)
+
+
 def _aliasing_issues(cfg: RunConfig, num) -> Iterable[Issue]:
     """A target whose bistatic range rate leaves +-lambda PRF / 2 at some SRS occasion: its
     Doppler would alias (40 m/s reads as -0.49 m/s), so it is refused, not silently folded."""
-    from ..channel.kinematics import make_trajectory
     from ..geometry import range_rate
+
+    trajectories, why = _trajectories(cfg)
+    if trajectories is None:
+        i = next(i for i, t in enumerate(cfg.targets) if repr(t.name) in why)
+        yield Issue(f"targets.{i}.trajectory", _describe_trajectory(cfg.targets[i].trajectory), why.split(": ", 1)[1])
+        return
 
     nyq = num.range_rate_nyquist_mps
     t = _run_times_s(cfg, num)
     if not len(t):
         return
-    for i, tc in enumerate(cfg.targets):
-        pos, vel = make_trajectory(tc.trajectory).state(t)
+    for i, (tc, tr) in enumerate(zip(cfg.targets, trajectories)):
+        if tc.trajectory.kind == "random" and 2 * tc.trajectory.speed_mps[1] > nyq:
+            yield Issue(f"targets.{i}.trajectory.speed_mps", _v(list(tc.trajectory.speed_mps)),
+                        f"speeds up to {nyq / 2:.4g} m/s (a bistatic range rate reaches twice the speed; the "
+                        f"unambiguous range rate is +-lambda PRF / 2 = +-{nyq:.4g} m/s)")
+            return
+        pos, vel = tr.state(t)
         for k, (g, u) in enumerate(cfg.bistatic_pairs):
             rr = np.abs(range_rate(pos, vel, g, u))
             j = int(np.argmax(rr))
@@ -423,13 +475,14 @@ def _scene_bounds_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
             yield Issue(f"ues.{i}.position_m", _v(list(u.position_m)), f"a UE inside {box}")
     if not cfg.targets or num_cpis(cfg) < 1:
         return
-    from ..channel.kinematics import make_trajectory
-
+    trajectories, _ = _trajectories(cfg)
+    if trajectories is None:  # reported by the trajectory checks
+        return
     t = _run_times_s(cfg, cfg.numerology())
-    for i, tc in enumerate(cfg.targets):
+    for i, (tc, traj) in enumerate(zip(cfg.targets, trajectories)):
         tr = tc.trajectory
         pos = np.array([tr.start_m, tr.end_m], float) if tr.kind == "transit" and num_cpis(cfg) * \
-            cfg.numerology().cpi_s <= tr.duration_s * (1 + 1e-9) else make_trajectory(tr).state(t)[0]
+            cfg.numerology().cpi_s <= tr.duration_s * (1 + 1e-9) else traj.state(t)[0]
         if outside(pos):
             p = pos[np.argmax((pos[:, 0] < x0) | (pos[:, 0] > x1) | (pos[:, 1] < y0) | (pos[:, 1] > y1))]
             yield Issue(f"targets.{i}.trajectory", _describe_trajectory(tr),

@@ -92,7 +92,7 @@ def deep_merge(base: dict, override: dict | None) -> dict:
     return out
 
 
-_UNION_TAGS = {"trajectory": {"transit", "hover"}}  # discriminated unions: pydantic puts the tag in loc
+_UNION_TAGS = {"trajectory": {"transit", "hover", "waypoints", "random"}}  # discriminated unions: pydantic puts the tag in loc
 
 
 def _loc(parts) -> list[str]:

@@ -20,7 +20,7 @@ from ..config import Numerology, ScenarioConfig, TargetConfig, rng_for
 from ..constants import SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions
 from . import impairments
-from .kinematics import make_trajectory
+from .kinematics import make_trajectories
 from .link_budget import rcs_for_echo_power_dbsm, sphere_rcs_m2, thermal_noise_dbm, wavelength_m
 from .scene import Scene
 from .scheduler import UplinkScheduler
@@ -72,7 +72,7 @@ class ChannelEmulator:
         self.t_srs = cfg.srs.period_s
         self.n_occ = cfg.srs.num_occasions
         self.t_cpi = self.t_srs * self.n_occ
-        self.trajectories = [make_trajectory(t.trajectory) for t in cfg.targets]
+        self.trajectories = make_trajectories(cfg.targets)
         self.rcs_m2 = [target_rcs_m2(t) for t in cfg.targets]
         if cfg.resolved_num_cpi is None:
             raise ValueError("num_cpi must be given when there are no targets")

@@ -1,7 +1,9 @@
-"""UAV kinematics: constant-velocity transit and Gauss-Markov hover.
+"""UAV kinematics: constant-velocity transit, waypoint paths (turns, climbs, descents), seeded
+random paths and Gauss-Markov hover.
 
-Trajectories are deterministic functions of their own configuration (a hover carries its own
-seed), so the ray-traced channel trace does not depend on the run's noise seed.
+Trajectories are deterministic functions of the target list (a hover and a random path carry
+their own seed; a random path's minimum separation reads the targets before it), so the
+ray-traced channel trace does not depend on the run's noise seed.
 """
 
 from __future__ import annotations
@@ -83,6 +85,36 @@ class GaussMarkovHover:
         return pos, vel
 
 
+@dataclass(frozen=True)
+class Waypoints:
+    """Piecewise-linear path through ``points_m`` [n, 3] at constant ``speed_mps``.
+
+    Position at arc length ``s = v t``: ``p_i + (s - S_i) u_i`` on leg i (``S_i`` the length
+    before it, ``u_i`` its unit vector); velocity ``v u_i``, constant per leg. Before the start
+    and past the end the first and last legs extend (as :class:`Transit` does)."""
+
+    points_m: np.ndarray
+    speed_mps: float
+
+    @cached_property
+    def _legs(self):
+        d = np.diff(self.points_m, axis=0)
+        n = np.linalg.norm(d, axis=1)
+        return np.concatenate([[0.0], np.cumsum(n)]), d / n[:, None]
+
+    @property
+    def duration_s(self) -> float:
+        return float(self._legs[0][-1] / self.speed_mps)
+
+    def state(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity ``[len(t), 3]`` at times ``t_s`` [s]."""
+        cum, u = self._legs
+        s = np.asarray(t_s, float) * self.speed_mps
+        i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(u) - 1)
+        pos = self.points_m[i] + (s - cum[i])[:, None] * u[i]
+        return pos, u[i] * self.speed_mps
+
+
 @TRAJECTORIES.register("transit")
 def _transit(cfg) -> Transit:
     return Transit(np.array(cfg.start_m, float), np.array(cfg.end_m, float), cfg.speed_mps)
@@ -93,6 +125,51 @@ def _hover(cfg) -> GaussMarkovHover:
     return GaussMarkovHover(np.array(cfg.centre_m, float), cfg.sigma_v_mps, cfg.tau_s, cfg.duration_s, cfg.seed)
 
 
+@TRAJECTORIES.register("waypoints")
+def _waypoints(cfg) -> Waypoints:
+    return Waypoints(np.array(cfg.points_m, float), cfg.speed_mps)
+
+
+@TRAJECTORIES.register("random")
+def _random(cfg, attempt: int = 0) -> Waypoints:
+    p, v = cfg.points(attempt)
+    return Waypoints(p, v)
+
+
+SEPARATION_STEP_S = 0.1  # time grid of the minimum-separation test [s]
+MAX_SEPARATION_ATTEMPTS = 1000
+
+
 def make_trajectory(cfg):
-    """Trajectory object of a ``TransitConfig`` / ``HoverConfig`` (or any registered kind)."""
+    """Trajectory object of one trajectory config (any registered kind), on its own (a random
+    path's first draw: see :func:`make_trajectories` for the separation rule)."""
     return TRAJECTORIES.get(cfg.kind)(cfg)
+
+
+def min_separation_m(a, b, duration_s: float) -> float:
+    """Closest 3-D approach of two trajectories over ``[0, duration_s]`` on a 0.1 s grid [m]."""
+    t = np.arange(0.0, duration_s + SEPARATION_STEP_S / 2, SEPARATION_STEP_S)
+    return float(np.linalg.norm(a.state(t)[0] - b.state(t)[0], axis=1).min())
+
+
+def make_trajectories(targets) -> list:
+    """Trajectories of a target list (``TargetConfig``), in order.
+
+    A ``random`` path with ``min_separation_m > 0`` is drawn again (attempt 1, 2, ...) while it
+    comes closer than that to any target before it, over their common duration."""
+    out = []
+    for tc in targets:
+        cfg = tc.trajectory
+        if cfg.kind != "random" or cfg.min_separation_m <= 0 or not out:
+            out.append(make_trajectory(cfg))
+            continue
+        for attempt in range(MAX_SEPARATION_ATTEMPTS):
+            tr = _random(cfg, attempt)
+            if all(min_separation_m(tr, o, min(tr.duration_s, o.duration_s)) >= cfg.min_separation_m for o in out):
+                break
+        else:
+            raise ValueError(f"target {tc.name!r}: no random path in {MAX_SEPARATION_ATTEMPTS} draws keeps "
+                             f"{cfg.min_separation_m:g} m from the targets before it; widen the box or lower "
+                             "min_separation_m")
+        out.append(tr)
+    return out

@@ -6,12 +6,12 @@ import numpy as np
 
 from functools import lru_cache
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, ClassVar, Literal, Union
 
 import yaml
 from pydantic import Field, model_validator
 
-from .base import FieldError, Seed, Strict, Vec3
+from .base import FieldError, FiniteFloat, Seed, Strict, Vec3
 
 
 class ArrayConfig(Strict):
@@ -68,6 +68,96 @@ class HoverConfig(Strict):
     seed: Seed = 0
 
 
+class WaypointsConfig(Strict):
+    """Piecewise-linear path through ``points_m`` at constant ``speed_mps``: turns, climbs and
+    descents (a leg's z may change). Past the last point the last leg continues, as a transit does."""
+
+    kind: Literal["waypoints"] = "waypoints"
+    points_m: list[Vec3] = Field(min_length=2, max_length=64)
+    speed_mps: float = Field(gt=0)
+
+    @property
+    def length_m(self) -> float:
+        return float(np.linalg.norm(np.diff(np.asarray(self.points_m, float), axis=0), axis=1).sum())
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first point to the last [s]."""
+        return self.length_m / self.speed_mps
+
+    @model_validator(mode="after")
+    def _legs_have_length(self):
+        p = np.asarray(self.points_m, float)
+        short = np.flatnonzero(np.linalg.norm(np.diff(p, axis=0), axis=1) == 0)
+        if len(short):
+            i = int(short[0])
+            raise FieldError(f"points_m.{i + 1}", list(self.points_m[i + 1]), f"a point other than points_m.{i} (a "
+                             "zero-length leg has no direction)")
+        return self
+
+
+class RandomPathConfig(Strict):
+    """A seeded random waypoint path of fixed ``duration_s`` (its own seed stream, independent
+    of the run's seed).
+
+    ``num_turns + 2`` points drawn uniformly in the box ``area_m`` (x, y) x ``altitude_m`` (z),
+    flown at the constant speed that takes ``duration_s``; a draw with a leg shorter than
+    ``min_leg_m`` or a speed outside ``speed_mps`` is drawn again (:meth:`points`, SeedSequence
+    ``(seed, attempt)``). ``min_separation_m``: the whole draw is repeated with the next attempt
+    while the path comes closer than this to any target listed before it
+    (:func:`isac_cli.channel.kinematics.make_trajectories`). ``isac validate`` checks that
+    ``2 max(speed_mps)`` (the largest bistatic range rate any geometry gives) stays within the
+    unambiguous range rate lambda PRF / 2. A fixed duration gives every draw the same CPIs.
+    """
+
+    kind: Literal["random"] = "random"
+    seed: Seed = 0
+    duration_s: float = Field(gt=0)
+    area_m: tuple[tuple[FiniteFloat, FiniteFloat], tuple[FiniteFloat, FiniteFloat]]
+    altitude_m: tuple[FiniteFloat, FiniteFloat] = (30.0, 120.0)
+    speed_mps: tuple[FiniteFloat, FiniteFloat] = (2.0, 8.0)
+    num_turns: int = Field(1, ge=0, le=8)
+    min_leg_m: float = Field(10.0, gt=0)
+    min_separation_m: float = Field(0.0, ge=0)
+
+    MAX_DRAWS: ClassVar[int] = 10_000
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for name in ("altitude_m", "speed_mps"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise FieldError(name, [lo, hi], "[low, high] with low <= high")
+        if self.speed_mps[0] <= 0:
+            raise FieldError("speed_mps", list(self.speed_mps), "speeds > 0 m/s")
+        for i, (lo, hi) in enumerate(self.area_m):
+            if not lo < hi:
+                raise FieldError(f"area_m.{i}", [lo, hi], "[low, high] with low < high")
+        box = np.array([hi - lo for lo, hi in (*self.area_m, self.altitude_m)])
+        longest = float(np.linalg.norm(box)) * (self.num_turns + 1)
+        if self.min_leg_m * (self.num_turns + 1) > self.speed_mps[1] * self.duration_s or \
+                longest < self.speed_mps[0] * self.duration_s:
+            raise FieldError("duration_s", self.duration_s, f"a duration a path of {self.num_turns + 1} leg(s) in the "
+                             f"box can take at {list(self.speed_mps)} m/s (legs >= {self.min_leg_m:g} m, each at most "
+                             f"the box diagonal {float(np.linalg.norm(box)):.4g} m)")
+        return self
+
+    def points(self, attempt: int = 0) -> tuple[np.ndarray, float]:
+        """``(points [num_turns + 2, 3] [m], speed [m/s])`` of draw ``attempt``."""
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(0x7A7, attempt)))
+        lo = np.array([self.area_m[0][0], self.area_m[1][0], self.altitude_m[0]])
+        hi = np.array([self.area_m[0][1], self.area_m[1][1], self.altitude_m[1]])
+        for _ in range(self.MAX_DRAWS):
+            p = rng.uniform(lo, hi, size=(self.num_turns + 2, 3))
+            legs = np.linalg.norm(np.diff(p, axis=0), axis=1)
+            v = float(legs.sum() / self.duration_s)
+            if legs.min() >= self.min_leg_m and self.speed_mps[0] <= v <= self.speed_mps[1]:
+                return p, v
+        raise ValueError(f"random path (seed {self.seed}): no draw in {self.MAX_DRAWS} with legs >= "
+                         f"{self.min_leg_m:g} m and a speed in {list(self.speed_mps)} m/s over {self.duration_s:g} s; "
+                         "widen speed_mps or the box, or shorten the duration")
+
+
 class RcsConfig(Strict):
     """Target RCS: ``explicit`` (rcs_dbsm) or ``sphere`` (pi r^2 S^2)."""
 
@@ -88,7 +178,8 @@ class RcsConfig(Strict):
 
 class TargetConfig(Strict):
     name: str
-    trajectory: Annotated[Union[TransitConfig, HoverConfig], Field(discriminator="kind")]
+    trajectory: Annotated[Union[TransitConfig, HoverConfig, WaypointsConfig, RandomPathConfig],
+                          Field(discriminator="kind")]
     rcs: RcsConfig
 
 

@@ -52,8 +52,15 @@ def params_table(meta: dict) -> list[list[str]]:
     rows += [["UE", u.get("name", ""), _vec(u.get("position_m"))] for u in c.get("ues", [])]
     for tg in c.get("targets", []):
         tr = tg.get("trajectory", {})
-        desc = (f"transit {_vec(tr.get('start_m'))} -> {_vec(tr.get('end_m'))} at {tr.get('speed_mps')} m/s"
-                if tr.get("kind") == "transit" else f"{tr.get('kind')} at {_vec(tr.get('centre_m'))}")
+        kind = tr.get("kind")
+        if kind == "transit":
+            desc = f"transit {_vec(tr.get('start_m'))} -> {_vec(tr.get('end_m'))} at {tr.get('speed_mps')} m/s"
+        elif kind == "waypoints":
+            desc = f"waypoints {' -> '.join(_vec(p) for p in tr.get('points_m', []))} at {tr.get('speed_mps')} m/s"
+        elif kind == "random":
+            desc = f"random path (seed {tr.get('seed')}, {tr.get('duration_s')} s, area {tr.get('area_m')})"
+        else:
+            desc = f"{kind} at {_vec(tr.get('centre_m'))}"
         rows.append(["target", tg.get("name", ""), desc])
     cf = sen.get("cfar") or {}
     rows += [
