@@ -376,3 +376,29 @@ def test_tracker_testbed_campaign_pairs_the_trackers_on_the_same_detections():
     assert camp.configs["baseline"].tracker == TrackerConfig(**camp.raw["tracker"])  # the paper's, as flat_los states it
     plus = camp.configs["plus"].tracker
     assert (plus.associator, plus.azimuth_model, plus.stitching.enabled) == ("jpda", "cone", True)
+
+
+def test_jpda_map_initiation_gives_a_second_target_inside_a_gate_its_own_track():
+    """A second UAV appears at CPI 20 inside the first one's gate (12 m further in x, the same
+    heading): under jpda.initiation: absorb its detections only update the first track; under
+    map the most probable joint event leaves them unassigned, so they start a track that then
+    follows the second UAV (and the first track keeps the first)."""
+    pos_b, vel_b, _ = transit([39.0, -40.0, 55.0], [39.0, 42.0, 55.0], 2.0, 0.64)
+    a = regime_detections(POS, VEL, T, PAIR, Regime(), np.random.default_rng(5))
+    b = regime_detections(pos_b, vel_b, T, PAIR, Regime(), np.random.default_rng(6))
+    b = b[b.cpi >= 20]
+    det = pd.concat([a, b.assign(rank=b["rank"] + 1)]).sort_values(["cpi", "rank"]).reset_index(drop=True)
+    # the newcomer is inside the first track's gate when it appears
+    absorb = _track(det, id_policy="unique", associator="jpda")
+    mapped = _track(det, id_policy="unique", associator="jpda", jpda={"initiation": "map"})
+    assert absorb.track.nunique() == 1
+    assert mapped.track.nunique() == 2
+    # the newcomer's track starts where it appears (not before), the first track spans the transit
+    first = mapped.groupby("track").cpi.min().sort_values()
+    assert first.iloc[0] == 0 and first.iloc[1] == 20
+    conf = mapped[(mapped.status == "confirmed") & (mapped.cpi >= 20)]
+    assert (conf.groupby("cpi").track.nunique() == 2).mean() > 0.9  # two UAVs, two tracks
+    # JPDA's known coalescence: both tracks take both detections softly, so with the targets
+    # 12 m apart (inside one gate) the two tracks settle between them, not one on each
+    x = conf[conf.cpi >= 40].groupby("track").x_m.mean()
+    assert ((x > 27.0) & (x < 39.0)).all()

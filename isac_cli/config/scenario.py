@@ -115,7 +115,7 @@ class RandomPathConfig(Strict):
     duration_s: float = Field(gt=0)
     area_m: tuple[tuple[FiniteFloat, FiniteFloat], tuple[FiniteFloat, FiniteFloat]]
     altitude_m: tuple[FiniteFloat, FiniteFloat] = (30.0, 120.0)
-    speed_mps: tuple[FiniteFloat, FiniteFloat] = (2.0, 8.0)
+    speed_mps: tuple[FiniteFloat, FiniteFloat] = (1.0, 2.0)  # 2 x 2 m/s within the default +-4.5 m/s
     num_turns: int = Field(1, ge=0, le=8)
     min_leg_m: float = Field(10.0, gt=0)
     min_separation_m: float = Field(0.0, ge=0)

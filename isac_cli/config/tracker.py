@@ -30,10 +30,16 @@ class JPDAConfig(Strict):
     clutter_density : ``lambda``, false detections per unit measurement volume
         [1 / (m * m/s * rad)]; None: non-parametric, the cluster's gated detections over its
         tracks' gate volume (Bar-Shalom, Daum & Huang, IEEE CSM 2009, eq. 38)
+    initiation : which detections may start a track: ``absorb`` (none that a track gated: a
+        second return near the target is absorbed, never re-spawned) or ``map`` (those the
+        cluster's most probable joint event leaves unassigned, as a multi-target JPDA tracker
+        passes its unassociated detections to the initiator: a second target entering a
+        track's gate gets its own track)
     """
 
     detection_probability: float = Field(0.9, gt=0, lt=1)
     clutter_density: float | None = Field(None, gt=0)
+    initiation: Literal["absorb", "map"] = "absorb"
 
 
 class StitchingConfig(Strict):

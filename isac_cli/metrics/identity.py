@@ -191,6 +191,20 @@ def objects_from_truth(truth: pd.DataFrame) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True).sort_values(["cpi", "target"], kind="stable")
 
 
+def identity_inputs(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, id_policy: str,
+                    gates: Gates = Gates(), max_distance_m: float | None = None):
+    """``(objects, hyps, candidates)`` of a run: :func:`objects_from_truth`, :func:`track_lives`
+    and the pairs that can match (continuity rule, or ground-plane distance when
+    ``max_distance_m`` is given)."""
+    objects = objects_from_truth(truth)
+    hyps = track_lives(tracks, id_policy)
+    if max_distance_m is None:
+        cand = candidates_on_target(truth, det, hyps, gates)
+    else:
+        cand = candidates_by_distance(objects, hyps[["cpi", "identity", "x_m", "y_m"]], max_distance_m)
+    return objects, hyps, cand
+
+
 def identity_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, id_policy: str,
                      gates: Gates = Gates(), max_distance_m: float | None = None):
     """``(per_target: {target: metrics}, pooled: metrics, matches)`` (module docstring).
@@ -200,12 +214,7 @@ def identity_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
     computed against the hypotheses ever matched to that target; pooled, against all of them
     (so clutter tracks count as IDFP there only).
     """
-    objects = objects_from_truth(truth)
-    hyps = track_lives(tracks, id_policy)
-    if max_distance_m is None:
-        cand = candidates_on_target(truth, det, hyps, gates)
-    else:
-        cand = candidates_by_distance(objects, hyps[["cpi", "identity", "x_m", "y_m"]], max_distance_m)
+    objects, hyps, cand = identity_inputs(truth, det, tracks, id_policy, gates, max_distance_m)
     hyps = hyps[["cpi", "identity"]]
     matches = clear_mot(objects, cand)
     per = {}

@@ -3,8 +3,11 @@
 The paper's future work (Sec. Track fragmentation): "joint probabilistic data association
 (JPDA), or admitting more than one detection per track per CPI, would consolidate the
 fragments directly". Here every detection inside a track's validation gate updates that track,
-weighted by its association probability, and a gated detection never starts a track: a CPI
-carrying a second return near the target is absorbed instead of re-spawned.
+weighted by its association probability. Under ``jpda.initiation: absorb`` (the default) a
+gated detection never starts a track: a CPI carrying a second return near the target is
+absorbed instead of re-spawned. Under ``map`` the detections that the cluster's most probable
+joint event leaves unassigned go to the initiator, so a second target inside a track's gate
+gets a track of its own (a spurious second return can then start one too).
 
 Per pair and CPI (Fortmann, Bar-Shalom & Scheffe, IEEE J. Oceanic Eng. 1983; Bar-Shalom, Daum
 & Huang, "The probabilistic data association filter", IEEE Control Systems Magazine 2009):
@@ -61,6 +64,7 @@ class TrackHypotheses:
     H: np.ndarray
     S: np.ndarray
     d2: np.ndarray
+    map_detection: int = -1  # the detection this track takes in its cluster's most probable joint event
 
     @property
     def best(self) -> int:
@@ -118,6 +122,7 @@ class JPDAAssociator(Associator):
         p_g = float(chi2.cdf(self.gate, dim_z))
         beta = [dict() for _ in range(n_t)]
         beta0 = [1.0] * n_t
+        best: dict[int, dict] = {}  # cluster (by its first track) -> most probable joint event
         for cluster in _clusters(gated):
             dets = sorted({int(j) for i in cluster for j in gated[i]})
             if not dets:
@@ -140,8 +145,11 @@ class JPDAAssociator(Associator):
             acc = {i: {} for i in cluster}
             acc0 = {i: 0.0 for i in cluster}
             total = 0.0
+            best_w = -1.0
             for event, w in _events(cluster, cands, ratio, miss_w):
                 total += w
+                if w > best_w:  # the first of equal weights (depth-first order) is kept
+                    best_w, best[cluster[0]] = w, event
                 for i, j in event.items():
                     if j < 0:
                         acc0[i] += w
@@ -150,17 +158,21 @@ class JPDAAssociator(Associator):
             for i in cluster:
                 beta[i] = {j: v / total for j, v in acc[i].items()}
                 beta0[i] = acc0[i] / total
+        map_det = {i: j for event in best.values() for i, j in event.items()}
         out = []
         for i in range(n_t):
             H, S, nu, d2 = g[i]
             js = np.array(sorted(beta[i]), int)
             w = np.array([beta[i][j] for j in js], float)
             out.append(TrackHypotheses(js, w, float(beta0[i]), nu[js] if len(js) else np.zeros((0, dim_z)), H, S,
-                                       d2[js] if len(js) else np.zeros(0)))
+                                       d2[js] if len(js) else np.zeros(0), int(map_det.get(i, -1))))
         return out
 
-    def absorbed(self, hyps: Sequence[TrackHypotheses]) -> set[int]:
-        """Detections that some track gated: they update tracks and start none."""
+    def absorbed(self, hyps: Sequence[TrackHypotheses], initiation: str = "absorb") -> set[int]:
+        """Detections that start no track: under ``absorb`` every detection some track gated;
+        under ``map`` those assigned in their cluster's most probable joint event."""
+        if initiation == "map":
+            return {h.map_detection for h in hyps if h.map_detection >= 0}
         return {int(j) for h in hyps for j in h.detections}
 
     def associate(self, tracks: Sequence[Track], meas: PairMeasurements, R: np.ndarray) -> list[tuple[int, int]]:

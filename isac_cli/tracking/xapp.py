@@ -162,11 +162,12 @@ class Tracker:
             # spawn suppression reads the predicted (not yet updated) tracks
             blocked = self.spawn_suppressor.blocked(live, meas, self.R) if self.spawn_suppressor else set()
             if isinstance(self.associator, JPDAAssociator):
-                # every gated detection updates its tracks (PDA) and starts none
+                # every gated detection updates its tracks (PDA); which ones may also start a
+                # track is jpda.initiation's rule
                 hyps = self.associator.hypotheses(live, meas, self.R)
                 for tr, h in zip(live, hyps):
                     self.updater.update_hypotheses(tr, meas, h, self.R, t_s)
-                assigned = self.associator.absorbed(hyps)
+                assigned = self.associator.absorbed(hyps, self.cfg.jpda.initiation)
             else:
                 for i, j in self.associator.associate(live, meas, self.R):
                     self.updater.update(live[i], meas, j, self.R, t_s)

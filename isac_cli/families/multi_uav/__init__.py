@@ -1,0 +1,9 @@
+"""The multi-UAV family (issue 21): several simultaneous targets in one scene
+(campaigns/multi_uav.yaml, campaigns/crossing.yaml), scored by CLEAR-MOT MOTA / MOTP, IDF1
+overall and per target, identity switches per target-transit, time to the first confirmed
+track, track purity and GOSPA per target (:mod:`isac_cli.metrics.mot`)."""
+
+from ...plugins import Family
+
+FAMILY = Family("multi_uav", __name__, metrics={"multi_target": "metrics"}, modules=("macros", "figures"),
+                doc=__doc__)

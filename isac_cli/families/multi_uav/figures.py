@@ -1,0 +1,84 @@
+"""GOSPA per target (with its parts) and IDF1 against the number of UAVs (campaigns/multi_uav.yaml)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ...plugins import POOLED_TARGET, figure
+from ...report.reading import COL_W, family_result, seed_dirs
+from .macros import NUM_UAVS
+
+VARIANTS = (("", "GNN, ideal", "C0", "o-"), ("_jpda", "JPDA, ideal", "C1", "s-"),
+            ("_testbed", "GNN, testbed", "C0", "o--"), ("_jpda_testbed", "JPDA, testbed", "C1", "s--"))
+
+
+def pooled_by_configuration(out: Path, campaign: str, configuration: str) -> dict[str, np.ndarray]:
+    """``{metric: values over seeds}`` of the multi_target family's pooled rows."""
+    vals: dict[str, list] = {}
+    for d in seed_dirs(out, campaign, configuration):
+        for r in family_result(d, "multi_target").rows:
+            if r["target"] == POOLED_TARGET:
+                vals.setdefault(r["metric"], []).append(r["value"])
+    return {k: np.asarray(v, float) for k, v in vals.items()}
+
+
+def _series(out: Path, suffix: str, metric: str):
+    ns, m, s = [], [], []
+    for n in NUM_UAVS.values():
+        v = pooled_by_configuration(out, "multi_uav", f"n{n}{suffix}").get(metric)
+        if v is None or not np.isfinite(v).any():
+            continue
+        v = v[np.isfinite(v)]
+        ns.append(n)
+        m.append(v.mean())
+        s.append(v.std(ddof=1) if len(v) > 1 else 0.0)
+    return np.array(ns), np.array(m), np.array(s)
+
+
+@figure("multi_uav_gospa", "multi_uav", "n1", extra=(("multi_uav", "n8"), ("multi_uav", "n8_jpda")))
+def fig_gospa(out: Path, plt):
+    """GOSPA per target against the number of UAVs, and its missed / false parts (ideal profile)."""
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.4))
+    for suffix, label, color, style in VARIANTS:
+        n, m, s = _series(out, suffix, "gospa_per_target_m")
+        if len(n):
+            axes[0].errorbar(n, m, yerr=s, fmt=style, color=color, ms=4, capsize=2, label=label)
+    axes[0].set_xscale("log", base=2)
+    axes[0].set_xticks(list(NUM_UAVS.values()), [str(v) for v in NUM_UAVS.values()])
+    axes[0].set_xlabel("UAVs in the scene")
+    axes[0].set_ylabel("GOSPA per target [m]")
+    axes[0].legend(fontsize=6)
+    width = 0.18
+    for k, (suffix, label, color, _) in enumerate(VARIANTS[:2]):
+        for j, (part, hatch) in enumerate((("localisation", ""), ("missed", "//"), ("false", ".."))):
+            n, m, _ = _series(out, suffix, f"gospa_{part}_per_target_m")
+            x = np.arange(len(n)) + (k - 0.5) * 2.2 * width + (j - 1) * width * 0.7
+            axes[1].bar(x, m ** 2, width * 0.7, color=color, hatch=hatch, edgecolor="k", lw=0.3,
+                        label=f"{label.split(',')[0]}: {part}")
+    n, _, _ = _series(out, "", "gospa_per_target_m")
+    axes[1].set_xticks(np.arange(len(n)), [str(v) for v in n])
+    axes[1].set_xlabel("UAVs in the scene")
+    axes[1].set_ylabel("GOSPA$^2$ part per target [m$^2$]")
+    axes[1].legend(fontsize=5, ncol=2)
+    return fig
+
+
+@figure("multi_uav_idf1", "multi_uav", "n1", extra=(("multi_uav", "n8"), ("multi_uav", "n8_jpda")))
+def fig_idf1(out: Path, plt):
+    """IDF1 and identity switches per target-transit against the number of UAVs."""
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.2))
+    for suffix, label, color, style in VARIANTS:
+        for ax, metric in zip(axes, ("idf1", "id_switches_per_target")):
+            n, m, s = _series(out, suffix, metric)
+            if len(n):
+                ax.errorbar(n, m, yerr=s, fmt=style, color=color, ms=4, capsize=2, label=label)
+    for ax, lab in zip(axes, ("IDF1", "identity switches per target-transit")):
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(list(NUM_UAVS.values()), [str(v) for v in NUM_UAVS.values()])
+        ax.set_xlabel("UAVs in the scene")
+        ax.set_ylabel(lab)
+    axes[0].axhline(0.95, color="0.6", lw=0.6, ls=":")
+    axes[0].legend(fontsize=6)
+    return fig

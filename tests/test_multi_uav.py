@@ -1,0 +1,141 @@
+"""Several UAVs (issue 21): MOTA / MOTP / purity / time to track / GOSPA per target against
+motmetrics and hand-computed cases, the declared geometry of the multi-UAV campaigns, and two
+UAVs through the whole pipeline."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from isac_cli.campaign.manifest import load_campaign
+from isac_cli.cli import app
+from isac_cli.families.multi_uav.design import profile, unresolved_fraction, worst_pairs
+from isac_cli.metrics.identity import candidates_by_distance, clear_mot
+from isac_cli.metrics.mot import gospa_per_target, mota_motp, time_to_track_s, track_purity
+from conftest import ROOT
+
+runner = CliRunner()
+
+
+def _scenario(rng, num_targets=3, frames=30):
+    rows_o, rows_h, nxt = [], [], 100
+    for k in range(num_targets):
+        y0, vy, cur = rng.uniform(-40, 40), rng.uniform(-3, 3), None
+        for f in range(frames):
+            if rng.random() < 0.9:
+                rows_o.append((f, k, 12.0 * k, y0 + vy * f))
+            if cur is None or rng.random() < 0.1:
+                cur, nxt = nxt, nxt + 1
+            if rng.random() < 0.85:
+                rows_h.append((f, cur, 12.0 * k + rng.normal(0, 4), y0 + vy * f + rng.normal(0, 4)))
+        for f in range(frames):  # clutter hypotheses
+            if rng.random() < 0.15:
+                rows_h.append((f, 900 + f, rng.uniform(-50, 50), rng.uniform(-50, 50)))
+    return (pd.DataFrame(rows_o, columns=["cpi", "target", "x_m", "y_m"]),
+            pd.DataFrame(rows_h, columns=["cpi", "identity", "x_m", "y_m"]))
+
+
+def test_mota_motp_agree_with_motmetrics():
+    mm = pytest.importorskip("motmetrics")
+    rng = np.random.default_rng(4)
+    for _ in range(15):
+        o, h = _scenario(rng)
+        acc = mm.MOTAccumulator(auto_id=False)
+        for f in range(30):
+            og, hg = o[o.cpi == f], h[h.cpi == f]
+            d = np.hypot(og.x_m.to_numpy()[:, None] - hg.x_m.to_numpy()[None],
+                         og.y_m.to_numpy()[:, None] - hg.y_m.to_numpy()[None])
+            d[d > 9.0] = np.nan
+            acc.update(og.target.to_numpy(), hg.identity.to_numpy(), d, frameid=f)
+        ref = mm.metrics.create().compute(acc, metrics=["mota", "motp", "num_misses", "num_false_positives",
+                                                        "num_switches", "num_objects"], name="x")
+        cand = candidates_by_distance(o, h, 9.0)
+        got = mota_motp(o, h[["cpi", "identity"]], cand, clear_mot(o, cand))
+        assert got["gt"] == ref.num_objects.iloc[0] and got["fn"] == ref.num_misses.iloc[0]
+        assert got["fp"] == ref.num_false_positives.iloc[0] and got["id_switches"] == ref.num_switches.iloc[0]
+        assert got["mota"] == pytest.approx(float(ref.mota.iloc[0]), abs=1e-12)
+        assert got["motp_m"] == pytest.approx(float(ref.motp.iloc[0]), abs=1e-9)
+
+
+def test_purity_and_time_to_track_by_hand():
+    # track 7 follows a for 6 CPIs, then b for 2; track 8 follows b for 4; a is first observable at CPI 0,
+    # b at CPI 1 and first matched at CPI 3
+    m = pd.DataFrame([(c, "a", 7) for c in range(6)] + [(c, "b", 7) for c in (6, 7)] + [(c, "b", 8) for c in (3, 4, 5)]
+                     + [(1, "b", None), (2, "b", None)], columns=["cpi", "target", "identity"])
+    m["switch"] = False
+    pooled, per = track_purity(m)
+    assert per == {7: 6 / 8, 8: 1.0}
+    assert pooled == pytest.approx((6 + 3) / (8 + 3))
+    objects = m[["cpi", "target"]]
+    t = time_to_track_s(objects, m, {c: 0.64 * c for c in range(8)})
+    assert t["a"] == 0.0 and t["b"] == pytest.approx(0.64 * 2)
+
+
+def test_gospa_per_target_by_hand():
+    """CPI 0: two targets, one estimate 3 m from the first (localisation 9, one missed c^2/2 = 200);
+    CPI 1: one target, no estimate (missed 200), one false estimate far away (false 200)."""
+    truth = {0: np.array([[0.0, 0.0], [50.0, 0.0]]), 1: np.array([[0.0, 0.0]])}
+    est = {0: np.array([[3.0, 0.0]]), 1: np.array([[90.0, 90.0]])}
+    g = gospa_per_target(truth, est, [0, 1], 20.0)
+    per_cpi = [(9 + 200) / 2, (200 + 200) / 1]
+    assert g["gospa_per_target_m"] == pytest.approx(np.sqrt(np.mean(per_cpi)))
+    assert g["gospa_localisation_per_target_m"] == pytest.approx(np.sqrt(np.mean([9 / 2, 0])))
+    assert g["gospa_missed_per_target_m"] == pytest.approx(np.sqrt(np.mean([200 / 2, 200])))
+    assert g["gospa_false_per_target_m"] == pytest.approx(np.sqrt(np.mean([0, 200])))
+    parts = sum(g[f"gospa_{k}_per_target_m"] ** 2 for k in ("localisation", "missed", "false"))
+    assert parts == pytest.approx(g["gospa_per_target_m"] ** 2)
+
+
+def _paths(campaign, configuration):
+    cfg = load_campaign(ROOT / "campaigns" / f"{campaign}.yaml").configs[configuration]
+    return [(t.trajectory.start_m, t.trajectory.end_m) for t in cfg.targets], cfg
+
+
+def test_multi_uav_scenes_are_nested_and_resolved_as_declared():
+    """The k-UAV scenes are prefixes of the eight; no pair of the 2- and 4-UAV scenes ever shares
+    an NMS cell; the 8-UAV scene's worst pair does in 22 % of the CPIs (the manifest's notes);
+    the h55 twins keep the ground tracks at the 55 m height prior."""
+    eight, cfg = _paths("multi_uav", "n8")
+    for k in (1, 2, 4):
+        assert _paths("multi_uav", f"n{k}")[0] == eight[:k]
+    w = worst_pairs(eight)
+    assert w[2] == 0.0 and w[4] == 0.0 and 0.2 < w[8] < 0.23
+    h55, _ = _paths("multi_uav", "n8_h55")
+    assert [(a[:2], b[:2]) for a, b in h55] == [(a[:2], b[:2]) for a, b in eight]
+    assert {a[2] for a, _ in h55} == {55.0}
+    # the NMS cell of the design is the manifest's: 13 range bins, 4 Doppler bins
+    s = cfg.sensing
+    assert (s.nms_range_radius_bins, s.nms_doppler_radius_bins, s.range_window) == (13, 4, "hann")
+    assert cfg.tracker.id_policy == "unique"
+
+
+def test_crossing_pair_is_separated_in_doppler_and_the_mirror_pair_never():
+    (a, b), _ = _paths("crossing", "gnn")
+    pa, pb = profile(np.array(a[0]), np.array(a[1])), profile(np.array(b[0]), np.array(b[1]))
+    assert unresolved_fraction(pa, pb) == 0.0
+    (m1, m2), _ = _paths("crossing", "mirror")
+    qa, qb = profile(np.array(m1[0]), np.array(m1[1])), profile(np.array(m2[0]), np.array(m2[1]))
+    assert unresolved_fraction(qa, qb) == 1.0  # one NMS cell at every CPI
+    assert np.abs(qa[0] - qb[0]).max() < 5.2 and np.abs(qa[1] - qb[1]).max() < 0.12  # the notes' figures
+
+
+def test_two_uavs_through_the_pipeline_get_two_pure_tracks(tmp_path):
+    """Two echoes, two detections per CPI, two tracks that each stay on their UAV (ideal profile)."""
+    base = yaml.safe_load((ROOT / "campaigns" / "multi_uav.yaml").read_text())
+    m = {"extends": str(ROOT / "campaigns" / "multi_uav.yaml"), "campaign": "two", "seeds": [3], "num_cpi": 24,
+         "metrics": {"families": ["multi_target"]},
+         "configurations": {"n2": {"targets": base["configurations"]["n2"]["targets"]}}}
+    p = tmp_path / "two.yaml"
+    p.write_text(yaml.safe_dump(m))
+    res = runner.invoke(app, ["run", str(p), "--out", str(tmp_path / "o"), "--jobs", "1", "--allow-outside"])
+    assert res.exit_code == 0, res.output
+    d = tmp_path / "o" / "runs" / "two" / "n2" / "seed-3"
+    det = pd.read_parquet(d / "detections.parquet")
+    assert det.groupby("cpi").size().median() == 2
+    rows = pd.read_parquet(d / "metrics.multi_target.parquet")
+    pooled = rows[rows.target == "*"].set_index("metric").value
+    per = rows[rows.target != "*"].pivot(index="target", columns="metric", values="value")
+    assert pooled["num_targets"] == 2 and pooled["track_purity"] == 1.0
+    assert (per.matched_pct >= 90).all() and (per.id_switches == 0).all()
+    assert pooled["tracked_targets"] == 2
