@@ -134,7 +134,7 @@ def test_registries_list_what_a_manifest_may_pick(tmp_path):
     from isac_cli.channel.tracer import TRACERS
     from isac_cli.phy.cfar import DETECTORS
 
-    assert DETECTORS.names() == ["ca", "go", "os"] and TRAJECTORIES.names() == ["hover", "transit"]
+    assert DETECTORS.names() == ["ca", "go", "os"] and TRAJECTORIES.names() == ["hover", "random", "transit", "waypoints"]
     assert {"analytic", "sionna"} <= set(TRACERS.names())
     man = _copy(tmp_path, "smoke.yaml", channel={"tracer": "raytracer9000"})
     res = runner.invoke(app, ["validate", str(man)])
