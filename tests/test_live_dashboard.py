@@ -35,7 +35,12 @@ def recorded(tmp_path_factory):
     m.write_text(f"campaign: dash12\nextends: {SMOKE}\nnum_cpi: 12\nconfigurations: {{baseline: {{}}}}\n")
     job = plan(load_campaign(m), d / "out")[0]
     execute(job)
-    p = subprocess.Popen([sys.executable, "-m", "isac_cli.cli", "dashboard", "--run", str(job.run_dir), "--listen",
+    yield from _serve(job.run_dir)
+
+
+def _serve(run_dir: Path):
+    """A dashboard serving the recorded run at ``run_dir``: yields (run_dir, url)."""
+    p = subprocess.Popen([sys.executable, "-m", "isac_cli.cli", "dashboard", "--run", str(run_dir), "--listen",
                           "127.0.0.1:0"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     url = None
     deadline = time.monotonic() + 60
@@ -46,7 +51,7 @@ def recorded(tmp_path_factory):
         assert time.monotonic() < deadline
     assert url, "the dashboard did not start"
     threading.Thread(target=lambda: [None for _ in p.stderr], daemon=True).start()
-    yield job.run_dir, url
+    yield run_dir, url
     p.terminate()
     p.wait(10)
 
@@ -125,3 +130,43 @@ def test_dashboard_of_a_missing_run_is_one_line_and_creates_nothing(tmp_path):
     res = CliRunner().invoke(app, ["dashboard", "--run", str(typo), "--follow"])
     assert res.exit_code == 2 and res.output.strip() == f"error: --run {typo}: no such run directory"
     assert not (tmp_path / "runs").exists()
+
+
+@pytest.fixture(scope="module")
+def recorded_two(tmp_path_factory):
+    """A recorded two-UAV run (8 CPIs: the smoke transit and a second one 40 m west of it)."""
+    d = tmp_path_factory.mktemp("dash2")
+    m = d / "two.yaml"
+    m.write_text(f"campaign: dash2\nextends: {SMOKE}\nnum_cpi: 8\nsensing: {{nms_doppler_radius_bins: 4}}\n"
+                 "tracker: {id_policy: unique}\ntargets:\n"
+                 "  - {name: north, trajectory: {kind: transit, start_m: [27, -40, 55], end_m: [27, 42, 55], "
+                 "speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}\n"
+                 "  - {name: <b>west</b>, trajectory: {kind: transit, start_m: [-13, 30, 55], end_m: [-13, -40, 55], "
+                 "speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}\n"
+                 "configurations: {baseline: {}}\n")
+    job = plan(load_campaign(m), d / "out")[0]
+    execute(job)
+    yield from _serve(job.run_dir)
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)")
+def test_dashboard_draws_each_target_apart(recorded_two):
+    """Two targets: one error line per target and component, named (escaped) in a legend, the
+    truth paths in distinct tones."""
+    sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
+    d, url = recorded_two
+    state = _get(url + "api/state?cpi=latest")
+    assert {t["target"] for t in state["truth"]} == {"north", "<b>west</b>"}
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 760})
+        page.goto(url + "?cpi=7")
+        page.wait_for_function("window.__isac.polls >= 1 && window.__isac.cpi === 7", timeout=30000)
+        titles = page.eval_on_selector_all("#errors polyline title", "els => els.map(e => e.textContent)")
+        assert sorted(titles) == sorted(f"{n} {k}" for n in ("north", "<b>west</b>") for k in ("dx_m", "dy_m"))
+        legend = page.eval_on_selector_all("#errors text", "els => els.map(e => e.textContent)")
+        assert "north" in legend and "<b>west</b>" in legend  # shown as text, not markup
+        assert page.locator("#errors b").count() == 0
+        strokes = page.eval_on_selector_all("#errors polyline", "els => els.map(e => e.getAttribute('stroke'))")
+        assert len(set(strokes)) == 2  # one tone per target
+        browser.close()
