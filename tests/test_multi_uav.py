@@ -139,3 +139,58 @@ def test_two_uavs_through_the_pipeline_get_two_pure_tracks(tmp_path):
     assert pooled["num_targets"] == 2 and pooled["track_purity"] == 1.0
     assert (per.matched_pct >= 90).all() and (per.id_switches == 0).all()
     assert pooled["tracked_targets"] == 2
+
+
+def test_resolution_campaign_is_its_generator_and_pairs_are_apart_in_one_coordinate():
+    from isac_cli.families.multi_uav.design import resolution_configurations, resolution_pair
+    from isac_cli.geometry import excess_range, range_rate
+
+    camp = load_campaign(ROOT / "campaigns" / "resolution.yaml")
+    num = next(iter(camp.configs.values())).numerology()
+    cr, cd = num.range_resolution_m, num.doppler_resolution_mps
+    raw = yaml.safe_load((ROOT / "campaigns" / "resolution.yaml").read_text())["configurations"]
+    assert raw == resolution_configurations(cr, cd)
+    g, u = np.array([-75.0, 0.0, 10.0]), np.array([55.0, 0.0, 1.5])
+    for s in (1.0, 3.0):
+        a, b, vb = resolution_pair("range", s, cr, cd)
+        va = np.array([0.0, 2.0, 0.0])
+        de = float(excess_range(b, g, u) - excess_range(a, g, u)) / cr
+        dr = float(range_rate(b, vb, g, u) - range_rate(a, va, g, u)) / cd
+        assert de == pytest.approx(s, rel=0.08) and abs(dr) < 1e-9  # first order: 3.16 cells at 3
+        a, b, vb = resolution_pair("doppler", s, cr, cd)
+        de = float(excess_range(b, g, u) - excess_range(a, g, u)) / cr
+        dr = float(range_rate(b, vb, g, u) - range_rate(a, va, g, u)) / cd
+        assert abs(dr) == pytest.approx(s, rel=0.05) and abs(de) < 0.1  # b is 0.5 m higher: its gradient differs
+
+
+def test_resolution_family_by_hand():
+    """Three CPIs: two detections each on its target; one detection 0.9 cells from a (one peak for
+    the pair); two
+    detections, one of them more than half a cell off its target."""
+    from isac_cli.families.multi_uav.metrics import resolution_family
+    from isac_cli.plugins import RunData
+    from conftest import run_config
+
+    cfg = run_config()
+    num = cfg.numerology()
+    cr, cd = num.range_resolution_m, num.doppler_resolution_mps
+    truth = pd.DataFrame([(c, 0, k, 40.0 + 3 * cr * (k == "b"), -1.0) for c in range(3) for k in ("a", "b")],
+                         columns=["cpi", "pair", "target", "excess_range_m", "range_rate_mps"])
+    det = pd.DataFrame([(0, 0, 40.0 + 0.2 * cr, -1.0), (0, 0, 40.0 + 3 * cr, -1.0 + 0.3 * cd),
+                        (1, 0, 40.0 + 0.9 * cr, -1.0),
+                        (2, 0, 40.0, -1.0), (2, 0, 40.0 + 3 * cr, -1.0 + 0.8 * cd)],
+                       columns=["cpi", "pair", "excess_range_m", "range_rate_mps"])
+
+    class Run(RunData):
+        def __init__(self):
+            pass
+
+        config = cfg
+
+        def table(self, name):
+            return {"truth": truth, "detections": det}[name]
+
+    rows = {r["metric"]: r["value"] for r in resolution_family(Run()).rows}
+    assert rows["p_both"] == pytest.approx(1 / 3) and rows["cpis"] == 3 and rows["both_cpi"] == 1
+    assert rows["separation_range_cells"] == pytest.approx(3.0) and rows["separation_rate_cells"] == 0.0
+    assert rows["p_merged"] == pytest.approx(1 / 3)  # CPI 1: one detection within a cell of either

@@ -27,7 +27,8 @@ CELL_RATE_MPS = 4 * 0.07055
 
 
 def profile(p0: np.ndarray, p1: np.ndarray):
-    """Excess range [m], bistatic range rate [m/s] at the CPI midpoints, closest approach [m]."""
+    """Excess range [m], its rate d e / dt [m/s] (the radar-sign range rate's negative; only
+    differences are used) at the CPI midpoints, closest approach [m]."""
     v = (p1 - p0) / DURATION_S
     p = p0 + v * CPI_MID_S[:, None]
     dg, du = p - GNB_M, p - UE_M
@@ -89,3 +90,53 @@ if __name__ == "__main__":  # pragma: no cover - prints the manifest's target li
         v = 2.0 if i == 0 else np.floor(np.linalg.norm(b - a) / DURATION_S * 1000) / 1000
         print(f"  - {{name: uav{i + 1}, start_m: {a.tolist()}, end_m: {b.tolist()}, speed_mps: {v}}}")
     print(worst_pairs(paths))
+
+
+# -- the resolution study (campaigns/resolution.yaml) ----------------------------------------------
+
+RESOLUTION_SEPARATIONS_CELLS = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0)
+REFERENCE_START_M = np.array([27.0, -30.0, 55.0])  # on the paper's transit, closing at +1.4 m/s (clear of the zero-Doppler blind zone)
+REFERENCE_VELOCITY_MPS = np.array([0.0, 2.0, 0.0])
+
+
+def excess_range_gradient(p: np.ndarray) -> np.ndarray:
+    """``grad e(p) = u_G + u_U``: the unit vectors from the gNB and the UE to ``p`` (flat scene)."""
+    return (p - GNB_M) / np.linalg.norm(p - GNB_M) + (p - UE_M) / np.linalg.norm(p - UE_M)
+
+
+def resolution_pair(dimension: str, separation_cells: float, range_cell_m: float, rate_cell_mps: float):
+    """``(start_a, start_b, velocity_b)`` [m, m, m/s] of two UAVs whose excess range (``range``) or
+    range rate (``doppler``, in magnitude) differ by ``separation_cells`` cells at the start, the other
+    coordinate equal to first order: B is A moved along grad e by ``d / |grad e|^2`` with its
+    velocity corrected along its own gradient so that its range rate is A's (range), or A's
+    position (0.5 m higher) with the velocity ``v + d grad e / |grad e|^2`` (Doppler). UAV A is
+    on the paper's transit."""
+    g = excess_range_gradient(REFERENCE_START_M)
+    step = g / float(g @ g)
+    if dimension == "range":
+        b = REFERENCE_START_M + separation_cells * range_cell_m * step
+        gb = excess_range_gradient(b)  # b's velocity corrected so its range rate is a's
+        v = REFERENCE_VELOCITY_MPS + float(REFERENCE_VELOCITY_MPS @ (g - gb)) * gb / float(gb @ gb)
+        return REFERENCE_START_M, b, v
+    if dimension == "doppler":
+        return REFERENCE_START_M, REFERENCE_START_M + np.array([0.0, 0.0, 0.5]), \
+            REFERENCE_VELOCITY_MPS + separation_cells * rate_cell_mps * step
+    raise ValueError(f"dimension: got {dimension!r}; expected range or doppler")
+
+
+def resolution_configurations(range_cell_m: float, rate_cell_mps: float, duration_s: float = 6.0) -> dict:
+    """The configurations of campaigns/resolution.yaml: ``{name: {"targets": [...]}}``."""
+    out = {}
+    for dim in ("range", "doppler"):
+        for s in RESOLUTION_SEPARATIONS_CELLS:
+            a, b, vb = resolution_pair(dim, s, range_cell_m, rate_cell_mps)
+            targets = []
+            for name, p0, v in (("a", a, REFERENCE_VELOCITY_MPS), ("b", b, vb)):
+                speed = float(np.linalg.norm(v))
+                end = p0 + v / speed * speed * duration_s
+                targets.append({"name": name, "trajectory": {"kind": "transit", "start_m": [round(float(x), 4) for x in p0],
+                                                             "end_m": [round(float(x), 4) for x in end],
+                                                             "speed_mps": round(speed, 6)},
+                                "rcs": {"kind": "explicit", "rcs_dbsm": 13.9}})
+            out[f"{dim}_{str(s).replace('.', 'p')}"] = {"targets": targets}
+    return out

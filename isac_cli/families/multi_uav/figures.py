@@ -82,3 +82,43 @@ def fig_idf1(out: Path, plt):
     axes[0].axhline(0.95, color="0.6", lw=0.6, ls=":")
     axes[0].legend(fontsize=6)
     return fig
+
+
+def _resolution_curve(out: Path, dimension: str):
+    """(separation in cells, CPIs with both separate, CPIs) per configuration of the dimension."""
+    from .design import RESOLUTION_SEPARATIONS_CELLS
+
+    rows = []
+    for s in RESOLUTION_SEPARATIONS_CELLS:
+        conf = f"{dimension}_{str(s).replace('.', 'p')}"
+        k = n = 0.0
+        sep = []
+        for d in seed_dirs(out, "resolution", conf):
+            m = {r["metric"]: r["value"] for r in family_result(d, "resolution").rows}
+            k, n = k + m["both_cpi"], n + m["cpis"]
+            sep.append(m[f"separation_{'range' if dimension == 'range' else 'rate'}_cells"])
+        if n:
+            rows.append((float(np.mean(sep)), k, n))
+    return np.array(rows).reshape(-1, 3)
+
+
+@figure("multi_uav_resolution", "resolution", "range_2p0", extra=(("resolution", "doppler_2p0"),))
+def fig_resolution(out: Path, plt):
+    """P(two UAVs give two separate detections) against their separation in range cells (c/B) and
+    range-rate cells (lambda/T_CPI), pooled over seeds and CPIs, Wilson 95 % intervals."""
+    from ..detector.figures import wilson_bars
+
+    fig, ax = plt.subplots(figsize=(COL_W, 2.3))
+    for dim, label, style in (("range", "excess range (cell c/B = 8.0 m)", "o-"),
+                              ("doppler", "range rate (cell $\\lambda/T_{CPI}$ = 0.14 m/s)", "s--")):
+        t = _resolution_curve(out, dim)
+        if len(t):
+            p, err = wilson_bars(t[:, 1], t[:, 2])
+            ax.errorbar(t[:, 0], p, yerr=err, fmt=style, ms=4, capsize=2, label=label)
+    ax.axvline(2.0, color="0.6", lw=0.6, ls=":")
+    ax.set_xlabel("separation [cells]")
+    ax.set_ylabel("P(two separate detections)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=6, loc="lower right")
+    ax.set_title("Hann windows: one main lobe = 2 cells (dotted), the NMS neighbourhood", fontsize=7)
+    return fig

@@ -51,3 +51,43 @@ def multi_target_family(run: RunData) -> FamilyResult:
     res.add(pooled, POOLED_PAIR, POOLED_TARGET)
     res.tables["matches"] = matches
     return res
+
+
+RESOLVED_WITHIN_CELLS = 0.5  # a target is "its own peak" when a detection lies within half a cell of it
+
+
+@metric_family("resolution", reads=("truth", "detections"))
+def resolution_family(run: RunData) -> FamilyResult:
+    """Two UAVs ``a`` and ``b`` (campaigns/resolution.yaml): per CPI, whether each has a detection of
+    its own within half a cell (Chebyshev in range cells c/B and range-rate cells lambda/T_CPI,
+    pair 0), the two distinct. Pooled over the run's CPIs: ``p_both`` and ``cpis``; the true
+    separations in cells (median over the CPIs); ``p_merged`` the share of CPIs with exactly one
+    detection within a cell of either."""
+    truth, det = run.table("truth"), run.table("detections")
+    res = FamilyResult()
+    num = run.config.numerology()
+    cr, cd = num.range_resolution_m, num.doppler_resolution_mps
+    t = truth[truth.pair == 0]
+    if set(t.target) != {"a", "b"}:
+        return res
+    a = t[t.target == "a"].set_index("cpi").sort_index()
+    b = t[t.target == "b"].set_index("cpi").sort_index()
+    d = det[det.pair == 0]
+    both = merged = 0
+    cpis = a.index.intersection(b.index)
+    for c in cpis:
+        dc = d[d.cpi == c]
+        e, r = dc.excess_range_m.to_numpy(), dc.range_rate_mps.to_numpy()
+        dist = np.array([np.maximum(np.abs(e - x.excess_range_m) / cr, np.abs(r - x.range_rate_mps) / cd)
+                         for x in (a.loc[c], b.loc[c])]) if len(dc) else np.zeros((2, 0))
+        ok = dist <= RESOLVED_WITHIN_CELLS
+        # two distinct detections, one per target (two targets: a 2 x n check, no assignment solver needed)
+        both += bool(any(ok[0, i] and ok[1, j] for i in range(dist.shape[1]) for j in range(dist.shape[1]) if i != j))
+        merged += int((dist <= 1.0).any(axis=0).sum() == 1)
+    n = len(cpis)
+    res.add({"p_both": both / n if n else float("nan"), "both_cpi": float(both), "cpis": float(n),
+             "p_merged": merged / n if n else float("nan"),
+             "separation_range_cells": float(np.median(np.abs(a.excess_range_m - b.excess_range_m).loc[cpis]) / cr),
+             "separation_rate_cells": float(np.median(np.abs(a.range_rate_mps - b.range_rate_mps).loc[cpis]) / cd)},
+            POOLED_PAIR, POOLED_TARGET)
+    return res
