@@ -66,8 +66,8 @@ clean:
 	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures outputs/report
 
 # several UAVs (issue 21, beyond the paper): 1/2/4/8 UAVs, a crossing pair and the resolution study,
-# 350 runs (~6.5 min
-# on 2 cores), not in `make all`; fills outputs/tex/multi_uav_numbers.tex and the multi_uav_* figures
+# 350 runs (~6.5 min on 2 cores), not in `make all`; fills outputs/tex/multi_uav_numbers.tex and the
+# multi_uav_* figures
 .PHONY: multi
 multi: venv
 	$(call timed,$(ISAC) run campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml,multi)
