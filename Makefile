@@ -65,12 +65,13 @@ bench: venv
 clean:
 	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures outputs/report
 
-# several UAVs (issue 21, beyond the paper): 1/2/4/8 UAVs, a crossing pair and the resolution study,
-# 350 runs (~6.5 min on 2 cores), not in `make all`; fills outputs/tex/multi_uav_numbers.tex and the
-# multi_uav_* figures
+# several UAVs and coverage (issue 21, beyond the paper): 1/2/4/8 UAVs, a crossing pair, the resolution
+# study and the street-canyon coverage grid,
+# 395 runs (~8 min on 2 cores), not in `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex and the
+# multi_uav_* and coverage_heatmap figures
 .PHONY: multi
 multi: venv
-	$(call timed,$(ISAC) run campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml,multi)
+	$(call timed,$(ISAC) run campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml campaigns/coverage.yaml,multi)
 	$(call timed,$(ISAC) aggregate,aggregate)
 	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
 	$(call timed,$(ISAC) figures,figures)

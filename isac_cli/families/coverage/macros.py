@@ -1,0 +1,18 @@
+"""Macro families of coverage_numbers.tex: one per cell of campaigns/coverage.yaml's grid
+(gNB height x UAV altitude), named COV<gNB><UAV> with letters (LaTeX names take no digits)."""
+
+from ...plugins import macro_family
+
+GNB_HEIGHTS_M = (10, 25, 40)
+UAV_ALTITUDES_M = (30, 50, 70, 90, 120)
+LETTERS = "ABCDE"
+
+
+def configuration(gnb_m: int, uav_m: int) -> str:
+    return f"g{gnb_m}_u{uav_m}"
+
+
+for i, gh in enumerate(GNB_HEIGHTS_M):
+    for k, ua in enumerate(UAV_ALTITUDES_M):
+        macro_family(f"COV{LETTERS[i]}{LETTERS[k]}", "coverage", configuration(gh, ua), target="uav1",
+                     doc=f"gNB at {gh} m, UAV at {ua} m, street canyon")

@@ -1,0 +1,51 @@
+"""The coverage family (issue 21): LOS share and P_D by hand, the grid of campaigns/coverage.yaml."""
+
+import pandas as pd
+import pytest
+
+from isac_cli.campaign.manifest import load_campaign
+from isac_cli.families.coverage.macros import GNB_HEIGHTS_M, UAV_ALTITUDES_M, configuration
+from isac_cli.families.coverage.metrics import coverage_family
+from isac_cli.plugins import RunData
+from conftest import ROOT, run_config
+
+
+def _run(truth, det):
+    cfg = run_config()
+
+    class Run(RunData):
+        def __init__(self):
+            pass
+
+        config = cfg
+
+        def table(self, name):
+            return {"truth": truth, "detections": det}[name]
+
+    return {r["metric"]: r["value"] for r in coverage_family(Run()).rows if r["target"] == "uav1"}
+
+
+def test_coverage_by_hand():
+    """Four CPIs: visible + detected; visible, missed; blocked with a clutter detection inside the
+    on-target window; blocked with none."""
+    truth = pd.DataFrame({"cpi": range(4), "pair": 0, "target": "uav1", "excess_range_m": 50.0,
+                          "range_rate_mps": 1.0, "visible": [True, True, False, False],
+                          "observable": [True, True, False, False], "z_m": 55.0})
+    det = pd.DataFrame({"cpi": [0, 1, 2], "pair": 0, "excess_range_m": [51.0, 80.0, 45.0],
+                        "range_rate_mps": [1.1, 1.0, 0.9]})
+    m = _run(truth, det)
+    assert m["los_pct"] == 50.0 and m["observable_pct"] == 50.0
+    assert m["pd_observable"] == 0.5 and m["pd_all"] == 0.25  # the blocked CPI's hit is not a detection of the UAV
+    assert m["blocked_on_target_pct"] == 50.0 and m["num_cpi"] == 4
+
+
+def test_coverage_campaign_is_the_declared_grid():
+    camp = load_campaign(ROOT / "campaigns" / "coverage.yaml")
+    assert len(camp.configs) == len(GNB_HEIGHTS_M) * len(UAV_ALTITUDES_M)
+    for gh in GNB_HEIGHTS_M:
+        for ua in UAV_ALTITUDES_M:
+            cfg = camp.configs[configuration(gh, ua)]
+            tr = cfg.targets[0].trajectory
+            assert cfg.gnb.position_m[2] == gh and tr.start_m[2] == tr.end_m[2] == ua
+            assert (tr.start_m[:2], tr.end_m[:2]) == ((27.0, -40.0), (27.0, 42.0))
+            assert cfg.sensing.range_gate_m[1] == pytest.approx(200.0)
