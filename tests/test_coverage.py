@@ -49,3 +49,36 @@ def test_coverage_campaign_is_the_declared_grid():
             assert cfg.gnb.position_m[2] == gh and tr.start_m[2] == tr.end_m[2] == ua
             assert (tr.start_m[:2], tr.end_m[:2]) == ((27.0, -40.0), (27.0, 42.0))
             assert cfg.sensing.range_gate_m[1] == pytest.approx(200.0)
+
+
+def test_random_transit_campaigns_fly_the_same_declared_paths():
+    flat = load_campaign(ROOT / "campaigns" / "random_transits.yaml")
+    canyon = load_campaign(ROOT / "campaigns" / "random_transits_canyon.yaml")
+    assert len(flat.configs) == len(canyon.configs) == 50 and flat.header.seeds == canyon.header.seeds
+    seeds = set()
+    for name, cfg in flat.configs.items():
+        tr = cfg.targets[0].trajectory
+        assert tr.kind == "random" and tr.altitude_m == (55.0, 55.0) and tr.duration_s == 41.0
+        assert canyon.configs[name].targets[0].trajectory == tr
+        assert 2 * tr.speed_mps[1] <= cfg.numerology().range_rate_nyquist_mps
+        seeds.add(tr.seed)
+    assert len(seeds) == 50
+    assert flat.scene.name != canyon.scene.name
+
+
+def test_quantile_selector_over_every_configuration():
+    """render-tex's ``quantile``: over all runs of a pooled macro family (configuration None)."""
+    from isac_cli.report.macros import MACRO_FAMILIES, macro_family
+    from isac_cli.report.render import Context
+
+    rows = [{"campaign": "toyq", "configuration": f"p{i}", "seed": s, "family": "tracking", "pair": -1,
+             "target": "uav1", "metric": "dx_rmse_m", "value": float(10 * i + s), "text": ""}
+            for i in range(5) for s in (1, 2)]
+    macro_family("TOYq", "toyq", None, target="uav1")
+    try:
+        sel = Context(pd.DataFrame(rows)).family("TOYq")
+        values = sorted(10 * i + s for i in range(5) for s in (1, 2))
+        assert sel.quantile("dx_rmse_m", 0.5) == pytest.approx(float(pd.Series(values).quantile(0.5)))
+        assert sel.quantile("dx_rmse_m", 0.9) == pytest.approx(float(pd.Series(values).quantile(0.9)))
+    finally:
+        MACRO_FAMILIES.unregister("TOYq")

@@ -125,6 +125,12 @@ class Selector:
         return Stat(float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0, int(len(v)), float(v.sum()),
                     float(v.max()))
 
+    def quantile(self, metric: str, q: float, **sel):
+        """The ``q``-quantile (linear interpolation) of ``metric`` over the family's runs (all
+        configurations when pooled): e.g. the 90th percentile of a per-run RMSE over random paths."""
+        v = self._rows(metric, **sel).value.dropna()
+        return MISSING if v.empty else float(v.astype(float).quantile(q))
+
     def mean_sd(self, mean_metric: str, sd_metric: str, **sel):
         """``mean_metric`` with ``sd_metric`` as its spread (e.g. a pooled sample sd), for ``pm``."""
         m, s = self.stat(mean_metric, **sel), self.stat(sd_metric, **sel)

@@ -43,3 +43,36 @@ def fig_coverage(out: Path, plt):
         ax.set_title(title, fontsize=7)
     fig.colorbar(im, ax=axes, shrink=0.8)
     return fig
+
+
+def random_transit_values(out: Path, campaign: str, metric: str) -> np.ndarray:
+    """``metric`` of the tracking family (target uav1) of every run of ``campaign``."""
+    from ...report.reading import campaign_run_dirs
+
+    return np.array([r["value"] for d in campaign_run_dirs(out, campaign) for r in family_result(d, "tracking").rows
+                     if r["metric"] == metric and r["target"] == "uav1"], float)
+
+
+@figure("random_transits", "random_transits", "p00", extra=(("random_transits_canyon", "p00"),))
+def fig_random_transits(out: Path, plt):
+    """Distributions over 50 random paths x 3 seeds: dx / dy RMSE and continuity, flat and canyon."""
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COL_W, 2.2), constrained_layout=True)
+    for camp, label, color in (("random_transits", "flat LOS", "C0"), ("random_transits_canyon", "street canyon", "C3")):
+        for metric, style, sym in (("dx_rmse_m", "-", r"$\Delta x$"), ("dy_rmse_m", "--", r"$\Delta y$")):
+            v = np.sort(random_transit_values(out, camp, metric))
+            v = v[np.isfinite(v)]
+            if len(v):
+                axes[0].plot(v, np.arange(1, len(v) + 1) / len(v), style, color=color,
+                             label=f"{label}, {sym}")
+        c = np.sort(random_transit_values(out, camp, "continuity_pct"))
+        c = c[np.isfinite(c)]
+        if len(c):
+            axes[1].plot(c, np.arange(1, len(c) + 1) / len(c), "-", color=color, label=label)
+    axes[0].set_xscale("log")
+    axes[0].set_xlabel("per-run RMSE [m]")
+    axes[1].set_xlabel("continuity [% of observable CPIs]")
+    for ax in axes:
+        ax.set_ylabel("share of runs")
+        ax.axhline(0.9, color="0.7", lw=0.5, ls=":")
+        ax.legend(fontsize=6)
+    return fig

@@ -1,5 +1,6 @@
 """Macro families of coverage_numbers.tex: one per cell of campaigns/coverage.yaml's grid
-(gNB height x UAV altitude), named COV<gNB><UAV> with letters (LaTeX names take no digits)."""
+(gNB height x UAV altitude), named COV<gNB><UAV> with letters (LaTeX names take no digits), and
+the random-transit campaigns pooled over their paths (RNDflat, RNDcanyon)."""
 
 from ...plugins import macro_family
 
@@ -16,3 +17,7 @@ for i, gh in enumerate(GNB_HEIGHTS_M):
     for k, ua in enumerate(UAV_ALTITUDES_M):
         macro_family(f"COV{LETTERS[i]}{LETTERS[k]}", "coverage", configuration(gh, ua), target="uav1",
                      doc=f"gNB at {gh} m, UAV at {ua} m, street canyon")
+
+# the random-transit campaigns: every configuration (path) and seed pooled, target uav1
+macro_family("RNDflat", "random_transits", None, target="uav1", doc="50 random paths x 3 seeds, flat LOS")
+macro_family("RNDcanyon", "random_transits_canyon", None, target="uav1", doc="the same paths, street canyon")
