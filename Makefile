@@ -66,12 +66,12 @@ clean:
 	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures outputs/report
 
 # several UAVs, coverage and random transits (issue 21, beyond the paper): 1/2/4/8 UAVs, a crossing
-# pair, the resolution study, the street-canyon coverage grid and 50 random paths in each scene;
-# 695 runs (~14 min on 2 cores), not in `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex
-# and the multi_uav_*, coverage_heatmap and random_transits figures
+# pair, the resolution study, the street-canyon coverage grid, 50 random paths in each scene and the
+# bistatic-angle sweep; 730 runs (~14 min on 2 cores), not in `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex
+# and the multi_uav_*, coverage_heatmap, random_transits and bistatic_angle figures
 .PHONY: multi
 multi: venv
-	$(call timed,$(ISAC) run campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml campaigns/coverage.yaml campaigns/random_transits.yaml campaigns/random_transits_canyon.yaml,multi)
+	$(call timed,$(ISAC) run campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml campaigns/coverage.yaml campaigns/random_transits.yaml campaigns/random_transits_canyon.yaml campaigns/bistatic_angle.yaml,multi)
 	$(call timed,$(ISAC) aggregate,aggregate)
 	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
 	$(call timed,$(ISAC) figures,figures)

@@ -82,3 +82,27 @@ def test_quantile_selector_over_every_configuration():
         assert sel.quantile("dx_rmse_m", 0.9) == pytest.approx(float(pd.Series(values).quantile(0.9)))
     finally:
         MACRO_FAMILIES.unregister("TOYq")
+
+
+def test_bistatic_angle_campaign_holds_path_lengths_and_range_rate_fixed():
+    """Every configuration: the same gNB-target and target-UE distances at the path's centre
+    (hence the same echo SNR), a closing range rate of 1.0 m/s there, and bistatic angles that
+    sweep 12-125 deg in order."""
+    import numpy as np
+
+    from isac_cli.geometry import range_rate
+
+    camp = load_campaign(ROOT / "campaigns" / "bistatic_angle.yaml")
+    betas = []
+    for name in (f"phi{p:03d}" for p in (180, 150, 120, 90, 60, 30, 0)):
+        cfg = camp.configs[name]
+        tr = cfg.targets[0].trajectory
+        p = (np.array(tr.start_m) + np.array(tr.end_m)) / 2
+        v = (np.array(tr.end_m) - np.array(tr.start_m)) / np.linalg.norm(np.subtract(tr.end_m, tr.start_m)) * tr.speed_mps
+        g, u = (np.array(a) for a in cfg.bistatic_pairs[0])
+        assert np.linalg.norm(p - g) == pytest.approx(80.78, abs=0.01)
+        assert np.linalg.norm(p - u) == pytest.approx(69.62, abs=0.01)
+        assert float(range_rate(p, v, g, u)) == pytest.approx(1.0, abs=1e-3)
+        a, b = (g - p) / np.linalg.norm(g - p), (u - p) / np.linalg.norm(u - p)
+        betas.append(np.degrees(np.arccos(a @ b)))
+    assert np.all(np.diff(betas) > 0) and betas[0] == pytest.approx(11.8, abs=0.1) and betas[-1] == pytest.approx(124.6, abs=0.1)

@@ -76,3 +76,52 @@ def fig_random_transits(out: Path, plt):
         ax.axhline(0.9, color="0.7", lw=0.5, ls=":")
         ax.legend(fontsize=6)
     return fig
+
+
+def bistatic_rows(out: Path) -> list[dict]:
+    """Per configuration of campaigns/bistatic_angle.yaml: median bistatic angle [deg], pooled
+    on-target detections k / observable CPIs n, mean range / azimuth RMSE and detection SNR."""
+    from ...report.reading import load_run
+
+    rows = []
+    for conf in (f"phi{p:03d}" for p in (180, 150, 120, 90, 60, 30, 0)):
+        beta, k, n, rng, az, snr = [], 0.0, 0.0, [], [], []
+        for d in seed_dirs(out, "bistatic_angle", conf):
+            run = load_run(d)
+            t = run.table("truth")
+            beta.append(float(t[t.target == "uav1"].bistatic_angle_deg.median()))
+            cv = {r["metric"]: r["value"] for r in run.family_result("coverage").rows if r["target"] == "uav1"}
+            k, n = k + cv["pd_observable"] * cv["observable_cpi"], n + cv["observable_cpi"]
+            me = {r["metric"]: r["value"] for r in run.family_result("measurement").rows if r["target"] == "uav1"}
+            rng.append(me["range_rmse_m"])
+            az.append(me["azimuth_rmse_deg"])
+            snr.append(me["snr_db"])
+        if n:
+            rows.append({"beta_deg": float(np.mean(beta)), "k": k, "n": n, "range_rmse_m": float(np.mean(rng)),
+                         "azimuth_rmse_deg": float(np.mean(az)), "snr_db": float(np.mean(snr))})
+    return sorted(rows, key=lambda r: r["beta_deg"])
+
+
+@figure("bistatic_angle", "bistatic_angle", "phi090", extra=(("bistatic_angle", "phi000"), ("bistatic_angle", "phi180")))
+def fig_bistatic_angle(out: Path, plt):
+    """P_D, range and azimuth RMSE against the bistatic angle at a fixed echo SNR and range rate."""
+    from ..detector.figures import wilson_bars
+
+    t = bistatic_rows(out)
+    b = np.array([r["beta_deg"] for r in t])
+    fig, axes = plt.subplots(1, 3, figsize=(2 * COL_W, 2.0), constrained_layout=True)
+    p, err = wilson_bars(np.array([r["k"] for r in t]), np.array([r["n"] for r in t]))
+    axes[0].errorbar(b, p, yerr=err, fmt="o-", ms=4, capsize=2)
+    axes[0].set_ylim(0, 1.05)
+    axes[0].set_ylabel("$P_D$ (observable CPIs)")
+    axes[1].plot(b, [r["range_rmse_m"] for r in t], "o-", ms=4)
+    axes[1].set_ylabel("excess-range RMSE [m]")
+    axes[2].plot(b, [r["azimuth_rmse_deg"] for r in t], "o-", ms=4)
+    axes[2].set_ylabel("azimuth RMSE [deg]")
+    snr = [r["snr_db"] for r in t]
+    for ax in axes:
+        ax.set_xlabel("bistatic angle [deg]")
+        ax.set_ylim(bottom=0)
+    if snr:
+        axes[0].set_title(f"detection SNR {min(snr):.1f}-{max(snr):.1f} dB", fontsize=7)
+    return fig
