@@ -194,3 +194,25 @@ def test_resolution_family_by_hand():
     assert rows["p_both"] == pytest.approx(1 / 3) and rows["cpis"] == 3 and rows["both_cpi"] == 1
     assert rows["separation_range_cells"] == pytest.approx(3.0) and rows["separation_rate_cells"] == 0.0
     assert rows["p_merged"] == pytest.approx(1 / 3)  # CPI 1: one detection within a cell of either
+
+
+def test_measurement_metrics_score_each_target_by_its_own_detection():
+    """Two targets, the stronger (rank 0) always the other one's: each target is scored by the
+    detection nearest it, so both range errors are the small ones; with one target, rank 0."""
+    from isac_cli.metrics.run_metrics import measurement_metrics
+
+    rows = []
+    for c in range(5):
+        for k, (e, r) in enumerate(((40.0, 1.0), (70.0, -0.5))):
+            rows.append(dict(cpi=c, t_s=0.64 * c, pair=0, target=f"t{k}", excess_range_m=e, range_rate_mps=r,
+                             azimuth_deg=0.0, y_m=0.0, bistatic_angle_deg=60.0, visible=True, observable=True,
+                             blind_zone=False))
+    truth = pd.DataFrame(rows)
+    det = pd.DataFrame([dict(cpi=c, pair=0, rank=rank, excess_range_m=e, range_rate_mps=r, azimuth_deg=0.0,
+                             snr_db=20.0, cfar_margin_db=3.0, t_s=0.64 * c)
+                        for c in range(5) for rank, (e, r) in enumerate(((70.4, -0.5), (40.3, 1.0)))])
+    m0, _ = measurement_metrics(truth, det, target="t0")
+    m1, _ = measurement_metrics(truth, det, target="t1")
+    assert m0["range_rmse_m"] == pytest.approx(0.3) and m1["range_rmse_m"] == pytest.approx(0.4)
+    one, _ = measurement_metrics(truth[truth.target == "t0"], det, target="t0")
+    assert one["range_rmse_m"] == pytest.approx(30.4)  # one target: the strongest detection, as the paper scores

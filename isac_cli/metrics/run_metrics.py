@@ -54,12 +54,23 @@ def _rmse(e) -> float:
 
 def measurement_metrics(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates = Gates(), pair: int = 0,
                         target: str | None = None) -> tuple[dict, pd.DataFrame]:
-    """Measurement accuracy and detection statistics of one (pair, target)."""
+    """Measurement accuracy and detection statistics of one (pair, target).
+
+    The scored detection of a CPI is the strongest (rank 0) when the run has one target; with
+    several, the detection nearest this target (largest of |excess-range error| and |range-rate
+    error| in units of the on-target window), since the strongest may be another target's.
+    """
     target = truth.target.iloc[0] if target is None else target
     t0 = truth[(truth.pair == pair) & (truth.target == target)]
     det = det[det.pair == pair]
     obs = t0[t0.observable]
-    d0 = det[det["rank"] == 0]
+    if truth.target.nunique() > 1 and len(det):
+        j = obs[["cpi", "excess_range_m", "range_rate_mps"]].merge(det, on="cpi", suffixes=("_t", ""))
+        score = np.maximum((j.excess_range_m - j.excess_range_m_t).abs() / gates.on_target_range_m,
+                           (j.range_rate_mps - j.range_rate_mps_t).abs() / gates.on_target_rate_mps)
+        d0 = j.loc[score.groupby(j.cpi).idxmin().to_numpy(), list(det.columns)] if len(j) else det.iloc[:0]
+    else:
+        d0 = det[det["rank"] == 0]
     m = obs.merge(d0, on="cpi", suffixes=("_true", ""))
     e_r = m.excess_range_m - m.excess_range_m_true
     e_v = m.range_rate_mps - m.range_rate_mps_true

@@ -27,7 +27,7 @@ def _pool_measurements(parts: list[tuple[dict, pd.DataFrame]]) -> dict:
     return out
 
 
-@metric_family("measurement", reads=("truth", "detections"))
+@metric_family("measurement", reads=("truth", "detections"), version=2)  # 2: several targets, each by its nearest detection
 def measurement_family(run: RunData) -> FamilyResult:
     """Strongest detection vs truth per CPI; coverage; single-detection rates; gaps."""
     truth, det = run.table("truth"), run.table("detections")
