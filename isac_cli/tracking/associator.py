@@ -116,8 +116,14 @@ class GatedHungarianAssociator(Associator):
         z, snr, m = meas.z, meas.snr_db, meas.model
         cost = np.full((len(tracks), len(z)), NO_ASSOCIATION_COST)
         for i, tr in enumerate(tracks):
+            # H, S and h(x) depend on the track only: once per track, not per (track, detection)
+            # (the same arithmetic as BistaticEKF.innovation, so the same bits)
+            x = tr.ekf.x
+            H = m.jacobian_numeric(x)
+            S = H @ tr.ekf.P @ H.T + R
+            hx = m.hx(x)
             for j in range(len(z)):
-                y, S = tr.ekf.innovation(z[j], m, R)
+                y = m.residual(z[j], hx)
                 d2 = float(y @ np.linalg.solve(S, y))
                 if d2 <= self.gate:
                     snr_term = 0.0 if np.isnan(tr.snr_db) else ((snr[j] - tr.snr_db) / self.snr_std_db) ** 2
