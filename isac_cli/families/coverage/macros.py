@@ -21,3 +21,5 @@ for i, gh in enumerate(GNB_HEIGHTS_M):
 # the random-transit campaigns: every configuration (path) and seed pooled, target uav1
 macro_family("RNDflat", "random_transits", None, target="uav1", doc="50 random paths x 3 seeds, flat LOS")
 macro_family("RNDcanyon", "random_transits_canyon", None, target="uav1", doc="the same paths, street canyon")
+# the bistatic-angle sweep, every configuration (UE placement) and seed pooled
+macro_family("BIA", "bistatic_angle", None, target="uav1", doc="bistatic angle 12-125 deg at fixed echo SNR and range rate")
