@@ -170,3 +170,19 @@ def test_dashboard_draws_each_target_apart(recorded_two):
         strokes = page.eval_on_selector_all("#errors polyline", "els => els.map(e => e.getAttribute('stroke'))")
         assert len(set(strokes)) == 2  # one tone per target
         browser.close()
+
+
+def test_error_series_pairs_targets_and_tracks_one_to_one():
+    """Two targets, one track near both and one farther: nearest-per-target would give both the
+    same track; the series pairs them one to one (minimum total distance). One target: nearest."""
+    from isac_cli.live.dashboard import error_series
+
+    truth = [{"cpi": 0, "target": "a", "x_m": 0.0, "y_m": 0.0}, {"cpi": 0, "target": "b", "x_m": 4.0, "y_m": 0.0}]
+    tracks = [{"cpi": 0, "track": 1, "status": "confirmed", "x_m": 1.0, "y_m": 0.0},
+              {"cpi": 0, "track": 2, "status": "coasted", "x_m": 9.0, "y_m": 0.0},
+              {"cpi": 0, "track": 3, "status": "tentative", "x_m": 4.0, "y_m": 0.0}]  # not a hypothesis
+    s = error_series(truth, tracks)
+    assert [p["track"] for p in s["a"]] == [1] and [p["track"] for p in s["b"]] == [2]
+    assert s["b"][0]["dx_m"] == 5.0
+    one = error_series(truth[1:], tracks)
+    assert [p["track"] for p in one["b"]] == [1]

@@ -8,8 +8,10 @@ ellipse), and each target's error series up to it. The page (``static/index.html
 top-down canvas map, the error series and the parameter table, and owns the playback cursor
 (play / pause / seek) for recorded runs; attached to a live run it follows the newest CPI.
 
-Error series (Delta x, Delta y per target): at each CPI, the confirmed or coasted track nearest
-the target's truth in the ground plane, minus the truth; a CPI without such a track has no point.
+Error series (Delta x, Delta y per target): at each CPI, the confirmed or coasted track paired
+with the target's truth, minus the truth; with one target its nearest track, with several a
+one-to-one minimum-distance assignment in the ground plane (two targets never share a track). A
+target left without a track at a CPI has no point there.
 
 Sources: a live run's store (``live.sqlite`` in its directory, or ``--store redis://...``), or,
 for a batch run, an in-memory SQLite store filled from its Parquet artifacts -- one code path.
@@ -100,14 +102,25 @@ def error_series(truth: list[dict], tracks: list[dict]) -> dict[str, list[dict]]
         if tr["status"] in ("confirmed", "coasted") and tr["x_m"] is not None:
             by_cpi.setdefault(int(tr["cpi"]), []).append(tr)
     out: dict[str, list[dict]] = {}
+    truth_by_cpi: dict[int, list[dict]] = {}
     for t in truth:
-        cands = by_cpi.get(int(t["cpi"]), [])
-        pts = out.setdefault(t["target"], [])
+        out.setdefault(t["target"], [])
+        truth_by_cpi.setdefault(int(t["cpi"]), []).append(t)
+    for c in sorted(truth_by_cpi):
+        ts, cands = truth_by_cpi[c], by_cpi.get(c, [])
         if not cands:
             continue
-        best = min(cands, key=lambda r: (r["x_m"] - t["x_m"]) ** 2 + (r["y_m"] - t["y_m"]) ** 2)
-        pts.append({"cpi": int(t["cpi"]), "dx_m": best["x_m"] - t["x_m"], "dy_m": best["y_m"] - t["y_m"],
-                    "track": int(best["track"])})
+        d2 = np.array([[(r["x_m"] - t["x_m"]) ** 2 + (r["y_m"] - t["y_m"]) ** 2 for r in cands] for t in ts])
+        if len(ts) == 1:
+            pairs = [(0, int(np.argmin(d2[0])))]
+        else:
+            from scipy.optimize import linear_sum_assignment
+
+            pairs = list(zip(*linear_sum_assignment(d2)))
+        for i, j in pairs:
+            t, best = ts[int(i)], cands[int(j)]
+            out[t["target"]].append({"cpi": c, "dx_m": best["x_m"] - t["x_m"], "dy_m": best["y_m"] - t["y_m"],
+                                     "track": int(best["track"])})
     return out
 
 
