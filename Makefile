@@ -65,16 +65,19 @@ bench: venv
 clean:
 	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures outputs/report
 
-# several UAVs, coverage and random transits (issue 21, beyond the paper): 1/2/4/8 UAVs, a crossing
-# pair, the resolution study, the street-canyon coverage grid, 50 random paths in each scene and the
-# bistatic-angle sweep; 730 runs (~14 min on 2 cores), not in `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex
-# and the multi_uav_*, coverage_heatmap, random_transits and bistatic_angle figures
+# beyond the paper (issue 21): several UAVs, a crossing pair, the resolution study, the canyon
+# coverage grid, 50 random paths in each scene and the bistatic-angle sweep; 730 runs (~14 min on
+# 2 cores), not in `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex and their
+# figures, then the report
+MULTI_CAMPAIGNS := campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml campaigns/coverage.yaml campaigns/random_transits.yaml campaigns/random_transits_canyon.yaml campaigns/bistatic_angle.yaml
 .PHONY: multi
 multi: venv
-	$(call timed,$(ISAC) run campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml campaigns/coverage.yaml campaigns/random_transits.yaml campaigns/random_transits_canyon.yaml campaigns/bistatic_angle.yaml,multi)
+	$(call timed,$(ISAC) run $(MULTI_CAMPAIGNS),multi)
 	$(call timed,$(ISAC) aggregate,aggregate)
 	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
 	$(call timed,$(ISAC) figures,figures)
+	$(call timed,$(ISAC) claims,claims)
+	$(call timed,$(ISAC) report,report)
 
 # placement / range-gate sweep (beyond the paper): 240 live runs, longer than 5 min, so not in `make all`
 .PHONY: sweep

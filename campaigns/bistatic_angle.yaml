@@ -29,101 +29,10 @@ sensing: {range_gate_m: [0.0, 200.0], rd_snapshot_cpis: []}
 metrics:
   families: [measurement, coverage]
 configurations:
-  phi180:
-    ues:
-    - name: ue1
-      position_m: [-58.0, 0.0, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [1.7804, -0.0, 40.9343]
-        end_m: [-1.7804, 0.0, 39.0657]
-        speed_mps: 0.502651
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
-  phi150:
-    ues:
-    - name: ue1
-      position_m: [-50.229, 29.0, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [1.7597, -0.4443, 40.9859]
-        end_m: [-1.7597, 0.4443, 39.0141]
-        speed_mps: 0.516354
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
-  phi120:
-    ues:
-    - name: ue1
-      position_m: [-29.0, 50.229, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [1.6896, -0.9063, 41.1612]
-        end_m: [-1.6896, 0.9063, 38.8388]
-        speed_mps: 0.560389
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
-  phi090:
-    ues:
-    - name: ue1
-      position_m: [0.0, 58.0, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [1.5405, -1.3824, 41.5338]
-        end_m: [-1.5405, 1.3824, 38.4662]
-        speed_mps: 0.644051
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
-  phi060:
-    ues:
-    - name: ue1
-      position_m: [29.0, 50.229, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [1.2507, -1.7628, 42.2585]
-        end_m: [-1.2507, 1.7628, 37.7415]
-        speed_mps: 0.78153
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
-  phi030:
-    ues:
-    - name: ue1
-      position_m: [50.229, 29.0, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [0.7729, -1.5559, 43.4528]
-        end_m: [-0.7729, 1.5559, 36.5472]
-        speed_mps: 0.966313
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
-  phi000:
-    ues:
-    - name: ue1
-      position_m: [58.0, 0.0, 1.5]
-      comb_offset: 0
-      cyclic_shift: 0
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [0.4415, 0.0, 44.2815]
-        end_m: [-0.4415, 0.0, 35.7185]
-        speed_mps: 1.076039
-      rcs: {kind: explicit, rcs_dbsm: -20.0}
+  phi180: {ues: [{name: ue1, position_m: [-58.0, 0.0, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [1.7804, -0.0, 40.9343], end_m: [-1.7804, 0.0, 39.0657], speed_mps: 0.502651}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}
+  phi150: {ues: [{name: ue1, position_m: [-50.229, 29.0, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [1.7597, -0.4443, 40.9859], end_m: [-1.7597, 0.4443, 39.0141], speed_mps: 0.516354}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}
+  phi120: {ues: [{name: ue1, position_m: [-29.0, 50.229, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [1.6896, -0.9063, 41.1612], end_m: [-1.6896, 0.9063, 38.8388], speed_mps: 0.560389}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}
+  phi090: {ues: [{name: ue1, position_m: [0.0, 58.0, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [1.5405, -1.3824, 41.5338], end_m: [-1.5405, 1.3824, 38.4662], speed_mps: 0.644051}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}
+  phi060: {ues: [{name: ue1, position_m: [29.0, 50.229, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [1.2507, -1.7628, 42.2585], end_m: [-1.2507, 1.7628, 37.7415], speed_mps: 0.78153}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}
+  phi030: {ues: [{name: ue1, position_m: [50.229, 29.0, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [0.7729, -1.5559, 43.4528], end_m: [-0.7729, 1.5559, 36.5472], speed_mps: 0.966313}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}
+  phi000: {ues: [{name: ue1, position_m: [58.0, 0.0, 1.5], comb_offset: 0, cyclic_shift: 0}], targets: [{name: uav1, trajectory: {kind: transit, start_m: [0.4415, 0.0, 44.2815], end_m: [-0.4415, 0.0, 35.7185], speed_mps: 1.076039}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]}

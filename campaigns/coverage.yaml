@@ -18,168 +18,18 @@ sensing: {range_gate_m: [0.0, 200.0], rd_snapshot_cpis: []}
 metrics:
   families: [coverage]
 configurations:
-  g10_u30:
-    gnb:
-      position_m: [-75.0, 0.0, 10.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 30.0]
-        end_m: [27.0, 42.0, 30.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g10_u50:
-    gnb:
-      position_m: [-75.0, 0.0, 10.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 50.0]
-        end_m: [27.0, 42.0, 50.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g10_u70:
-    gnb:
-      position_m: [-75.0, 0.0, 10.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 70.0]
-        end_m: [27.0, 42.0, 70.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g10_u90:
-    gnb:
-      position_m: [-75.0, 0.0, 10.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 90.0]
-        end_m: [27.0, 42.0, 90.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g10_u120:
-    gnb:
-      position_m: [-75.0, 0.0, 10.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 120.0]
-        end_m: [27.0, 42.0, 120.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g25_u30:
-    gnb:
-      position_m: [-75.0, 0.0, 25.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 30.0]
-        end_m: [27.0, 42.0, 30.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g25_u50:
-    gnb:
-      position_m: [-75.0, 0.0, 25.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 50.0]
-        end_m: [27.0, 42.0, 50.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g25_u70:
-    gnb:
-      position_m: [-75.0, 0.0, 25.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 70.0]
-        end_m: [27.0, 42.0, 70.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g25_u90:
-    gnb:
-      position_m: [-75.0, 0.0, 25.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 90.0]
-        end_m: [27.0, 42.0, 90.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g25_u120:
-    gnb:
-      position_m: [-75.0, 0.0, 25.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 120.0]
-        end_m: [27.0, 42.0, 120.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g40_u30:
-    gnb:
-      position_m: [-75.0, 0.0, 40.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 30.0]
-        end_m: [27.0, 42.0, 30.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g40_u50:
-    gnb:
-      position_m: [-75.0, 0.0, 40.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 50.0]
-        end_m: [27.0, 42.0, 50.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g40_u70:
-    gnb:
-      position_m: [-75.0, 0.0, 40.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 70.0]
-        end_m: [27.0, 42.0, 70.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g40_u90:
-    gnb:
-      position_m: [-75.0, 0.0, 40.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 90.0]
-        end_m: [27.0, 42.0, 90.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
-  g40_u120:
-    gnb:
-      position_m: [-75.0, 0.0, 40.0]
-    targets:
-    - name: uav1
-      trajectory:
-        kind: transit
-        start_m: [27.0, -40.0, 120.0]
-        end_m: [27.0, 42.0, 120.0]
-        speed_mps: 2.0
-      rcs: {kind: explicit, rcs_dbsm: 13.9}
+  g10_u30: {gnb: {position_m: [-75.0, 0.0, 10.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 30.0], end_m: [27.0, 42.0, 30.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g10_u50: {gnb: {position_m: [-75.0, 0.0, 10.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 50.0], end_m: [27.0, 42.0, 50.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g10_u70: {gnb: {position_m: [-75.0, 0.0, 10.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 70.0], end_m: [27.0, 42.0, 70.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g10_u90: {gnb: {position_m: [-75.0, 0.0, 10.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 90.0], end_m: [27.0, 42.0, 90.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g10_u120: {gnb: {position_m: [-75.0, 0.0, 10.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 120.0], end_m: [27.0, 42.0, 120.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g25_u30: {gnb: {position_m: [-75.0, 0.0, 25.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 30.0], end_m: [27.0, 42.0, 30.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g25_u50: {gnb: {position_m: [-75.0, 0.0, 25.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 50.0], end_m: [27.0, 42.0, 50.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g25_u70: {gnb: {position_m: [-75.0, 0.0, 25.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 70.0], end_m: [27.0, 42.0, 70.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g25_u90: {gnb: {position_m: [-75.0, 0.0, 25.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 90.0], end_m: [27.0, 42.0, 90.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g25_u120: {gnb: {position_m: [-75.0, 0.0, 25.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 120.0], end_m: [27.0, 42.0, 120.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g40_u30: {gnb: {position_m: [-75.0, 0.0, 40.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 30.0], end_m: [27.0, 42.0, 30.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g40_u50: {gnb: {position_m: [-75.0, 0.0, 40.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 50.0], end_m: [27.0, 42.0, 50.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g40_u70: {gnb: {position_m: [-75.0, 0.0, 40.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 70.0], end_m: [27.0, 42.0, 70.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g40_u90: {gnb: {position_m: [-75.0, 0.0, 40.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 90.0], end_m: [27.0, 42.0, 90.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}
+  g40_u120: {gnb: {position_m: [-75.0, 0.0, 40.0]}, targets: [{name: uav1, trajectory: {kind: transit, start_m: [27.0, -40.0, 120.0], end_m: [27.0, 42.0, 120.0], speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}]}

@@ -244,7 +244,7 @@ def render_tex(
     profile: str = typer.Option("testbed", "--profile", help="Impairment profile to render (ideal | testbed): each "
                                 "macro family reads its configuration's twin under it where the campaign runs one."),
 ):
-    """Fill the paper's numbers files (outputs/tex/) from the aggregated metrics."""
+    """Fill the numbers files (outputs/tex/: the paper's and the families') from the aggregated metrics."""
     from .campaign.store import IntegrityError
     from .report.aggregate import read_metrics
     from .report.render import render_all
@@ -288,7 +288,7 @@ def render_tex(
 
 @app.command()
 def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
-    """Draw the paper's figures (PDF and PNG) into outputs/figures/."""
+    """Draw every family's figures (PDF and PNG; the paper's and beyond) into outputs/figures/."""
     from .report.figures import make_figures
 
     if not (out / "runs").is_dir():

@@ -26,6 +26,35 @@ P_GNB = np.array([-75.0, 0.0, 10.0])
 P_UE = np.array([55.0, 0.0, 1.5])
 
 
+def mot_scenario(rng: np.random.Generator, num_targets: int, frames: int, spacing_m: float, sigma_m: float,
+                 new_identity_p: float, clutter_p: float = 0.0):
+    """Synthetic MOT frames for cross-checks against motmetrics: ``(objects, hypotheses)`` frames
+    with rows (cpi, target, x_m, y_m) and (cpi, identity, x_m, y_m).
+
+    Target k moves along y at x = k spacing_m (observed with p 0.9); its hypotheses (kept with
+    p 0.85, Gaussian position noise sigma_m) take a new identity with p new_identity_p per
+    frame; ``clutter_p``: per frame, one clutter hypothesis of its own identity anywhere.
+    """
+    import pandas as pd
+
+    rows_o, rows_h, nxt = [], [], 100
+    for k in range(num_targets):
+        y0, vy, cur = rng.uniform(-40, 40), rng.uniform(-3, 3), None
+        for f in range(frames):
+            if rng.random() < 0.9:
+                rows_o.append((f, k, spacing_m * k, y0 + vy * f))
+            if cur is None or rng.random() < new_identity_p:
+                cur, nxt = nxt, nxt + 1
+            if rng.random() < 0.85:
+                rows_h.append((f, cur, spacing_m * k + rng.normal(0, sigma_m), y0 + vy * f + rng.normal(0, sigma_m)))
+    if clutter_p:
+        for f in range(frames):
+            if rng.random() < clutter_p:
+                rows_h.append((f, 900 + f, rng.uniform(-50, 50), rng.uniform(-50, 50)))
+    return (pd.DataFrame(rows_o, columns=["cpi", "target", "x_m", "y_m"]),
+            pd.DataFrame(rows_h, columns=["cpi", "identity", "x_m", "y_m"]))
+
+
 def run_config(**over) -> RunConfig:
     base = dict(
         ues=[dict(name="ue1", position_m=[55.0, 0.0, 1.5])],

@@ -11,18 +11,8 @@ from conftest import ROOT, run_config
 
 
 def _run(truth, det):
-    cfg = run_config()
-
-    class Run(RunData):
-        def __init__(self):
-            pass
-
-        config = cfg
-
-        def table(self, name):
-            return {"truth": truth, "detections": det}[name]
-
-    return {r["metric"]: r["value"] for r in coverage_family(Run()).rows if r["target"] == "uav1"}
+    run = RunData({}, run_config(), {"truth": lambda: truth, "detections": lambda: det})
+    return {r["metric"]: r["value"] for r in coverage_family(run).rows if r["target"] == "uav1"}
 
 
 def test_coverage_by_hand():

@@ -316,6 +316,10 @@ CASES = {
     "random-below-ground": (mutated(lambda d: d["targets"][0].update(trajectory={
         "kind": "random", "duration_s": 20.0, "area_m": [[-30, 30], [-30, 30]], "altitude_m": [-5, 50]})),
         "targets.0.trajectory.altitude_m: got [-5, 50]; expected: altitudes above the ground"),
+    "random-no-admissible-draw": (mutated(lambda d: d["targets"][0].update(trajectory={
+        "kind": "random", "duration_s": 20.0, "area_m": [[-30, 30], [-30, 30]], "speed_mps": [1.0, 1.0001]})),
+        "targets.0.trajectory: got a 20 s random path (seed 0, 2 legs); expected: random path (seed 0): no draw in "
+        "10000"),
     # -- extends -------------------------------------------------------------------------
     "extends-cycle": (extends_cycle, "extends"),
     "extends-self": (extends_self, "extends"),

@@ -13,34 +13,17 @@ from isac_cli.cli import app
 from isac_cli.families.multi_uav.design import profile, unresolved_fraction, worst_pairs
 from isac_cli.metrics.identity import candidates_by_distance, clear_mot
 from isac_cli.metrics.mot import gospa_per_target, mota_motp, time_to_track_s, track_purity
-from conftest import ROOT
+from conftest import ROOT, mot_scenario
 
 runner = CliRunner()
-
-
-def _scenario(rng, num_targets=3, frames=30):
-    rows_o, rows_h, nxt = [], [], 100
-    for k in range(num_targets):
-        y0, vy, cur = rng.uniform(-40, 40), rng.uniform(-3, 3), None
-        for f in range(frames):
-            if rng.random() < 0.9:
-                rows_o.append((f, k, 12.0 * k, y0 + vy * f))
-            if cur is None or rng.random() < 0.1:
-                cur, nxt = nxt, nxt + 1
-            if rng.random() < 0.85:
-                rows_h.append((f, cur, 12.0 * k + rng.normal(0, 4), y0 + vy * f + rng.normal(0, 4)))
-        for f in range(frames):  # clutter hypotheses
-            if rng.random() < 0.15:
-                rows_h.append((f, 900 + f, rng.uniform(-50, 50), rng.uniform(-50, 50)))
-    return (pd.DataFrame(rows_o, columns=["cpi", "target", "x_m", "y_m"]),
-            pd.DataFrame(rows_h, columns=["cpi", "identity", "x_m", "y_m"]))
 
 
 def test_mota_motp_agree_with_motmetrics():
     mm = pytest.importorskip("motmetrics")
     rng = np.random.default_rng(4)
     for _ in range(15):
-        o, h = _scenario(rng)
+        o, h = mot_scenario(rng, num_targets=3, frames=30, spacing_m=12.0, sigma_m=4.0, new_identity_p=0.1,
+                            clutter_p=0.45)
         acc = mm.MOTAccumulator(auto_id=False)
         for f in range(30):
             og, hg = o[o.cpi == f], h[h.cpi == f]
@@ -181,16 +164,8 @@ def test_resolution_family_by_hand():
                         (2, 0, 40.0, -1.0), (2, 0, 40.0 + 3 * cr, -1.0 + 0.8 * cd)],
                        columns=["cpi", "pair", "excess_range_m", "range_rate_mps"])
 
-    class Run(RunData):
-        def __init__(self):
-            pass
-
-        config = cfg
-
-        def table(self, name):
-            return {"truth": truth, "detections": det}[name]
-
-    rows = {r["metric"]: r["value"] for r in resolution_family(Run()).rows}
+    run = RunData({}, cfg, {"truth": lambda: truth, "detections": lambda: det})
+    rows = {r["metric"]: r["value"] for r in resolution_family(run).rows}
     assert rows["p_both"] == pytest.approx(1 / 3) and rows["cpis"] == 3 and rows["both_cpi"] == 1
     assert rows["separation_range_cells"] == pytest.approx(3.0) and rows["separation_rate_cells"] == 0.0
     assert rows["p_merged"] == pytest.approx(1 / 3)  # CPI 1: one detection within a cell of either

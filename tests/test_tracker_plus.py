@@ -19,7 +19,7 @@ from isac_cli.tracking.synthetic import Regime, regime_detections, transit, trut
 from isac_cli.tracking.types import TRACK_COLUMNS, PairMeasurements, Track
 from isac_cli.tracking.updater import BistaticEKFUpdater
 from isac_cli.tracking.xapp import Tracker, track_detections
-from conftest import P_GNB, P_UE, run_config
+from conftest import P_GNB, P_UE, mot_scenario, run_config
 
 PAIR = (P_GNB, P_UE)
 POS, VEL, T = transit([27.0, -40.0, 55.0], [27.0, 42.0, 55.0], 2.0, 0.64)
@@ -284,18 +284,7 @@ def test_identity_metrics_agree_with_motmetrics():
     mm = pytest.importorskip("motmetrics")
     rng = np.random.default_rng(0)
     for _ in range(20):
-        rows_o, rows_h, nxt = [], [], 100
-        for k in range(2):
-            y0, vy, cur = rng.uniform(-40, 40), rng.uniform(-3, 3), None
-            for f in range(25):
-                if rng.random() < 0.9:
-                    rows_o.append((f, k, 10.0 * k, y0 + vy * f))
-                if cur is None or rng.random() < 0.12:
-                    cur, nxt = nxt, nxt + 1
-                if rng.random() < 0.85:
-                    rows_h.append((f, cur, 10.0 * k + rng.normal(0, 5), y0 + vy * f + rng.normal(0, 5)))
-        o = pd.DataFrame(rows_o, columns=["cpi", "target", "x_m", "y_m"])
-        h = pd.DataFrame(rows_h, columns=["cpi", "identity", "x_m", "y_m"])
+        o, h = mot_scenario(rng, num_targets=2, frames=25, spacing_m=10.0, sigma_m=5.0, new_identity_p=0.12)
         acc = mm.MOTAccumulator(auto_id=False)
         for f in range(25):
             og, hg = o[o.cpi == f], h[h.cpi == f]

@@ -109,14 +109,12 @@ def _describe_trajectory(traj) -> str:
 
 
 def polyline_m(traj) -> np.ndarray | None:
-    """The vertices [n, 3] [m] of a straight-leg trajectory (transit, waypoints, a random path's
-    first draw), None for a hover."""
+    """The vertices [n, 3] [m] of a declared straight-leg path (transit, waypoints); None for a
+    hover or a random path (its draws are checked through its box)."""
     if traj.kind == "transit":
         return np.array([traj.start_m, traj.end_m], float)
     if traj.kind == "waypoints":
         return np.array(traj.points_m, float)
-    if traj.kind == "random":
-        return traj.points(0)[0]
     return None
 
 
@@ -335,7 +333,7 @@ def _geometry_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
     for i, t in enumerate(cfg.targets):
         tr = t.trajectory
         f = f"targets.{i}.trajectory"
-        verts = polyline_m(tr) if tr.kind != "random" else None  # a random path: its draws are checked below
+        verts = polyline_m(tr)
         if verts is not None:
             names_v = (("start_m", "end_m") if tr.kind == "transit" else
                        tuple(f"points_m.{j}" for j in range(len(verts))))
@@ -417,14 +415,14 @@ def _run_times_s(cfg: RunConfig, num) -> np.ndarray:
 
 
 def _trajectories(cfg: RunConfig):
-    """The run's trajectories (:func:`~isac_cli.channel.kinematics.make_trajectories`), or the
-    message of the target whose random path cannot be drawn."""
-    from ..channel.kinematics import make_trajectories
+    """``(trajectories, None)`` of the run (:func:`~isac_cli.channel.kinematics.make_trajectories`),
+    or ``(None, TrajectoryError)`` naming the target whose random path cannot be drawn."""
+    from ..channel.kinematics import TrajectoryError, make_trajectories
 
     try:
         return make_trajectories(cfg.targets), None
-    except ValueError as exc:
-        return None, str(exc)
+    except TrajectoryError as exc:
+        return None, exc
 
 
 def _aliasing_issues(cfg: RunConfig, num) -> Iterable[Issue]:
@@ -432,10 +430,10 @@ def _aliasing_issues(cfg: RunConfig, num) -> Iterable[Issue]:
     Doppler would alias (40 m/s reads as -0.49 m/s), so it is refused, not silently folded."""
     from ..geometry import range_rate
 
-    trajectories, why = _trajectories(cfg)
+    trajectories, err = _trajectories(cfg)
     if trajectories is None:
-        i = next(i for i, t in enumerate(cfg.targets) if repr(t.name) in why)
-        yield Issue(f"targets.{i}.trajectory", _describe_trajectory(cfg.targets[i].trajectory), why.split(": ", 1)[1])
+        yield Issue(f"targets.{err.index}.trajectory", _describe_trajectory(cfg.targets[err.index].trajectory),
+                    err.detail)
         return
 
     nyq = num.range_rate_nyquist_mps

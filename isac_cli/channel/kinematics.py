@@ -152,24 +152,38 @@ def min_separation_m(a, b, duration_s: float) -> float:
     return float(np.linalg.norm(a.state(t)[0] - b.state(t)[0], axis=1).min())
 
 
+class TrajectoryError(ValueError):
+    """Target ``index`` (named ``name``) has no trajectory to fly: ``detail`` says why."""
+
+    def __init__(self, index: int, name: str, detail: str):
+        self.index, self.name, self.detail = index, name, detail
+        super().__init__(f"target {name!r}: {detail}")
+
+
 def make_trajectories(targets) -> list:
-    """Trajectories of a target list (``TargetConfig``), in order.
+    """Trajectories of a target list (``TargetConfig``), in order; :class:`TrajectoryError`
+    names the target whose random path cannot be drawn.
 
     A ``random`` path with ``min_separation_m > 0`` is drawn again (attempt 1, 2, ...) while it
     comes closer than that to any target before it, over their common duration."""
     out = []
-    for tc in targets:
+    for i, tc in enumerate(targets):
         cfg = tc.trajectory
-        if cfg.kind != "random" or cfg.min_separation_m <= 0 or not out:
-            out.append(make_trajectory(cfg))
-            continue
-        for attempt in range(MAX_SEPARATION_ATTEMPTS):
-            tr = _random(cfg, attempt)
-            if all(min_separation_m(tr, o, min(tr.duration_s, o.duration_s)) >= cfg.min_separation_m for o in out):
-                break
-        else:
-            raise ValueError(f"target {tc.name!r}: no random path in {MAX_SEPARATION_ATTEMPTS} draws keeps "
-                             f"{cfg.min_separation_m:g} m from the targets before it; widen the box or lower "
-                             "min_separation_m")
+        try:
+            if cfg.kind != "random" or cfg.min_separation_m <= 0 or not out:
+                out.append(make_trajectory(cfg))
+                continue
+            for attempt in range(MAX_SEPARATION_ATTEMPTS):
+                tr = _random(cfg, attempt)
+                if all(min_separation_m(tr, o, min(tr.duration_s, o.duration_s)) >= cfg.min_separation_m for o in out):
+                    break
+            else:
+                raise TrajectoryError(i, tc.name, f"no random path in {MAX_SEPARATION_ATTEMPTS} draws keeps "
+                                      f"{cfg.min_separation_m:g} m from the targets before it; widen the box or "
+                                      "lower min_separation_m")
+        except TrajectoryError:
+            raise
+        except ValueError as exc:  # a random path without an admissible draw (RandomPathConfig.points)
+            raise TrajectoryError(i, tc.name, str(exc)) from None
         out.append(tr)
     return out

@@ -110,7 +110,9 @@ def error_series(truth: list[dict], tracks: list[dict]) -> dict[str, list[dict]]
         ts, cands = truth_by_cpi[c], by_cpi.get(c, [])
         if not cands:
             continue
-        d2 = np.array([[(r["x_m"] - t["x_m"]) ** 2 + (r["y_m"] - t["y_m"]) ** 2 for r in cands] for t in ts])
+        txy = np.array([[t["x_m"], t["y_m"]] for t in ts])
+        cxy = np.array([[r["x_m"], r["y_m"]] for r in cands])
+        d2 = ((txy[:, None, :] - cxy[None, :, :]) ** 2).sum(axis=-1)  # [truth, track]
         if len(ts) == 1:
             pairs = [(0, int(np.argmin(d2[0])))]
         else:

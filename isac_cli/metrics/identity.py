@@ -154,6 +154,9 @@ def clear_mot(objects: pd.DataFrame, candidates: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, columns=["cpi", "target", "identity", "switch"])
 
 
+IDF1_KEYS = ("idtp", "idfp", "idfn", "idf1", "idp", "idr")  # what :func:`idf1` returns, in order
+
+
 def idf1(objects: pd.DataFrame, hyps: pd.DataFrame, candidates: pd.DataFrame) -> dict[str, float]:
     """IDTP / IDFP / IDFN / IDF1 / IDP / IDR (module docstring).
 
@@ -215,10 +218,20 @@ def identity_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
     (so clutter tracks count as IDFP there only).
     """
     objects, hyps, cand = identity_inputs(truth, det, tracks, id_policy, gates, max_distance_m)
-    hyps = hyps[["cpi", "identity"]]
     matches = clear_mot(objects, cand)
+    per, pooled = identity_scores(objects, hyps, cand, matches)
+    return per, pooled, matches
+
+
+def identity_scores(objects: pd.DataFrame, hyps: pd.DataFrame, cand: pd.DataFrame, matches: pd.DataFrame,
+                    targets=None) -> tuple[dict, dict]:
+    """``(per_target, pooled)`` of :func:`identity_metrics` from its inputs and CLEAR-MOT matches;
+    ``targets``: score these (a target never observable gets empty scores), default those matched."""
+    hyps = hyps[["cpi", "identity"]]
+    groups = dict(list(matches.groupby("target", sort=True)))
     per = {}
-    for target, g in matches.groupby("target", sort=True):
+    for target in (sorted(groups) if targets is None else targets):
+        g = groups.get(target, matches.iloc[:0])
         n = len(g)
         hit = g.identity.notna()
         ids = g.identity[hit]
@@ -233,4 +246,4 @@ def identity_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFram
     pooled["target_identities"] = float(np.mean([m["target_identities"] for m in per.values()])) if per else \
         float("nan")
     pooled["track_lives"] = float(hyps.identity.nunique()) if len(hyps) else 0.0
-    return per, pooled, matches
+    return per, pooled

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .multitarget import gospa
+from .multitarget import gospa_per_cpi
 
 
 def mota_motp(objects: pd.DataFrame, hyps: pd.DataFrame, candidates: pd.DataFrame,
@@ -78,13 +78,10 @@ def gospa_per_target(truth_xy: dict, est_xy: dict, cpis, cutoff_m: float) -> dic
     truth_xy, est_xy : ``{cpi: positions [n, 2]}`` of the observable targets and the measured
     states; cpis : the run's CPIs.
     """
-    none = np.zeros((0, 2))
     parts = {"distance": [], "localisation": [], "missed": [], "false": []}
-    for c in cpis:
-        tt, ee = truth_xy.get(c, none), est_xy.get(c, none)
+    for tt, _, g in gospa_per_cpi(truth_xy, est_xy, cpis, cutoff_m):
         if not len(tt):
             continue
-        g = gospa(ee, tt, cutoff_m)
         n = len(tt)
         parts["distance"].append(g["distance"] ** 2 / n)
         for k in ("localisation", "missed", "false"):

@@ -51,3 +51,13 @@ def gospa(est: np.ndarray, truth: np.ndarray, c: float = 20.0, p: float = 2.0) -
     out["false"] = c**p / 2 * (m - n_assigned)
     out["distance"] = float((out["localisation"] + out["missed"] + out["false"]) ** (1 / p))
     return out
+
+
+def gospa_per_cpi(truth_xy: dict, est_xy: dict, cpis, c: float = 20.0, p: float = 2.0):
+    """``(truth [n, d], estimates [m, d], gospa dict)`` of every CPI in ``cpis`` with a truth or an
+    estimate; truth_xy, est_xy : ``{cpi: positions}`` (a CPI missing from one has none there)."""
+    none = np.zeros((0, 2))
+    for k in cpis:
+        tt, ee = truth_xy.get(k, none), est_xy.get(k, none)
+        if len(tt) or len(ee):
+            yield tt, ee, gospa(ee, tt, c, p)

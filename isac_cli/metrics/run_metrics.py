@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from ..config.run import Gates  # noqa: F401  (the metrics' gates, derived from the configuration)
-from .multitarget import gospa, ospa
+from .multitarget import gospa_per_cpi, ospa
 from .stats import chi2_verdict
 
 
@@ -144,13 +144,19 @@ def on_target_states(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFr
     return _states_on_target(t, measured, coasted, target_observable(truth_t))
 
 
+def on_target(range_m, rate_mps, true_range_m, true_rate_mps, gates: Gates) -> np.ndarray:
+    """Whether detections lie in the on-target window of their truth: |excess-range error| <=
+    ``gates.on_target_range_m`` and |range-rate error| <= ``gates.on_target_rate_mps`` (bool array)."""
+    return (np.abs(np.asarray(range_m) - np.asarray(true_range_m)) <= gates.on_target_range_m) & \
+        (np.abs(np.asarray(rate_mps) - np.asarray(true_rate_mps)) <= gates.on_target_rate_mps)
+
+
 def _track_verdicts(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, gates: Gates):
     """``(t, measured)``: the track rows with ``on`` (updated in their CPI by a detection on the
     target) and the mask of measured updates; shared by both variants of :func:`on_target_states`."""
     d = det.merge(truth_t[["cpi", "pair", "excess_range_m", "range_rate_mps"]], on=["cpi", "pair"],
                   suffixes=("", "_true"))
-    d["on"] = ((d.excess_range_m - d.excess_range_m_true).abs() <= gates.on_target_range_m) & \
-        ((d.range_rate_mps - d.range_rate_mps_true).abs() <= gates.on_target_rate_mps)
+    d["on"] = on_target(d.excess_range_m, d.range_rate_mps, d.excess_range_m_true, d.range_rate_mps_true, gates)
     t = tracks.merge(d[["cpi", "pair", "rank", "on"]], left_on=["cpi", "pair", "detection"],
                      right_on=["cpi", "pair", "rank"], how="left")
     t["on"] = t["on"].fillna(False).astype(bool)
@@ -253,17 +259,10 @@ def multitarget_metrics(truth: pd.DataFrame, tracks: pd.DataFrame, dim_z: int = 
     meas = _measured(tracks)
     out = {"track_ids": float(meas.track.nunique()) if len(meas) else 0.0}
     truths = truth[truth.observable].drop_duplicates(["cpi", "target"])
-    tcpi = _xy_by_cpi(truths)
-    ecpi = _xy_by_cpi(meas)
-    none = np.zeros((0, 2))
     o, g = [], {"distance": [], "localisation": [], "missed": [], "false": []}
     c_m = gates.ospa_cutoff_m
-    for c in sorted(truth.cpi.unique()):
-        tt, ee = tcpi.get(c, none), ecpi.get(c, none)
-        if len(tt) == 0 and len(ee) == 0:
-            continue
+    for tt, ee, gg in gospa_per_cpi(_xy_by_cpi(truths), _xy_by_cpi(meas), sorted(truth.cpi.unique()), c_m):
         o.append(ospa(ee, tt, c_m))
-        gg = gospa(ee, tt, c_m)
         for k in g:
             g[k].append(gg[k] ** 2 if k == "distance" else gg[k])
     o = np.asarray(o)

@@ -10,7 +10,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..campaign import store
-from ..plugins import FamilyResult, RunData
+import numpy as np
+
+from ..plugins import POOLED_TARGET, FamilyResult, RunData
 
 COL_W = 3.5  # column width [in]
 
@@ -49,3 +51,14 @@ def family_result(d: Path, family: str) -> FamilyResult:
 def pooled_result(out: Path, campaign: str, family: str) -> FamilyResult:
     """The rows and tables of pooled family ``family`` over ``campaign``'s runs (verified)."""
     return store.load_pooled_result(Path(out), campaign, family)
+
+
+def metric_values(dirs, family: str, target: str = POOLED_TARGET) -> dict[str, np.ndarray]:
+    """``{metric: values}`` that family ``family`` stored for ``target`` in the runs at ``dirs``,
+    in their order (every pair's row; text-valued metrics such as verdicts left out)."""
+    vals: dict[str, list] = {}
+    for d in dirs:
+        for r in family_result(d, family).rows:
+            if r["target"] == target and isinstance(r["value"], (int, float)):
+                vals.setdefault(r["metric"], []).append(r["value"])
+    return {k: np.asarray(v, float) for k, v in vals.items()}

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from ...plugins import figure
-from ...report.reading import COL_W, family_result, seed_dirs
-from .macros import GNB_HEIGHTS_M, UAV_ALTITUDES_M, configuration
+from ...report.reading import COL_W, campaign_run_dirs, load_run, metric_values, seed_dirs
+from .macros import (BISTATIC_UE_AZIMUTHS_DEG, GNB_HEIGHTS_M, UAV_ALTITUDES_M, bistatic_configuration,
+                     configuration)
 
 
 def grid(out: Path, metric: str) -> np.ndarray:
@@ -16,9 +17,8 @@ def grid(out: Path, metric: str) -> np.ndarray:
     g = np.full((len(GNB_HEIGHTS_M), len(UAV_ALTITUDES_M)), np.nan)
     for i, gh in enumerate(GNB_HEIGHTS_M):
         for k, ua in enumerate(UAV_ALTITUDES_M):
-            v = [r["value"] for d in seed_dirs(out, "coverage", configuration(gh, ua))
-                 for r in family_result(d, "coverage").rows if r["metric"] == metric and r["target"] == "uav1"]
-            if v:
+            v = metric_values(seed_dirs(out, "coverage", configuration(gh, ua)), "coverage", "uav1").get(metric)
+            if v is not None and len(v):
                 g[i, k] = float(np.mean(v))
     return g
 
@@ -47,10 +47,7 @@ def fig_coverage(out: Path, plt):
 
 def random_transit_values(out: Path, campaign: str, metric: str) -> np.ndarray:
     """``metric`` of the tracking family (target uav1) of every run of ``campaign``."""
-    from ...report.reading import campaign_run_dirs
-
-    return np.array([r["value"] for d in campaign_run_dirs(out, campaign) for r in family_result(d, "tracking").rows
-                     if r["metric"] == metric and r["target"] == "uav1"], float)
+    return metric_values(campaign_run_dirs(out, campaign), "tracking", "uav1").get(metric, np.zeros(0))
 
 
 @figure("random_transits", "random_transits", "p00", extra=(("random_transits_canyon", "p00"),))
@@ -81,28 +78,25 @@ def fig_random_transits(out: Path, plt):
 def bistatic_rows(out: Path) -> list[dict]:
     """Per configuration of campaigns/bistatic_angle.yaml: median bistatic angle [deg], pooled
     on-target detections k / observable CPIs n, mean range / azimuth RMSE and detection SNR."""
-    from ...report.reading import load_run
-
     rows = []
-    for conf in (f"phi{p:03d}" for p in (180, 150, 120, 90, 60, 30, 0)):
-        beta, k, n, rng, az, snr = [], 0.0, 0.0, [], [], []
-        for d in seed_dirs(out, "bistatic_angle", conf):
-            run = load_run(d)
-            t = run.table("truth")
-            beta.append(float(t[t.target == "uav1"].bistatic_angle_deg.median()))
-            cv = {r["metric"]: r["value"] for r in run.family_result("coverage").rows if r["target"] == "uav1"}
-            k, n = k + cv["pd_observable"] * cv["observable_cpi"], n + cv["observable_cpi"]
-            me = {r["metric"]: r["value"] for r in run.family_result("measurement").rows if r["target"] == "uav1"}
-            rng.append(me["range_rmse_m"])
-            az.append(me["azimuth_rmse_deg"])
-            snr.append(me["snr_db"])
+    for az in BISTATIC_UE_AZIMUTHS_DEG:
+        dirs = seed_dirs(out, "bistatic_angle", bistatic_configuration(az))
+        if not dirs:
+            continue
+        beta = [float(t[t.target == "uav1"].bistatic_angle_deg.median()) for t in
+                (load_run(d).table("truth") for d in dirs)]
+        cv, me = metric_values(dirs, "coverage", "uav1"), metric_values(dirs, "measurement", "uav1")
+        n = float(cv["observable_cpi"].sum())
         if n:
-            rows.append({"beta_deg": float(np.mean(beta)), "k": k, "n": n, "range_rmse_m": float(np.mean(rng)),
-                         "azimuth_rmse_deg": float(np.mean(az)), "snr_db": float(np.mean(snr))})
+            rows.append({"beta_deg": float(np.mean(beta)), "k": float((cv["pd_observable"] * cv["observable_cpi"]).sum()),
+                         "n": n, "range_rmse_m": float(np.mean(me["range_rmse_m"])),
+                         "azimuth_rmse_deg": float(np.mean(me["azimuth_rmse_deg"])),
+                         "snr_db": float(np.mean(me["snr_db"]))})
     return sorted(rows, key=lambda r: r["beta_deg"])
 
 
-@figure("bistatic_angle", "bistatic_angle", "phi090", extra=(("bistatic_angle", "phi000"), ("bistatic_angle", "phi180")))
+@figure("bistatic_angle", "bistatic_angle", bistatic_configuration(90),
+        extra=(("bistatic_angle", bistatic_configuration(0)), ("bistatic_angle", bistatic_configuration(180))))
 def fig_bistatic_angle(out: Path, plt):
     """P_D, range and azimuth RMSE against the bistatic angle at a fixed echo SNR and range rate."""
     from ..detector.figures import wilson_bars

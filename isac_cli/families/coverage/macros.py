@@ -7,6 +7,11 @@ from ...plugins import macro_family
 GNB_HEIGHTS_M = (10, 25, 40)
 UAV_ALTITUDES_M = (30, 50, 70, 90, 120)
 LETTERS = "ABCDE"
+BISTATIC_UE_AZIMUTHS_DEG = (180, 150, 120, 90, 60, 30, 0)  # campaigns/bistatic_angle.yaml: UE around the target
+
+
+def bistatic_configuration(azimuth_deg: int) -> str:
+    return f"phi{azimuth_deg:03d}"
 
 
 def configuration(gnb_m: int, uav_m: int) -> str:

@@ -4,7 +4,9 @@ detection probability, on observable CPIs and on all of them."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
+from ...metrics.run_metrics import on_target
 from ...plugins import POOLED_PAIR, FamilyResult, RunData, metric_family
 
 
@@ -25,9 +27,8 @@ def coverage_family(run: RunData) -> FamilyResult:
     g = run.config.gates
     for target, t in truth.groupby("target", sort=True):
         j = t.merge(det, on=["cpi", "pair"], how="left", suffixes=("_true", ""))
-        on = ((j.excess_range_m - j.excess_range_m_true).abs() <= g.on_target_range_m) & \
-            ((j.range_rate_mps - j.range_rate_mps_true).abs() <= g.on_target_rate_mps)
-        hit = on.groupby(j.cpi).any()
+        hit = pd.Series(on_target(j.excess_range_m, j.range_rate_mps, j.excess_range_m_true, j.range_rate_mps_true,
+                                  g)).groupby(j.cpi.to_numpy()).any()
         per = t.groupby("cpi").agg(visible=("visible", "any"), observable=("observable", "any"))
         hit = hit.reindex(per.index, fill_value=False)
         n, n_obs = len(per), int(per.observable.sum())

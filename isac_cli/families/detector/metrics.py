@@ -38,7 +38,7 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 
-from ...metrics.run_metrics import Gates
+from ...metrics.run_metrics import Gates, on_target
 from ...metrics.stats import wilson_interval
 from ...phy import cfar as cf
 from ...phy.cfar_theory import alpha_ca_gamma, alpha_os_gamma, pfa_os_gamma
@@ -220,18 +220,13 @@ def detector_pfa_pooled(runs: list[RunData]) -> FamilyResult:
 
 # -- detector_pd -------------------------------------------------------------------------------
 
-def _on_target(range_m, rate_mps, true_range_m, true_rate_mps, gates: Gates) -> np.ndarray:
-    return (np.abs(np.asarray(range_m) - np.asarray(true_range_m)) <= gates.on_target_range_m) & \
-        (np.abs(np.asarray(rate_mps) - np.asarray(true_rate_mps)) <= gates.on_target_rate_mps)
-
-
 def detection_table(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates) -> pd.DataFrame:
     """One row per observable (CPI, pair, target): truth excess range / range rate, whether a
     reported detection lies on target, and the largest SNR among the on-target detections."""
     obs = truth[truth.observable][["cpi", "pair", "target", "excess_range_m", "range_rate_mps", "y_m"]]
     d = det[["cpi", "pair", "excess_range_m", "range_rate_mps", "snr_db"]].merge(
         obs, on=["cpi", "pair"], suffixes=("", "_true"))
-    d = d[_on_target(d.excess_range_m, d.range_rate_mps, d.excess_range_m_true, d.range_rate_mps_true, gates)]
+    d = d[on_target(d.excess_range_m, d.range_rate_mps, d.excess_range_m_true, d.range_rate_mps_true, gates)]
     best = d.groupby(["cpi", "pair", "target"], as_index=False).snr_db.max().rename(columns={"snr_db": "echo_snr_db"})
     out = obs.merge(best, on=["cpi", "pair", "target"], how="left")
     out["detected"] = out.echo_snr_db.notna()
@@ -374,7 +369,7 @@ def roc_table(truth: pd.DataFrame, cpi: pd.DataFrame, cfg) -> pd.DataFrame:
     obs = truth[truth.observable][["cpi", "pair", "target", "excess_range_m", "range_rate_mps"]]
     c = candidate_frame(cpi)
     d = c.merge(obs, on=["cpi", "pair"])
-    on = _on_target(d.range_bin * num.range_bin_m, (d.doppler_bin - nd // 2) * num.doppler_bin_mps,
+    on = on_target(d.range_bin * num.range_bin_m, (d.doppler_bin - nd // 2) * num.doppler_bin_mps,
                     d.excess_range_m, d.range_rate_mps, gates)
     best = d[on].groupby(["cpi", "pair", "target"], as_index=False).agg(onmax_db=("margin_db", "max"),
                                                                         onsnr_db=("snr_db", "max"))

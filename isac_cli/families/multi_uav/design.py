@@ -124,6 +124,11 @@ def resolution_pair(dimension: str, separation_cells: float, range_cell_m: float
     raise ValueError(f"dimension: got {dimension!r}; expected range or doppler")
 
 
+def resolution_configuration(dimension: str, separation_cells: float) -> str:
+    """Configuration name of one point of the study, e.g. ``range_1p5``."""
+    return f"{dimension}_{str(separation_cells).replace('.', 'p')}"
+
+
 def resolution_configurations(range_cell_m: float, rate_cell_mps: float, duration_s: float = 6.0) -> dict:
     """The configurations of campaigns/resolution.yaml: ``{name: {"targets": [...]}}``."""
     out = {}
@@ -138,5 +143,5 @@ def resolution_configurations(range_cell_m: float, rate_cell_mps: float, duratio
                                                              "end_m": [round(float(x), 4) for x in end],
                                                              "speed_mps": round(speed, 6)},
                                 "rcs": {"kind": "explicit", "rcs_dbsm": 13.9}})
-            out[f"{dim}_{str(s).replace('.', 'p')}"] = {"targets": targets}
+            out[resolution_configuration(dim, s)] = {"targets": targets}
     return out

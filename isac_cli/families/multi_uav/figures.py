@@ -6,28 +6,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ...plugins import POOLED_TARGET, figure
-from ...report.reading import COL_W, family_result, seed_dirs
+from ...plugins import figure
+from ...report.reading import COL_W, metric_values, seed_dirs
 from .macros import NUM_UAVS
 
 VARIANTS = (("", "GNN, ideal", "C0", "o-"), ("_jpda", "JPDA, ideal", "C1", "s-"),
             ("_testbed", "GNN, testbed", "C0", "o--"), ("_jpda_testbed", "JPDA, testbed", "C1", "s--"))
 
 
-def pooled_by_configuration(out: Path, campaign: str, configuration: str) -> dict[str, np.ndarray]:
-    """``{metric: values over seeds}`` of the multi_target family's pooled rows."""
-    vals: dict[str, list] = {}
-    for d in seed_dirs(out, campaign, configuration):
-        for r in family_result(d, "multi_target").rows:
-            if r["target"] == POOLED_TARGET:
-                vals.setdefault(r["metric"], []).append(r["value"])
-    return {k: np.asarray(v, float) for k, v in vals.items()}
-
-
 def _series(out: Path, suffix: str, metric: str):
     ns, m, s = [], [], []
     for n in NUM_UAVS.values():
-        v = pooled_by_configuration(out, "multi_uav", f"n{n}{suffix}").get(metric)
+        v = metric_values(seed_dirs(out, "multi_uav", f"n{n}{suffix}"), "multi_target").get(metric)
         if v is None or not np.isfinite(v).any():
             continue
         v = v[np.isfinite(v)]
@@ -86,19 +76,14 @@ def fig_idf1(out: Path, plt):
 
 def _resolution_curve(out: Path, dimension: str):
     """(separation in cells, CPIs with both separate, CPIs) per configuration of the dimension."""
-    from .design import RESOLUTION_SEPARATIONS_CELLS
+    from .design import RESOLUTION_SEPARATIONS_CELLS, resolution_configuration
 
     rows = []
     for s in RESOLUTION_SEPARATIONS_CELLS:
-        conf = f"{dimension}_{str(s).replace('.', 'p')}"
-        k = n = 0.0
-        sep = []
-        for d in seed_dirs(out, "resolution", conf):
-            m = {r["metric"]: r["value"] for r in family_result(d, "resolution").rows}
-            k, n = k + m["both_cpi"], n + m["cpis"]
-            sep.append(m[f"separation_{'range' if dimension == 'range' else 'rate'}_cells"])
-        if n:
-            rows.append((float(np.mean(sep)), k, n))
+        m = metric_values(seed_dirs(out, "resolution", resolution_configuration(dimension, s)), "resolution")
+        if m and m["cpis"].sum():
+            sep = m[f"separation_{'range' if dimension == 'range' else 'rate'}_cells"]
+            rows.append((float(np.mean(sep)), m["both_cpi"].sum(), m["cpis"].sum()))
     return np.array(rows).reshape(-1, 3)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...metrics.identity import clear_mot, identity_inputs, idf1
+from ...metrics.identity import IDF1_KEYS, clear_mot, identity_inputs, identity_scores
 from ...metrics.mot import gospa_per_target, mota_motp, time_to_track_s, track_purity
 from ...metrics.run_metrics import _measured, _xy_by_cpi
 from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
@@ -25,23 +25,20 @@ def multi_target_family(run: RunData) -> FamilyResult:
     t_of_cpi = dict(zip(truth.cpi.to_numpy().tolist(), truth.t_s.to_numpy().tolist()))
     ttt = time_to_track_s(objects, matches, t_of_cpi)
     targets = sorted(truth.target.unique())
+    per, ident = identity_scores(objects, hyps, cand, matches, targets)
     for target in targets:
-        g = matches[matches.target == target]
-        mine = set(g.identity.dropna())
-        row = idf1(objects[objects.target == target], hyps[hyps.identity.isin(mine)][["cpi", "identity"]],
-                   cand[(cand.target == target) & cand.identity.isin(mine)])
-        row.update({"id_switches": float(g.switch.sum()), "matched_pct": 100.0 * float(g.identity.notna().mean())
-                    if len(g) else float("nan"), "time_to_track_s": ttt.get(target, float("nan"))})
+        row = {k: per[target][k] for k in (*IDF1_KEYS, "id_switches", "matched_pct")}
+        row["time_to_track_s"] = ttt.get(target, float("nan"))
         res.add(row, POOLED_PAIR, target)
     mot = mota_motp(objects, hyps, cand, matches)
     pooled = {k: mot[k] for k in ("mota", "motp_m", "fn", "fp", "gt")}
-    pooled.update(idf1(objects, hyps[["cpi", "identity"]], cand))
+    pooled.update({k: ident[k] for k in IDF1_KEYS})
     n = len(targets)
     pooled["num_targets"] = float(n)
     pooled["id_switches"] = mot["id_switches"]
     pooled["id_switches_per_target"] = mot["id_switches"] / n
     pooled["track_purity"] = track_purity(matches)[0]
-    pooled["track_lives"] = float(hyps.identity.nunique()) if len(hyps) else 0.0
+    pooled["track_lives"] = ident["track_lives"]
     t = np.array([v for v in ttt.values() if np.isfinite(v)])
     pooled["time_to_track_s"] = float(t.mean()) if len(t) else float("nan")
     pooled["tracked_targets"] = float(len(t))
