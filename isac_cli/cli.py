@@ -270,9 +270,10 @@ def render_tex(
     except FamilyError as exc:
         _fail(f"error: {exc}")
     used: dict = {}
+    provenance: dict = {}
     try:
         written, missing = render_all(tidy, [templates, *template_dirs()], out / "tex", configs, inputs=read,
-                                      profile=profile, used=used)
+                                      profile=profile, used=used, provenance=provenance)
     except TemplateError as exc:
         _fail(f"error: {exc}")
     for w in written:
@@ -282,6 +283,12 @@ def render_tex(
                + (f"; no {profile} configuration, rendered as run: {', '.join(other)}" if other else ""))
     if missing:
         typer.echo(f"{len(missing)} macro(s) not determined by any run: {' '.join(missing)}", err=True)
+        # the campaigns those macros read that have no runs under --out: what would fill them
+        ran = set(tidy.campaign) if len(tidy) else set()
+        absent = sorted({src.campaign for m in missing for src in provenance.get(m, ()) if src.campaign not in ran})
+        if absent:
+            typer.echo(f"  they read campaign(s) with no runs in {out / 'runs'}: {', '.join(absent)} "
+                       f"(isac run campaigns/<name>.yaml, then aggregate)", err=True)
         if not allow_missing:
             raise typer.Exit(1)
 

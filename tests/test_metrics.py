@@ -166,6 +166,9 @@ def test_render_numbers_come_from_the_runs_and_ablations_are_paired(tmp_path):
     tpl = str(ROOT / "templates")
     res = runner.invoke(app, ["render-tex", "--out", str(out), "--templates", tpl])
     assert res.exit_code == 1 and "CAMPnlosLos" in res.output  # no NLOS run: missing, listed
+    hint = next(ln for ln in res.output.splitlines() if "campaign(s) with no runs" in ln)
+    absent = hint.split(": ", 1)[1].split(" (")[0].split(", ")
+    assert "nlos" in absent and "multi_uav" in absent and "flat_los" not in absent  # what would fill them
     res = runner.invoke(app, ["render-tex", "--out", str(out), "--templates", tpl, "--allow-missing"])
     assert res.exit_code == 0
     tex = out / "tex" / "campaign_numbers.tex"
