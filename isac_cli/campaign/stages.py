@@ -82,7 +82,17 @@ def run_stage(st: Stage, cfg: RunConfig, scene: Scene, seed: int, upstream: dict
 def compute_truth(scenario: ScenarioConfig, scene: Scene, seed: int, upstream) -> dict[str, pd.DataFrame]:
     from ..channel.emulator import ChannelEmulator
 
-    return {"truth": ChannelEmulator(scenario, scene).truth()}
+    if not scenario.cells:
+        return {"truth": ChannelEmulator(scenario, scene).truth()}
+    frames, offset = [], 0
+    for cell, sc in enumerate(scenario.cell_scenarios()):
+        t = ChannelEmulator(sc, scene).truth()
+        t["pair"] = t["pair"] + offset
+        t.insert(t.columns.get_loc("pair") + 1, "cell", cell)
+        frames.append(t)
+        offset += len(sc.ues)
+    truth = pd.concat(frames, ignore_index=True)
+    return {"truth": truth.sort_values(["cpi", "target", "pair"], kind="stable").reset_index(drop=True)}
 
 
 SNAPSHOT_COLUMNS = ["cpi", "pair", "deflation", "range_bin", "range_m", "doppler_bin", "range_rate_mps", "power"]
@@ -97,12 +107,22 @@ class SensingSource:
     produce the same tables from one implementation.
     """
 
-    def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int):
+    def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, cell: int = 0):
         from ..channel.emulator import ChannelEmulator
         from ..phy.pipeline import SensingPipeline
         from ..phy.sm_sens import run_limits
 
-        self.scenario, self.sensing, self.seed = scenario, sensing, int(seed)
+        if type(scenario) is not ScenarioConfig:
+            scenario = scenario.scenario()
+        cells = scenario.cell_scenarios()
+        if not 0 <= cell < len(cells):
+            raise ValueError(f"cell {cell}: the scenario has {len(cells)} cell(s)")
+        # one cell's gNB: its own pairs (numbered after the earlier cells') and its own streams
+        self.cell = int(cell)
+        self.pair_offset = sum(len(c.ues) for c in scenario.cell_list[:cell])
+        self.multicell = bool(scenario.cells)
+        self.scenario, self.sensing, self.seed = cells[cell], sensing, cell_seed(int(seed), cell)
+        scenario = cells[cell]
         self.em = ChannelEmulator(scenario, scene)
         self.phy = SensingPipeline.from_config(scenario, sensing)
         # the report's fields carry what the gates can produce (the receiver expects the same)
@@ -125,8 +145,9 @@ class SensingSource:
         if self.em.dropped(c, self.seed):
             ms = (time.perf_counter() - t0) * 1e3
             for k in range(self.num_pairs):
-                self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": True, "num_detections": 0})
-                self.timing.append({"cpi": c, "pair": k, "channel_ms": ms})
+                self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": self.pair_offset + k, "dropped": True,
+                                  "num_detections": 0, **self._cell_col})
+                self.timing.append({"cpi": c, "pair": self.pair_offset + k, "channel_ms": ms})
             return None
         hs, diag = self.em.cpi(c, self.seed)
         return hs, diag, (time.perf_counter() - t0) * 1e3
@@ -144,33 +165,40 @@ class SensingSource:
 
     @compute_boundary
     def sense(self, c: int, k: int, received):
-        """The gNB of one pair: its SRS channel estimate of what it received
-        (:func:`~isac_cli.phy.preprocess.srs_estimate`), then the sensing pipeline; returns
-        ``(report, sdiag, sensing_ms, h)`` with ``h : complex64 [port, occasion, tone]``."""
+        """The gNB of one pair (``k``: the cell's own index): its SRS channel estimate of what it
+        received (:func:`~isac_cli.phy.preprocess.srs_estimate`), then the sensing pipeline; returns
+        ``(report, sdiag, sensing_ms, h)`` with ``h : complex64 [port, occasion, tone]``; the
+        report carries the run's pair id (the cell's offset + ``k``)."""
         ts = time.perf_counter()
         h = srs_estimate(received)
-        report, sdiag = self.phy.process(h, k, c, self.t_s(c))
+        report, sdiag = self.phy.process(h, self.pair_offset + k, c, self.t_s(c))
         return report, sdiag, (time.perf_counter() - ts) * 1e3, h
 
     @compute_boundary
     def record(self, c: int, k: int, h, decoded, sdiag: dict, diag: dict, payload_len: int, channel_ms: float,
                sensing_ms: float, codec_ms: float) -> None:
-        """The stage's rows of one (CPI, pair), from the report as the wire carries it."""
-        self.timing.append({"cpi": c, "pair": k, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
+        """The stage's rows of one (CPI, pair ``k`` of this cell), from the report as the wire carries it."""
+        g = self.pair_offset + k
+        self.timing.append({"cpi": c, "pair": g, "channel_ms": channel_ms, "sensing_ms": sensing_ms,
                             "codec_ms": codec_ms})
         self.dets.append((c, decoded))
         hist = sdiag.pop("_margin_hist", None)
         if hist is not None:
-            self.margin_hist[k] = hist if k not in self.margin_hist else self.margin_hist[k] + hist
-        row = {"cpi": c, "t_s": self.t_s(c), "pair": k, "dropped": False, "num_detections": len(decoded),
-               "report_bytes": payload_len}
+            self.margin_hist[g] = hist if g not in self.margin_hist else self.margin_hist[g] + hist
+        row = {"cpi": c, "t_s": self.t_s(c), "pair": g, "dropped": False, "num_detections": len(decoded),
+               "report_bytes": payload_len, **self._cell_col}
         row.update(sdiag)
         row.update(diag["cpi"])
         row.update(diag["pairs"][k])
         self.rows.append(row)
         if c in self.snapshot_cpis:
             for name, pm in self.phy.snapshot(h).items():
-                self.snaps.append(_snapshot_frame(c, k, name, pm, self.phy))
+                self.snaps.append(_snapshot_frame(c, g, name, pm, self.phy))
+
+    @property
+    def _cell_col(self) -> dict:
+        # a multi-cell run's cpi rows name their cell; a single-cell run's table is unchanged
+        return {"cell": self.cell} if self.multicell else {}
 
     def tables(self) -> dict[str, pd.DataFrame]:
         """The stage's artifacts: detections, cpi, timing, margins, rd_snapshot."""
@@ -196,22 +224,49 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
     """
     from ..phy.sm_sens import decode, encode
 
-    src = SensingSource(scenario, sensing, scene, seed)
-    for c in range(src.num_cpi):
-        got = src.channel(c)
-        if got is not None:
-            hs, diag, channel_ms = got
-            for k, received in enumerate(hs):
-                report, sdiag, sensing_ms, h = src.sense(c, k, received)
-                # SM-SENS transport: the xApp sees exactly what the wire format carries
-                tt = time.perf_counter()
-                payload = encode(report, src.limits)
-                decoded = decode(payload)
-                codec_ms = (time.perf_counter() - tt) * 1e3
-                src.record(c, k, h, decoded, sdiag, diag, len(payload), channel_ms, sensing_ms, codec_ms)
+    sources = [SensingSource(scenario, sensing, scene, seed, cell) for cell in range(1 + len(scenario.cells))]
+    for c in range(sources[0].num_cpi):
+        for src in sources:  # each cell's gNB senses its own pairs
+            got = src.channel(c)
+            if got is not None:
+                hs, diag, channel_ms = got
+                for k, received in enumerate(hs):
+                    report, sdiag, sensing_ms, h = src.sense(c, k, received)
+                    # SM-SENS transport: the xApp sees exactly what the wire format carries
+                    tt = time.perf_counter()
+                    payload = encode(report, src.limits)
+                    decoded = decode(payload)
+                    codec_ms = (time.perf_counter() - tt) * 1e3
+                    src.record(c, k, h, decoded, sdiag, diag, len(payload), channel_ms, sensing_ms, codec_ms)
         if progress:
             progress()
-    return src.tables()
+    if len(sources) == 1:
+        return sources[0].tables()
+    return merge_cell_tables([src.tables() for src in sources])
+
+
+def merge_cell_tables(per_cell: list[dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame]:
+    """The tables of a multi-cell run from each cell's (pairs already numbered run-wide): rows
+    concatenated and ordered by (cpi, pair), as one gNB with all the pairs would have written them."""
+    out = {}
+    for name in per_cell[0]:
+        frames = [t[name] for t in per_cell if len(t[name])]
+        if not frames:
+            out[name] = per_cell[0][name]
+            continue
+        df = pd.concat(frames, ignore_index=True)
+        keys = [k for k in ("cpi", "pair", "rank", "deflation") if k in df.columns]
+        out[name] = df.sort_values(keys, kind="stable").reset_index(drop=True) if keys else df
+    return out
+
+
+def cell_seed(seed: int, cell: int) -> int:
+    """The seed of cell ``cell``'s streams: the run's own for cell 0 (a single-cell run is
+    unchanged), an independent ``SeedSequence(seed, spawn_key=(0xCE11, cell))`` draw for the others."""
+    if cell == 0:
+        return int(seed)
+    w = np.random.SeedSequence(int(seed), spawn_key=(0xCE11, int(cell))).generate_state(2, np.uint32)
+    return int(w[0]) << 32 | int(w[1])
 
 
 def _snapshot_frame(cpi: int, pair: int, name: str, pm: np.ndarray, phy) -> pd.DataFrame:
@@ -230,13 +285,14 @@ def compute_tracking(tracker: TrackerConfig, pairs: list, scene: Scene, seed: in
 
     det = upstream["sensing"]["detections"]
     cpis = upstream["sensing"]["cpi"][["cpi", "t_s"]].drop_duplicates("cpi").sort_values("cpi")
-    geometry = [(np.array(g, float), np.array(u, float)) for g, u in pairs]
+    geometry = [(np.array(g, float), np.array(u, float), float(np.radians(yaw))) for g, u, yaw in pairs]
     has_el = bool(len(det) and det.elevation_deg.notna().any())
     return track_detections(tracker, geometry, has_el, det, cpis)
 
 
 def _pairs(cfg: RunConfig) -> list:
-    return [[list(cfg.gnb.position_m), list(u.position_m)] for u in cfg.ues]
+    """Every pair's ``[p_gnb [m], p_ue [m], gNB yaw [deg]]``, through all cells."""
+    return [[list(c.gnb.position_m), list(u.position_m), c.gnb.yaw_deg] for c in cfg.cell_list for u in c.ues]
 
 
 STAGES: list[Stage] = [

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..config import Numerology, ScenarioConfig, TargetConfig, rng_for
 from ..constants import SPEED_OF_LIGHT
-from ..geometry import ArrayGeometry, BistaticPair, element_positions
+from ..geometry import ArrayGeometry, BistaticPair, element_positions, rotate_yaw
 from . import impairments
 from .kinematics import make_trajectories
 from .link_budget import rcs_for_echo_power_dbsm, sphere_rcs_m2, thermal_noise_dbm, wavelength_m
@@ -58,6 +58,8 @@ class ChannelEmulator:
             raise TypeError(f"ChannelEmulator takes a ScenarioConfig, got {type(cfg).__name__}")
         if type(cfg) is not ScenarioConfig:  # a RunConfig: keep only the channel's slice
             cfg = cfg.scenario()
+        if cfg.cells:
+            raise ValueError("ChannelEmulator emulates one cell; build one per cell from cfg.cell_scenarios()")
         self.cfg = cfg
         self.numerology = Numerology(cfg.radio, cfg.srs)
         self.scene = scene
@@ -65,8 +67,10 @@ class ChannelEmulator:
         self.carrier_hz = r.carrier_hz
         self.lam = wavelength_m(r.carrier_hz)
         a = cfg.gnb.array
+        self.yaw_rad = float(np.radians(cfg.gnb.yaw_deg))
         self.rx = ArrayGeometry(np.array(cfg.gnb.position_m, float),
-                                element_positions(a.num_rows, a.num_cols, a.spacing_wavelengths * self.lam, "y"),
+                                rotate_yaw(element_positions(a.num_rows, a.num_cols, a.spacing_wavelengths * self.lam,
+                                                             "y"), self.yaw_rad),
                                 a.num_rows, a.num_cols)
         self.tracer = TRACERS.get(cfg.channel.tracer)(scene, r.carrier_hz)
         self.t_srs = cfg.srs.period_s
@@ -90,7 +94,7 @@ class ChannelEmulator:
         cfg = self.cfg
         tx = ArrayGeometry(np.array(ue.position_m, float),
                            element_positions(1, ue.num_tx_ports, 0.5 * self.lam, "x"), 1, ue.num_tx_ports)
-        pair = BistaticPair(self.rx.centre_m, tx.centre_m)
+        pair = BistaticPair(self.rx.centre_m, tx.centre_m, self.yaw_rad)
         sc = srs_subcarriers(cfg.srs.num_tones, cfg.srs.comb, ue.comb_offset, cfg.radio.num_prb)
         tone_hz = tone_offsets_hz(sc, cfg.radio.scs_hz, cfg.radio.num_prb)
         seq = srs_sequence(cfg.srs.num_tones, cfg.srs.sequence_group, ue.cyclic_shift, cfg.srs.comb)

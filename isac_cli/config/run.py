@@ -10,7 +10,7 @@ from pydantic import Field, model_validator
 from ..constants import SC_PER_PRB
 from .base import FieldError, Strict
 from .radio import Numerology, RadioConfig, SrsConfig
-from .scenario import ChannelConfig, GnbConfig, ImpairmentConfig, TargetConfig, UeConfig
+from .scenario import CellConfig, ChannelConfig, GnbConfig, ImpairmentConfig, TargetConfig, UeConfig
 from .sensing import SensingConfig
 from .tracker import TrackerConfig
 
@@ -63,6 +63,7 @@ class ScenarioConfig(Strict):
     srs: SrsConfig = SrsConfig()
     gnb: GnbConfig = GnbConfig()
     ues: list[UeConfig] = Field(min_length=1)
+    cells: list[CellConfig] = Field([], max_length=2)
     targets: list[TargetConfig] = []
     channel: ChannelConfig = ChannelConfig()
     impairments: ImpairmentConfig = ImpairmentConfig()
@@ -81,15 +82,76 @@ class ScenarioConfig(Strict):
         return int(np.floor(dur / (self.srs.period_s * self.srs.num_occasions) + 1e-9))
 
     @property
+    def cell_list(self) -> list[CellConfig]:
+        """Every cell, the first (``gnb`` + ``ues``) then ``cells``; pairs are numbered through
+        them in this order (cell 0's UEs, then cell 1's, ...)."""
+        return [CellConfig(gnb=self.gnb, ues=self.ues), *self.cells]
+
+    def cell_scenarios(self) -> list["ScenarioConfig"]:
+        """One single-cell scenario per cell (its gNB and UEs; radio, targets, channel and
+        impairments shared). The first is this scenario without ``cells``."""
+        base = self.model_copy(update={"cells": []})
+        return [base] + [base.model_copy(update={"gnb": c.gnb, "ues": c.ues}) for c in self.cells]
+
+    @property
+    def pair_cells(self) -> list[int]:
+        """The cell of every pair, indexed like ``pair``."""
+        return [i for i, c in enumerate(self.cell_list) for _ in c.ues]
+
+    @property
     def bistatic_pairs(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """``(p_gnb [3], p_ue [3])`` of every bistatic pair [m], indexed like ``pair``."""
-        g = np.array(self.gnb.position_m, float)
-        return [(g.copy(), np.array(u.position_m, float)) for u in self.ues]
+        return [(np.array(c.gnb.position_m, float), np.array(u.position_m, float))
+                for c in self.cell_list for u in c.ues]
+
+    @property
+    def pair_yaw_rad(self) -> list[float]:
+        """Boresight yaw of each pair's gNB [rad], indexed like ``pair``."""
+        return [float(np.radians(c.gnb.yaw_deg)) for c in self.cell_list for _ in c.ues]
 
     @property
     def has_elevation(self) -> bool:
         """Whether the gNB array has a vertical aperture (more than one row): elevation is measured."""
         return self.gnb.array.num_rows > 1
+
+    @model_validator(mode="after")
+    def _cells_consistent(self):
+        if not self.cells:
+            return self
+        names = {self.gnb.name: "gnb.name"}
+        ue_names = {u.name: f"ues.{j}" for j, u in enumerate(self.ues)}
+        for i, c in enumerate(self.cells):
+            where = f"cells.{i}"
+            if c.gnb.name in names:
+                raise FieldError(f"{where}.gnb.name", c.gnb.name, f"a cell name of its own ({names[c.gnb.name]} has it)")
+            names[c.gnb.name] = f"{where}.gnb.name"
+            if (c.gnb.array.num_rows > 1) != self.has_elevation:
+                raise FieldError(f"{where}.gnb.array.num_rows", c.gnb.array.num_rows,
+                                 f"{'more than one row' if self.has_elevation else '1'} like gnb.array (every cell "
+                                 "measures elevation, or none does)")
+            ph = self.impairments.rx_phase_offsets_deg
+            n = c.gnb.array.num_rows * c.gnb.array.num_cols
+            if ph is not None and len(ph) != n:
+                raise FieldError("impairments.rx_phase_offsets_deg", ph, f"{n} entries, one per element of every "
+                                 f"cell's array ({where}.gnb.array has {n})")
+            first: dict[int, int] = {}
+            for j, u in enumerate(c.ues):
+                if u.name in ue_names:
+                    raise FieldError(f"{where}.ues.{j}.name", u.name, f"a unique UE name ({ue_names[u.name]} has it)")
+                ue_names[u.name] = f"{where}.ues.{j}"
+                if u.comb_offset >= self.srs.comb:
+                    raise FieldError(f"{where}.ues.{j}.comb_offset", u.comb_offset,
+                                     f"an offset below the comb size srs.comb = {self.srs.comb}")
+                if u.comb_offset in first:
+                    raise FieldError(f"{where}.ues.{j}.comb_offset", u.comb_offset, f"a comb offset no other UE of "
+                                     f"the cell uses ({where}.ues.{first[u.comb_offset]} has it)")
+                first[u.comb_offset] = j
+        if len(self.pair_cells) > 256:
+            raise FieldError("cells", len(self.pair_cells), "at most 256 pairs in all (the report's u8 pair id)")
+        if self.channel.tracer != "analytic" and any(c.gnb.yaw_deg for c in self.cell_list):
+            raise FieldError("channel.tracer", self.channel.tracer, "tracer: analytic for a rotated gNB (yaw_deg "
+                             "other than 0 is not passed to the other tracers' arrays)")
+        return self
 
     @model_validator(mode="after")
     def _phase_offsets_match_array(self):

@@ -28,8 +28,18 @@ class ArrayConfig(Strict):
 
 
 class GnbConfig(Strict):
+    """One gNB: array phase centre [m], array, and boresight.
+
+    yaw_deg : boresight azimuth in the ENU frame, from +x towards +y [deg]. The ULA's axis is
+        boresight + 90 deg (yaw 0: boresight +x, ULA along +y, DESIGN.md's frame); the gNB reports
+        azimuth in its own array frame, ``atan2`` of the direction rotated by ``-yaw``.
+    name : the cell's name (its E2 node in ``isac live``)
+    """
+
     position_m: Vec3 = (-75.0, 0.0, 10.0)
     array: ArrayConfig = ArrayConfig()
+    yaw_deg: float = Field(0.0, ge=-180.0, le=180.0)
+    name: str = "gnb1"
 
 
 class UeConfig(Strict):
@@ -38,6 +48,15 @@ class UeConfig(Strict):
     comb_offset: int = Field(0, ge=0)
     cyclic_shift: int = Field(0, ge=0, le=7)
     num_tx_ports: int = Field(1, ge=1, le=4)
+
+
+class CellConfig(Strict):
+    """A further cell beside the run's first (``gnb`` + ``ues``): its gNB and the UEs whose SRS it
+    hears, each UE one more bistatic pair. Cells do not hear each other's UEs (their SRS
+    resources are taken as orthogonal: no inter-cell interference is modelled)."""
+
+    gnb: GnbConfig
+    ues: list[UeConfig] = Field(min_length=1)
 
 
 class TransitConfig(Strict):

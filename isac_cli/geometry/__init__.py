@@ -10,7 +10,7 @@ from .bistatic import (
     excess_range,
     range_rate,
 )
-from .arrays import ArrayGeometry, element_positions
+from .arrays import ArrayGeometry, element_positions, rotate_yaw
 
 __all__ = [
     "ArrayGeometry",
@@ -23,4 +23,5 @@ __all__ = [
     "elevation",
     "excess_range",
     "range_rate",
+    "rotate_yaw",
 ]

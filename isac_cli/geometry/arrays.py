@@ -28,6 +28,16 @@ def element_positions(num_rows: int, num_cols: int, spacing_m: float, axis: str 
     return pos.reshape(-1, 3)
 
 
+def rotate_yaw(offsets_m: np.ndarray, yaw_rad: float) -> np.ndarray:
+    """Element offsets ``[num_elements, 3]`` rotated by ``yaw_rad`` about +z (a gNB whose
+    boresight points at azimuth ``yaw`` in the ENU frame); yaw 0 returns them unchanged."""
+    if yaw_rad == 0.0:
+        return offsets_m
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return offsets_m @ rot.T
+
+
 @dataclass(frozen=True)
 class ArrayGeometry:
     """An array: phase centre [m] plus element offsets ``[num_elements, 3]`` [m]."""

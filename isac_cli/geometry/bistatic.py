@@ -44,10 +44,14 @@ def range_rate(p_tgt, v_tgt, p_gnb, p_ue) -> np.ndarray:
     return -np.sum(np.asarray(v_tgt, float) * u, axis=-1)
 
 
-def azimuth(p_tgt, p_ref) -> np.ndarray:
-    """Azimuth ``atan2(dy, dx)`` at the array phase centre, from +x towards +y [rad]."""
+def azimuth(p_tgt, p_ref, yaw_rad: float = 0.0) -> np.ndarray:
+    """Azimuth ``atan2(dy, dx)`` at the array phase centre, from +x towards +y [rad]; with a
+    boresight yaw, in the array's own frame: ``atan2(dy, dx) - yaw`` wrapped to (-pi, pi]."""
     d = np.asarray(p_tgt, float) - p_ref
-    return np.arctan2(d[..., 1], d[..., 0])
+    az = np.arctan2(d[..., 1], d[..., 0])
+    if yaw_rad == 0.0:
+        return az
+    return np.angle(np.exp(1j * (az - yaw_rad)))
 
 
 def elevation(p_tgt, p_ref) -> np.ndarray:
@@ -73,10 +77,13 @@ class BistaticPair:
     ----------
     p_gnb_m, p_ue_m : array [3]
         Array phase centre of the gNB and UE antenna position [m].
+    yaw_rad : float
+        The gNB's boresight azimuth [rad]: azimuth is reported in its array frame.
     """
 
     p_gnb_m: np.ndarray
     p_ue_m: np.ndarray
+    yaw_rad: float = 0.0
 
     @property
     def baseline_m(self) -> float:
@@ -87,7 +94,7 @@ class BistaticPair:
         return {
             "excess_range_m": excess_range(p_tgt, self.p_gnb_m, self.p_ue_m),
             "range_rate_mps": range_rate(p_tgt, v_tgt, self.p_gnb_m, self.p_ue_m),
-            "azimuth_rad": azimuth(p_tgt, self.p_gnb_m),
+            "azimuth_rad": azimuth(p_tgt, self.p_gnb_m, self.yaw_rad),
             "elevation_rad": elevation(p_tgt, self.p_gnb_m),
             "bistatic_angle_rad": bistatic_angle(p_tgt, self.p_gnb_m, self.p_ue_m),
         }

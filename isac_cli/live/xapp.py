@@ -195,7 +195,7 @@ class LiveTracker:
     def __init__(self, cfg, store, num_cpi: int):
         from ..tracking.xapp import Tracker
 
-        geometry = [(np.array(cfg.gnb.position_m, float), np.array(u.position_m, float)) for u in cfg.ues]
+        geometry = [(g, u, yaw) for (g, u), yaw in zip(cfg.bistatic_pairs, cfg.pair_yaw_rad)]  # every cell's pairs
         # the batch driver reads has_elevation off the detections; a report carries elevation
         # exactly when the gNB array has a vertical aperture (more than one row)
         self.tracker = Tracker(cfg.tracker, geometry, cfg.gnb.array.num_rows > 1)

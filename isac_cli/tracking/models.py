@@ -24,7 +24,9 @@ class BistaticModel:
 
     dim : 2 or 3 (state dimension 4 or 6); height_m : the 2-D height prior;
     use_elevation : whether z carries an elevation; azimuth_model : "azimuth" (paper eq. h3,
-    atan2) or "cone" (``asin(u_y)``, what a ULA along y actually measures).
+    atan2) or "cone" (``asin(u_y)``, what a ULA along y actually measures); yaw_rad : the gNB's
+    boresight azimuth [rad]: angles are in its array frame, the direction rotated by ``-yaw``
+    (0: DESIGN.md's frame, boresight +x).
     """
 
     p_gnb_m: np.ndarray
@@ -33,6 +35,21 @@ class BistaticModel:
     height_m: float = 55.0
     use_elevation: bool = False
     azimuth_model: str = "azimuth"
+    yaw_rad: float = 0.0
+
+    def _local(self, d: np.ndarray) -> np.ndarray:
+        """A direction in the array frame (rotated by ``-yaw`` about +z)."""
+        if self.yaw_rad == 0.0:
+            return d
+        c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
+        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+
+    def _world(self, d: np.ndarray) -> np.ndarray:
+        """A direction of the array frame in the ENU frame (rotated by ``+yaw``)."""
+        if self.yaw_rad == 0.0:
+            return d
+        c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
+        return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]])
 
     @property
     def baseline_m(self) -> float:
@@ -53,10 +70,11 @@ class BistaticModel:
         dg, du = p - self.p_gnb_m, p - self.p_ue_m
         rg, ru = np.linalg.norm(dg), np.linalg.norm(du)
         z = [rg + ru, -v @ (dg / rg + du / ru)]
+        dl = self._local(dg)
         if self.azimuth_model == "cone":
-            z.append(np.arcsin(np.clip(dg[1] / rg, -1, 1)))
+            z.append(np.arcsin(np.clip(dl[1] / rg, -1, 1)))
         else:
-            z.append(np.arctan2(dg[1], dg[0]))
+            z.append(np.arctan2(dl[1], dl[0]))
         if self.use_elevation:
             z.append(np.arctan2(dg[2], np.hypot(dg[0], dg[1])))
         return np.array(z)
@@ -96,8 +114,12 @@ class BistaticModel:
         dv_dv = -(ug + uu)
         rho2 = dg[0] ** 2 + dg[1] ** 2
         if self.azimuth_model == "cone":
-            cos_c = np.sqrt(max(1.0 - ug[1] ** 2, 1e-300))
-            daz_dp = (np.array([0.0, 1.0, 0.0]) - ug[1] * ug) / (rg * cos_c)
+            # the array axis e_y of the array frame, in ENU; the azimuth model's atan2 is
+            # rotation-invariant up to the constant yaw, so its gradient is the ENU one
+            ey = self._world(np.array([0.0, 1.0, 0.0]))
+            uy = ey @ ug
+            cos_c = np.sqrt(max(1.0 - uy ** 2, 1e-300))
+            daz_dp = (ey - uy * ug) / (rg * cos_c)
         else:
             daz_dp = np.array([-dg[1] / rho2, dg[0] / rho2, 0.0])
         rows = [(dR_dp, np.zeros(3)), (dv_dp, dv_dv), (daz_dp, np.zeros(3))]
@@ -125,14 +147,14 @@ class BistaticModel:
         g = self.p_gnb_m
         if self.use_elevation and len(z) > 3 and np.isfinite(z[3]):
             el = float(z[3])
-            u = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+            u = self._world(np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]))
             d = g - self.p_ue_m
             r = (R**2 - d @ d) / (2 * (R + u @ d))
             return g + r * u
         h = self.height_m if height_m is None else height_m
         if self.azimuth_model == "cone":
             return self._invert_cone(R, az, h)
-        hor = np.array([np.cos(az), np.sin(az), 0.0])
+        hor = self._world(np.array([np.cos(az), np.sin(az), 0.0]))
 
         def path(rho):
             p = np.array([g[0], g[1], h]) + rho * hor
@@ -162,7 +184,7 @@ class BistaticModel:
         r0 = abs(dz) / cc
 
         def point(r):
-            return g + np.array([np.sqrt(max(r * r * cc * cc - dz * dz, 0.0)), r * s, dz])
+            return g + self._world(np.array([np.sqrt(max(r * r * cc * cc - dz * dz, 0.0)), r * s, dz]))
 
         def path(r):
             return r + np.linalg.norm(point(r) - self.p_ue_m) - R

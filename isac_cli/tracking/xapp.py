@@ -47,14 +47,16 @@ __all__ = ["Track", "Tracker", "TrackerConfig", "reports_by_cpi", "reports_from_
 
 
 class Tracker:
-    """Bistatic multi-target tracker over one or more pairs sharing the gNB.
+    """Bistatic multi-target tracker over one or more pairs of one or more gNBs.
 
     Parameters
     ----------
     cfg : TrackerConfig
         Tracker parameters; each component not given is built from it.
-    pairs : list of (p_gnb_m [3], p_ue_m [3])
-        Pair geometry, indexed by the reports' ``pair``.
+    pairs : list of (p_gnb_m [3], p_ue_m [3]) or (p_gnb_m [3], p_ue_m [3], yaw_rad)
+        Pair geometry, indexed by the reports' ``pair``; ``yaw_rad`` is the boresight of the
+        pair's gNB (0 if absent). Pairs of several cells (gNBs) are fused in one update:
+        centralised measurement fusion, each pair through its own model.
     has_elevation : bool
         Whether the reports carry elevation (a UPA); used in 3-D when ``cfg.use_elevation``.
     predictor, initiator, clusterer, associator, updater, manager, bridger : optional
@@ -78,8 +80,8 @@ class Tracker:
         self.cfg = cfg
         self.dim = 2 if cfg.kind == "2d" else 3
         use_el = bool(cfg.use_elevation and has_elevation and self.dim == 3)
-        self.models = [BistaticModel(np.asarray(g, float), np.asarray(u, float), self.dim, cfg.height_prior_m, use_el,
-                                     cfg.azimuth_model) for g, u in pairs]
+        self.models = [BistaticModel(np.asarray(p[0], float), np.asarray(p[1], float), self.dim, cfg.height_prior_m,
+                                     use_el, cfg.azimuth_model, float(p[2]) if len(p) > 2 else 0.0) for p in pairs]
         r = [cfg.sigma_range_m**2, cfg.sigma_range_rate_mps**2, np.radians(cfg.sigma_azimuth_deg) ** 2]
         if use_el:
             r.append(np.radians(cfg.sigma_elevation_deg) ** 2)
