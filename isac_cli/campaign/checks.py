@@ -200,10 +200,10 @@ def estimate_cost(cfg: RunConfig) -> Cost:
     num = cfg.numerology()
     s, srs = cfg.sensing, cfg.srs
     n_rx = cfg.gnb.array.num_rows * cfg.gnb.array.num_cols
-    ports = [n_rx * u.num_tx_ports for u in cfg.ues]
+    ports = [c.gnb.array.num_rows * c.gnb.array.num_cols * u.num_tx_ports for c in cfg.cell_list for u in c.ues]
     pmax = max(ports)
     occ, tones, nr, nd = srs.num_occasions, srs.num_tones, s.num_range_bins, s.num_doppler_bins
-    n_pairs, n_tgt = len(cfg.ues), len(cfg.targets)
+    n_pairs, n_tgt = len(ports), len(cfg.targets)  # every cell's pairs
     c = num_cpis(cfg)
     rows = _gate_rows(cfg)
     train_r = max(s.cfar.training_cells[0], 0)
@@ -635,6 +635,16 @@ def memory_issue(cost: Cost, limit_bytes: float, physical_bytes: float | None = 
                  f"mostly the {big.name}; {have})")
 
 
+def _cell_issues(cfg: RunConfig, scene: Scene) -> Iterable[Issue]:
+    """The further cells' gNBs and UEs checked as the first cell's are (placement, clearance,
+    the scene's boundary), each issue named by its ``cells.<i>.`` field."""
+    for i, c in enumerate(cfg.cells):
+        sub = cfg.model_copy(update={"gnb": c.gnb, "ues": c.ues, "cells": [], "targets": []})
+        for issue in (*_geometry_issues(sub, scene), *_scene_bounds_issues(sub, scene)):
+            if issue.field.startswith(("gnb", "ues")):
+                yield Issue(f"cells.{i}.{issue.field}", issue.value, issue.expected)
+
+
 def config_issues(cfg: RunConfig, scene: Scene, memory_bytes: float | None = None) -> list[Issue]:
     """Problems of one resolved configuration, the first group that has any: geometry, radio,
     sensing, tracker, then memory (before the trajectory checks, so a CPI made enormous by
@@ -648,8 +658,8 @@ def config_issues(cfg: RunConfig, scene: Scene, memory_bytes: float | None = Non
         m = memory_issue(estimate_cost(c), MEMORY_FRACTION * phys, phys) if phys else None
         return [m] if m is not None else []
 
-    for gen in (lambda c: _geometry_issues(c, scene), _radio_issues, _sensing_issues, _tracker_issues, memory,
-                _trajectory_issues, lambda c: _scene_bounds_issues(c, scene)):
+    for gen in (lambda c: _geometry_issues(c, scene), lambda c: _cell_issues(c, scene), _radio_issues,
+                _sensing_issues, _tracker_issues, memory, _trajectory_issues, lambda c: _scene_bounds_issues(c, scene)):
         out = list(gen(cfg))
         if out:
             return out  # later checks may assume the earlier ones passed
