@@ -35,7 +35,7 @@ num_cpi: 64
 sensing: {range_window: hann, nms_range_radius_bins: 13, nms_doppler_radius_bins: 4, rd_snapshot_cpis: []}
 tracker: {id_policy: unique}
 metrics:
-  families: [measurement, tracking, multi_target, multicell]
+  families: [measurement, tracking, multi_target, multicell, gdop]
 configurations:
   # the paper's detector (OS-CFAR at its empirical alpha = 1): every occluded CPI of a pair
   # carries the report's 16 noise peaks

@@ -6,4 +6,4 @@ transit, horizontal and height RMSE, identities per UAV; the GDOP map of each ge
 
 from ...plugins import Family
 
-FAMILY = Family("multicell", __name__, metrics={"multicell": "metrics"}, modules=("macros", "figures"), doc=__doc__)
+FAMILY = Family("multicell", __name__, metrics={"multicell": "metrics", "gdop": "metrics"}, modules=("macros", "figures"), doc=__doc__)

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from ...metrics.run_metrics import target_tracking_metrics
-from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
+from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family, study
 
 
 @metric_family("multicell", reads=("truth", "detections", "tracks"))
@@ -46,4 +47,55 @@ def multicell_family(run: RunData) -> FamilyResult:
     pooled = {k: float(np.nanmean([r[k] for r in per_target])) for k in per_target[0]}
     pooled["num_targets"] = float(len(per_target))
     res.add(pooled, POOLED_PAIR, POOLED_TARGET)
+    return res
+
+
+GDOP_STEP_M = 5.0  # grid step of the GDOP map [m]
+
+
+@study("gdop")
+def gdop_study(run: RunData) -> FamilyResult:
+    """The horizontal position bound of the run's pairs over the scene at the first target's
+    median altitude (:func:`~.design.horizontal_bound_m`: range and azimuth of every pair that
+    sees the point, the tracker's sigma_R and sigma_az), on a ``GDOP_STEP_M`` grid inside the
+    scene's boundary, blocked points excluded pair by pair (the run's tracer). Table ``grid``:
+    x_m, y_m, z_m, bound_m (inf where the pairs leave the position undetermined), num_pairs
+    (pairs that see the point). Rows: the bound's median over the grid points some pair sees and
+    the share of the grid seen by at least one / two pairs."""
+    from ...channel.scene import Scene
+    from ...channel.tracer import TRACERS
+    from ...geometry import element_positions
+    from ...tracking.models import BistaticModel
+    from .design import horizontal_bound_m
+
+    cfg = run.config
+    scene = Scene.model_validate(run.record["scene"])
+    res = FamilyResult()
+    if not cfg.targets:
+        return res
+    from ...channel.kinematics import make_trajectories
+
+    traj = make_trajectories(cfg.targets)[0]
+    t = np.linspace(0.0, cfg.targets[0].trajectory.duration_s, 16)
+    z = float(np.median(traj.state(t)[0][:, 2]))
+    (x0, x1), (y0, y1) = scene.boundary_x_m, scene.boundary_y_m
+    xs = np.arange(x0, x1 + 1e-9, GDOP_STEP_M)
+    ys = np.arange(y0, y1 + 1e-9, GDOP_STEP_M)
+    X, Y = np.meshgrid(xs, ys)
+    pts = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, z)])
+    tracer = TRACERS.get(cfg.channel.tracer)(scene, cfg.radio.carrier_hz)
+    one = element_positions(1, 1, 0.0, "y")
+    seen, models = [], []
+    for (g, u), yaw in zip(cfg.bistatic_pairs, cfg.pair_yaw_rad):
+        e = tracer.echo_paths(u[None] + one, g[None] + one, u, g, pts, 1.0)
+        seen.append(np.asarray(e.visible, bool).reshape(len(pts)))
+        models.append(BistaticModel(g, u, azimuth_model=cfg.tracker.azimuth_model, yaw_rad=yaw))
+    seen = np.column_stack(seen)
+    b = horizontal_bound_m(models, pts, seen, cfg.tracker.sigma_range_m, np.radians(cfg.tracker.sigma_azimuth_deg))
+    n = seen.sum(axis=1)
+    res.tables["grid"] = pd.DataFrame({"x_m": pts[:, 0], "y_m": pts[:, 1], "z_m": pts[:, 2], "bound_m": b,
+                                       "num_pairs": n})
+    fin = b[np.isfinite(b)]
+    res.add({"bound_median_m": float(np.median(fin)) if len(fin) else float("nan"),
+             "seen_pct": 100.0 * float((n >= 1).mean()), "seen_two_pct": 100.0 * float((n >= 2).mean())})
     return res
