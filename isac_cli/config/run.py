@@ -9,6 +9,7 @@ from pydantic import Field, model_validator
 
 from ..constants import SC_PER_PRB
 from .base import FieldError, Strict
+from .c2 import C2Config
 from .radio import Numerology, RadioConfig, SrsConfig
 from .scenario import ChannelConfig, GnbConfig, ImpairmentConfig, TargetConfig, UeConfig
 from .sensing import SensingConfig
@@ -142,6 +143,7 @@ class RunConfig(ScenarioConfig):
     sensing: SensingConfig = SensingConfig()
     tracker: TrackerConfig = TrackerConfig()
     metrics: MetricsConfig = MetricsConfig()
+    c2: C2Config = C2Config()
 
     def scenario(self) -> ScenarioConfig:
         """The channel stage's slice."""
