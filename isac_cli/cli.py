@@ -417,6 +417,8 @@ def live(
     store: str = typer.Option("sqlite", "--store", help="Track store: sqlite (run dir) or redis://HOST:PORT/DB."),
     dashboard: Optional[str] = typer.Option(None, "--dashboard", help="Also serve the dashboard at HOST:PORT "
                                                                       "(kept up after the run until Ctrl-C)."),
+    c2: Optional[list[str]] = typer.Option(None, "--c2", help="Also send the tracks to this C2 sink "
+                                                              "(sapient://HOST:PORT or asterix://HOST:PORT; repeatable)."),
 ):
     """Run the live sensing plane: gNB, RIC relay and xApp processes on loopback sockets (extra `live`).
 
@@ -439,6 +441,13 @@ def live(
             parse_listen(dashboard)
     except LiveError as exc:
         _fail(f"error: {exc}")
+    from .config.c2 import parse_sink_url
+
+    for url in c2 or []:
+        try:
+            parse_sink_url(url)
+        except ValueError as exc:
+            _fail(f"error: --c2: {exc}")
     c = _load(manifest, allow_outside)
     runs = [(conf, s) for conf, s in c.runs() if (not configuration or conf in configuration)
             and (not seed or s in seed)]
@@ -455,7 +464,7 @@ def live(
     for conf, s in runs:
         try:
             run_live(c, conf, s, out, transport=transport, pace=pace, payload=payload, store=store,
-                     dashboard=dashboard, info=lambda m: typer.echo(m, err=True))
+                     dashboard=dashboard, info=lambda m: typer.echo(m, err=True), c2=c2)
         except LiveError as exc:
             _fail(f"error: live: {exc}", 1)
         except KeyboardInterrupt:
@@ -511,6 +520,70 @@ def dashboard(
                                                                err=True))
     except OSError as exc:
         _fail(f"error: --listen {listen}: {exc.strerror or exc}")
+
+
+@app.command()
+def export(
+    run: Path = typer.Argument(..., help="A run directory (holding tracks.parquet), or a campaign manifest with -c/-s."),
+    fmt: str = typer.Option(..., "--format", help="asterix062 (CAT062 data blocks, one per CPI) or sapient "
+                                                  "(length-prefixed BSI Flex 335 v2.0 messages)."),
+    dest: Path = typer.Option(..., "--out", help="File to write (atomically)."),
+    configuration: Optional[str] = typer.Option(None, "--config", "-c", help="With a manifest: the configuration."),
+    seed: Optional[int] = typer.Option(None, "--seed", "-s", help="With a manifest: the seed."),
+    runs_out: Path = typer.Option(OUT_DEFAULT, "--runs", help="With a manifest: the output root holding runs/."),
+    allow_outside: bool = ALLOW_OUTSIDE,
+):
+    """Write a batch run's tracks as a C2 stream: ASTERIX CAT062 or SAPIENT (extra `c2` for sapient)."""
+    from .live.c2.export import FORMATS, ExportError, export_run
+
+    if fmt not in FORMATS:
+        _fail(f"error: --format: got {fmt!r}; expected one of {', '.join(FORMATS)}")
+    cfg = rid = None
+    if run.is_file():
+        from .campaign.store import run_dir, run_id
+
+        c = _load(run, allow_outside)
+        runs = [(k, s) for k, s in c.runs() if (configuration is None or k == configuration) and (seed is None or s == seed)]
+        if len(runs) != 1:
+            _fail(f"error: {run}: {len(runs)} runs match; pick one with --config and --seed")
+        (conf, s), = runs
+        cfg, rid, run = c.configs[conf].c2, run_id(c.name, conf, s), run_dir(runs_out, c.name, conf, s)
+    elif not run.is_dir():
+        _fail(f"error: {run}: no such run directory or manifest")
+    try:
+        n = export_run(run, fmt, dest, cfg, rid)
+    except ImportError as exc:
+        _fail(f"error: --format {fmt} needs the c2 extra: pip install 'isac[c2]' ({exc.name} missing)")
+    except (ExportError, ValueError) as exc:
+        _fail(f"error: {exc}")
+    typer.echo(f"export: {n} bytes of {fmt} to {dest}", err=True)
+
+
+@app.command("c2-stub")
+def c2_stub(
+    listen: str = typer.Option("127.0.0.1:0", "--listen", help="HOST:PORT to accept SAPIENT ASMs on (0: any free)."),
+    log: Path = typer.Option(..., "--log", help="JSON-lines file: one line per message received (appended)."),
+):
+    """A minimal SAPIENT C2 node (extra `c2`): answers Registrations, validates and logs every message; Ctrl-C stops."""
+    host, sep, port = listen.rpartition(":")
+    if not sep or not host or not port.isdigit() or int(port) > 65535:
+        _fail(f"error: --listen {listen!r}: expected HOST:PORT, e.g. 127.0.0.1:5020")
+    try:
+        from .live.c2.stub import C2Stub
+    except ImportError as exc:
+        _fail(f"error: isac c2-stub needs the c2 extra: pip install 'isac[c2]' ({exc.name} missing)")
+    try:
+        stub = C2Stub((host, int(port)), log).start()
+    except OSError as exc:
+        _fail(f"error: --listen {listen}: {exc.strerror or exc}")
+    typer.echo(f"c2-stub: listening on {host}:{stub.port}, logging to {log} (Ctrl-C to stop)", err=True)
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        stub.stop()
 
 
 @app.command()

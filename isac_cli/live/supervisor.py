@@ -206,7 +206,7 @@ def parse_listen(addr: str) -> tuple[str, int]:
 
 def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e2", pace: str = "radio",
              payload: str = "plain", store: str = "sqlite", dashboard: str | None = None, info=None,
-             keep_dashboard: bool = True) -> Path:
+             keep_dashboard: bool = True, c2: list[str] | None = None) -> Path:
     """Run one (configuration, seed) of ``camp`` live; returns the run directory.
 
     Raises :class:`LiveError` (one line) when a process fails; KeyboardInterrupt after stopping
@@ -251,7 +251,7 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
                           (fds["e2"], fds["xapp"]))
                 sup.start("gnb", replace(spec, extra={"fds": {"queue": fds["queue"]}} if "queue" in fds else {}),
                           (fds["queue"],) if "queue" in fds else ())
-                sup.start("xapp", spec)
+                sup.start("xapp", replace(spec, extra={**spec.extra, "c2": list(c2)}) if c2 else spec)  # --c2 sinks
                 url = None
                 if listen:
                     dspec = replace(spec, extra={"listen": f"{listen[0]}:{listen[1]}", "live": True})

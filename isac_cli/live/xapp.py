@@ -202,6 +202,7 @@ class LiveTracker:
         self.store, self.num_cpi = store, num_cpi
         self.rows, self.diag, self.timing = [], [], []
         self.stepped: list[int] = []
+        self.sinks: list = []  # C2 outputs (live.c2 sinks): each CPI's rows, after the stage (4) timing
 
     def step(self, cpi: int, t_s: float, reports: list) -> float:
         """Tracker step + track write of one CPI; returns stage (4) [ms]."""
@@ -210,6 +211,12 @@ class LiveTracker:
         rows = self.tracker.step(int(cpi), float(t_s), reps)
         self.store.put_cpi(int(cpi), float(t_s), rows, int(sum(len(r) for r in reps)))
         ms = (time.perf_counter() - t0) * 1e3
+        for sink in list(self.sinks):  # a lost C2 link drops that sink (no reconnection); tracking goes on
+            try:
+                sink.send_cpi(int(cpi), float(t_s), rows)
+            except OSError as exc:
+                log(f"C2 sink {sink.url} dropped at CPI {cpi}: {exc.strerror or exc}")
+                self.sinks.remove(sink)
         self.rows.extend(rows)
         self.diag.append({"cpi": int(cpi), "t_s": float(t_s), "num_tracks": len(self.tracker.tracks)})
         self.timing.append({"cpi": int(cpi), "ekf_ms": self.tracker.last_step_ms})
@@ -243,8 +250,12 @@ def main(spec: Spec) -> int:
             qc = QueueClient(spec, inbox, limits)
         if ric is not None:
             ric.subscribe()
+        from .c2 import open_sinks
+
+        sinks = open_sinks([*cfg.c2.sinks, *spec.extra.get("c2", [])], cfg.c2, run_id(camp.name, spec.configuration, spec.seed))
         say("ready")
         live = LiveTracker(cfg, store, num_cpi)
+        live.sinks = sinks
         latency: list[dict] = []
         seq = CpiSequencer(num_cpi, len(cfg.ues))
         queue_copies: dict[tuple[int, int], bytes] = {}
@@ -339,7 +350,7 @@ def main(spec: Spec) -> int:
     except Exception as exc:
         return fatal(log, exc)
     finally:
-        for x in (ric, qc, store):
+        for x in (ric, qc, store, *(live.sinks if live else [])):
             if x is not None:
                 try:
                     x.close()
