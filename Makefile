@@ -79,6 +79,17 @@ multi: venv
 	$(call timed,$(ISAC) claims,claims)
 	$(call timed,$(ISAC) report,report)
 
+# beyond the paper (issue 22): one / two / three cells in the canyon and the flat scene, 1 and 4
+# UAVs, ideal and testbed; 300 runs (~12 min on 2 cores), not in `make all`; fills
+# outputs/tex/multicell_numbers.tex and the figures multicell_gdop, multicell_cells
+MULTICELL_CAMPAIGNS := campaigns/multicell.yaml campaigns/multicell_flat.yaml
+.PHONY: multicell
+multicell: venv
+	$(call timed,$(ISAC) run $(MULTICELL_CAMPAIGNS),multicell)
+	$(call timed,$(ISAC) aggregate,aggregate)
+	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
+	$(call timed,$(ISAC) figures,figures)
+
 # placement / range-gate sweep (beyond the paper): 240 live runs, longer than 5 min, so not in `make all`
 .PHONY: sweep
 sweep: venv

@@ -147,3 +147,13 @@ def test_a_further_cell_inside_a_building_is_named_by_validate(canyon_scene):
 
 def test_field_error_type_is_exported():
     assert issubclass(FieldError, Exception)
+
+
+def test_live_refuses_a_multicell_configuration_in_one_line():
+    from typer.testing import CliRunner
+
+    from isac_cli.cli import app
+    from conftest import ROOT
+
+    r = CliRunner().invoke(app, ["live", str(ROOT / "campaigns" / "multicell.yaml"), "-c", "canyon_2cells", "-s", "1001"])
+    assert r.exit_code == 2 and "cells" in r.output and "batch only" in r.output

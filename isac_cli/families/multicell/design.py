@@ -36,7 +36,8 @@ def horizontal_bound_m(models: list[BistaticModel], points_m: np.ndarray, observ
             if not observable[i, k]:
                 continue
             mk = BistaticModel(m.p_gnb_m, m.p_ue_m, 2, float(p[2]), False, m.azimuth_model, m.yaw_rad)
-            G = mk.jacobian_analytic(np.array([p[0], p[1], 0.0, 0.0]))[[0, 2], :2]  # (R_bi, az) x (x, y)
+            with np.errstate(invalid="ignore", divide="ignore"):  # a point on the gNB: NaN, refused below
+                G = mk.jacobian_analytic(np.array([p[0], p[1], 0.0, 0.0]))[[0, 2], :2]  # (R_bi, az) x (x, y)
             J += G.T @ (w[:, None] * G)
         # no pair, a single row, or a point on a gNB (NaN Jacobian): undetermined
         if np.all(np.isfinite(J)) and np.trace(J) > 0 and np.linalg.det(J) > 1e-12 * np.trace(J) ** 2:
