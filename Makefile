@@ -65,6 +65,15 @@ bench: venv
 clean:
 	rm -rf outputs/runs outputs/cache outputs/metrics outputs/tex outputs/figures outputs/report
 
+# what follows a campaign target beyond `make all`: gather, render, draw, test the claims, report
+define read_steps
+	$(call timed,$(ISAC) aggregate,aggregate)
+	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
+	$(call timed,$(ISAC) figures,figures)
+	$(call timed,$(ISAC) claims,claims)
+	$(call timed,$(ISAC) report,report)
+endef
+
 # beyond the paper (issue 21): several UAVs, a crossing pair, the resolution study, the canyon
 # coverage grid, 50 random paths in each scene and the bistatic-angle sweep; 730 runs (~14 min on
 # 2 cores), not in `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex and their
@@ -73,22 +82,16 @@ MULTI_CAMPAIGNS := campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/re
 .PHONY: multi
 multi: venv
 	$(call timed,$(ISAC) run $(MULTI_CAMPAIGNS),multi)
-	$(call timed,$(ISAC) aggregate,aggregate)
-	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
-	$(call timed,$(ISAC) figures,figures)
-	$(call timed,$(ISAC) claims,claims)
-	$(call timed,$(ISAC) report,report)
+	$(read_steps)
 
 # beyond the paper (issue 22): one / two / three cells in the canyon and the flat scene, 1 and 4
 # UAVs, ideal and testbed; 300 runs (~12 min on 2 cores), not in `make all`; fills
-# outputs/tex/multicell_numbers.tex and the figures multicell_gdop, multicell_cells
+# outputs/tex/multicell_numbers.tex and the figures multicell_gdop, multicell_cells, then the report
 MULTICELL_CAMPAIGNS := campaigns/multicell.yaml campaigns/multicell_flat.yaml
 .PHONY: multicell
 multicell: venv
 	$(call timed,$(ISAC) run $(MULTICELL_CAMPAIGNS),multicell)
-	$(call timed,$(ISAC) aggregate,aggregate)
-	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
-	$(call timed,$(ISAC) figures,figures)
+	$(read_steps)
 
 # placement / range-gate sweep (beyond the paper): 240 live runs, longer than 5 min, so not in `make all`
 .PHONY: sweep

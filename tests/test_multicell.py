@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from isac_cli.campaign.stages import cell_seed, compute_sensing, compute_truth
-from isac_cli.config.base import FieldError
 from isac_cli.families.multicell.design import horizontal_bound_m
 from isac_cli.geometry import BistaticPair, element_positions, rotate_yaw
 from isac_cli.phy.sm_sens import Detection, DetectionReport
@@ -143,10 +142,6 @@ def test_a_further_cell_inside_a_building_is_named_by_validate(canyon_scene):
                ues=[dict(name="ue2", position_m=[24.0, -45.0, 1.5])])
     issues = config_issues(run_config(cells=[bad]), canyon_scene, 0)
     assert [i.field for i in issues] == ["cells.0.gnb.position_m"] and "b4" in issues[0].expected
-
-
-def test_field_error_type_is_exported():
-    assert issubclass(FieldError, Exception)
 
 
 def test_live_refuses_a_multicell_configuration_in_one_line():

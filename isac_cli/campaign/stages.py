@@ -122,9 +122,8 @@ class SensingSource:
         self.pair_offset = sum(len(c.ues) for c in scenario.cell_list[:cell])
         self.multicell = bool(scenario.cells)
         self.scenario, self.sensing, self.seed = cells[cell], sensing, cell_seed(int(seed), cell)
-        scenario = cells[cell]
-        self.em = ChannelEmulator(scenario, scene)
-        self.phy = SensingPipeline.from_config(scenario, sensing)
+        self.em = ChannelEmulator(self.scenario, scene)
+        self.phy = SensingPipeline.from_config(self.scenario, sensing)
         # the report's fields carry what the gates can produce (the receiver expects the same)
         self.limits = run_limits(*self.phy.report_limits_m)
         self.num_pairs = len(self.em.pairs)
@@ -255,7 +254,7 @@ def merge_cell_tables(per_cell: list[dict[str, pd.DataFrame]]) -> dict[str, pd.D
             out[name] = per_cell[0][name]
             continue
         df = pd.concat(frames, ignore_index=True)
-        keys = [k for k in ("cpi", "pair", "rank", "deflation") if k in df.columns]
+        keys = [k for k in ("cpi", "pair", "rank") if k in df.columns]  # stable: a pair's rows keep their order
         out[name] = df.sort_values(keys, kind="stable").reset_index(drop=True) if keys else df
     return out
 

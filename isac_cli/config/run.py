@@ -135,18 +135,10 @@ class ScenarioConfig(Strict):
             if ph is not None and len(ph) != n:
                 raise FieldError("impairments.rx_phase_offsets_deg", ph, f"{n} entries, one per element of every "
                                  f"cell's array ({where}.gnb.array has {n})")
-            first: dict[int, int] = {}
             for j, u in enumerate(c.ues):
                 if u.name in ue_names:
                     raise FieldError(f"{where}.ues.{j}.name", u.name, f"a unique UE name ({ue_names[u.name]} has it)")
                 ue_names[u.name] = f"{where}.ues.{j}"
-                if u.comb_offset >= self.srs.comb:
-                    raise FieldError(f"{where}.ues.{j}.comb_offset", u.comb_offset,
-                                     f"an offset below the comb size srs.comb = {self.srs.comb}")
-                if u.comb_offset in first:
-                    raise FieldError(f"{where}.ues.{j}.comb_offset", u.comb_offset, f"a comb offset no other UE of "
-                                     f"the cell uses ({where}.ues.{first[u.comb_offset]} has it)")
-                first[u.comb_offset] = j
         if len(self.pair_cells) > 256:
             raise FieldError("cells", len(self.pair_cells), "at most 256 pairs in all (the report's u8 pair id)")
         if self.channel.tracer != "analytic" and any(c.gnb.yaw_deg for c in self.cell_list):
@@ -172,17 +164,19 @@ class ScenarioConfig(Strict):
 
     @model_validator(mode="after")
     def _distinct_combs(self):
-        first: dict[int, int] = {}
-        for j, u in enumerate(self.ues):
-            if u.comb_offset >= self.srs.comb:
-                raise FieldError(f"ues.{j}.comb_offset", u.comb_offset, f"an offset below the comb size srs.comb = "
-                                 f"{self.srs.comb}")
-            if u.comb_offset in first:
-                i = first[u.comb_offset]
-                raise FieldError(f"ues.{j}.comb_offset", u.comb_offset,
-                                 f"a comb offset no other UE uses (ues.{i} {self.ues[i].name!r} has it; "
-                                 "each pair needs its own comb)")
-            first[u.comb_offset] = j
+        # within each cell (its gNB hears only its own UEs): offsets below the comb, one per UE
+        for where, ues in [("", self.ues)] + [(f"cells.{i}.", c.ues) for i, c in enumerate(self.cells)]:
+            first: dict[int, int] = {}
+            for j, u in enumerate(ues):
+                if u.comb_offset >= self.srs.comb:
+                    raise FieldError(f"{where}ues.{j}.comb_offset", u.comb_offset, f"an offset below the comb size "
+                                     f"srs.comb = {self.srs.comb}")
+                if u.comb_offset in first:
+                    i = first[u.comb_offset]
+                    raise FieldError(f"{where}ues.{j}.comb_offset", u.comb_offset,
+                                     f"a comb offset no other UE uses ({where}ues.{i} {ues[i].name!r} has it; "
+                                     "each pair needs its own comb)")
+                first[u.comb_offset] = j
         return self
 
     @model_validator(mode="after")

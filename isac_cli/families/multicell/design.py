@@ -30,14 +30,15 @@ def horizontal_bound_m(models: list[BistaticModel], points_m: np.ndarray, observ
     pts = np.asarray(points_m, float)
     w = np.array([1.0 / sigma_range_m**2, 1.0 / sigma_azimuth_rad**2])
     out = np.full(len(pts), np.inf)
+    # 3-D models: the point's own height is a state, its (x, y) columns the 2-D model's at that height
+    models3 = [BistaticModel(m.p_gnb_m, m.p_ue_m, 3, m.height_m, False, m.azimuth_model, m.yaw_rad) for m in models]
     for i, p in enumerate(pts):
         J = np.zeros((2, 2))
-        for k, m in enumerate(models):
+        for k, m in enumerate(models3):
             if not observable[i, k]:
                 continue
-            mk = BistaticModel(m.p_gnb_m, m.p_ue_m, 2, float(p[2]), False, m.azimuth_model, m.yaw_rad)
             with np.errstate(invalid="ignore", divide="ignore"):  # a point on the gNB: NaN, refused below
-                G = mk.jacobian_analytic(np.array([p[0], p[1], 0.0, 0.0]))[[0, 2], :2]  # (R_bi, az) x (x, y)
+                G = m.jacobian_analytic(np.array([p[0], p[1], 0.0, 0.0, p[2], 0.0]))[[0, 2], :2]  # (R_bi, az) x (x, y)
             J += G.T @ (w[:, None] * G)
         # no pair, a single row, or a point on a gNB (NaN Jacobian): undetermined
         if np.all(np.isfinite(J)) and np.trace(J) > 0 and np.linalg.det(J) > 1e-12 * np.trace(J) ** 2:
@@ -55,7 +56,8 @@ def site_candidates(scene, xs_m, ys_m, height_m: float) -> list[tuple[float, flo
     return out
 
 
-def _pair_models(sc, azimuth_model: str) -> list[BistaticModel]:
+def pair_models(sc, azimuth_model: str) -> list[BistaticModel]:
+    """One 2-D model per pair of scenario ``sc`` (every cell's, in its gNB's array frame)."""
     return [BistaticModel(np.array(g, float), np.array(u, float), azimuth_model=azimuth_model, yaw_rad=yaw)
             for (g, u), yaw in zip(sc.bistatic_pairs, sc.pair_yaw_rad)]
 
@@ -84,10 +86,11 @@ def rank_sites(cfg, scene, gnb_sites, ue_sites, aim_m=(27.0, 0.0), min_baseline_
     num = cfg.numerology()
     base = cfg.scenario()
     tr = cfg.tracker
-    t0 = ChannelEmulator(base.cell_scenarios()[0], scene).truth()
+    first = base.cell_scenarios()[0]
+    t0 = ChannelEmulator(first, scene).truth()
     t0 = t0[t0.pair == 0]
     pts = t0[["x_m", "y_m", "z_m"]].to_numpy()
-    have_models = _pair_models(base, tr.azimuth_model)
+    have_models = pair_models(base, tr.azimuth_model)
     have = []
     for sc in base.cell_scenarios():
         t = ChannelEmulator(sc, scene).truth()
@@ -101,7 +104,7 @@ def rank_sites(cfg, scene, gnb_sites, ue_sites, aim_m=(27.0, 0.0), min_baseline_
         for u in ue_sites:
             if np.hypot(g[0] - u[0], g[1] - u[1]) < min_baseline_m:
                 continue
-            sc = base.cell_scenarios()[0].model_copy(update={
+            sc = first.model_copy(update={
                 "gnb": GnbConfig(position_m=g, yaw_deg=yaw, name=name), "ues": [UeConfig(name="ue", position_m=u)]})
             em = ChannelEmulator(sc, scene)
             if "direct" not in em.pairs[0].audit["static_taps_kept"]:

@@ -65,8 +65,7 @@ def gdop_study(run: RunData) -> FamilyResult:
     from ...channel.scene import Scene
     from ...channel.tracer import TRACERS
     from ...geometry import element_positions
-    from ...tracking.models import BistaticModel
-    from .design import horizontal_bound_m
+    from .design import horizontal_bound_m, pair_models
 
     cfg = run.config
     scene = Scene.model_validate(run.record["scene"])
@@ -85,12 +84,10 @@ def gdop_study(run: RunData) -> FamilyResult:
     pts = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, z)])
     tracer = TRACERS.get(cfg.channel.tracer)(scene, cfg.radio.carrier_hz)
     one = element_positions(1, 1, 0.0, "y")
-    seen, models = [], []
-    for (g, u), yaw in zip(cfg.bistatic_pairs, cfg.pair_yaw_rad):
-        e = tracer.echo_paths(u[None] + one, g[None] + one, u, g, pts, 1.0)
-        seen.append(np.asarray(e.visible, bool).reshape(len(pts)))
-        models.append(BistaticModel(g, u, azimuth_model=cfg.tracker.azimuth_model, yaw_rad=yaw))
-    seen = np.column_stack(seen)
+    models = pair_models(cfg, cfg.tracker.azimuth_model)
+    seen = np.column_stack([np.asarray(tracer.echo_paths(m.p_ue_m[None] + one, m.p_gnb_m[None] + one, m.p_ue_m,
+                                                         m.p_gnb_m, pts, 1.0).visible, bool).reshape(len(pts))
+                            for m in models])
     b = horizontal_bound_m(models, pts, seen, cfg.tracker.sigma_range_m, np.radians(cfg.tracker.sigma_azimuth_deg))
     n = seen.sum(axis=1)
     res.tables["grid"] = pd.DataFrame({"x_m": pts[:, 0], "y_m": pts[:, 1], "z_m": pts[:, 2], "bound_m": b,
