@@ -78,3 +78,8 @@ configurations:
   canyon_1cell_n4_cf_testbed: {sensing: *cf, targets: *n4, impairments: *tb}
   canyon_2cells_n4_cf_testbed: {cells: [*cell2], sensing: *cf, targets: *n4, impairments: *tb}
   canyon_3cells_n4_cf_testbed: {cells: [*cell2, *cell3], sensing: *cf, targets: *n4, impairments: *tb}
+  # track_fusion: one tracker per cell, their tracks fused by covariance intersection
+  canyon_2cells_cf_ci: {cells: [*cell2], sensing: *cf, tracker: &ci {id_policy: unique, fusion: {kind: covariance_intersection}}}
+  canyon_3cells_cf_ci: {cells: [*cell2, *cell3], sensing: *cf, tracker: *ci}
+  canyon_2cells_n4_cf_ci: {cells: [*cell2], sensing: *cf, targets: *n4, tracker: *ci}
+  canyon_3cells_n4_cf_ci: {cells: [*cell2, *cell3], sensing: *cf, targets: *n4, tracker: *ci}

@@ -458,9 +458,9 @@ def live(
     from .live.proc import TRANSPORTS
 
     for conf, _ in runs:
-        if c.configs[conf].cells:
-            _fail(f"error: {manifest}: configuration {conf!r}: cells: isac live drives one gNB process; a run with "
-                  f"{1 + len(c.configs[conf].cells)} cells runs in batch only (isac run)")
+        if c.configs[conf].cells and transport != "e2":
+            _fail(f"error: --transport {transport}: configuration {conf!r} has {1 + len(c.configs[conf].cells)} "
+                  "cells, which stream over E2 only (one E2 node per cell); the direct queue serves one gNB")
         if conf in TRANSPORTS and conf != transport:
             _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {conf} "
                   f"(got --transport {transport})")

@@ -144,11 +144,13 @@ def test_a_further_cell_inside_a_building_is_named_by_validate(canyon_scene):
     assert [i.field for i in issues] == ["cells.0.gnb.position_m"] and "b4" in issues[0].expected
 
 
-def test_live_refuses_a_multicell_configuration_in_one_line():
+def test_live_refuses_the_queue_transport_for_a_multicell_configuration():
+    """Several cells stream over E2 only (one node per cell): the one direct queue is refused in one line."""
     from typer.testing import CliRunner
 
     from isac_cli.cli import app
     from conftest import ROOT
 
-    r = CliRunner().invoke(app, ["live", str(ROOT / "campaigns" / "multicell.yaml"), "-c", "canyon_2cells", "-s", "1001"])
-    assert r.exit_code == 2 and "cells" in r.output and "batch only" in r.output
+    r = CliRunner().invoke(app, ["live", str(ROOT / "campaigns" / "multicell.yaml"), "-c", "canyon_2cells", "-s", "1001",
+                                 "--transport", "queue"])
+    assert r.exit_code == 2 and "2 cells" in r.output and "E2 only" in r.output

@@ -56,6 +56,23 @@ class StitchingConfig(Strict):
     horizon_s: float = Field(8.0, gt=0)
 
 
+class FusionConfig(Strict):
+    """How the cells of a multi-cell run are fused (:mod:`isac_cli.tracking.fusion`).
+
+    kind : ``measurement`` (one tracker over every pair of every cell: each pair's measurement
+        updates the track through its own model) or ``covariance_intersection`` (one tracker per
+        cell; their confirmed tracks fused by covariance intersection, as per-cell trackers
+        would be in a deployment)
+    gate : track-to-track association gate on the squared Mahalanobis distance of the position
+        [-]; None: the 99 % point of chi-square with the position's dimension (2 or 3)
+    coast_s : how long a fused track without contributors is predicted and kept [s]
+    """
+
+    kind: Literal["measurement", "covariance_intersection"] = "measurement"
+    gate: float | None = Field(None, gt=0)
+    coast_s: float = Field(3.0, ge=0)
+
+
 class TrackerConfig(Strict):
     """Tracker parameters (paper Table params, EKF rows; Sec. EKF xApp Integration).
 
@@ -69,6 +86,7 @@ class TrackerConfig(Strict):
     spawn_gate : that gate on ``d2``; None: ``gate``
     stitching : :class:`StitchingConfig` (requires ``id_policy: unique``: a pool slot is not an
         identity)
+    fusion : :class:`FusionConfig`, read only when the run has several cells
     """
 
     kind: Literal["2d", "3d"] = "2d"
@@ -103,6 +121,7 @@ class TrackerConfig(Strict):
     spawn_suppression: bool = False
     spawn_gate: float | None = Field(None, gt=0)
     stitching: StitchingConfig = StitchingConfig()
+    fusion: FusionConfig = FusionConfig()
 
     @model_validator(mode="after")
     def _stitching_needs_unique_ids(self):

@@ -15,6 +15,13 @@ order alternates by CPI so neither path always pays for the other's send. A CPI 
 (``impairments.cpi_drop_probability``) is sent as an empty report flagged ``dropped``: the xApp
 steps its tracker through it, as the batch tracker does.
 
+In a run with several cells there is one gNB process per cell (:attr:`~.proc.Spec.cell`), each its
+own E2 node (global gNB id ``e2_node_id + cell``) sensing its own pairs with its own streams
+(:class:`SensingSource` with ``cell=``): exactly the batch stage's per-cell sources. Cell 0's
+process writes the truth and the run's meta to the track store; each process writes its own
+tables under ``.cells/<cell>/``, which the supervisor merges as the batch stage merges its
+sources' (:func:`~isac_cli.campaign.stages.merge_cell_tables`).
+
 The stream starts when the transports have a receiver (an E2 subscription, a queue client, or
 both); a subscriber that goes away is dropped and the gNB carries on at its pace; one that comes
 back resubscribes and receives from the next CPI on.
@@ -270,11 +277,14 @@ def truth_rows(truth: pd.DataFrame, c: int) -> list[dict]:
 
 
 def run_meta(spec: Spec, camp, cfg, num_cpi: int, t_cpi: float) -> dict:
+    """The run's description for the track store (every cell's gNB and UEs, pairs in run order)."""
+    cells = [{"name": c.gnb.name, "gnb_m": list(c.gnb.position_m), "yaw_deg": float(c.gnb.yaw_deg),
+              "ues": [{"name": u.name, "position_m": list(u.position_m)} for u in c.ues]} for c in cfg.cell_list]
     return {"run_id": run_id(camp.name, spec.configuration, spec.seed), "campaign": camp.name,
             "configuration": spec.configuration, "seed": spec.seed, "num_cpi": num_cpi, "t_cpi_s": t_cpi,
             "transport": spec.transport, "pace": spec.pace, "payload": spec.payload,
             "gnb_m": list(cfg.gnb.position_m), "ues": [{"name": u.name, "position_m": list(u.position_m)} for u in cfg.ues],
-            "targets": [t.name for t in cfg.targets], "scene": None, "config": cfg.model_dump(mode="json")}
+            "cells": cells, "targets": [t.name for t in cfg.targets], "scene": None, "config": cfg.model_dump(mode="json")}
 
 
 def main(spec: Spec) -> int:
@@ -282,23 +292,27 @@ def main(spec: Spec) -> int:
     agent = queue = store = None
     try:
         secret = admission.read_secret(spec.extra)
+        if spec.cell:
+            log.role = f"gnb{spec.cell + 1}"  # the supervisor's name for this cell's process
         camp, cfg = load_run(spec)
-        src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed)
+        src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed, cell=spec.cell)
         from ..campaign.stages import STAGES, run_stage
         from ..phy.sm_sens import DetectionReport, decode
         from .store import open_store
 
-        truth = run_stage(STAGES[0], cfg, camp.scene, spec.seed, {})["truth"]  # the batch truth stage itself
-        store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
-        meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)
-        meta["scene"] = _scene(camp.scene)
-        store.put_meta(meta)
+        lead = spec.cell == 0  # cell 0's process speaks for the run in the store
+        truth = run_stage(STAGES[0], cfg, camp.scene, spec.seed, {})["truth"] if lead else None  # the batch truth stage
+        if lead:
+            store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
+            meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)
+            meta["scene"] = _scene(camp.scene)
+            store.put_meta(meta)
         changed = threading.Event()
         if spec.uses_queue:
             queue = QueueServer(spec.host, spec.gnb_queue_port, changed.set, spec.extra.get("fds", {}).get("queue"))
         if spec.ric_e2_port:
             agent = E2Agent(spec.host, spec.ric_e2_port, e2sm.ran_function_definition(
-                src.num_pairs, src.t_cpi, src.num_cpi), changed.set, spec.start_timeout_s, secret, spec.e2_node_id)
+                src.num_pairs, src.t_cpi, src.num_cpi), changed.set, spec.start_timeout_s, secret, spec.e2_node_id + spec.cell)
         startup_ms = src.warm_up()  # outside the measured window: the latency tables carry no start-up
         say(f"ready queue={queue.port if queue else 0}")
 
@@ -316,8 +330,8 @@ def main(spec: Spec) -> int:
                 raise TimeoutError(f"no receiver for transport {spec.transport!r} within {spec.start_timeout_s:g} s")
             changed.wait(0.1)
             changed.clear()
-        log(f"stream starts: {src.num_cpi} CPI(s) x {src.num_pairs} pair(s), transport {spec.transport}, "
-            f"pace {spec.pace}")
+        log(f"stream starts: {src.num_cpi} CPI(s) x {src.num_pairs} pair(s)"
+            + (f" of cell {spec.cell}" if spec.num_cells > 1 else "") + f", transport {spec.transport}, pace {spec.pace}")
         period = spec.period_s(src.t_cpi)
         t_start = time.monotonic()
         for c in range(src.num_cpi):
@@ -330,7 +344,7 @@ def main(spec: Spec) -> int:
             _wait_until(t_start + (c + 1) * period, stop)
             if got is None:  # lost whole: an empty report per pair, flagged
                 for k in range(src.num_pairs):
-                    rep = DetectionReport(int(round(t_s * 1e6)), k, ())
+                    rep = DetectionReport(int(round(t_s * 1e6)), src.pair_offset + k, ())
                     _emit(spec, agent, queue, src, rep, e2sm.IndicationHeader(c, t_s, time.monotonic_ns(), 0.0,
                                                                               src.num_pairs, True), c)
             else:
@@ -343,11 +357,17 @@ def main(spec: Spec) -> int:
                     decoded = decode(plain)  # what the xApp decodes, as in the batch stage
                     codec_ms = enc_ms + (time.perf_counter() - td) * 1e3
                     src.record(c, k, h, decoded, sdiag, diag, len(plain), channel_ms, sensing_ms, codec_ms)
-            store.put_truth(c, truth_rows(truth, c))
+            if lead:
+                store.put_truth(c, truth_rows(truth, c))
         log(f"stream done: {src.num_cpi} CPI(s); {agent.sent if agent else 0} RIC INDICATION(s), "
             f"{queue.sent if queue else 0} queue frame(s) sent")
         if spec.write_artifacts:
-            _write_artifacts(Path(spec.run_dir), {"truth": truth, **src.tables()})
+            if spec.num_cells > 1:  # the supervisor merges the cells' tables
+                _write_artifacts(cell_dir(Path(spec.run_dir), spec.cell), src.tables())
+                if lead:
+                    _write_artifacts(Path(spec.run_dir), {"truth": truth})
+            else:
+                _write_artifacts(Path(spec.run_dir), {"truth": truth, **src.tables()})
         say(f"done sent_e2={agent.sent if agent else 0} sent_queue={queue.sent if queue else 0} "
             f"startup_ms={int(round(startup_ms))}")
         # keep serving E2 (the xApp's SUBSCRIPTION DELETE) until the supervisor stops us
@@ -401,6 +421,11 @@ def _scene(scene) -> dict:
     return {"x_m": list(scene.boundary_x_m), "y_m": list(scene.boundary_y_m),
             "buildings": [{"name": b.name, "x_m": list(b.x_m), "y_m": list(b.y_m), "height_m": b.height_m}
                           for b in scene.buildings]}
+
+
+def cell_dir(run_dir: Path, cell: int) -> Path:
+    """Where the gNB process of ``cell`` writes its tables in a multi-cell run."""
+    return Path(run_dir) / ".cells" / str(int(cell))
 
 
 def _write_artifacts(d: Path, tables: dict[str, pd.DataFrame]) -> None:

@@ -39,7 +39,9 @@ class Spec:
     ric_xapp_port: int = 0
     gnb_queue_port: int = 0
     xapp_id: int = 1
-    e2_node_id: int = 0xE2       # the run's declared gNB id (global E2 node id): the only node the RIC admits
+    e2_node_id: int = 0xE2       # the run's declared gNB id (global E2 node id) of cell 0; cell k's is + k
+    num_cells: int = 1           # E2 nodes of the run (one gNB process per cell); the RIC admits these only
+    cell: int = 0                # a gNB process: the cell it drives
     start_timeout_s: float = 60.0
     write_artifacts: bool = True
     campaign: str = ""

@@ -6,6 +6,11 @@
   validate it, and forwarded as received).
 * xApp side: a RIC SUBSCRIPTION REQUEST goes to the node offering the RAN function (no node yet:
   RIC SUBSCRIPTION FAILURE, cause system-not-ready, and the xApp retries); a DELETE likewise.
+  With several E2 nodes (one gNB per cell) the xApp names the node it subscribes at by a routing
+  prefix before the E2AP PDU, :data:`MEID_PREFIX` + the node's 24-bit gNB id (u32, big-endian):
+  the role of the managed-element id (MEID) that an O-RAN RIC's internal messaging carries beside
+  E2AP, since E2AP itself has no node address (an E2 connection is one node's). Routes are keyed by
+  RIC request id, so the xApp gives each node's subscription its own (the instance id).
   When an xApp disconnects (or is killed) the RIC deletes its subscriptions at the node, so the
   node stops sending for it; a restarted xApp subscribes again.
 
@@ -27,6 +32,23 @@ from .proc import Log, Spec, fatal, install_signals, say
 
 log = Log("ric")
 
+MEID_PREFIX = b"ISAC-MEID"  # + u32 gNB id: the E2 node an xApp's request is addressed to
+
+
+def route_to(gnb_id: int, pdu: bytes) -> bytes:
+    """An xApp's E2AP PDU addressed to the E2 node with 24-bit gNB id ``gnb_id``."""
+    return MEID_PREFIX + int(gnb_id).to_bytes(4, "big") + pdu
+
+
+def split_route(data: bytes) -> tuple[int | None, bytes]:
+    """(addressed gNB id or None, E2AP PDU) of a frame from an xApp."""
+    if data[:len(MEID_PREFIX)] != MEID_PREFIX:
+        return None, data
+    n = len(MEID_PREFIX)
+    if len(data) < n + 4:
+        raise E2apError("a routing prefix without its gNB id")
+    return int.from_bytes(data[n:n + 4], "big"), data[n + 4:]
+
 
 @dataclass(eq=False)
 class Peer:
@@ -34,6 +56,7 @@ class Peer:
     name: str
     writer: asyncio.StreamWriter
     functions: dict[int, int] = field(default_factory=dict)  # node: RAN function id -> revision
+    gnb_id: int | None = None  # node: its 24-bit gNB id, from E2 SETUP
 
     async def send(self, data: bytes) -> None:
         self.writer.write(frame(data))
@@ -51,9 +74,10 @@ class Route:
 
 
 class Ric:
-    def __init__(self, secret: bytes | None = None, node_id: int = 0xE2):
+    def __init__(self, secret: bytes | None = None, node_id: int = 0xE2, num_nodes: int = 1):
         self.secret = secret  # None: started without a supervisor (admission by node id alone)
-        self.node_id = e2ap.global_gnb_id(node_id)
+        # the run's declared E2 nodes: gNB ids node_id .. node_id + num_nodes - 1 (one per cell)
+        self.node_ids = {int(node_id) + k: e2ap.global_gnb_id(int(node_id) + k) for k in range(int(num_nodes))}
         self.refused = 0
         self.nodes: list[Peer] = []
         self.routes: dict[tuple[int, int], Route] = {}
@@ -80,7 +104,10 @@ class Ric:
                     self.rejected += 1
                     log(f"rejected a frame from {peer.name}: {exc}; closing that connection")
                     break
+                target = None
                 try:
+                    if kind == "xapp":
+                        target, data = split_route(data)
                     msg = e2ap.decode(data)
                 except E2apError as exc:
                     self.rejected += 1
@@ -91,7 +118,7 @@ class Ric:
                         "ERROR INDICATION sent")
                     await peer.send(e2ap.encode(e2ap.error_indication(msg)))
                 try:
-                    await (self.from_node(peer, msg, data) if kind == "node" else self.from_xapp(peer, msg))
+                    await (self.from_node(peer, msg, data) if kind == "node" else self.from_xapp(peer, msg, target))
                 except (ConnectionError, OSError) as exc:
                     log(f"could not forward {msg.name} from {peer.name}: {exc}")
         except (ConnectionError, OSError) as exc:
@@ -158,12 +185,16 @@ class Ric:
     # --- E2 node side --------------------------------------------------------------------
     async def from_node(self, node: Peer, msg: E2Message, data: bytes) -> None:
         if msg.name == "E2setupRequest":
-            if msg.get("GlobalE2node-ID") != self.node_id:
+            gid = next((k for k, v in self.node_ids.items() if v == msg.get("GlobalE2node-ID")), None)
+            taken = any(n.gnb_id == gid and n is not node for n in self.nodes)
+            if gid is None or taken:
                 self.refused += 1
                 await self._setup_failure(node, msg, ("misc", "unspecified"))
                 log(f"refused E2 SETUP from {node.name}: global E2 node id "
-                    f"{e2ap.node_id_text(msg.get('GlobalE2node-ID'))} is not this run's declared node")
+                    f"{e2ap.node_id_text(msg.get('GlobalE2node-ID'))} "
+                    + ("is already connected" if taken else "is not one of this run's declared nodes"))
                 return
+            node.gnb_id = gid
             funcs = {f["ranFunctionID"]: f["ranFunctionRevision"] for f in msg.get("RANfunctionsAdded")}
             node.functions = funcs
             if node not in self.nodes:
@@ -208,10 +239,11 @@ class Ric:
         log(f"rejected {msg.name} from {node.name}: not a message an E2 node sends here")
 
     # --- xApp side -----------------------------------------------------------------------
-    async def from_xapp(self, xapp: Peer, msg: E2Message) -> None:
+    async def from_xapp(self, xapp: Peer, msg: E2Message, target: int | None = None) -> None:
+        """``target``: the gNB id the xApp addressed (routing prefix), None for any node."""
         rid, fn = msg.request_id, msg.get("RANfunctionID")
         if msg.name == "RICsubscriptionRequest":
-            node = next((n for n in self.nodes if fn in n.functions), None)
+            node = next((n for n in self.nodes if fn in n.functions and target in (None, n.gnb_id)), None)
             if node is None or rid in self.routes:
                 cause = ("ricRequest", "system-not-ready") if node is None else ("ricRequest", "duplicate-action")
                 await xapp.send(e2ap.encode(E2Message("RICsubscriptionFailure", {
@@ -244,7 +276,7 @@ async def _amain(spec: Spec) -> int:
             loop.call_soon_threadsafe(stop_event.set)
 
     install_signals(on_term)
-    ric = Ric(admission.read_secret(spec.extra), spec.e2_node_id)
+    ric = Ric(admission.read_secret(spec.extra), spec.e2_node_id, spec.num_cells)
     fds = spec.extra.get("fds", {})
 
     async def listen(kind: str, fd_key: str, port: int):

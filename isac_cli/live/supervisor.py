@@ -1,7 +1,10 @@
 """``isac live``: start the plane's processes for one run, watch them, record the run.
 
 Start order (each waits for the previous one's ``ready`` line): RIC relay (its two listening
-ports), gNB (E2 SETUP done; its queue port), xApp (subscribed), and the dashboard if asked. The
+ports), gNB (E2 SETUP done; its queue port), xApp (subscribed), and the dashboard if asked. A run
+with several cells starts one gNB process per cell (``gnb``, ``gnb2``, ``gnb3``), each its own E2
+node; the xApp subscribes at every one through the one RIC, and the cells' tables are merged
+into the run's as the batch stage merges them. The
 gNB starts streaming once its transports have a receiver. The run ends when the xApp has tracked
 the last CPI and exited, and the gNB has written its tables; then the gNB and the RIC are stopped
 (SIGTERM) and ``run.yaml`` is written last, in the batch layout
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import queue as queue_mod
 import signal
 import socket
@@ -32,7 +36,7 @@ from . import admission
 from .proc import PACES, TRANSPORTS, Spec
 
 ROLE_ORDER = ("ric", "gnb", "xapp", "dashboard")
-ADMITTED = ("ric", "gnb", "xapp")  # the processes that hold the run secret (live.admission)
+ADMITTED = ("ric", "gnb", "xapp")  # the roles whose processes hold the run secret (live.admission)
 READY_TIMEOUT_S = 60.0
 
 
@@ -42,7 +46,7 @@ class LiveError(Exception):
 
 @dataclass(eq=False)
 class Child:
-    role: str
+    role: str  # its name among the children: the role, or gnb2, gnb3 for further cells' gNBs
     proc: subprocess.Popen
     lines: queue_mod.Queue = field(default_factory=queue_mod.Queue)
     last_err: str = ""
@@ -76,7 +80,8 @@ class Supervisor:
 
         self.err = emit
 
-    def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = ()) -> Child:
+    def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = (), name: str | None = None) -> Child:
+        """Start one process of ``role``, known as ``name`` (default: the role)."""
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         secret_fds: tuple[int, ...] = ()
         if role in ADMITTED:
@@ -89,8 +94,8 @@ class Supervisor:
         finally:
             for fd in secret_fds:
                 os.close(fd)  # the child holds its own copy
-        ch = Child(role, p)
-        self.children[role] = ch
+        ch = Child(name or role, p)
+        self.children[ch.role] = ch
 
         def out():
             for line in p.stdout:
@@ -219,8 +224,13 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
     from ..campaign.store import run_id as _run_id
 
     run_id = _run_id(camp.name, configuration, seed)
+    num_cells = len(camp.configs[configuration].cell_list)
+    if num_cells > 1 and transport != "e2":
+        raise LiveError(f"--transport {transport}: a run with {num_cells} cells streams over E2 only (one E2 node "
+                        "per cell); the direct queue serves one gNB")
     spec = Spec.for_run(camp, configuration, seed, run_dir, transport=transport, pace=pace, payload=payload,
-                        store=store)
+                        store=store, num_cells=num_cells)
+    gnbs = gnb_names(num_cells)
 
     def waiting():
         info(f"run {run_id}: being computed by another process; waiting")
@@ -230,6 +240,7 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
         (run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until rewritten
         for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
             p.unlink(missing_ok=True)
+        shutil.rmtree(run_dir / ".cells", ignore_errors=True)
         if store == "sqlite":
             for suffix in ("", "-wal", "-shm"):
                 (run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
@@ -251,6 +262,8 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
                           (fds["e2"], fds["xapp"]))
                 sup.start("gnb", replace(spec, extra={"fds": {"queue": fds["queue"]}} if "queue" in fds else {}),
                           (fds["queue"],) if "queue" in fds else ())
+                for k, name in enumerate(gnbs[1:], start=1):  # further cells: E2 only
+                    sup.start("gnb", replace(spec, cell=k), name=name)
                 sup.start("xapp", replace(spec, extra={**spec.extra, "c2": list(c2)}) if c2 else spec)  # --c2 sinks
                 url = None
                 if listen:
@@ -259,28 +272,33 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
             finally:
                 for s in socks.values():
                     s.close()
-            for role in ("ric", "gnb", "xapp", "dashboard"):
+            for role in ("ric", *gnbs, "xapp", "dashboard"):
                 if role in sup.children:
                     ready = sup.wait_ready(sup.children[role])
                     if role == "dashboard":
                         url = ready.get("url")
                         info(f"live: dashboard at {url}")
-            info(f"live: {run_id}: RIC, gNB and xApp up (transport {transport}, pace {pace}, payload {payload}, "
-                 f"store {store})")
+            info(f"live: {run_id}: RIC, " + (f"{num_cells} gNBs (one E2 node per cell)" if num_cells > 1 else "gNB")
+                 + f" and xApp up (transport {transport}, pace {pace}, payload {payload}, store {store})")
             while True:
                 sup.check()
                 sup.poll_lines()
-                x, g = sup.children["xapp"], sup.children["gnb"]
-                if x.done and g.done and x.proc.poll() is not None:
+                x = sup.children["xapp"]
+                if x.done and all(sup.children[g].done for g in gnbs) and x.proc.poll() is not None:
                     break
                 time.sleep(0.05)
-            codes = sup.stop(["gnb", "ric"])
+            codes = sup.stop([*gnbs, "ric"])
             bad = {r: c for r, c in codes.items() if c != 0}
             if bad:
                 raise LiveError("; ".join(f"{r} (pid {sup.children[r].pid}) {_status(c)} when stopped"
                                           for r, c in bad.items()))
             counts = _read_counts(run_dir)
-            counts.update({f"gnb_{k}": int(v) for k, v in sup.children["gnb"].summary.items()})
+            for g in gnbs:  # summed over the cells' gNBs
+                for k, v in sup.children[g].summary.items():
+                    counts[f"gnb_{k}"] = counts.get(f"gnb_{k}", 0) + int(v)
+            if num_cells > 1:
+                counts["e2_nodes"] = num_cells
+                _merge_cells(run_dir, num_cells)
             num_cpi = int(camp.configs[configuration].resolved_num_cpi)
             # complete only when every CPI the gNB sent was tracked and nothing else arrived
             why = [] if counts.get("cpis_tracked") == num_cpi else \
@@ -319,6 +337,33 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
             raise
         finally:
             sup.stop()
+
+
+def gnb_names(num_cells: int) -> list[str]:
+    """The gNB processes' names: ``gnb`` for cell 0, ``gnb2``, ``gnb3`` for the further cells."""
+    return ["gnb"] + [f"gnb{k + 1}" for k in range(1, num_cells)]
+
+
+def _merge_cells(run_dir: Path, num_cells: int) -> None:
+    """The run's sensing tables from the cells' gNB processes (``.cells/<k>/``), merged as the batch
+    stage merges its per-cell sources; the per-cell copies are then removed."""
+    import pandas as pd
+
+    from ..campaign.stages import STAGES, merge_cell_tables
+    from ..campaign.store import write_parquet
+    from .gnb import cell_dir
+
+    names = [n for n in STAGES[1].outputs]
+    per_cell = []
+    for k in range(num_cells):
+        d = cell_dir(run_dir, k)
+        missing = [n for n in names if not (d / f"{n}.parquet").exists()]
+        if missing:
+            raise LiveError(f"{d}: the gNB of cell {k} left no {', '.join(missing)} table(s)")
+        per_cell.append({n: pd.read_parquet(d / f"{n}.parquet") for n in names})
+    for n, df in merge_cell_tables(per_cell).items():
+        write_parquet(df, Path(run_dir) / f"{n}.parquet")
+    shutil.rmtree(Path(run_dir) / ".cells", ignore_errors=True)
 
 
 def _reset_store(url: str, run_dir: Path, run_id: str) -> None:

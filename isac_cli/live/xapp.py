@@ -12,6 +12,11 @@ stage (3) = receipt, after E2AP and SM-SENS decoding here, minus the gNB's times
 header (taken when the sensing pipeline returned, before any encoding); stage (2) is the gNB's
 pipeline time from the header; stage (4) = tracker step + track-store write of the CPI.
 
+With several cells the xApp subscribes at each cell's E2 node (one RIC request id per node,
+instance id = cell + 1, addressed by the RIC's routing prefix) and tracks a CPI once every cell's
+reports of it are in (:class:`~.sequence.CpiSequencer`, one stream per cell): one tracker for
+every pair of every cell, as in batch.
+
 A received report that does not decode is rejected with one line (the CPI then lacks it and is
 skipped with one line); the xApp keeps serving. It ends after the run's last CPI: RIC
 SUBSCRIPTION DELETE, then the tracks / tracker_cpi / tracker_timing / latency tables.
@@ -69,7 +74,9 @@ class RicClient:
 
     def __init__(self, spec: Spec, inbox: queue_mod.Queue, fmt: str, limits=None, secret: bytes | None = None):
         self.spec, self.inbox, self.fmt, self.limits = spec, inbox, fmt, limits
-        self.rid = (int(spec.xapp_id), 1)
+        # one subscription per E2 node (cell k: instance id k + 1)
+        self.rids = [(int(spec.xapp_id), k + 1) for k in range(spec.num_cells)]
+        self.rid = self.rids[0]
         self.sock = _connect(spec.host, spec.ric_xapp_port, "RIC", spec.start_timeout_s)
         if secret is not None:  # the RIC's admission challenge comes first (live.admission)
             self.sock.settimeout(spec.start_timeout_s)
@@ -83,8 +90,13 @@ class RicClient:
         self.received = 0
         threading.Thread(target=self._read, daemon=True, name="ric-reader").start()
 
-    def _send(self, msg: E2Message) -> None:
-        send_frame(self.sock, e2ap.encode(msg))
+    def _send(self, msg: E2Message, cell: int | None = None) -> None:
+        pdu = e2ap.encode(msg)
+        if cell is not None and self.spec.num_cells > 1:  # addressed to that cell's E2 node
+            from .ric import route_to
+
+            pdu = route_to(self.spec.e2_node_id + cell, pdu)
+        send_frame(self.sock, pdu)
 
     def _read(self) -> None:
         for data in frames(self.sock, lambda exc: log(f"E2 connection to the RIC lost: {exc}")):
@@ -98,8 +110,9 @@ class RicClient:
                 continue
             rx = None
             try:
-                if msg.request_id != self.rid:
-                    raise ValueError(f"RIC request id {msg.request_id}, subscribed as {self.rid}")
+                if msg.request_id not in self.rids:
+                    raise ValueError(f"RIC request id {msg.request_id}, subscribed as "
+                                     f"{', '.join(map(str, self.rids))}")
                 h = e2sm.decode_header(msg.get("RICindicationHeader"), self.fmt)
                 rep = e2sm.decode_report(msg.get("RICindicationMessage"), self.fmt, self.limits)
                 rx = time.monotonic_ns()
@@ -113,18 +126,25 @@ class RicClient:
         self.inbox.put(("end", "e2"))
 
     def subscribe(self) -> None:
-        """RIC SUBSCRIPTION for SM-SENS (one report action); retried while the RIC has no node."""
+        """RIC SUBSCRIPTION for SM-SENS at every E2 node of the run (one report action each)."""
+        for k in range(self.spec.num_cells):
+            self._subscribe(k)
+
+    def _subscribe(self, cell: int) -> None:
+        """One node's RIC SUBSCRIPTION; retried while the RIC does not have that node yet."""
         deadline = time.monotonic() + self.spec.start_timeout_s
+        rid = self.rids[cell]
         req = E2Message("RICsubscriptionRequest", {
-            "RICrequestID": e2ap.request_id(*self.rid), "RANfunctionID": e2sm.RAN_FUNCTION_ID,
+            "RICrequestID": e2ap.request_id(*rid), "RANfunctionID": e2sm.RAN_FUNCTION_ID,
             "RICsubscriptionDetails": {"ricEventTriggerDefinition": e2sm.event_trigger(1),
                                        "ricAction-ToBeSetup-List": [{"ricActionID": 1, "ricActionType": "report",
                                                                      "ricActionDefinition": e2sm.action_definition(self.fmt)}]}})
         while True:
-            self._send(req)
+            self._send(req, cell)
             msg = self._await("RICsubscriptionResponse", "RICsubscriptionFailure", deadline)
             if msg.name == "RICsubscriptionResponse":
-                log(f"subscribed {self.rid} to RAN function {e2sm.RAN_FUNCTION_ID} (payload {self.fmt})")
+                at = f" at E2 node {self.spec.e2_node_id + cell:#x} (cell {cell})" if self.spec.num_cells > 1 else ""
+                log(f"subscribed {rid} to RAN function {e2sm.RAN_FUNCTION_ID}{at} (payload {self.fmt})")
                 return
             cause = msg.get("Cause")
             if cause != ("ricRequest", "system-not-ready") or time.monotonic() > deadline:
@@ -147,16 +167,21 @@ class RicClient:
             log(f"ignored an unexpected {msg.name} from the RIC")
 
     def delete(self, timeout_s: float = 5.0) -> bool:
+        """RIC SUBSCRIPTION DELETE of every node's subscription; True when all were confirmed."""
+        return all([self._delete(k, timeout_s) for k in range(self.spec.num_cells)])
+
+    def _delete(self, cell: int, timeout_s: float) -> bool:
+        rid = self.rids[cell]
         try:
-            self._send(E2Message("RICsubscriptionDeleteRequest", {"RICrequestID": e2ap.request_id(*self.rid),
-                                                                  "RANfunctionID": e2sm.RAN_FUNCTION_ID}))
+            self._send(E2Message("RICsubscriptionDeleteRequest", {"RICrequestID": e2ap.request_id(*rid),
+                                                                  "RANfunctionID": e2sm.RAN_FUNCTION_ID}), cell)
             msg = self._await("RICsubscriptionDeleteResponse", "RICsubscriptionDeleteFailure",
                               time.monotonic() + timeout_s)
         except (OSError, TimeoutError, ConnectionError) as exc:
             log(f"RIC SUBSCRIPTION DELETE not confirmed: {exc}")
             return False
         ok = msg.name == "RICsubscriptionDeleteResponse"
-        log(f"subscription {self.rid} deleted" if ok else f"RIC SUBSCRIPTION DELETE FAILURE: {msg.get('Cause')}")
+        log(f"subscription {rid} deleted" if ok else f"RIC SUBSCRIPTION DELETE FAILURE: {msg.get('Cause')}")
         return ok
 
     def close(self) -> None:
@@ -192,12 +217,12 @@ class LiveTracker:
     """The batch tracker fed per CPI from received reports, publishing to the track store."""
 
     def __init__(self, cfg, store, num_cpi: int):
-        from ..tracking.xapp import Tracker
+        from ..tracking.xapp import make_tracker
 
         geometry = [(g, u, yaw) for (g, u), yaw in zip(cfg.bistatic_pairs, cfg.pair_yaw_rad)]  # every cell's pairs
         # the batch driver reads has_elevation off the detections; a report carries elevation
         # exactly when the gNB array has a vertical aperture (more than one row)
-        self.tracker = Tracker(cfg.tracker, geometry, cfg.gnb.array.num_rows > 1)
+        self.tracker = make_tracker(cfg.tracker, geometry, cfg.gnb.array.num_rows > 1)
         self.store, self.num_cpi = store, num_cpi
         self.rows, self.diag, self.timing = [], [], []
         self.stepped: list[int] = []
@@ -256,7 +281,7 @@ def main(spec: Spec) -> int:
         live = LiveTracker(cfg, store, num_cpi)
         live.sinks = sinks
         latency: list[dict] = []
-        seq = CpiSequencer(num_cpi, len(cfg.ues))
+        seq = CpiSequencer(num_cpi, len(cfg.pair_cells), cfg.pair_cells)  # one stream per cell
         queue_copies: dict[tuple[int, int], bytes] = {}
         e2_copies: dict[tuple[int, int], bytes] = {}
         mismatches = 0

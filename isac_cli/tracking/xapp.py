@@ -43,7 +43,8 @@ from .stitching import StitchingTrackManager
 from .types import TRACK_COLUMNS, PairMeasurements, Track, track_row
 from .updater import BistaticEKFUpdater, Updater
 
-__all__ = ["Track", "Tracker", "TrackerConfig", "reports_by_cpi", "reports_from_detections", "track_detections"]
+__all__ = ["Track", "Tracker", "TrackerConfig", "make_tracker", "reports_by_cpi", "reports_from_detections",
+           "track_detections"]
 
 
 class Tracker:
@@ -207,6 +208,18 @@ class Tracker:
         return rows
 
 
+def make_tracker(tcfg: TrackerConfig, pairs, has_elevation: bool):
+    """The run's tracker: :class:`Tracker` (centralised measurement fusion over every pair), or
+    with ``fusion.kind: covariance_intersection`` and pairs of more than one gNB, one tracker per
+    cell fused track to track (:class:`~.fusion.CellFusionTracker`)."""
+    if tcfg.fusion.kind == "covariance_intersection":
+        from .fusion import CellFusionTracker, pair_cells
+
+        if max(pair_cells(pairs), default=0) > 0:
+            return CellFusionTracker(tcfg, pairs, has_elevation)
+    return Tracker(tcfg, pairs, has_elevation)
+
+
 REPORT_FIELDS = ("excess_range_m", "range_rate_mps", "azimuth_deg", "elevation_deg", "snr_db", "cfar_margin_db")
 
 
@@ -253,7 +266,7 @@ def track_detections(tcfg: TrackerConfig, pairs, has_elevation: bool, detections
     Returns the tables ``tracks`` (columns :data:`~.types.TRACK_COLUMNS`), ``tracker_cpi``
     (cpi, t_s, num_tracks) and ``tracker_timing`` (cpi, ekf_ms: wall-clock of the filtering).
     """
-    tracker = Tracker(tcfg, pairs, has_elevation)
+    tracker = make_tracker(tcfg, pairs, has_elevation)
     rows, diag, timing = [], [], []
     by_cpi = reports_by_cpi(detections)
     for c, t_s in zip(cpis.cpi.to_numpy(), cpis.t_s.to_numpy()):
