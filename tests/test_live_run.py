@@ -351,7 +351,7 @@ def test_ric_admits_only_this_runs_processes(tmp_path):
         s.close()
         ric.wait_count("refused", 4)
         assert len(ric.lines("not one of this run's processes")) == 3, ric.err
-        assert len(ric.lines("is not this run's declared node")) == 1, ric.err
+        assert len(ric.lines("is not one of this run's declared nodes")) == 1, ric.err
         # ... the run's own processes get through and complete the run
         spec = _spec(SMOKE, tmp_path, pace="max", ric_e2_port=e2_port, ric_xapp_port=xapp_port)
         gnb = Proc("gnb", spec, secret)
