@@ -34,7 +34,7 @@ class _Store:
     def __init__(self):
         self.cpis = []
 
-    def put_cpi(self, cpi, t_s, rows, n):
+    def put_cpi(self, cpi, t_s, rows, n, detections=()):
         self.cpis.append(cpi)
 
 

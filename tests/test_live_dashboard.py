@@ -186,3 +186,113 @@ def test_error_series_pairs_targets_and_tracks_one_to_one():
     assert s["b"][0]["dx_m"] == 5.0
     one = error_series(truth[1:], tracks)
     assert [p["track"] for p in one["b"]] == [1]
+
+
+def test_iso_range_curve_lies_on_the_spheroid_and_the_ray_on_the_bearing():
+    """Every drawn point satisfies |p - gNB| + |p - UE| = dR + L at the height prior (1e-6 m);
+    the ray ends on the curve within half a sample step of the measured bearing; arc points lie
+    within two azimuth sigmas of it; a height the spheroid does not reach draws nothing."""
+    import math
+
+    import numpy as np
+
+    from isac_cli.live.dashboard import detection_geometry
+
+    pair = {"gnb_m": [24.0, 45.0, 10.0], "ue_m": [24.0, -45.0, 1.5], "yaw_deg": -86.2}
+    g, u = np.array(pair["gnb_m"]), np.array(pair["ue_m"])
+    det = {"excess_range_m": 50.0, "azimuth_deg": -3.0}
+    geo = detection_geometry(det, pair, 55.0, 9.0)
+    total = 50.0 + np.linalg.norm(g - u)
+    pts = np.array([p for p in geo["curve"] if p is not None])
+    assert len(pts) == 180
+    p3 = np.c_[pts, np.full(len(pts), 55.0)]
+    assert np.abs(np.linalg.norm(p3 - g, axis=1) + np.linalg.norm(p3 - u, axis=1) - total).max() < 1e-6
+    bearing = math.radians(-86.2 - 3.0)
+    end = np.array(geo["ray"][1])
+    assert abs(math.remainder(math.atan2(end[1] - g[1], end[0] - g[0]) - bearing, 2 * math.pi)) < math.radians(4.0)
+    arc = np.array([p for p in geo["arc"] if p is not None])
+    off = np.abs(np.remainder(np.arctan2(arc[:, 1] - g[1], arc[:, 0] - g[0]) - bearing + math.pi, 2 * math.pi) - math.pi)
+    assert len(arc) >= 2 and off.max() <= math.radians(18.0)
+    none = detection_geometry({"excess_range_m": 1.0, "azimuth_deg": 0.0}, pair, 55.0, 9.0)
+    assert all(p is None for p in none["curve"]) and none["ray"][1] is None
+
+
+def test_rd_record_quantises_the_map_in_db_above_its_median():
+    import base64
+
+    import numpy as np
+
+    from isac_cli.live.dashboard import rd_record
+
+    rng = np.random.default_rng(1)
+    p = rng.exponential(size=(5, 4))
+    p[2, 1] = 1e4  # 40 dB
+    range_m, rate = np.array([3.0, 1.0, 2.0, 0.0, 4.0]), np.array([0.5, -0.5, 1.5, -1.5])
+    r = rd_record(7, range_m, rate, p)
+    q = np.frombuffer(base64.b64decode(r["data"]), np.uint8).reshape(r["num_range"], r["num_rate"])
+    ri, di = np.argsort(range_m), np.argsort(rate)
+    db = 10 * np.log10(p[np.ix_(ri, di)])
+    want = np.clip(np.round((db - np.median(db)) / 0.25), 0, 255)
+    assert (q == want).all() and r["range_m"] == [0.0, 4.0] and r["rate_mps"] == [-1.5, 1.5] and r["pair"] == 7
+
+
+@pytest.fixture(scope="module")
+def recorded_cells(tmp_path_factory):
+    """A recorded two-cell run (the street canyon's cells 1 and 2, 8 CPIs, maps kept at CPI 5)."""
+    d = tmp_path_factory.mktemp("dashcells")
+    m = d / "cells.yaml"
+    m.write_text(f"campaign: dashcells\nextends: {ROOT / 'campaigns' / 'multicell.yaml'}\nnum_cpi: 8\n"
+                 "seeds: [1001]\nsensing: {range_window: hann, nms_range_radius_bins: 13, nms_doppler_radius_bins: 4,"
+                 " rd_snapshot_cpis: [5], cfar: {threshold_mode: closed_form}}\n"
+                 "targets:\n  - {name: uav1, rcs: {kind: explicit, rcs_dbsm: 13.9}, trajectory: {kind: transit, "
+                 "start_m: [27.0, -30.0, 55.0], end_m: [27.0, 42.0, 55.0], speed_mps: 2.0}}\n"
+                 "configurations:\n  two:\n    cells:\n      - gnb: {name: gnb2, position_m: [24.0, 45.0, 10.0], "
+                 "yaw_deg: -86.2, array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}\n"
+                 "        ues: [{name: ue2, position_m: [24.0, -45.0, 1.5]}]\n")
+    job = plan(load_campaign(m, allow_outside=True), d / "out")[0]
+    assert execute(job) == "done"
+    yield from _serve(job.run_dir)
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)")
+def test_operator_display_draws_every_element(recorded_cells, tmp_path):
+    """The display's drawn elements, read from the page's state (not pixels), against the run:
+    both cells' gNBs and UEs, the scene's buildings, one iso-range curve, arc and ray per
+    detection of the CPI, a trail and a 2-sigma ellipse per track, one heat-map per pair where
+    the run kept maps (CPI 5) and none elsewhere, metric ticks over the scene and a scale bar
+    of the map's own scale."""
+    import yaml
+
+    sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
+    d, url = recorded_cells
+    scene = yaml.safe_load((d / "run.yaml").read_text())["scene"]
+    det = pd.read_parquet(d / "detections.parquet")
+    state = _get(url + "api/state?cpi=5")
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1340, "height": 1000})
+        page.goto(url + "?cpi=5")
+        page.wait_for_function("window.__isac.polls >= 1 && window.__isac.cpi === 5", timeout=30000)
+        drawn = page.evaluate("window.__isac.drawn")
+        assert drawn["gnbs"] == 2 and drawn["ues"] == 2 and drawn["buildings"] == len(scene["buildings"]) > 0
+        n5 = int((det.cpi == 5).sum())
+        with_curve = sum(any(p is not None for p in x["curve"]) for x in state["detections"])
+        assert len(state["detections"]) == n5 > 0 and drawn["curves"] == with_curve
+        assert drawn["arcs"] == sum(sum(p is not None for p in x["arc"]) > 1 for x in state["detections"])
+        assert drawn["rays"] == sum(x["ray"][1] is not None for x in state["detections"]) > 0
+        assert drawn["tracks"] == len(state["tracks"]) > 0
+        assert drawn["ellipses"] == sum(t["ellipse"] is not None for t in state["tracks"])
+        assert drawn["trails"] == sum(len(v) > 1 for v in state["trails"].values()) > 0
+        assert drawn["rdmaps"] == 2 == page.locator("#rd canvas.rdmap").count()
+        x0, x1 = scene["boundary_x_m"]
+        y0, y1 = scene["boundary_y_m"]
+        s = min((740 - 72) / (x1 - x0), (480 - 72) / (y1 - y0))  # the map's px per m (36 px margins)
+        assert drawn["scale"]["px"] == pytest.approx(drawn["scale"]["m"] * s)
+        assert min(drawn["ticks"]["x"]) - x0 < drawn["scale"]["m"] and x1 - max(drawn["ticks"]["x"]) < drawn["scale"]["m"]
+        shot = tmp_path / "operator_display.png"
+        page.screenshot(path=str(shot), full_page=True)
+        page.eval_on_selector("#seek", "el => { el.value = 2; el.dispatchEvent(new Event('input')); }")
+        page.wait_for_function("window.__isac.cpi === 2", timeout=30000)
+        assert page.evaluate("window.__isac.drawn.rdmaps") == 0 and page.locator("#rd .none").count() == 2
+        browser.close()
+    assert shot.stat().st_size > 10_000

@@ -188,6 +188,12 @@ def test_both_transports_asn1_payload_store_dashboard(batch, redis_url, tmp_path
     assert len(rows["tracks"]) == len(tracks) and [t["x_m"] for t in rows["tracks"]] == pytest.approx(list(tracks.x_m))
     assert len(rows["truth"]) == 3 and s.last_cpi() == 2 and s.meta()["run_id"] == "smoke/baseline/seed-7"
     assert [t["x_m"] for t in state["tracks"]] == pytest.approx(list(tracks[tracks.cpi == 2].x_m))
+    # the operator display's inputs: the CPI's decoded detections (as the xApp got them) and the
+    # gNB's heat-map of the pair, written because a dashboard was attached
+    det = pd.read_parquet(d / "detections.parquet")
+    now = s.cpi_rows(2)
+    assert [x["excess_range_m"] for x in now["detections"]] == pytest.approx(list(det[det.cpi == 2].excess_range_m))
+    assert [m["pair"] for m in now["rdmaps"]] == [0] and len(state["rdmaps"]) == 1 and len(state["detections"]) >= 1
     s.close()
     if redis_url is None:
         pytest.skip("redis-server not installed: the store part ran on SQLite")

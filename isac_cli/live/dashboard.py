@@ -13,6 +13,14 @@ with the target's truth, minus the truth; with one target its nearest track, wit
 one-to-one minimum-distance assignment in the ground plane (two targets never share a track). A
 target left without a track at a CPI has no point there.
 
+The operator display (beyond the paper's dashboard): every cell's gNB and UEs, each detection
+of the CPI as its bistatic iso-range curve -- the ellipse with foci gNB and UE on which the
+total path ``dR + L`` is constant, cut at the tracker's height prior -- with the bearing ray
+from its gNB (world bearing = gNB yaw + reported azimuth) and the arc of the curve within two
+azimuth sigmas of it; track trails; and a range-Doppler heat-map per pair of the CPI
+(:func:`rd_record`: the gNB's map after clutter deflation, quantised in dB; a live run's gNBs
+write one per CPI when a dashboard is attached, a batch run has those of ``rd_snapshot_cpis``).
+
 Sources: a live run's store (``live.sqlite`` in its directory, or ``--store redis://...``), or,
 for a batch run, an in-memory SQLite store filled from its Parquet artifacts -- one code path.
 """
@@ -33,6 +41,101 @@ from .store import SQLITE_NAME, SqliteStore, TrackStore, open_store
 from ..campaign.store import run_id
 
 STATIC = Path(__file__).with_name("static")
+
+
+TRAIL_CPIS = 30  # track history drawn behind each track [CPIs]
+RD_STEP_DB = 0.25  # heat-map quantisation step [dB]; 255 steps above the map's median
+
+
+def cells_of(cfg: dict) -> list[dict]:
+    """Every cell of a resolved configuration (dict): ``[{name, gnb_m, yaw_deg, ues: [{name,
+    position_m}]}]``, the first cell (``gnb`` + ``ues``) then ``cells``; pairs run through them."""
+    raw = [{"gnb": cfg.get("gnb") or {}, "ues": cfg.get("ues") or []}, *(cfg.get("cells") or [])]
+    return [{"name": c["gnb"].get("name", f"gnb{i + 1}"), "gnb_m": list(c["gnb"].get("position_m", [0, 0, 0])),
+             "yaw_deg": float(c["gnb"].get("yaw_deg", 0.0)),
+             "ues": [{"name": u["name"], "position_m": list(u["position_m"])} for u in c["ues"]]}
+            for i, c in enumerate(raw)]
+
+
+def pairs_of(cells: list[dict]) -> list[dict]:
+    """``[{pair, cell, gnb_m, ue_m, yaw_deg, ue}]`` in run order."""
+    out = []
+    for i, c in enumerate(cells):
+        for u in c["ues"]:
+            out.append({"pair": len(out), "cell": i, "gnb_m": c["gnb_m"], "ue_m": u["position_m"],
+                        "yaw_deg": c["yaw_deg"], "gnb": c["name"], "ue": u["name"]})
+    return out
+
+
+def iso_range_xy(gnb_m, ue_m, total_m: float, height_m: float, angle_rad: np.ndarray) -> np.ndarray:
+    """Ground-plane points ``[n, 2]`` [m] of the iso-range curve at height ``height_m``, the
+    plane's cut of the spheroid ``|p - gnb| + |p - ue| = total_m``: for each angle psi about the
+    baseline's midpoint (horizontal position c), the distance rho with
+    ``p = (c + rho (cos psi, sin psi), height_m)`` on the spheroid.
+
+    The path sum is convex along any line and grows without bound, so from a point inside the
+    spheroid each direction has one root (bisection, vectorised over psi). NaN everywhere when
+    the plane at c lies outside it (the curve does not exist at that height).
+    """
+    g, u = np.asarray(gnb_m, float), np.asarray(ue_m, float)
+    psi = np.atleast_1d(np.asarray(angle_rad, float))
+    c = 0.5 * (g[:2] + u[:2])
+    d = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
+
+    def path(r):
+        p = c + r[:, None] * d
+        return (np.sqrt(((p - g[:2]) ** 2).sum(-1) + (height_m - g[2]) ** 2)
+                + np.sqrt(((p - u[:2]) ** 2).sum(-1) + (height_m - u[2]) ** 2))
+
+    lo, hi = np.zeros(len(psi)), np.full(len(psi), float(total_m))
+    if not path(lo[:1])[0] < total_m:
+        return np.full((len(psi), 2), np.nan)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        above = path(mid) > total_m
+        hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
+    return c + (0.5 * (lo + hi))[:, None] * d
+
+
+def detection_geometry(det: dict, pair: dict, height_m: float, sigma_az_deg: float, num_points: int = 180) -> dict:
+    """What the display draws of one detection: the iso-range curve (``curve``), the part of it
+    whose bearing from the gNB lies within two azimuth sigmas of the measured one (``arc``), and
+    the bearing ray from the gNB to the curve point nearest that bearing (``ray``); points as
+    ``[[x, y], ...]`` [m], None where the curve is absent or outside the arc."""
+    g, u = np.asarray(pair["gnb_m"], float), np.asarray(pair["ue_m"], float)
+    total = float(det["excess_range_m"]) + float(np.linalg.norm(g - u))
+    bearing = math.radians(float(pair["yaw_deg"]) + float(det["azimuth_deg"]))
+    xy = iso_range_xy(g, u, total, height_m, np.linspace(-math.pi, math.pi, num_points, endpoint=False))
+    seen = np.arctan2(xy[:, 1] - g[1], xy[:, 0] - g[0])
+    off = np.abs((seen - bearing + math.pi) % (2 * math.pi) - math.pi)
+    inside = np.isfinite(off) & (off <= math.radians(2.0 * sigma_az_deg))
+
+    def pts(a, keep):
+        return [[float(x[0]), float(x[1])] if k else None for x, k in zip(a, keep)]
+
+    ray_end = None
+    if inside.any():
+        j = int(np.nanargmin(np.where(inside, off, np.inf)))
+        ray_end = [float(xy[j, 0]), float(xy[j, 1])]
+    ok = np.isfinite(xy).all(axis=1)
+    return {"curve": pts(xy, ok), "arc": pts(xy, inside), "ray": [[float(g[0]), float(g[1])], ray_end]}
+
+
+def rd_record(pair: int, range_m: np.ndarray, rate_mps: np.ndarray, power: np.ndarray) -> dict:
+    """One range-Doppler heat-map for the display: power ``[range, rate]`` (linear) on the bin
+    centres ``range_m`` [m] and ``rate_mps`` [m/s], rows and columns put in ascending order, as
+    uint8 steps of :data:`RD_STEP_DB` above the map's median (base64, row-major, range first)."""
+    import base64
+
+    ri, di = np.argsort(range_m, kind="stable"), np.argsort(rate_mps, kind="stable")
+    p = np.asarray(power, float)[np.ix_(ri, di)]
+    db = 10 * np.log10(np.maximum(p, np.finfo(float).tiny))
+    floor = float(np.median(db))
+    q = np.clip(np.round((db - floor) / RD_STEP_DB), 0, 255).astype(np.uint8)
+    r, v = np.asarray(range_m, float)[ri], np.asarray(rate_mps, float)[di]
+    return {"pair": int(pair), "num_range": int(q.shape[0]), "num_rate": int(q.shape[1]),
+            "range_m": [float(r[0]), float(r[-1])], "rate_mps": [float(v[0]), float(v[-1])],
+            "floor_db": floor, "step_db": RD_STEP_DB, "data": base64.b64encode(q.tobytes()).decode()}
 
 
 def params_table(meta: dict) -> list[list[str]]:
@@ -136,22 +239,43 @@ class Source:
     def meta(self) -> dict:
         with self.lock:
             m = self.store.meta() or {}
-        return {**{k: v for k, v in m.items() if k != "config"}, "params": params_table(m), "live": self.live}
+        cells = cells_of(m.get("config") or {"gnb": {"position_m": m.get("gnb_m", [0, 0, 0])}, "ues": m.get("ues", [])})
+        return {**{k: v for k, v in m.items() if k != "config"}, "params": params_table(m), "live": self.live,
+                "cells": cells, "pairs": pairs_of(cells)}
+
+    def _geometry(self) -> tuple[list[dict], float, float]:
+        with self.lock:
+            m = self.store.meta() or {}
+        cfg = m.get("config") or {}
+        t = cfg.get("tracker") or {}
+        cells = cells_of(cfg or {"gnb": {"position_m": m.get("gnb_m", [0, 0, 0])}, "ues": m.get("ues", [])})
+        return pairs_of(cells), float(t.get("height_prior_m", 55.0)), float(t.get("sigma_azimuth_deg", 9.0))
 
     def state(self, cpi: int | None) -> dict:
+        pairs, height_m, sigma_az = self._geometry()
         with self.lock:
             last = self.store.last_cpi()
             if last is None:
-                return {"cpi": None, "last_cpi": None, "truth": [], "tracks": [], "errors": {}}
+                return {"cpi": None, "last_cpi": None, "truth": [], "tracks": [], "errors": {}, "detections": [],
+                        "trails": {}, "rdmaps": []}
             c = last if cpi is None else max(0, min(int(cpi), last))
             rows = self.store.state_rows(c)
+            now = self.store.cpi_rows(c)
         truth = rows["truth"]
         tracks_now = [dict(tr, ellipse=ellipse(tr["cov_xx"], tr["cov_xy"], tr["cov_yy"]))
                       for tr in rows["tracks"] if int(tr["cpi"]) == c]
         cpis = {int(r["cpi"]): r for r in rows["cpis"]}
+        dets = [dict(d, **detection_geometry(d, pairs[int(d["pair"])], height_m, sigma_az))
+                for d in now["detections"] if 0 <= int(d["pair"]) < len(pairs) and d["excess_range_m"] is not None]
+        live_ids = {int(tr["track"]) for tr in tracks_now}
+        trails: dict[str, list] = {}
+        for tr in rows["tracks"]:  # each live track's recent positions, oldest first
+            if int(tr["track"]) in live_ids and int(tr["cpi"]) > c - TRAIL_CPIS and not tr.get("bridged"):
+                trails.setdefault(str(int(tr["track"])), []).append([tr["x_m"], tr["y_m"]])
         return {"cpi": c, "last_cpi": last, "t_s": (cpis.get(c) or {}).get("t_s"),
                 "num_detections": (cpis.get(c) or {}).get("num_detections"),
-                "truth": truth, "tracks": tracks_now, "errors": error_series(truth, rows["tracks"])}
+                "truth": truth, "tracks": tracks_now, "errors": error_series(truth, rows["tracks"]),
+                "detections": dets, "trails": trails, "rdmaps": now["rdmaps"]}
 
 
 def record_meta(rec: dict, num_cpi: int, t_cpi_s: float) -> dict:
@@ -188,7 +312,18 @@ def store_from_artifacts(run_dir: Path) -> SqliteStore:
     t0 = truth.drop_duplicates(["cpi", "target"])
     for c, t_s in zip(cpis.cpi, cpis.t_s):
         s.put_truth(int(c), t0[t0.cpi == c].to_dict("records"))
-        s.put_cpi(int(c), float(t_s), tracks[tracks.cpi == c].to_dict("records"), int((det.cpi == c).sum()))
+        s.put_cpi(int(c), float(t_s), tracks[tracks.cpi == c].to_dict("records"), int((det.cpi == c).sum()),
+                  det[det.cpi == c].to_dict("records"))
+    snap = d / "rd_snapshot.parquet"
+    if snap.exists():  # the CPIs the run kept maps of (sensing.rd_snapshot_cpis): after deflation
+        rd = pd.read_parquet(snap)
+        rd = rd[rd.deflation != "none"]
+        for (c, k), g in rd.groupby(["cpi", "pair"], sort=True):
+            r_ax, r_ix = np.unique(g.range_m.to_numpy(), return_inverse=True)
+            v_ax, v_ix = np.unique(g.range_rate_mps.to_numpy(), return_inverse=True)
+            pm = np.zeros((len(r_ax), len(v_ax)))
+            pm[r_ix, v_ix] = g.power.to_numpy()
+            s.put_rdmap(int(c), int(k), rd_record(int(k), r_ax, v_ax, pm))
     return s
 
 

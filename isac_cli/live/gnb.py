@@ -301,9 +301,11 @@ def main(spec: Spec) -> int:
         from .store import open_store
 
         lead = spec.cell == 0  # cell 0's process speaks for the run in the store
+        rdmaps = bool(spec.extra.get("rdmaps"))  # a dashboard is attached: a heat-map per pair and CPI
         truth = run_stage(STAGES[0], cfg, camp.scene, spec.seed, {})["truth"] if lead else None  # the batch truth stage
-        if lead:
+        if lead or rdmaps:
             store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
+        if lead:
             meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)
             meta["scene"] = _scene(camp.scene)
             store.put_meta(meta)
@@ -357,6 +359,8 @@ def main(spec: Spec) -> int:
                     decoded = decode(plain)  # what the xApp decodes, as in the batch stage
                     codec_ms = enc_ms + (time.perf_counter() - td) * 1e3
                     src.record(c, k, h, decoded, sdiag, diag, len(plain), channel_ms, sensing_ms, codec_ms)
+                    if rdmaps:  # after the report is out: the display's map costs the stream nothing
+                        store.put_rdmap(c, src.pair_offset + k, _rd_map(src, h, src.pair_offset + k))
             if lead:
                 store.put_truth(c, truth_rows(truth, c))
         log(f"stream done: {src.num_cpi} CPI(s); {agent.sent if agent else 0} RIC INDICATION(s), "
@@ -421,6 +425,21 @@ def _scene(scene) -> dict:
     return {"x_m": list(scene.boundary_x_m), "y_m": list(scene.boundary_y_m),
             "buildings": [{"name": b.name, "x_m": list(b.x_m), "y_m": list(b.y_m), "height_m": b.height_m}
                           for b in scene.buildings]}
+
+
+def _rd_map(src: SensingSource, h, pair: int) -> dict:
+    """The display's heat-map of one pair's CPI: the gNB's power map after clutter deflation
+    over the detector's range bins (:meth:`~isac_cli.phy.pipeline.SensingPipeline.snapshot`)."""
+    import numpy as np
+
+    from .dashboard import rd_record
+
+    phy = src.phy
+    pm = list(phy.snapshot(h).values())[-1]  # rank-K (or none when K = 0)
+    n = phy.cfg.num_range_bins
+    rb = np.asarray(phy.map_bins)
+    range_m = np.where(rb > n // 2, rb - n, rb) * phy.range_bin_m
+    return rd_record(pair, range_m, np.asarray(phy.doppler_mps), pm)
 
 
 def cell_dir(run_dir: Path, cell: int) -> Path:

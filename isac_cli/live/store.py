@@ -9,8 +9,12 @@ Redis holds many runs. Written per CPI:
   values, number of CPIs) -- written by the gNB process at start;
 * ``truth`` rows of the CPI (one per target: position, velocity, observable) -- by the gNB
   process, which hosts the channel emulator (the only process that knows the truth);
-* ``tracks`` rows of the CPI (the published track list: state, covariance, status) and the CPI
-  record (time, number of tracks, detections) -- by the xApp, after each tracker step.
+* ``tracks`` rows of the CPI (the published track list: state, covariance, status), the CPI
+  record (time, number of tracks, detections) and the CPI's decoded ``detections`` (what the
+  xApp received, per pair and rank) -- by the xApp, after each tracker step;
+* ``rdmaps``: one range-Doppler heat-map per (CPI, pair) for the operator display (quantised
+  dB, :func:`isac_cli.live.dashboard.rd_record`) -- by each cell's gNB process when a dashboard
+  is attached.
 
 Readers (:meth:`TrackStore.state_rows`) get every row up to a CPI: the dashboard's state
 endpoint is a pure function of the store and the requested CPI.
@@ -29,6 +33,14 @@ TRUTH_FIELDS = ["cpi", "t_s", "target", "x_m", "y_m", "z_m", "vx_mps", "vy_mps",
 TRACK_FIELDS = ["cpi", "t_s", "track", "status", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "cov_xx",
                 "cov_xy", "cov_yy", "nis", "detection", "pair", "bridged"]
 CPI_FIELDS = ["cpi", "t_s", "num_tracks", "num_detections"]
+DET_FIELDS = ["cpi", "pair", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg", "elevation_deg", "snr_db"]
+
+
+def detection_rows(cpi: int, reports) -> list[dict]:
+    """The store's detection rows of one CPI from its decoded reports (rank = index in the report)."""
+    return [{"cpi": int(cpi), "pair": int(rep.pair), "rank": i, "excess_range_m": d.excess_range_m,
+             "range_rate_mps": d.range_rate_mps, "azimuth_deg": d.azimuth_deg, "elevation_deg": d.elevation_deg,
+             "snr_db": d.snr_db} for rep in reports for i, d in enumerate(rep.detections)]
 
 
 class StoreError(Exception):
@@ -49,15 +61,18 @@ def _row(d: dict, fields: list[str]) -> dict:
 
 
 class TrackStore:
-    """Interface: ``reset``, ``put_meta``, ``put_truth``, ``put_cpi``, ``meta``, ``last_cpi``,
-    ``state_rows``; ``close``."""
+    """Interface: ``reset``, ``put_meta``, ``put_truth``, ``put_cpi``, ``put_rdmap``, ``meta``,
+    ``last_cpi``, ``state_rows``, ``cpi_rows``; ``close``."""
 
     url: str
 
     def reset(self) -> None: ...
+    def put_rdmap(self, cpi: int, pair: int, record: dict) -> None: ...
+    def cpi_rows(self, cpi: int) -> dict[str, list[dict]]: ...
     def put_meta(self, meta: dict) -> None: ...
     def put_truth(self, cpi: int, rows: list[dict]) -> None: ...
-    def put_cpi(self, cpi: int, t_s: float, tracks: list[dict], num_detections: int) -> None: ...
+    def put_cpi(self, cpi: int, t_s: float, tracks: list[dict], num_detections: int,
+                detections: list[dict] = ()) -> None: ...
     def meta(self) -> dict | None: ...
     def last_cpi(self) -> int | None: ...
     def state_rows(self, upto: int) -> dict[str, list[dict]]: ...
@@ -70,6 +85,9 @@ class SqliteStore(TrackStore):
         f"CREATE TABLE IF NOT EXISTS truth ({', '.join(TRUTH_FIELDS)})",
         f"CREATE TABLE IF NOT EXISTS tracks ({', '.join(TRACK_FIELDS)})",
         f"CREATE TABLE IF NOT EXISTS cpis ({', '.join(CPI_FIELDS)}, PRIMARY KEY (cpi))",
+        f"CREATE TABLE IF NOT EXISTS detections ({', '.join(DET_FIELDS)})",
+        "CREATE TABLE IF NOT EXISTS rdmaps (cpi, pair, value TEXT NOT NULL, PRIMARY KEY (cpi, pair))",
+        "CREATE INDEX IF NOT EXISTS detections_cpi ON detections (cpi)",
         "CREATE INDEX IF NOT EXISTS tracks_cpi ON tracks (cpi)",
         "CREATE INDEX IF NOT EXISTS truth_cpi ON truth (cpi)",
     ]
@@ -88,7 +106,7 @@ class SqliteStore(TrackStore):
 
     def reset(self) -> None:
         with self.db:
-            for t in ("meta", "truth", "tracks", "cpis"):
+            for t in ("meta", "truth", "tracks", "cpis", "detections", "rdmaps"):
                 self.db.execute(f"DELETE FROM {t}")
 
     def put_meta(self, meta: dict) -> None:
@@ -104,10 +122,13 @@ class SqliteStore(TrackStore):
         self._insert("truth", TRUTH_FIELDS, rows)
         self.db.execute("COMMIT")
 
-    def put_cpi(self, cpi: int, t_s: float, tracks: list[dict], num_detections: int) -> None:
+    def put_cpi(self, cpi: int, t_s: float, tracks: list[dict], num_detections: int,
+                detections: list[dict] = ()) -> None:
         self.db.execute("BEGIN")
         self.db.execute("DELETE FROM tracks WHERE cpi = ?", (cpi,))
+        self.db.execute("DELETE FROM detections WHERE cpi = ?", (cpi,))
         self._insert("tracks", TRACK_FIELDS, tracks)
+        self._insert("detections", DET_FIELDS, list(detections))
         self.db.execute("INSERT OR REPLACE INTO cpis VALUES (?, ?, ?, ?)", (cpi, t_s, len(tracks), num_detections))
         self.db.execute("COMMIT")
 
@@ -123,9 +144,18 @@ class SqliteStore(TrackStore):
         cur = self.db.execute(f"SELECT {', '.join(fields)} FROM {table} WHERE cpi <= ? ORDER BY rowid", (upto,))
         return [dict(zip(fields, r)) for r in cur.fetchall()]
 
+    def put_rdmap(self, cpi: int, pair: int, record: dict) -> None:
+        self.db.execute("INSERT OR REPLACE INTO rdmaps VALUES (?, ?, ?)", (int(cpi), int(pair), json.dumps(record)))
+
     def state_rows(self, upto: int) -> dict[str, list[dict]]:
         return {"truth": self._select("truth", TRUTH_FIELDS, upto), "tracks": self._select("tracks", TRACK_FIELDS, upto),
                 "cpis": self._select("cpis", CPI_FIELDS, upto)}
+
+    def cpi_rows(self, cpi: int) -> dict[str, list[dict]]:
+        cur = self.db.execute(f"SELECT {', '.join(DET_FIELDS)} FROM detections WHERE cpi = ? ORDER BY pair, rank", (cpi,))
+        dets = [dict(zip(DET_FIELDS, r)) for r in cur.fetchall()]
+        maps = [json.loads(r[0]) for r in self.db.execute("SELECT value FROM rdmaps WHERE cpi = ? ORDER BY pair", (cpi,))]
+        return {"detections": dets, "rdmaps": maps}
 
     def close(self) -> None:
         self.db.close()
@@ -148,7 +178,7 @@ class RedisStore(TrackStore):
             raise StoreError(f"{url}: cannot reach the Redis track store ({exc})") from None
 
     def reset(self) -> None:
-        self.r.delete(*(self.prefix + k for k in ("meta", "truth", "tracks", "cpis")))
+        self.r.delete(*(self.prefix + k for k in ("meta", "truth", "tracks", "cpis", "detections", "rdmaps")))
 
     def put_meta(self, meta: dict) -> None:
         self.r.set(self.prefix + "meta", json.dumps(meta, default=_clean))
@@ -156,9 +186,11 @@ class RedisStore(TrackStore):
     def put_truth(self, cpi: int, rows: list[dict]) -> None:
         self.r.hset(self.prefix + "truth", str(cpi), json.dumps([_row(x, TRUTH_FIELDS) for x in rows]))
 
-    def put_cpi(self, cpi: int, t_s: float, tracks: list[dict], num_detections: int) -> None:
+    def put_cpi(self, cpi: int, t_s: float, tracks: list[dict], num_detections: int,
+                detections: list[dict] = ()) -> None:
         p = self.r.pipeline(transaction=True)
         p.hset(self.prefix + "tracks", str(cpi), json.dumps([_row(x, TRACK_FIELDS) for x in tracks]))
+        p.hset(self.prefix + "detections", str(cpi), json.dumps([_row(x, DET_FIELDS) for x in detections]))
         p.hset(self.prefix + "cpis", str(cpi), json.dumps(
             {"cpi": cpi, "t_s": t_s, "num_tracks": len(tracks), "num_detections": num_detections}))
         p.execute()
@@ -180,8 +212,17 @@ class RedisStore(TrackStore):
                 out.extend(v if isinstance(v, list) else [v])
         return out
 
+    def put_rdmap(self, cpi: int, pair: int, record: dict) -> None:
+        self.r.hset(self.prefix + "rdmaps", f"{int(cpi)}:{int(pair)}", json.dumps(record))
+
     def state_rows(self, upto: int) -> dict[str, list[dict]]:
         return {"truth": self._rows("truth", upto), "tracks": self._rows("tracks", upto), "cpis": self._rows("cpis", upto)}
+
+    def cpi_rows(self, cpi: int) -> dict[str, list[dict]]:
+        d = self.r.hget(self.prefix + "detections", str(cpi))
+        maps = {k.decode() if isinstance(k, bytes) else k: v for k, v in self.r.hgetall(self.prefix + "rdmaps").items()}
+        mine = sorted((int(k.split(":")[1]), json.loads(v)) for k, v in maps.items() if k.split(":")[0] == str(cpi))
+        return {"detections": json.loads(d) if d else [], "rdmaps": [m for _, m in mine]}
 
     def close(self) -> None:
         self.r.close()

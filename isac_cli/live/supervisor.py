@@ -260,10 +260,11 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
             try:
                 sup.start("ric", replace(spec, extra={"fds": {"e2": fds["e2"], "xapp": fds["xapp"]}}),
                           (fds["e2"], fds["xapp"]))
-                sup.start("gnb", replace(spec, extra={"fds": {"queue": fds["queue"]}} if "queue" in fds else {}),
+                rd = {"rdmaps": True} if listen else {}  # heat-maps for the operator display
+                sup.start("gnb", replace(spec, extra={**rd, **({"fds": {"queue": fds["queue"]}} if "queue" in fds else {})}),
                           (fds["queue"],) if "queue" in fds else ())
                 for k, name in enumerate(gnbs[1:], start=1):  # further cells: E2 only
-                    sup.start("gnb", replace(spec, cell=k), name=name)
+                    sup.start("gnb", replace(spec, cell=k, extra=rd), name=name)
                 sup.start("xapp", replace(spec, extra={**spec.extra, "c2": list(c2)}) if c2 else spec)  # --c2 sinks
                 url = None
                 if listen:

@@ -218,7 +218,9 @@ class LiveTracker:
 
     def __init__(self, cfg, store, num_cpi: int):
         from ..tracking.xapp import make_tracker
+        from .store import detection_rows
 
+        self._detection_rows = detection_rows
         geometry = [(g, u, yaw) for (g, u), yaw in zip(cfg.bistatic_pairs, cfg.pair_yaw_rad)]  # every cell's pairs
         # the batch driver reads has_elevation off the detections; a report carries elevation
         # exactly when the gNB array has a vertical aperture (more than one row)
@@ -233,7 +235,8 @@ class LiveTracker:
         t0 = time.perf_counter()
         reps = [r for r in reports if len(r)]  # as the batch driver: pairs without a detection send nothing
         rows = self.tracker.step(int(cpi), float(t_s), reps)
-        self.store.put_cpi(int(cpi), float(t_s), rows, int(sum(len(r) for r in reps)))
+        self.store.put_cpi(int(cpi), float(t_s), rows, int(sum(len(r) for r in reps)),
+                           self._detection_rows(cpi, reps))
         ms = (time.perf_counter() - t0) * 1e3
         for sink in list(self.sinks):  # a lost C2 link drops that sink (no reconnection); tracking goes on
             try:
