@@ -13,9 +13,17 @@ def configuration(scene: str, cells: int, variant: str = "") -> str:
     return f"{scene}_{cells}cell{'s' if cells > 1 else ''}{variant}"
 
 
+# track-to-track fusion (covariance intersection): the canyon's configurations *_ci
+CI_VARIANTS = {"CfCi": "_cf_ci", "FourCfCi": "_n4_cf_ci"}
+
 for scene, campaign in SCENES.items():
     for word, n in CELLS.items():
         for suffix, variant in VARIANTS.items():
             macro_family(f"MC{scene}{word}{suffix}", campaign, configuration(scene, n, variant),
                          doc=f"{scene}: {n} cell(s){', closed-form CFAR' if 'cf' in variant else ''}"
                              f"{', four UAVs' if 'n4' in variant else ''}")
+for word, n in list(CELLS.items())[1:]:
+    for suffix, variant in CI_VARIANTS.items():
+        macro_family(f"MCcanyon{word}{suffix}", "multicell", configuration("canyon", n, variant),
+                     doc=f"canyon: {n} cells, closed-form CFAR{', four UAVs' if 'n4' in variant else ''}, "
+                         "per-cell trackers fused by covariance intersection")

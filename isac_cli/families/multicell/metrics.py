@@ -5,24 +5,30 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ...metrics.identity import clear_mot, identity_inputs
 from ...metrics.run_metrics import target_tracking_metrics
 from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family, study
 
 
-@metric_family("multicell", reads=("truth", "detections", "tracks"))
+@metric_family("multicell", reads=("truth", "detections", "tracks"), version=2)
 def multicell_family(run: RunData) -> FamilyResult:
     """Per (pair, target): ``observable_pct``, the share of the transit's CPIs the pair observes.
     Per target (pooled over pairs): ``observable_pct`` (observed by any pair of any cell),
     ``continuity_transit_pct`` (CPIs with a track state associated with the target, over every
     CPI of the transit, occluded ones included), ``horizontal_rmse_m`` and ``height_rmse_m`` of
     the closest associated state (a 2-D track's height is its prior), ``identities`` (track ids
-    that ever held the target) and ``num_cells``. The pooled row averages the targets' values."""
+    that ever held the target: the paper's count, where a clutter track that passes closer than
+    the target's own in one CPI counts), ``identities_mot`` (the identities CLEAR-MOT matching
+    gives the target, :func:`~isac_cli.metrics.identity.clear_mot`: an established match is kept
+    while it can still match, so a passing clutter track does not count) and ``num_cells``. The pooled row averages the targets' values."""
     truth, det, tracks = run.table("truth"), run.table("detections"), run.table("tracks")
     res = FamilyResult()
     if not len(truth):
         return res
     cfg = run.config
     num_cells = float(1 + len(cfg.cells))
+    objects, _, cand = identity_inputs(truth, det, tracks, cfg.tracker.id_policy, cfg.gates)
+    matches = clear_mot(objects, cand)
     per_target = []
     for target, t in truth.groupby("target", sort=True):
         for pair, tp in t.groupby("pair", sort=True):
@@ -35,7 +41,8 @@ def multicell_family(run: RunData) -> FamilyResult:
         z_true = by_cpi.z_m.first()
         row = {"num_cells": num_cells, "observable_pct": 100.0 * float(obs.mean()),
                "continuity_transit_pct": 100.0 * len(m) / n if n else float("nan"),
-               "identities": float(m.track.nunique()) if len(m) else 0.0}
+               "identities": float(m.track.nunique()) if len(m) else 0.0,
+               "identities_mot": float(matches[matches.target == target].identity.dropna().nunique())}
         if len(m):
             dz = m.z_m.to_numpy() - z_true.reindex(m.cpi).to_numpy()
             row["horizontal_rmse_m"] = float(np.sqrt(np.mean(m.dx ** 2 + m.dy ** 2)))
