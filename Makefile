@@ -42,6 +42,7 @@ figures: campaigns
 # (printed; also outputs/metrics/{claims,profiles}.{md,csv})
 claims: aggregate
 	$(call timed,$(ISAC) claims,claims)
+	$(call timed,$(ISAC) signatures,signatures)
 
 # one page of everything: outputs/report/index.html (and report.md)
 report: claims figures tex
@@ -71,6 +72,7 @@ define read_steps
 	$(call timed,$(ISAC) render-tex --allow-missing,render-tex)
 	$(call timed,$(ISAC) figures,figures)
 	$(call timed,$(ISAC) claims,claims)
+	$(call timed,$(ISAC) signatures,signatures)
 	$(call timed,$(ISAC) report,report)
 endef
 

@@ -620,6 +620,36 @@ def claims(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hold
 
 
 @app.command()
+def signatures(
+    out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
+    profile: Optional[str] = typer.Option(None, "--profile", help="ideal or testbed (default: both)."),
+):
+    """Evaluate the paper's statements about the testbed (a signatures file of quoted rows) on the aggregated metrics.
+
+    Prints one row per statement and profile (holds / does not hold / not run, with the measured
+    value, the expectation and the quote's file:line); writes metrics/signatures.{md,csv}.
+    """
+    from .campaign.store import IntegrityError, write_text
+    from .report.aggregate import read_metrics
+    from .report.claims import PROFILES
+    from .report.signatures import SignatureError, evaluate_signatures, signatures_markdown
+
+    if profile is not None and profile not in PROFILES:
+        _fail(f"error: --profile {profile!r}: expected one of {', '.join(PROFILES)}")
+    try:
+        tidy, configs, _ = read_metrics(out / "metrics")
+        ev = evaluate_signatures(tidy, configs, (profile,) if profile else PROFILES)
+    except (IntegrityError, SignatureError) as exc:
+        _fail(f"error: {exc}")
+    md = signatures_markdown(ev)
+    write_text(md, out / "metrics" / "signatures.md")
+    write_text(ev.to_csv(index=False), out / "metrics" / "signatures.csv")
+    typer.echo(md)
+    counts = ev.groupby(["profile", "verdict"]).size()
+    typer.echo("; ".join(f"{p}: " + ", ".join(f"{n} {v}" for v, n in counts[p].items()) for p in ev.profile.unique()))
+
+
+@app.command()
 def report(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/, figures/, runs/."),
     templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates."),

@@ -1,0 +1,91 @@
+# The paper's statements about the testbed's behaviour (its text, not the held-out ?? values), one
+# row each (issue 23 part 1); `isac signatures --profile P` evaluates them on the aggregated metrics.
+#
+# Fields: id; quote (the text's words); file and line (in the paper's LaTeX source, main.tex);
+# section; family (the macro family whose runs carry the quantity; under a profile its twin is
+# read) and metric; rule: one of
+#   approx: V        |m - V| <= rel * |V|   (rel: ABOUT_REL for "about", STATED_REL for a stated value)
+#   between: [lo, hi]
+#   at_most_factor: {family, metric, factor}     m <= factor * (the other family's metric)
+#   at_most: {family, metric}                    m <= the other family's metric
+# A row whose metric no family reports is "not run" with the reason (nothing is guessed).
+- id: range_bias
+  quote: "the bistatic range estimate carries a consistent bias of about -8 m --- roughly one range cell"
+  file: main.tex
+  line: 1548
+  section: Filter Consistency
+  family: CAMPflat
+  metric: range_bias_m
+  rule: {approx: -8.0, rel: about}
+- id: range_spread
+  quote: "against a residual spread of only 2.3 m"
+  file: main.tex
+  line: 1550
+  section: Filter Consistency
+  family: CAMPflat
+  metric: range_sd_m          # sqrt(RMSE^2 - bias^2) of the excess range
+  rule: {approx: 2.3, rel: stated}
+- id: single_peak
+  quote: "so a single physical target yields a single detection per CPI"
+  file: main.tex
+  line: 1193
+  section: Detection (NMS)
+  family: CAMPflat
+  metric: single_det_all_pct
+  rule: {between: [50.0, 100.0]}
+- id: multi_detection_cpis
+  quote: "each of which we found could otherwise fragment a single physical target into several competing detections"
+  file: main.tex
+  line: 1575
+  section: Detection and Tracking Performance
+  family: CAMPflat
+  metric: single_det_all_pct
+  rule: {between: [0.0, 99.0]}   # some CPIs carry more than one detection (one in a hundred at least)
+- id: canyon_collapse
+  quote: "CFAR reports several detections per CPI instead of one and the single-detection rate collapses"
+  file: main.tex
+  line: 2433
+  section: App. Street-Canyon
+  family: CAMPnlos
+  metric: single_det_all_pct
+  rule: {at_most_factor: {family: CAMPflat, metric: single_det_all_pct, factor: 0.5}}
+- id: snr_rank0
+  quote: "echo-cell SNR falls from 32 to 17 to 15 dB at deflation rank 0, 1 and 2"
+  file: main.tex
+  line: 2256
+  section: App. Detector characterization
+  family: CAMPpdRankZero
+  metric: cell_snr_db
+  rule: {approx: 32.0, rel: stated}
+- id: snr_rank1
+  quote: "echo-cell SNR falls from 32 to 17 to 15 dB at deflation rank 0, 1 and 2"
+  file: main.tex
+  line: 2256
+  section: App. Detector characterization
+  family: CAMPpdOp
+  metric: cell_snr_db
+  rule: {approx: 17.0, rel: stated}
+- id: snr_rank2
+  quote: "echo-cell SNR falls from 32 to 17 to 15 dB at deflation rank 0, 1 and 2"
+  file: main.tex
+  line: 2256
+  section: App. Detector characterization
+  family: CAMPpdRankTwo
+  metric: cell_snr_db
+  rule: {approx: 15.0, rel: stated}
+- id: dropout_rank
+  quote: "this whole-CPI dropout is deflation-rank-independent (higher deflation rank makes it worse, not better)"
+  file: main.tex
+  line: 2047
+  section: Future Work (Detector characterization)
+  family: CAMPpdRankTwo
+  metric: pd
+  rule: {at_most: {family: CAMPpdOp, metric: pd}}
+- id: azimuth_heavy_tail
+  quote: "the heavy-tailed azimuth error of Section results"
+  file: main.tex
+  line: 1543
+  section: Filter Consistency
+  family: CAMPflat
+  metric: azimuth_excess_kurtosis
+  rule: {between: [1.0, .inf]}   # heavier tails than a Gaussian's (excess kurtosis 0)

@@ -1,0 +1,111 @@
+"""``isac signatures``: the paper's statements about the testbed's behaviour, evaluated as data.
+
+Each row of ``isac_cli/families/testbed/signatures.yaml`` quotes one statement of the paper's text
+(file, line, section), names the macro family whose runs carry the quantity and the metric, and
+one rule (``approx``, ``between``, ``at_most_factor``, ``at_most``). Under an impairment profile
+the family's twin configuration is read (:meth:`~.render.Context.configuration_of`), as for the
+claims. A row is *not run* when a family has no runs under the profile or no family reports its
+metric, with the reason; nothing is guessed.
+
+Tolerances are two named constants, written once: :data:`ABOUT_REL` for a value the text gives
+as "about" / "roughly", :data:`STATED_REL` for a value it states.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from .claims import FAILS, HOLDS, NOT_RUN, PROFILES
+from .render import MISSING, Context
+
+SIGNATURES = Path(__file__).resolve().parents[1] / "families" / "testbed" / "signatures.yaml"
+ABOUT_REL = 0.25  # "about -8 m": within a quarter of the value
+STATED_REL = 0.15  # a stated value ("32 dB", "2.3 m"): within 15 %
+RULES = ("approx", "between", "at_most_factor", "at_most")
+DERIVED = {"range_sd_m": ("range_rmse_m", "range_bias_m")}  # sqrt(rmse^2 - bias^2) of the seed means
+
+
+class SignatureError(ValueError):
+    """A malformed signatures file (one line: file, row, field, expectation)."""
+
+
+def load_signatures(path: Path = SIGNATURES) -> list[dict]:
+    rows = yaml.safe_load(Path(path).read_text()) or []
+    for i, r in enumerate(rows):
+        for k in ("id", "quote", "file", "line", "section", "family", "metric", "rule"):
+            if k not in r:
+                raise SignatureError(f"{path}: row {i} ({r.get('id', '?')}): missing field {k!r}")
+        kinds = [k for k in r["rule"] if k in RULES]
+        if len(kinds) != 1:
+            raise SignatureError(f"{path}: row {r['id']}: rule {r['rule']}: expected one of {', '.join(RULES)}")
+    return rows
+
+
+def _metric(ctx: Context, family: str, metric: str):
+    """(value, why-not-run): the seed mean of ``metric`` (``pd``: pooled over observable CPIs)."""
+    sel = ctx.family(family)
+    if sel.num_runs() is MISSING or (ctx.profile is not None and ctx.used[family][1] != ctx.profile):
+        return None, f"{family}: no runs under this profile"
+    if metric in DERIVED:
+        a, b = (_metric(ctx, family, m) for m in DERIVED[metric])
+        if a[0] is None or b[0] is None:
+            return None, a[1] or b[1]
+        return math.sqrt(max(a[0] ** 2 - b[0] ** 2, 0.0)), ""
+    if metric == "pd":
+        v, _ = sel.pooled("pd", "observable_cpi")
+    else:
+        s = sel.stat(metric)
+        v = s if s is MISSING else s.mean
+    if v is MISSING or v is None or not math.isfinite(float(v)):
+        return None, f"{family}: no metric {metric!r} (not measured by any family)"
+    return float(v), ""
+
+
+def evaluate_signatures(tidy: pd.DataFrame, configs: dict, profiles=PROFILES, rows=None) -> pd.DataFrame:
+    """One row per signature and profile: id, profile, verdict, measured, expected, quote, source."""
+    from ..plugins import load_families
+
+    load_families()
+    rows = rows if rows is not None else load_signatures()
+    out = []
+    for profile in profiles:
+        ctx = Context(tidy, configs, profile)
+        for r in rows:
+            rule = r["rule"]
+            v, why = _metric(ctx, r["family"], r["metric"])
+            verdict, measured, expected = NOT_RUN, why, ""
+            ref = None
+            if "approx" in rule:
+                rel = {"about": ABOUT_REL, "stated": STATED_REL}[rule.get("rel", "stated")]
+                expected = f"{rule['approx']:g} ± {rel:.0%}"
+                ok = (lambda x: abs(x - rule["approx"]) <= rel * abs(rule["approx"]))
+            elif "between" in rule:
+                lo, hi = (float(x) for x in rule["between"])
+                expected = f"in [{lo:g}, {hi:g}]"
+                ok = (lambda x: lo <= x <= hi)
+            else:
+                spec = rule.get("at_most_factor") or rule.get("at_most")
+                f = float(spec.get("factor", 1.0))
+                ref, why2 = _metric(ctx, spec["family"], spec["metric"])
+                expected = f"<= {f:g} x {spec['family']}:{spec['metric']}"
+                if ref is None:
+                    v, why = None, why2
+                    measured = why2
+                ok = (lambda x: x <= f * ref)
+            if v is not None:
+                verdict = HOLDS if ok(v) else FAILS
+                measured = f"{v:.3g}" + (f" (reference {ref:.3g})" if ref is not None else "")
+            out.append({"id": r["id"], "profile": profile, "verdict": verdict, "measured": measured,
+                        "expected": expected, "quote": r["quote"], "source": f"{r['file']}:{r['line']} ({r['section']})"})
+    return pd.DataFrame(out)
+
+
+def signatures_markdown(ev: pd.DataFrame) -> str:
+    lines = ["| signature | profile | verdict | measured | expected | source |", "|---|---|---|---|---|---|"]
+    for r in ev.itertuples(index=False):
+        lines.append(f"| {r.id}: “{r.quote}” | {r.profile} | {r.verdict} | {r.measured} | {r.expected} | {r.source} |")
+    return "\n".join(lines) + "\n"

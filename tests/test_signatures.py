@@ -1,0 +1,50 @@
+"""The paper's testbed statements as data (isac signatures): the shipped file and the evaluator."""
+
+import pandas as pd
+import pytest
+
+from isac_cli.plugins import MACRO_FAMILIES, load_families
+from isac_cli.report.signatures import (ABOUT_REL, SignatureError, evaluate_signatures, load_signatures,
+                                        signatures_markdown)
+
+
+def test_shipped_signatures_name_registered_families_and_quote_a_line():
+    load_families()
+    rows = load_signatures()
+    assert len({r["id"] for r in rows}) == len(rows) >= 10
+    for r in rows:
+        MACRO_FAMILIES.get(r["family"])  # raises on an unknown family
+        assert r["file"].endswith(".tex") and int(r["line"]) > 0 and len(r["quote"]) > 20
+
+
+def _tidy(bias, sd_rmse, single, profile_conf="baseline"):
+    rows = [("range_bias_m", bias), ("range_rmse_m", sd_rmse), ("single_det_all_pct", single)]
+    return pd.DataFrame([{"campaign": "flat_los", "configuration": profile_conf, "family": "measurement", "pair": -1,
+                          "target": "*", "metric": m, "value": v, "seed": s} for m, v in rows for s in (1, 2)])
+
+
+def test_rules_decide_on_the_measured_value():
+    """range_bias at -8 (1 + ABOUT_REL / 2) holds, at -8 (1 + 2 ABOUT_REL) does not; the spread
+    row reads sqrt(RMSE^2 - bias^2); a family without runs under a profile is not run."""
+    rows = [r for r in load_signatures() if r["id"] in ("range_bias", "range_spread", "single_peak")]
+    configs = {"flat_los": {"baseline": {"impairments": {}}}}
+    pair = lambda t: t.assign(pair=t.pair.astype("Int64"))  # noqa: E731
+    bias = -8 * (1 + ABOUT_REL / 2)
+    ok = evaluate_signatures(pair(_tidy(bias, 10.0, 90.0)), configs, ("ideal",), rows)
+    v = dict(zip(ok.id, ok.verdict))
+    assert v["range_bias"] == "holds" and v["single_peak"] == "holds"
+    spread = ok[ok.id == "range_spread"].measured.iloc[0]
+    assert float(spread) == pytest.approx((10.0**2 - bias**2) ** 0.5, rel=1e-2)  # printed to 3 figures
+    bad = evaluate_signatures(pair(_tidy(-8 * (1 + 2 * ABOUT_REL), 5.0, 30.0)), configs, ("ideal",), rows)
+    assert dict(zip(bad.id, bad.verdict))["range_bias"] == "does not hold"
+    assert dict(zip(bad.id, bad.verdict))["single_peak"] == "does not hold"
+    tb = evaluate_signatures(pair(_tidy(-8.0, 5.0, 90.0)), configs, ("testbed",), rows)
+    assert set(tb.verdict) == {"not run"} and all("no runs under this profile" in m for m in tb.measured)
+    assert "range_bias" in signatures_markdown(ok)
+
+
+def test_a_malformed_row_is_one_line(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text("- {id: x, quote: q, file: main.tex, line: 1, section: s, family: CAMPflat, metric: m, rule: {near: 1}}\n")
+    with pytest.raises(SignatureError, match="rule"):
+        load_signatures(p)
