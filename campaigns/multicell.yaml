@@ -83,3 +83,7 @@ configurations:
   canyon_3cells_cf_ci: {cells: [*cell2, *cell3], sensing: *cf, tracker: *ci}
   canyon_2cells_n4_cf_ci: {cells: [*cell2], sensing: *cf, targets: *n4, tracker: *ci}
   canyon_3cells_n4_cf_ci: {cells: [*cell2, *cell3], sensing: *cf, targets: *n4, tracker: *ci}
+  canyon_2cells_cf_ci_testbed: {cells: [*cell2], sensing: *cf, tracker: *ci, impairments: *tb}
+  canyon_3cells_cf_ci_testbed: {cells: [*cell2, *cell3], sensing: *cf, tracker: *ci, impairments: *tb}
+  canyon_2cells_n4_cf_ci_testbed: {cells: [*cell2], sensing: *cf, targets: *n4, tracker: *ci, impairments: *tb}
+  canyon_3cells_n4_cf_ci_testbed: {cells: [*cell2, *cell3], sensing: *cf, targets: *n4, tracker: *ci, impairments: *tb}
