@@ -48,3 +48,14 @@ def test_a_malformed_row_is_one_line(tmp_path):
     p.write_text("- {id: x, quote: q, file: main.tex, line: 1, section: s, family: CAMPflat, metric: m, rule: {near: 1}}\n")
     with pytest.raises(SignatureError, match="rule"):
         load_signatures(p)
+
+
+def test_a_fall_from_a_reference_of_zero_is_not_a_fall():
+    """canyon_collapse reads canyon <= 0.5 x flat: with both at 0 % it does not hold (no tie of zeros)."""
+    rows = [r for r in load_signatures() if r["id"] == "canyon_collapse"]
+    configs = {"flat_los": {"baseline": {"impairments": {}}}, "nlos": {"baseline": {"impairments": {}}}}
+    t = pd.concat([_tidy(-8.0, 9.0, 0.0), _tidy(-8.0, 9.0, 0.0).assign(campaign="nlos")], ignore_index=True)
+    ev = evaluate_signatures(t, configs, ("ideal",), rows)
+    assert ev.verdict.tolist() == ["does not hold"] and "nothing to fall from" in ev.measured.iloc[0]
+    t2 = pd.concat([_tidy(-8.0, 9.0, 90.0), _tidy(-8.0, 9.0, 20.0).assign(campaign="nlos")], ignore_index=True)
+    assert evaluate_signatures(t2, configs, ("ideal",), rows).verdict.tolist() == ["holds"]

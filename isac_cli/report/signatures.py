@@ -95,10 +95,12 @@ def evaluate_signatures(tidy: pd.DataFrame, configs: dict, profiles=PROFILES, ro
                 if ref is None:
                     v, why = None, why2
                     measured = why2
-                ok = (lambda x: x <= f * ref)
+                # a fall relative to a reference of zero is no fall (never decided by a tie of zeros)
+                ok = (lambda x: ref > 0 and x <= f * ref)
             if v is not None:
                 verdict = HOLDS if ok(v) else FAILS
-                measured = f"{v:.3g}" + (f" (reference {ref:.3g})" if ref is not None else "")
+                measured = f"{v:.3g}" + (f" (reference {ref:.3g}" + (": nothing to fall from" if ref <= 0 else "")
+                                         + ")" if ref is not None else "")
             out.append({"id": r["id"], "profile": profile, "verdict": verdict, "measured": measured,
                         "expected": expected, "quote": r["quote"], "source": f"{r['file']}:{r['line']} ({r['section']})"})
     return pd.DataFrame(out)
