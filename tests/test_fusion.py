@@ -101,7 +101,7 @@ def test_fused_tracks_follow_the_truth_and_keep_one_identity_through_a_handover(
     whole transit; before the overlap the fused track is cell 1's track exactly; by the end (cell 2
     alone, converged) within 0.3 m of the truth."""
     seen = lambda k, c: c <= 24 if k == 0 else c >= 15  # noqa: E731
-    tr = CellFusionTracker(_ci_cfg(), [(G1, U1), (G2, U2, YAW2)], False)
+    tr = CellFusionTracker(_ci_cfg(), [(G1, U1), (G2, U2, YAW2)], False, Tracker)
     out = _run(tr, seen)
     assert {r["track"] for _, rows in out for r in rows} == {0} and all(len(rows) == 1 for _, rows in out)
     alone = _run(Tracker(_ci_cfg(), [(G1, U1)], False), lambda k, c: k == 0 and c <= 24, num_cpi=15)
@@ -114,7 +114,7 @@ def test_fused_tracks_follow_the_truth_and_keep_one_identity_through_a_handover(
 
 def test_fused_track_ends_after_coast_when_no_cell_sees_the_target():
     cfg = _ci_cfg()
-    tr = CellFusionTracker(cfg, [(G1, U1), (G2, U2, YAW2)], False)
+    tr = CellFusionTracker(cfg, [(G1, U1), (G2, U2, YAW2)], False, Tracker)
     out = _run(tr, lambda k, c: c <= 10, num_cpi=30)
     last = max(c for c, (_, rows) in enumerate(out) if rows)
     # cell 1's track coasts coast_limit (5) CPIs, then the fused track coast_s = 3 s (4 CPIs of 0.64 s)

@@ -38,6 +38,14 @@ def recorded(tmp_path_factory):
     yield from _serve(job.run_dir)
 
 
+def _recorded(manifest: Path, text: str):
+    """Write ``text`` to ``manifest``, run its one run in batch, serve it: yields (run_dir, url)."""
+    manifest.write_text(text)
+    job = plan(load_campaign(manifest, allow_outside=True), manifest.parent / "out")[0]
+    assert execute(job) == "done"
+    yield from _serve(job.run_dir)
+
+
 def _serve(run_dir: Path):
     """A dashboard serving the recorded run at ``run_dir``: yields (run_dir, url)."""
     p = subprocess.Popen([sys.executable, "-m", "isac_cli.cli", "dashboard", "--run", str(run_dir), "--listen",
@@ -137,16 +145,13 @@ def recorded_two(tmp_path_factory):
     """A recorded two-UAV run (8 CPIs: the smoke transit and a second one 40 m west of it)."""
     d = tmp_path_factory.mktemp("dash2")
     m = d / "two.yaml"
-    m.write_text(f"campaign: dash2\nextends: {SMOKE}\nnum_cpi: 8\nsensing: {{nms_doppler_radius_bins: 4}}\n"
+    yield from _recorded(m, f"campaign: dash2\nextends: {SMOKE}\nnum_cpi: 8\nsensing: {{nms_doppler_radius_bins: 4}}\n"
                  "tracker: {id_policy: unique}\ntargets:\n"
                  "  - {name: north, trajectory: {kind: transit, start_m: [27, -40, 55], end_m: [27, 42, 55], "
                  "speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}\n"
                  "  - {name: <b>west</b>, trajectory: {kind: transit, start_m: [-13, 30, 55], end_m: [-13, -40, 55], "
                  "speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: 13.9}}\n"
                  "configurations: {baseline: {}}\n")
-    job = plan(load_campaign(m), d / "out")[0]
-    execute(job)
-    yield from _serve(job.run_dir)
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)")
@@ -241,7 +246,7 @@ def recorded_cells(tmp_path_factory):
     """A recorded two-cell run (the street canyon's cells 1 and 2, 8 CPIs, maps kept at CPI 5)."""
     d = tmp_path_factory.mktemp("dashcells")
     m = d / "cells.yaml"
-    m.write_text(f"campaign: dashcells\nextends: {ROOT / 'campaigns' / 'multicell.yaml'}\nnum_cpi: 8\n"
+    yield from _recorded(m, f"campaign: dashcells\nextends: {ROOT / 'campaigns' / 'multicell.yaml'}\nnum_cpi: 8\n"
                  "seeds: [1001]\nsensing: {range_window: hann, nms_range_radius_bins: 13, nms_doppler_radius_bins: 4,"
                  " rd_snapshot_cpis: [5], cfar: {threshold_mode: closed_form}}\n"
                  "targets:\n  - {name: uav1, rcs: {kind: explicit, rcs_dbsm: 13.9}, trajectory: {kind: transit, "
@@ -249,9 +254,6 @@ def recorded_cells(tmp_path_factory):
                  "configurations:\n  two:\n    cells:\n      - gnb: {name: gnb2, position_m: [24.0, 45.0, 10.0], "
                  "yaw_deg: -86.2, array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}\n"
                  "        ues: [{name: ue2, position_m: [24.0, -45.0, 1.5]}]\n")
-    job = plan(load_campaign(m, allow_outside=True), d / "out")[0]
-    assert execute(job) == "done"
-    yield from _serve(job.run_dir)
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (/usr/bin/chromium)")

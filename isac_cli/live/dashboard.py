@@ -37,14 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .store import SQLITE_NAME, SqliteStore, TrackStore, open_store
+from .store import RD_STEP_DB, SQLITE_NAME, SqliteStore, TrackStore, open_store, rd_record  # noqa: F401
 from ..campaign.store import run_id
 
 STATIC = Path(__file__).with_name("static")
 
 
 TRAIL_CPIS = 30  # track history drawn behind each track [CPIs]
-RD_STEP_DB = 0.25  # heat-map quantisation step [dB]; 255 steps above the map's median
 
 
 def cells_of(cfg: dict) -> list[dict]:
@@ -119,23 +118,6 @@ def detection_geometry(det: dict, pair: dict, height_m: float, sigma_az_deg: flo
         ray_end = [float(xy[j, 0]), float(xy[j, 1])]
     ok = np.isfinite(xy).all(axis=1)
     return {"curve": pts(xy, ok), "arc": pts(xy, inside), "ray": [[float(g[0]), float(g[1])], ray_end]}
-
-
-def rd_record(pair: int, range_m: np.ndarray, rate_mps: np.ndarray, power: np.ndarray) -> dict:
-    """One range-Doppler heat-map for the display: power ``[range, rate]`` (linear) on the bin
-    centres ``range_m`` [m] and ``rate_mps`` [m/s], rows and columns put in ascending order, as
-    uint8 steps of :data:`RD_STEP_DB` above the map's median (base64, row-major, range first)."""
-    import base64
-
-    ri, di = np.argsort(range_m, kind="stable"), np.argsort(rate_mps, kind="stable")
-    p = np.asarray(power, float)[np.ix_(ri, di)]
-    db = 10 * np.log10(np.maximum(p, np.finfo(float).tiny))
-    floor = float(np.median(db))
-    q = np.clip(np.round((db - floor) / RD_STEP_DB), 0, 255).astype(np.uint8)
-    r, v = np.asarray(range_m, float)[ri], np.asarray(rate_mps, float)[di]
-    return {"pair": int(pair), "num_range": int(q.shape[0]), "num_rate": int(q.shape[1]),
-            "range_m": [float(r[0]), float(r[-1])], "rate_mps": [float(v[0]), float(v[-1])],
-            "floor_db": floor, "step_db": RD_STEP_DB, "data": base64.b64encode(q.tobytes()).decode()}
 
 
 def params_table(meta: dict) -> list[list[str]]:

@@ -432,7 +432,7 @@ def _rd_map(src: SensingSource, h, pair: int) -> dict:
     over the detector's range bins (:meth:`~isac_cli.phy.pipeline.SensingPipeline.snapshot`)."""
     import numpy as np
 
-    from .dashboard import rd_record
+    from .store import rd_record
 
     phy = src.phy
     pm = list(phy.snapshot(h).values())[-1]  # rank-K (or none when K = 0)

@@ -13,7 +13,7 @@ Redis holds many runs. Written per CPI:
   record (time, number of tracks, detections) and the CPI's decoded ``detections`` (what the
   xApp received, per pair and rank) -- by the xApp, after each tracker step;
 * ``rdmaps``: one range-Doppler heat-map per (CPI, pair) for the operator display (quantised
-  dB, :func:`isac_cli.live.dashboard.rd_record`) -- by each cell's gNB process when a dashboard
+  dB, :func:`rd_record`) -- by each cell's gNB process when a dashboard
   is attached.
 
 Readers (:meth:`TrackStore.state_rows`) get every row up to a CPI: the dashboard's state
@@ -25,6 +25,8 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
+
+import numpy as np
 from pathlib import Path
 
 from ..registry import Registry
@@ -34,6 +36,26 @@ TRACK_FIELDS = ["cpi", "t_s", "track", "status", "x_m", "y_m", "z_m", "vx_mps", 
                 "cov_xy", "cov_yy", "nis", "detection", "pair", "bridged"]
 CPI_FIELDS = ["cpi", "t_s", "num_tracks", "num_detections"]
 DET_FIELDS = ["cpi", "pair", "rank", "excess_range_m", "range_rate_mps", "azimuth_deg", "elevation_deg", "snr_db"]
+
+
+RD_STEP_DB = 0.25  # heat-map quantisation step [dB]; 255 steps above the map's median
+
+
+def rd_record(pair: int, range_m: np.ndarray, rate_mps: np.ndarray, power: np.ndarray) -> dict:
+    """One range-Doppler heat-map for the display: power ``[range, rate]`` (linear) on the bin
+    centres ``range_m`` [m] and ``rate_mps`` [m/s], rows and columns put in ascending order, as
+    uint8 steps of :data:`RD_STEP_DB` above the map's median (base64, row-major, range first)."""
+    import base64
+
+    ri, di = np.argsort(range_m, kind="stable"), np.argsort(rate_mps, kind="stable")
+    p = np.asarray(power, float)[np.ix_(ri, di)]
+    db = 10 * np.log10(np.maximum(p, np.finfo(float).tiny))
+    floor = float(np.median(db))
+    q = np.clip(np.round((db - floor) / RD_STEP_DB), 0, 255).astype(np.uint8)
+    r, v = np.asarray(range_m, float)[ri], np.asarray(rate_mps, float)[di]
+    return {"pair": int(pair), "num_range": int(q.shape[0]), "num_rate": int(q.shape[1]),
+            "range_m": [float(r[0]), float(r[-1])], "rate_mps": [float(v[0]), float(v[-1])],
+            "floor_db": floor, "step_db": RD_STEP_DB, "data": base64.b64encode(q.tobytes()).decode()}
 
 
 def detection_rows(cpi: int, reports) -> list[dict]:

@@ -125,21 +125,20 @@ class CellFusionTracker:
         Every pair of every cell, indexed like the reports' ``pair``; a cell is the set of pairs
         that share a gNB (position and yaw).
     has_elevation : bool
+    local : the per-cell tracker class (:class:`~.xapp.Tracker`), ``local(cfg, pairs, has_elevation)``
 
     Same interface as :class:`~.xapp.Tracker`: :meth:`step`, :attr:`tracks` (the fused tracks),
     :attr:`last_step_ms`.
     """
 
-    def __init__(self, cfg: TrackerConfig, pairs, has_elevation: bool):
-        from .xapp import Tracker
-
+    def __init__(self, cfg: TrackerConfig, pairs, has_elevation: bool, local):
         self.cfg = cfg
         self.dim = 2 if cfg.kind == "2d" else 3
         self.gate = cfg.fusion.gate if cfg.fusion.gate is not None else CHI2_99[self.dim]
         self.pair_cell = pair_cells(pairs)
         self.cell_pairs = [[k for k, c in enumerate(self.pair_cell) if c == i] for i in range(max(self.pair_cell) + 1)]
         self.local = [self.cell_pairs[c].index(k) for k, c in enumerate(self.pair_cell)]  # pair within its cell
-        self.trackers = [Tracker(cfg, [pairs[k] for k in ks], has_elevation) for ks in self.cell_pairs]
+        self.trackers = [local(cfg, [pairs[k] for k in ks], has_elevation) for ks in self.cell_pairs]
         self.predictor = ConstantVelocityPredictor(cfg.sigma_a_mps2, self.dim)
         self.pos = [0, 1] if self.dim == 2 else [0, 1, 4]
         self.tracks: list[FusedTrack] = []

@@ -216,7 +216,7 @@ def make_tracker(tcfg: TrackerConfig, pairs, has_elevation: bool):
         from .fusion import CellFusionTracker, pair_cells
 
         if max(pair_cells(pairs), default=0) > 0:
-            return CellFusionTracker(tcfg, pairs, has_elevation)
+            return CellFusionTracker(tcfg, pairs, has_elevation, Tracker)
     return Tracker(tcfg, pairs, has_elevation)
 
 
