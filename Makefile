@@ -4,7 +4,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 ISAC := $(BIN)/isac
-CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/altitude_mechanisms.yaml campaigns/load.yaml campaigns/load_agc.yaml campaigns/testbed_rank.yaml campaigns/tracker_testbed.yaml
+CAMPAIGNS := campaigns/flat_los.yaml campaigns/nlos.yaml campaigns/detector_pfa.yaml campaigns/detector_pd.yaml campaigns/detector_speed.yaml campaigns/cfar_compare.yaml campaigns/upa.yaml campaigns/multistatic.yaml campaigns/upa_offline.yaml campaigns/fusion.yaml campaigns/altitude_bias.yaml campaigns/altitude_mechanisms.yaml campaigns/load.yaml campaigns/load_agc.yaml campaigns/tracker_testbed.yaml
 STAMP := $(VENV)/.installed
 
 .PHONY: all test venv campaigns aggregate tex figures claims report bench clean
@@ -56,7 +56,7 @@ all: live tex figures claims report
 LIVE_CAMPAIGN := campaigns/latency.yaml
 .PHONY: live
 live: venv
-	$(call timed,$(ISAC) live $(LIVE_CAMPAIGN) -c e2 --transport e2 && $(ISAC) live $(LIVE_CAMPAIGN) -c both --transport both,live)
+	$(call timed,for p in '' _testbed; do $(ISAC) live $(LIVE_CAMPAIGN) -c e2$$p --transport e2 && $(ISAC) live $(LIVE_CAMPAIGN) -c both$$p --transport both || exit 1; done,live)
 aggregate: live
 
 bench: venv

@@ -4,6 +4,7 @@ extends: flat_los.yaml
 campaign: detector_pd
 description: Flat-LOS transit, RCS ladder -20..+20 dBsm, calibrated OS-CFAR; deflation-rank sweep at 0 dBsm.
 seeds: [1001, 1002, 1003]
+profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 notes:
   levels: >-
     One configuration per RCS level. The analytic tracer renders the echo with the bistatic radar

@@ -6,6 +6,7 @@ extends: flat_los.yaml
 campaign: detector_pfa
 description: Target-absent flat scene; realized P_FA of OS-CFAR, offset learned on 4 seeds, measured on 4 others.
 seeds: [2001, 2002, 2003, 2004, 2005, 2006, 2007, 2008]
+profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 notes:
   split: >-
     Seeds 2001-2004 (sensing.cfar.calibration_seeds) are the learning set: the calibration offset

@@ -5,6 +5,7 @@ extends: flat_los.yaml
 campaign: detector_speed
 description: Flat-LOS transit at v_y = 1.5, 2, 3, 5 m/s, 5 seeds, calibrated OS-CFAR.
 seeds: [1001, 1002, 1003, 1004, 1005]
+profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 notes:
   target: >-
     The paper's speed study uses the 3 m sphere at the operating echo level: the flat_los target

@@ -6,6 +6,7 @@ extends: flat_los.yaml
 campaign: load
 description: Idle vs 10 Mbit/s uplink flow, output gain pinned (150 dB, 16-bit wire), flat-LOS transit, 5 seeds.
 seeds: [1001, 1002, 1003, 1004, 1005]
+profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 notes:
   pinned_gain: >-
     150 dB (LSB per sqrt(mW) of the orthonormal-IFFT sample units). The running-peak AGC of

@@ -5,6 +5,7 @@
 # thermal floor) and the effective SNR of the SRS estimate (against the true channel).
 extends: load.yaml
 campaign: load_agc
+profile_twins: []   # the AGC trap is a property of the output stage, not of the receiver profile
 description: Idle vs 10 Mbit/s uplink behind the running-peak AGC (16-bit and, as a sensitivity, 8-bit wire), 5 seeds.
 notes:
   output_stage: >-

@@ -461,8 +461,9 @@ def live(
         if c.configs[conf].cells and transport != "e2":
             _fail(f"error: --transport {transport}: configuration {conf!r} has {1 + len(c.configs[conf].cells)} "
                   "cells, which stream over E2 only (one E2 node per cell); the direct queue serves one gNB")
-        if conf in TRANSPORTS and conf != transport:
-            _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {conf} "
+        named = conf.split("_")[0]  # a profile twin (e2_testbed) keeps its base's transport
+        if named in TRANSPORTS and named != transport:
+            _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {named} "
                   f"(got --transport {transport})")
     for conf, s in runs:
         try:

@@ -113,10 +113,11 @@ def test_profiles_read_the_testbed_twins_and_report_not_run_without_them():
 
 def test_per_profile_families_kc2():
     extra = rows("detector_pd", "rcs_0", {"cell_snr_db": 31.0}) + rows("detector_pd", "rank2_rcs_0", {"cell_snr_db": 5.0}) \
-        + rows("testbed_rank", "rcs_0", {"cell_snr_db": 17.0}) + rows("testbed_rank", "rank2_rcs_0", {"cell_snr_db": 15.0})
+        + rows("detector_pd", "rcs_0_testbed", {"cell_snr_db": 17.0}) \
+        + rows("detector_pd", "rank2_rcs_0_testbed", {"cell_snr_db": 15.0})
     tidy, configs = tables(testbed={}, extra=extra)
-    configs["detector_pd"] = {"rcs_0": cfg(IDEAL), "rank2_rcs_0": cfg(IDEAL)}
-    configs["testbed_rank"] = {"rcs_0": cfg(TESTBED), "rank2_rcs_0": cfg(TESTBED)}
+    configs["detector_pd"] = {"rcs_0": cfg(IDEAL), "rank2_rcs_0": cfg(IDEAL), "rcs_0_testbed": cfg(TESTBED),
+                              "rank2_rcs_0_testbed": cfg(TESTBED)}
     assert verdicts(tidy, configs, "ideal")[0]["kc2"] == cl.HOLDS      # 26 dB lost
     v, m = verdicts(tidy, configs, "testbed")
     assert v["kc2"] == cl.FAILS and "17.0 / 15.0" in m["kc2"]          # 2 dB: the paper's own figures
@@ -145,15 +146,28 @@ def test_profile_table_puts_both_profiles_side_by_side():
     assert canyon["ideal"] == "25.00 ± 0.00" and canyon["testbed"] == "not run"
 
 
-def test_os_cfar_rule_needs_a_strict_winner():
-    def run(ca, os_, go):
+def test_os_cfar_rule_needs_a_strict_winner_at_a_counted_level():
+    cells = 1e5
+
+    def run(ca, os_, go, level="em4"):
+        """realized/nominal ratios at one nominal level; the others count no false alarm."""
+        nominal = {"em4": 1e-4, "em3": 1e-3, "em2": 1e-2}
         extra = []
         for conf, r in (("absent_ca", ca), ("absent_os", os_), ("absent_go", go)):
-            extra += rows("cfar_compare", conf, {"pfa_ratio_nominal_em4": r, "cells": 1e5})
+            m = {"cells": cells}
+            for k, p in nominal.items():
+                ratio = r if k == level else 0.0
+                m |= {f"pfa_ratio_nominal_{k}": ratio, f"fa_nominal_{k}": round(ratio * p * cells)}
+            extra += rows("cfar_compare", conf, m)
         tidy, configs = tables(extra=extra)
         configs["cfar_compare"] = {c: cfg(IDEAL) for c in ("absent_ca", "absent_os", "absent_go")}
-        return verdicts(tidy, configs)[0]["os_cfar"]
+        v, m = verdicts(tidy, configs)
+        return v["os_cfar"], m["os_cfar"]
 
-    assert run(30.0, 1.5, 4.0) == cl.HOLDS
-    assert run(1.2, 1.5, 4.0) == cl.FAILS
-    assert run(0.0, 0.0, 0.0) == cl.FAILS  # no false alarm in any: undecidable, not a win
+    assert run(30.0, 1.5, 4.0)[0] == cl.HOLDS          # 300 / 15 / 40 false alarms at 1e-4
+    assert run(1.2, 1.5, 4.0)[0] == cl.FAILS
+    assert run(0.0, 0.0, 0.0)[0] == cl.FAILS           # no false alarm in any: undecidable, not a win
+    v, m = run(3.0, 0.2, 2.0)                           # per seed 30 / 2 / 20 at 1e-4: too few for OS, nothing else
+    assert v == cl.FAILS and "no nominal level" in m
+    v, m = run(0.02, 0.03, 0.01, level="em2")           # per seed 20 / 30 / 10 at 1e-2, none below: read there
+    assert v == cl.HOLDS and "at nominal 0.01" in m

@@ -80,3 +80,54 @@ def test_a_pooled_node_sent_to_a_worker_carries_absolute_paths(toy_pool, monkeyp
     remote = job.resolved()
     assert remote.out_root.is_absolute() and all(r.out_root.is_absolute() for r in remote.runs)
     assert remote.node_dir == (tmp_path / "rel-out" / "runs" / "smoke" / "_pooled" / "toy_pool")
+
+
+def test_profile_twins_are_generated_and_each_profile_pools_on_its_own(toy_pool, tmp_path):
+    from isac_cli.campaign.manifest import ManifestError
+    from isac_cli.config.scenario import impairment_profile
+    from isac_cli.report.render import Context
+
+    camp, out, calls = toy_pool
+    data = yaml.safe_load(camp.path.read_text())
+    data["profile_twins"] = ["testbed"]
+    m = tmp_path / "twins.yaml"
+    m.write_text(yaml.safe_dump(data))
+    twins = load_campaign(m)
+    names = list(twins.configs)
+    assert names == [*camp.configs, *(f"{c}_testbed" for c in camp.configs)]
+    for c in camp.configs:  # the twin is its base with the profile's parameters, nothing else
+        a, b = camp.configs[c], twins.configs[f"{c}_testbed"]
+        assert b.impairments.profile == "testbed" and a.impairments.profile == "ideal"
+        params = impairment_profile("testbed")["parameters"]
+        assert all(getattr(b.impairments, k) == v for k, v in params.items())
+        assert a.model_copy(update={"impairments": b.impairments}) == b
+    jobs = {j.run_id: j for j in plan_pooled(twins, out)}
+    assert set(jobs) == {"smoke/_pooled/toy_pool", "smoke/_pooled/toy_pool@testbed"}
+    assert {r.configuration for r in jobs["smoke/_pooled/toy_pool"].runs} == set(camp.configs)
+    assert {r.configuration for r in jobs["smoke/_pooled/toy_pool@testbed"].runs} == {f"{c}_testbed" for c in camp.configs}
+    for r in plan(twins, out):
+        assert execute(r) == "done"
+    assert [j.execute() for j in jobs.values()] == ["done", "done"]
+    t = tidy(out)
+    got = {}
+    for conf, prof in (("_pooled", "ideal"), ("_pooled_testbed", "testbed")):
+        runs = [r for r in plan(twins, out) if r.cfg.impairments.profile == prof]
+        det = sum(len(pd.read_parquet(r.run_dir / "detections.parquet")) for r in runs)
+        got[conf] = t[(t.configuration == conf) & (t.metric == "total")].value.tolist()
+        assert got[conf] == [float(det)]
+    # the renderer's profile picks the pooled node of that profile
+    from isac_cli.plugins import MacroFamily
+    fam = MacroFamily("toyPooled", "smoke", "_pooled")
+    configs = {"smoke": {n: c.model_dump(mode="json") for n, c in twins.configs.items()}}
+    for prof, conf in (("ideal", "_pooled"), ("testbed", "_pooled_testbed")):
+        ctx = Context(t, configs, prof)
+        assert ctx.configuration_of(fam) == conf and ctx.used["toyPooled"] == (conf, prof)
+    # a twin name the manifest states itself, and an unknown profile, are one-line errors
+    data["configurations"] = {**data["configurations"], "baseline_testbed": {}}
+    m.write_text(yaml.safe_dump(data))
+    with pytest.raises(ManifestError, match="configurations.baseline_testbed: got a stated configuration"):
+        load_campaign(m)
+    data["profile_twins"] = ["lab"]
+    m.write_text(yaml.safe_dump(data))
+    with pytest.raises(ManifestError, match="profile_twins.0: got 'lab'; expected: an impairment profile"):
+        load_campaign(m)

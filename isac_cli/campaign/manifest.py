@@ -52,6 +52,7 @@ class CampaignHeader(Strict):
     scene: str
     seeds: list[Seed] = Field(min_length=1, max_length=MAX_SEEDS)
     configurations: dict[str, dict[str, Any] | None] = Field(min_length=1)
+    profile_twins: list[str] = []
     notes: dict[str, str] = {}
 
     @field_validator("campaign")
@@ -64,6 +65,17 @@ class CampaignHeader(Strict):
     def _names(cls, v):
         for k in v:
             _check_name(k)
+        return v
+
+    @field_validator("profile_twins")
+    @classmethod
+    def _known_profiles(cls, v):
+        from ..config.scenario import impairment_profiles
+
+        known = impairment_profiles()
+        for j, name in enumerate(v):
+            if name not in known:
+                raise FieldError(str(j), name, f"an impairment profile ({', '.join(known)})")
         return v
 
     @field_validator("seeds")
@@ -367,6 +379,30 @@ def _check_configs(path: Path, body: RunConfig, configs: dict[str, RunConfig], s
         raise ManifestError(base.line(path) if base is not None else first.line(path, f"configurations.{name}."))
 
 
+def _with_twins(path: Path, header: CampaignHeader, body: dict) -> CampaignHeader:
+    """The header with each configuration's *profile twin* appended, for every profile of
+    ``profile_twins``: ``<name>_<profile>`` is ``<name>`` with ``impairments: {profile: <profile>}``
+    merged over it (so a configuration's explicit impairment values still override the profile's,
+    and :func:`~isac_cli.report.macros.profile_twin` finds it only when it states none). A
+    configuration already under the profile gets no twin; a twin name the manifest states itself
+    is an error (one source per configuration).
+    """
+    if not header.profile_twins:
+        return header
+    confs = dict(header.configurations)
+    for prof in header.profile_twins:
+        for name, override in header.configurations.items():
+            merged = deep_merge(body, override)
+            if str((merged.get("impairments") or {}).get("profile", "ideal")) == prof:
+                continue
+            twin = f"{name}_{prof}"
+            if twin in header.configurations:
+                raise ManifestError(f"{path}: configurations.{twin}: got a stated configuration; expected: no "
+                                    f"configuration of that name (profile_twins: [{prof}] generates it from {name})")
+            confs[twin] = deep_merge(override or {}, {"impairments": {"profile": prof}})
+    return header.model_copy(update={"configurations": confs})
+
+
 def load_campaign(path: str | Path, memory_bytes: float | None = None, allow_outside: bool = False) -> Campaign:
     """Read, resolve (``extends:``) and validate a manifest; raise :class:`ManifestError` on any problem.
 
@@ -384,6 +420,7 @@ def load_campaign(path: str | Path, memory_bytes: float | None = None, allow_out
         header = CampaignHeader.model_validate(head)
     except ValidationError as exc:
         raise _first_error(path, exc) from None
+    header = _with_twins(path, header, {k: v for k, v in raw.items() if k not in HEADER_KEYS})
     scene_path = Path(header.scene)
     if not _inside(scene_path.resolve(), roots):
         raise _outside_error(path, "scene", header.scene, scene_path.resolve(), roots)

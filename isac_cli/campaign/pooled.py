@@ -34,14 +34,21 @@ class PooledJob:
     family: str
     out_root: Path
     runs: tuple  # RunJob, in (configuration, seed) order
+    profile: str | None = None  # None: the campaign's main profile (report.macros.main_profile)
+
+    @property
+    def node_name(self) -> str:
+        """Folder of the node under ``_pooled/``: the family, ``<family>@<profile>`` for a
+        campaign's runs under a profile other than its main one."""
+        return self.family if self.profile is None else f"{self.family}@{self.profile}"
 
     @property
     def run_id(self) -> str:
-        return f"{self.campaign}/_pooled/{self.family}"
+        return f"{self.campaign}/_pooled/{self.node_name}"
 
     @property
     def node_dir(self) -> Path:
-        return pooled_dir(self.out_root, self.campaign, self.family)
+        return pooled_dir(self.out_root, self.campaign, self.node_name)
 
     def node_keys(self) -> dict[str, str]:
         return {}  # known once its runs are: computed in execute
@@ -95,6 +102,7 @@ class PooledJob:
             for name, data in blobs.items():
                 write_bytes(data, self.node_dir / f"{name}.parquet")
             rec = {"campaign": self.campaign, "family": self.family, "key": key,
+                   **({} if self.profile is None else {"profile": self.profile}),
                    "version": POOLED_FAMILIES.get(self.family).version, "runs": digests,
                    "artifacts": {n: bytes_hash(b) for n, b in blobs.items()}}
             write_yaml({RECORD_HASH: record_digest(rec), **rec}, self.node_dir / NODE_RECORD)
@@ -102,17 +110,24 @@ class PooledJob:
 
 
 def plan_pooled(campaign, out_root: Path) -> list[PooledJob]:
-    """One :class:`PooledJob` per pooled family any configuration of ``campaign`` lists, over
-    every run (configuration x seed) whose configuration lists it."""
+    """One :class:`PooledJob` per pooled family any configuration of ``campaign`` lists and per
+    impairment profile, over every run (configuration x seed) of that profile whose configuration
+    lists it: a campaign with profile twins pools each profile on its own."""
+    from ..report.macros import main_profile
     from .executor import plan
 
     families()
     jobs = plan(campaign, out_root)
     names = sorted({f for j in jobs for f in j.cfg.metrics.families if f in POOLED_FAMILIES})
+    profiles = {c.impairments.profile for c in campaign.configs.values()}
+    main = main_profile(profiles)
     out = []
     for name in names:
-        sel = sorted((j for j in jobs if name in j.cfg.metrics.families), key=lambda j: (j.configuration, j.seed))
-        out.append(PooledJob(campaign.name, name, Path(out_root), tuple(sel)))
+        for prof in sorted(profiles):
+            sel = sorted((j for j in jobs if name in j.cfg.metrics.families and j.cfg.impairments.profile == prof),
+                         key=lambda j: (j.configuration, j.seed))
+            if sel:
+                out.append(PooledJob(campaign.name, name, Path(out_root), tuple(sel), None if prof == main else prof))
     return out
 
 

@@ -87,10 +87,11 @@ def _collect(out: Path, warn=None) -> tuple[pd.DataFrame, dict, dict]:
     for d in store.pooled_dirs(out):
         rec = store.read_node_record(d)
         blob = store.read_node_artifact(d, rec, "rows")
-        nid = f"{rec['campaign']}/{store.POOLED_DIR}/{rec['family']}"
+        nid = f"{rec['campaign']}/{store.POOLED_DIR}/{d.name}"
         inputs[nid] = {store.NODE_RECORD: bytes_hash((d / store.NODE_RECORD).read_bytes()),
                        "rows.parquet": bytes_hash(blob)}
-        frames.add(blob, rec["campaign"], POOLED_CONFIGURATION, POOLED_SEED, rec["family"])
+        conf = POOLED_CONFIGURATION + (f"_{rec['profile']}" if rec.get("profile") else "")
+        frames.add(blob, rec["campaign"], conf, POOLED_SEED, rec["family"])
     if stale and warn:
         warn(f"{len(stale)} run(s) lack the stored results of a family their manifest lists (computed before "
              f"it was added, e.g. {stale[0]}): rerun `isac run` on their campaign")

@@ -17,7 +17,8 @@ import pandas as pd
 
 from ..campaign.store import write_text
 from ..metrics.stats import chi2_mean_verdict
-from .macros import MACRO_FAMILIES, MacroFamily, configuration_profile, profile_twin
+from ..plugins import POOLED_CONFIGURATION
+from .macros import MACRO_FAMILIES, MacroFamily, configuration_profile, main_profile, pooled_name, profile_twin
 
 MISSING_TEX = r"\textbf{??}"
 
@@ -253,14 +254,17 @@ class Context:
         """The configuration a family reads under :attr:`profile` (:func:`~.macros.profile_twin`);
         a campaign with no configuration under that profile keeps the family's own."""
         conf = fam.configuration
-        if self.profile is not None and conf is not None:
-            conf = profile_twin(self.configs, fam.campaign, conf, self.profile) or conf
         confs = self.configs.get(fam.campaign, {})
-        if conf is not None:
+        profs = {configuration_profile(c) for c in confs.values()}
+        if conf == POOLED_CONFIGURATION and len(profs) > 1:  # one pooled node per profile
+            prof = self.profile if self.profile in profs else main_profile(profs)
+            conf = pooled_name(prof, profs)
+        elif conf == POOLED_CONFIGURATION or conf is None:  # the campaign's one profile, when it has one
+            prof = next(iter(profs)) if len(profs) == 1 else "-"
+        else:
+            if self.profile is not None:
+                conf = profile_twin(self.configs, fam.campaign, conf, self.profile) or conf
             prof = configuration_profile(confs[conf]) if conf in confs else "-"
-        else:  # pooled over the campaign: its profile when every configuration shares one
-            profs = {configuration_profile(c) for c in confs.values()}
-            prof = profs.pop() if len(profs) == 1 else "-"
         self.used[fam.name] = (conf, prof)
         return conf
 

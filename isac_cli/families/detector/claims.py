@@ -19,8 +19,7 @@ T = THRESHOLDS
 
 @claim("kc2", "K_c >= 2 removes the target (Sec. Clutter-Subspace Deflation; App. Detector characterization)",
        f"echo-cell SNR at K_c = 2 at least {T['kc2_loss_min_db']:g} dB below K_c = 1 (+0 dBsm operating point)",
-       {"ideal": ("CAMPpdOp", "CAMPpdRankTwo"), "testbed": ("TBpdOp", "TBpdRankTwo")},
-       optional={"ideal": ("CAMPpdRankZero",), "testbed": ("TBpdRankZero",)}, order=40)
+       ("CAMPpdOp", "CAMPpdRankTwo"), optional=("CAMPpdRankZero",), order=40)
 def _kc2(one: Selector, two: Selector, zero: Selector):
     s1, s2 = value(one.stat("cell_snr_db")), value(two.stat("cell_snr_db"))
     s0 = zero.stat("cell_snr_db")
