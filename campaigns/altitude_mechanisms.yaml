@@ -52,6 +52,11 @@ configurations:
   upa_2ue_strongest:
     ues: *two_ues
     sensing: {max_detections: 1}
+  ula_2ue_strongest_testbed:   # ula_2ue_strongest under the testbed profile (its twin)
+    gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
+    ues: *two_ues
+    sensing: {max_detections: 1}
+    impairments: {profile: testbed}
   upa_1ue_testbed_offset:
     impairments: {profile: testbed, timing_cpi_sigma_s: 0.0, timing_jitter_sigma_s: 0.0}
   upa_1ue_testbed_spread:

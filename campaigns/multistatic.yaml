@@ -16,8 +16,11 @@ notes:
     literally behind the gNB (x < -75 m, inside the scene) needs a gate of at least 211 m for this
     transit (223 m on the gNB-UE1 line).
   gate: >-
-    200 m for every row: the rows differ only in the receive array and the number of
-    transmitters (one gate per sensing stage; per-pair gates are not a configuration field).
+    200 m for every row of the paper's table: the rows differ only in the receive array and the
+    number of transmitters. ula_2ue_pairgate gives each pair its own gate
+    (sensing.pair_range_gates_m): UE1's path needs only the canonical 85 m, so the 200 m that UE2
+    needs no longer admits UE1's noise peaks beyond 85 m into a track whose height is poorly
+    conditioned.
   profiles: >-
     The *_testbed configurations are the four cells under the testbed impairment profile, their
     profile twins (`render-tex --profile testbed`, the default, renders them). The mechanisms
@@ -38,6 +41,10 @@ configurations:
   # the four cells under the testbed impairment profile (isac_cli/config/profiles/testbed.yaml:
   # the OAI timing reference's -8 m bias, 2.3 m per-CPI spread and per-occasion jitter); render-tex
   # --profile testbed reads them as the cells' profile twins
+  ula_2ue_pairgate:     # B with a gate per pair: UE1's canonical 85 m, UE2's 200 m (issue 23 part 4)
+    gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
+    ues: *two_ues
+    sensing: {pair_range_gates_m: [[0.0, 85.0], [0.0, 200.0]]}
   ula_1ue_testbed:
     gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
     impairments: {profile: testbed}
@@ -49,4 +56,9 @@ configurations:
     impairments: {profile: testbed}
   upa_2ue_testbed:
     ues: *two_ues
+    impairments: {profile: testbed}
+  ula_2ue_pairgate_testbed:
+    gnb: {array: {kind: ula, num_rows: 1, num_cols: 4, spacing_wavelengths: 0.5}}
+    ues: *two_ues
+    sensing: {pair_range_gates_m: [[0.0, 85.0], [0.0, 200.0]]}
     impairments: {profile: testbed}

@@ -256,6 +256,10 @@ CASES = {
     "confirm-m-above-n": (mutated(lambda d: d.update(tracker={"confirm_m": 3, "confirm_n": 2})), "tracker.confirm_m"),
     "snapshot-cpi-out-of-run": (mutated(lambda d: _sens(d, rd_snapshot_cpis=[5])), "sensing.rd_snapshot_cpis.0"),
     # -- imprecise before ----------------------------------------------------------------
+    "pair-gates-count": (mutated(lambda d: _sens(d, pair_range_gates_m=[[0.0, 60.0], [0.0, 85.0]])),
+                         "sensing.pair_range_gates_m: got [[0, 60], [0, 85]]; expected: one (min, max) gate per bistatic pair: 1"),
+    "pair-gate-outside-envelope": (mutated(lambda d: _sens(d, pair_range_gates_m=[[0.0, 120.0]])),
+                                   "sensing: got {...}; expected: pair_range_gates_m[0] (0.0, 120.0) must be"),
     "comb-offset-collision": (mutated(_two_ues(comb_offset=0)), "ues.1.comb_offset: got 0"),
     "comb-offset-above-comb": (mutated(lambda d: d["ues"][0].update(comb_offset=2)), "ues.0.comb_offset: got 2"),
     "ula-with-two-rows": (mutated(lambda d: d.update(gnb={"array": {"kind": "ula", "num_rows": 2}})),

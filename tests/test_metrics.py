@@ -48,6 +48,14 @@ def test_continuity_70_percent_and_position_rmse():
     assert m["track_ids"] == 1 and m["id_switches"] == 0
 
 
+def test_a_run_without_any_track_scores_zero_continuity_not_an_error():
+    truth = _truth(10)
+    tracks = _tracks(truth, [0]).iloc[:0]  # the tracker never confirmed anything
+    m, sw = tracking_metrics(truth, _dets(truth), tracks)
+    assert m["continuity_pct"] == 0.0 and m["target_track_ids"] == 0.0 and len(sw) == 0
+    assert np.isnan(m["dx_rmse_m"]) and np.isnan(m["primary_rmse_m"]) and m["nees_n"] == 0.0
+
+
 def test_identity_switch_and_primary_track():
     truth = _truth(10)
     det = _dets(truth)

@@ -608,6 +608,11 @@ def _sensing_issues(cfg: RunConfig) -> Iterable[Issue]:
     elif s.range_gate_m[1] >= amb:
         yield Issue("sensing.range_gate_m", _v(s.range_gate_m),
                     f"a maximum below the unambiguous excess range {amb:.5g} m (c / (srs.comb x radio.scs_hz))")
+    if s.pair_range_gates_m is not None:
+        num_pairs = sum(len(c.ues) for c in cfg.scenario().cell_list)
+        if len(s.pair_range_gates_m) != num_pairs:
+            yield Issue("sensing.pair_range_gates_m", _v([list(g) for g in s.pair_range_gates_m]),
+                        f"one (min, max) gate per bistatic pair: {num_pairs} (the run's UEs, in order)")
     nyq = num.range_rate_nyquist_mps
     if s.doppler_gate_mps[0] >= nyq:
         yield Issue("sensing.doppler_gate_mps", _v(s.doppler_gate_mps),

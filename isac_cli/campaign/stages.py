@@ -124,9 +124,15 @@ class SensingSource:
         self.scenario, self.sensing, self.seed = cells[cell], sensing, cell_seed(int(seed), cell)
         self.em = ChannelEmulator(self.scenario, scene)
         self.phy = SensingPipeline.from_config(self.scenario, sensing)
-        # the report's fields carry what the gates can produce (the receiver expects the same)
+        # the report's fields carry what the gates can produce (the receiver expects the same):
+        # range_gate_m, which holds every per-pair gate
         self.limits = run_limits(*self.phy.report_limits_m)
         self.num_pairs = len(self.em.pairs)
+        gates = sensing.pair_range_gates_m
+        # one pipeline per pair when the pairs have their own range gates
+        self.pair_phy = [self.phy] * self.num_pairs if gates is None else [
+            SensingPipeline.from_config(self.scenario, sensing.model_copy(update={"range_gate_m": tuple(gates[
+                self.pair_offset + k]), "pair_range_gates_m": None})) for k in range(self.num_pairs)]
         self.num_cpi = int(self.em.num_cpi)
         self.t_cpi = float(self.em.t_cpi)
         self.rows, self.dets, self.timing, self.snaps = [], [], [], []
@@ -170,7 +176,7 @@ class SensingSource:
         report carries the run's pair id (the cell's offset + ``k``)."""
         ts = time.perf_counter()
         h = srs_estimate(received)
-        report, sdiag = self.phy.process(h, self.pair_offset + k, c, self.t_s(c))
+        report, sdiag = self.pair_phy[k].process(h, self.pair_offset + k, c, self.t_s(c))
         return report, sdiag, (time.perf_counter() - ts) * 1e3, h
 
     @compute_boundary

@@ -43,6 +43,10 @@ class SensingConfig(Strict):
     doppler_window: str = "hann"
     cfar: CfarConfig = CfarConfig()
     range_gate_m: tuple[float, float] = (0.0, 85.0)
+    # per-pair range gates (pair order), each inside range_gate_m (which bounds the report's
+    # fields); None: every pair uses range_gate_m (issue 23 part 4: a far UE's longer path need not
+    # open the near pair's gate)
+    pair_range_gates_m: list[tuple[float, float]] | None = None
     # (min, max) |range rate|; max None = the unambiguous lambda PRF / 2 of the radio config
     doppler_gate_mps: tuple[float, float | None] = (0.0, None)
     nms_range_radius_bins: int = Field(18, ge=0)
@@ -63,6 +67,10 @@ class SensingConfig(Strict):
         lo, hi = self.range_gate_m
         if not (0.0 <= lo < hi <= 10_000.0):
             raise ValueError(f"range_gate_m {self.range_gate_m} must be (min, max) with 0 <= min < max <= 10 km")
+        for j, (plo, phi) in enumerate(self.pair_range_gates_m or ()):
+            if not (lo <= plo < phi <= hi):
+                raise ValueError(f"pair_range_gates_m[{j}] ({plo}, {phi}) must be (min, max) inside range_gate_m "
+                                 f"{self.range_gate_m}")
         dlo, dhi = self.doppler_gate_mps
         if dlo < 0 or (dhi is not None and dhi < dlo):
             raise ValueError(f"doppler_gate_mps {self.doppler_gate_mps} must be (min, max) magnitudes")

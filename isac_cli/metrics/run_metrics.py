@@ -197,6 +197,10 @@ def _measured(tracks: pd.DataFrame) -> pd.DataFrame:
     return tracks[(tracks.status == "confirmed") & (tracks.detection >= 0) & ~tracks.bridged]
 
 
+_SCORED_COLUMNS = ("cpi", "track", "on", "dx", "dy", "x_m_true", "y_m_true", "vx_mps", "vx_mps_true", "vy_mps",
+                   "vy_mps_true", "cov")
+
+
 def target_tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, gates: Gates = Gates(),
                             target: str | None = None) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
     """Position accuracy, continuity, identity and NEES of one target.
@@ -212,8 +216,8 @@ def target_tracking_metrics(truth: pd.DataFrame, det: pd.DataFrame, tracks: pd.D
     if len(tracks):  # both variants from one set of verdicts and one observability table
         t, measured = _track_verdicts(tt, det, tracks, gates)
         plain, with_coasted = (_states_on_target(t, measured, c, tob) for c in (False, True))
-    else:
-        plain = with_coasted = tracks.assign(on=[])
+    else:  # no track at all: the scored-state columns, empty
+        plain = with_coasted = pd.DataFrame({c: pd.Series(dtype=float) for c in _SCORED_COLUMNS})
     m = closest(plain)
     out["dx_rmse_m"], out["dy_rmse_m"] = _rmse(m.dx), _rmse(m.dy)
     out["continuity_pct"] = 100.0 * len(m) / n_obs if n_obs else float("nan")
