@@ -95,6 +95,16 @@ multicell: venv
 	$(call timed,$(ISAC) run $(MULTICELL_CAMPAIGNS),multicell)
 	$(read_steps)
 
+# issue 23 part 2: the signature-bearing runs (flat, canyon, deflation-rank sweep) under the ideal
+# receiver, the testbed profile and each candidate mechanism profile; 135 runs (~6 min on 2 cores),
+# not in `make all`; prints the falsification table (outputs/metrics/falsification.md)
+MECHANISM_CAMPAIGNS := campaigns/mechanisms_flat.yaml campaigns/mechanisms_canyon.yaml campaigns/mechanisms_rank.yaml
+.PHONY: mechanisms
+mechanisms: venv
+	$(call timed,$(ISAC) run $(MECHANISM_CAMPAIGNS),mechanisms)
+	$(call timed,$(ISAC) aggregate,aggregate)
+	$(call timed,$(ISAC) signatures --candidates,falsification)
+
 # placement / range-gate sweep (beyond the paper): 240 live runs, longer than 5 min, so not in `make all`
 .PHONY: sweep
 sweep: venv

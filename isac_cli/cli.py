@@ -624,21 +624,35 @@ def claims(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hold
 def signatures(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
     profile: Optional[str] = typer.Option(None, "--profile", help="ideal or testbed (default: both)."),
+    candidates: bool = typer.Option(False, "--candidates", help="Instead: score every candidate mechanism profile "
+                                    "(ideal, testbed, cand_*) on the runs of campaigns/mechanisms_*.yaml (make "
+                                    "mechanisms) and print the falsification table (metrics/falsification.{md,csv})."),
 ):
     """Evaluate the paper's statements about the testbed (a signatures file of quoted rows) on the aggregated metrics.
 
     Prints one row per statement and profile (holds / does not hold / not run, with the measured
     value, the expectation and the quote's file:line); writes metrics/signatures.{md,csv}.
+    With --candidates, one column per candidate mechanism profile instead.
     """
     from .campaign.store import IntegrityError, write_text
     from .report.aggregate import read_metrics
     from .report.claims import PROFILES
-    from .report.signatures import SignatureError, evaluate_signatures, signatures_markdown
+    from .report.signatures import (SignatureError, evaluate_candidates, evaluate_signatures, falsification_markdown,
+                                    signatures_markdown)
 
     if profile is not None and profile not in PROFILES:
         _fail(f"error: --profile {profile!r}: expected one of {', '.join(PROFILES)}")
+    if candidates and profile is not None:
+        _fail("error: --candidates scores every candidate profile; drop --profile")
     try:
         tidy, configs, _ = read_metrics(out / "metrics")
+        if candidates:
+            ev = evaluate_candidates(tidy, configs)
+            md = falsification_markdown(ev)
+            write_text(md, out / "metrics" / "falsification.md")
+            write_text(ev.to_csv(index=False), out / "metrics" / "falsification.csv")
+            typer.echo(md)
+            return
         ev = evaluate_signatures(tidy, configs, (profile,) if profile else PROFILES)
     except (IntegrityError, SignatureError) as exc:
         _fail(f"error: {exc}")
@@ -686,9 +700,12 @@ def calibrate_jitter(
                                         "paper's rank-1 value, App. Detector characterization)."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Seeds (default: the manifest's first three)."),
     every: int = typer.Option(1, "--every", help="Use every n-th CPI (1: all)."),
+    field: str = typer.Option("timing_jitter_sigma_s", "--field", help="The mechanism parameter to bisect: "
+                              "timing_jitter_sigma_s (the testbed profile's), or a candidate's: phase_noise_sigma_deg, "
+                              "cfo_jitter_sigma_hz, sampling_clock_offset_ppm."),
 ):
-    """Bisect the per-occasion timing jitter onto a target echo-cell SNR (the testbed profile's one calibration)."""
-    from .families.testbed.calibration import calibrate_jitter_sigma_s
+    """Bisect one mechanism parameter (default: the per-occasion timing jitter) onto a target echo-cell SNR."""
+    from .families.testbed.calibration import CALIBRATABLE, calibrate_jitter_sigma_s, calibrate_mechanism
 
     _check_cfar_backend()
     c = _load(manifest, allow_outside)
@@ -699,8 +716,15 @@ def calibrate_jitter(
     seeds = list(seed or c.header.seeds[:3])
     cfg = c.configs[configuration]
     cpis = range(0, int(cfg.resolved_num_cpi), every)
-    sigma, snr = calibrate_jitter_sigma_s(cfg, c.scene, target_snr_db, seeds, cpis)
-    typer.echo(f"timing_jitter_sigma_s: {sigma:.4g}   # median echo-cell SNR {snr:.2f} dB (target {target_snr_db:g} dB) "
+    if field not in CALIBRATABLE:
+        _fail(f"error: --field: got {field!r}; expected one of {sorted(CALIBRATABLE)}")
+    if field == "timing_jitter_sigma_s":
+        sigma, snr = calibrate_jitter_sigma_s(cfg, c.scene, target_snr_db, seeds, cpis)
+    else:
+        sigma, snr = calibrate_mechanism(cfg, c.scene, field, target_snr_db, seeds, cpis)
+    reached = abs(snr - target_snr_db) <= 0.05
+    typer.echo(f"{field}: {sigma:.4g}   # median echo-cell SNR {snr:.2f} dB (target {target_snr_db:g} dB"
+               f"{'' if reached else ': NOT reached in the bracket ' + str(CALIBRATABLE[field])}) "
                f"over seeds {seeds}, {len(cpis)} CPI(s) each, {c.name}/{configuration}")
 
 

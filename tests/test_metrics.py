@@ -221,3 +221,15 @@ def test_ospa_matches_stone_soup():
         ref = metric.compute_OSPA_distance([State(e.reshape(2, 1), timestamp=now) for e in est],
                                            [State(t.reshape(2, 1), timestamp=now) for t in truth])
         assert ospa(est, truth) == pytest.approx(ref.value)
+
+
+def test_excess_kurtosis_against_the_analytic_values():
+    from isac_cli.metrics.run_metrics import excess_kurtosis
+
+    rng = np.random.default_rng(5)
+    n = 40_000
+    # Gaussian 0 (estimator sd sqrt(24 / n) = 0.024), uniform -1.2, Laplace +3 (its sd ~ 0.1 at this n)
+    assert abs(excess_kurtosis(rng.standard_normal(n))) < 5 * np.sqrt(24 / n)
+    assert excess_kurtosis(rng.uniform(-1, 1, n)) == pytest.approx(-1.2, abs=0.05)
+    assert excess_kurtosis(rng.laplace(0, 1, n)) == pytest.approx(3.0, abs=0.5)
+    assert np.isnan(excess_kurtosis(np.ones(20))) and np.isnan(excess_kurtosis(rng.standard_normal(5)))

@@ -86,6 +86,7 @@ def measurement_metrics(truth: pd.DataFrame, det: pd.DataFrame, gates: Gates = G
         "range_rmse_m": _rmse(e_r), "range_bias_m": float(e_r.mean()) if len(m) else float("nan"),
         "range_rate_rmse_mps": _rmse(e_v), "azimuth_rmse_deg": _rmse(e_a),
         "azimuth_bias_deg": float(e_a.mean()) if len(m) else float("nan"),
+        "azimuth_excess_kurtosis": excess_kurtosis(e_a.to_numpy(float)),
         "sign_agree_pct": 100.0 * float((np.sign(m.range_rate_mps[sig]) == np.sign(m.range_rate_mps_true[sig])).mean())
         if sig.any() else float("nan"),
         "cfar_margin_db": float(m.cfar_margin_db.median()) if len(m) else float("nan"),
@@ -180,6 +181,18 @@ def _states_on_target(t: pd.DataFrame, measured: pd.Series, coasted: bool, tob: 
     obs = tob[tob.observable][["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]]
     j = obs.merge(t, on="cpi", suffixes=("_true", ""))
     return j.assign(dx=j.x_m - j.x_m_true, dy=j.y_m - j.y_m_true)
+
+
+def excess_kurtosis(x: np.ndarray, min_samples: int = 8) -> float:
+    """Excess kurtosis ``m4 / m2^2 - 3`` of a sample (0 for a Gaussian, > 0 heavy-tailed; the
+    moment estimator, no bias correction); NaN below ``min_samples`` samples or with no spread."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if len(x) < min_samples:
+        return float("nan")
+    d = x - x.mean()
+    m2 = float(np.mean(d * d))
+    return float(np.mean(d ** 4) / m2 ** 2 - 3.0) if m2 > 0 else float("nan")
 
 
 def closest(states: pd.DataFrame) -> pd.DataFrame:

@@ -111,3 +111,62 @@ def signatures_markdown(ev: pd.DataFrame) -> str:
     for r in ev.itertuples(index=False):
         lines.append(f"| {r.id}: “{r.quote}” | {r.profile} | {r.verdict} | {r.measured} | {r.expected} | {r.source} |")
     return "\n".join(lines) + "\n"
+
+
+# -- mechanism selection by falsification (issue 23 part 2) ----------------------------------------
+#: the candidate profiles scored beside the ideal receiver and the testbed profile
+CANDIDATES = ("ideal", "testbed", "cand_phase", "cand_cfo", "cand_drift")
+#: where each signature family's runs live in the mechanism campaigns (campaigns/mechanisms_*.yaml):
+#: family -> (campaign, base configuration); a profile P's runs are ``<base>_<P>``
+MECHANISM_ROLES = {
+    "CAMPflat": ("mechanisms_flat", "baseline"),
+    "CAMPnlos": ("mechanisms_canyon", "baseline"),
+    "CAMPpdRankZero": ("mechanisms_rank", "rank0_rcs_0"),
+    "CAMPpdOp": ("mechanisms_rank", "rcs_0"),
+    "CAMPpdRankTwo": ("mechanisms_rank", "rank2_rcs_0"),
+}
+
+
+def evaluate_candidates(tidy: pd.DataFrame, configs: dict, candidates=CANDIDATES, rows=None) -> pd.DataFrame:
+    """Every signature row under every candidate profile, each from the mechanism campaigns' runs
+    of that profile: the runs of ``MECHANISM_ROLES`` are read as the families the rows name (so a
+    row is scored by exactly the rule of :func:`evaluate_signatures`, on a profile's own runs).
+    Returns evaluate_signatures' columns, ``profile`` = the candidate."""
+    from ..plugins import load_families
+    from .macros import MACRO_FAMILIES
+
+    load_families()
+    out = []
+    for cand in candidates:
+        parts, confs = [], {}
+        for fam_name, (camp, base) in MECHANISM_ROLES.items():
+            fam = MACRO_FAMILIES.get(fam_name)
+            conf = base if cand == "ideal" else f"{base}_{cand}"
+            sel = tidy[(tidy.campaign == camp) & (tidy.configuration == conf)]
+            parts.append(sel.assign(campaign=fam.campaign, configuration=fam.configuration))
+            if conf in configs.get(camp, {}):
+                confs.setdefault(fam.campaign, {})[fam.configuration] = configs[camp][conf]
+        t = pd.concat(parts, ignore_index=True) if parts else tidy.iloc[:0]
+        ev = evaluate_signatures(t, confs, profiles=(None,), rows=rows)
+        out.append(ev.assign(profile=cand))
+    return pd.concat(out, ignore_index=True)
+
+
+def falsification_markdown(ev: pd.DataFrame) -> str:
+    """The falsification table: one row per signature, one column per candidate (verdict and the
+    measured value), and a last row saying which candidates no signature falsifies."""
+    cands = list(dict.fromkeys(ev.profile))
+    mark = {HOLDS: "holds", FAILS: "**falsified**", NOT_RUN: "not run"}
+    lines = ["| signature | expected | " + " | ".join(cands) + " |", "|---|---|" + "---|" * len(cands)]
+    for sid, g in ev.groupby("id", sort=False):
+        by = {r.profile: r for r in g.itertuples(index=False)}
+        cells = [f"{mark[by[c].verdict]}: {by[c].measured}" if by[c].verdict != NOT_RUN else f"not run ({by[c].measured})"
+                 for c in cands]
+        lines.append(f"| {sid} | {g.expected.iloc[0]} | " + " | ".join(cells) + " |")
+    surv = []
+    for c in cands:
+        g = ev[ev.profile == c]
+        nf, nr = int((g.verdict == FAILS).sum()), int((g.verdict == NOT_RUN).sum())
+        surv.append(("survives" if nf == 0 else f"falsified by {nf}") + (f", {nr} not run" if nr else ""))
+    lines.append("| **verdict** | | " + " | ".join(surv) + " |")
+    return "\n".join(lines) + "\n"

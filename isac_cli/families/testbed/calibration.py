@@ -48,6 +48,50 @@ def echo_cell_snr_db(cfg, scene, seeds, cpis=None) -> float:
     return float(np.median(np.concatenate(snr)))
 
 
+#: the fields a candidate mechanism is calibrated through (issue 23 part 2), with the bracket of
+#: the bisection [field unit]; the echo-cell SNR falls monotonically with each over its bracket
+CALIBRATABLE = {
+    "timing_jitter_sigma_s": (1e-11, 1e-8),
+    "phase_noise_sigma_deg": (0.01, 30.0),
+    "cfo_jitter_sigma_hz": (0.01, 50.0),
+    "sampling_clock_offset_ppm": (0.01, 1000.0),
+}
+
+
+def calibrate_mechanism(cfg, scene, field: str, target_snr_db: float, seeds, cpis=None, lo: float | None = None,
+                        hi: float | None = None, tol_db: float = 0.05, max_iter: int = 30) -> tuple[float, float]:
+    """The value of one mechanism parameter ``field`` that puts the rank-``K_c`` echo-cell SNR
+    on ``target_snr_db``: bisection in ``log field`` on :func:`echo_cell_snr_db` (same seeds and
+    CPIs at every step, so the noise is common) until the SNR is within ``tol_db``. Every other
+    field of ``cfg`` is held. Returns ``(value, measured SNR [dB])``; when the bracket's ends do
+    not straddle the target, the end nearest it (the mechanism cannot produce the target there:
+    the caller reports the measured SNR).
+    """
+    if field not in CALIBRATABLE:
+        raise ValueError(f"field {field!r}: expected one of {sorted(CALIBRATABLE)}")
+    blo, bhi = CALIBRATABLE[field]
+    lo, hi = np.log(lo or blo), np.log(hi or bhi)
+
+    def snr(v):
+        c = cfg.model_copy(update={"impairments": cfg.impairments.model_copy(update={field: v})})
+        return echo_cell_snr_db(c, scene, seeds, cpis)
+
+    v_hi = snr(float(np.exp(hi)))
+    if v_hi > target_snr_db:  # even the bracket's top leaves the SNR above the target
+        return float(np.exp(hi)), v_hi
+    s_mid, v = float(np.exp(0.5 * (lo + hi))), float("nan")
+    for _ in range(max_iter):
+        s_mid = float(np.exp(0.5 * (lo + hi)))
+        v = snr(s_mid)
+        if abs(v - target_snr_db) <= tol_db:
+            break
+        if v > target_snr_db:
+            lo = np.log(s_mid)
+        else:
+            hi = np.log(s_mid)
+    return s_mid, v
+
+
 def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None, lo_s: float = 1e-11,
                              hi_s: float = 1e-8, tol_db: float = 0.05, max_iter: int = 30) -> tuple[float, float]:
     """Per-occasion timing jitter that puts the rank-``K_c`` echo-cell SNR on ``target_snr_db``.

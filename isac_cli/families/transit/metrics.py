@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ...plugins import POOLED_PAIR, POOLED_TARGET, FamilyResult, RunData, metric_family
-from ...metrics.run_metrics import _rmse, measurement_metrics, multitarget_metrics, target_tracking_metrics
+from ...metrics.run_metrics import _rmse, excess_kurtosis, measurement_metrics, multitarget_metrics, target_tracking_metrics
 
 
 def _pool_measurements(parts: list[tuple[dict, pd.DataFrame]]) -> dict:
@@ -19,6 +19,7 @@ def _pool_measurements(parts: list[tuple[dict, pd.DataFrame]]) -> dict:
     n_cpi = sum(m["num_cpi"] for m, _ in parts)
     out = {"num_cpi": float(n_cpi), "observable_cpi": float(n_obs), "range_rmse_m": _rmse(errs.range_err_m),
            "range_rate_rmse_mps": _rmse(errs.range_rate_err_mps), "azimuth_rmse_deg": _rmse(errs.azimuth_err_deg),
+           "azimuth_excess_kurtosis": excess_kurtosis(errs.azimuth_err_deg.to_numpy(float)),
            "coverage_pct": 100.0 * len(errs) / n_obs if n_obs else float("nan")}
     for key in ("single_det_pct", "los_pct"):
         w = [(m[key], m["observable_cpi"] if key == "single_det_pct" else m["num_cpi"]) for m, _ in parts]
@@ -27,7 +28,8 @@ def _pool_measurements(parts: list[tuple[dict, pd.DataFrame]]) -> dict:
     return out
 
 
-@metric_family("measurement", reads=("truth", "detections"), version=2)  # 2: several targets, each by its nearest detection
+# 2: several targets, each by its nearest detection; 3: azimuth_excess_kurtosis
+@metric_family("measurement", reads=("truth", "detections"), version=3)
 def measurement_family(run: RunData) -> FamilyResult:
     """Strongest detection vs truth per CPI; coverage; single-detection rates; gaps."""
     truth, det = run.table("truth"), run.table("detections")

@@ -1,0 +1,11 @@
+# Mechanism selection by falsification (issue 23 part 2): the flat_los baseline transit under the ideal
+# receiver, the testbed profile and each candidate mechanism profile
+# (isac_cli/config/profiles/cand_*.yaml), for the signature rows that read CAMPflat
+# (isac_cli/families/testbed/signatures.yaml); `isac signatures --candidates` scores them, with
+# mechanisms_rank.yaml for the deflation-rank rows. `make mechanisms` runs all three.
+extends: flat_los.yaml
+campaign: mechanisms_flat
+description: The flat_los baseline transit under the ideal receiver, the testbed profile and each candidate mechanism.
+profile_twins: [testbed, cand_phase, cand_cfo, cand_drift]
+configurations:
+  baseline: {}
