@@ -59,3 +59,25 @@ def test_a_fall_from_a_reference_of_zero_is_not_a_fall():
     assert ev.verdict.tolist() == ["does not hold"] and "nothing to fall from" in ev.measured.iloc[0]
     t2 = pd.concat([_tidy(-8.0, 9.0, 90.0), _tidy(-8.0, 9.0, 20.0).assign(campaign="nlos")], ignore_index=True)
     assert evaluate_signatures(t2, configs, ("ideal",), rows).verdict.tolist() == ["holds"]
+
+
+def test_candidates_are_scored_on_their_own_mechanism_runs():
+    """Each candidate reads the mechanism campaigns' runs of its own profile as the families the
+    rows name: a candidate whose flat runs carry the stated bias holds, one whose do not is
+    falsified, one without runs is not run; the table's last row names the survivors."""
+    from isac_cli.report.signatures import evaluate_candidates, falsification_markdown
+
+    rows = [r for r in load_signatures() if r["id"] in ("range_bias", "single_peak")]
+    pair = lambda t: t.assign(pair=t.pair.astype("Int64"))  # noqa: E731
+    t = pd.concat([_tidy(0.0, 0.4, 97.0, "baseline"), _tidy(-8.0, 8.3, 0.0, "baseline_testbed"),
+                   _tidy(-8.1, 8.4, 90.0, "baseline_cand_drift")], ignore_index=True).assign(campaign="mechanisms_flat")
+    configs = {"mechanisms_flat": {c: {"impairments": {"profile": p}} for c, p in (
+        ("baseline", "ideal"), ("baseline_testbed", "testbed"), ("baseline_cand_drift", "cand_drift"))}}
+    ev = evaluate_candidates(pair(t), configs, ("ideal", "testbed", "cand_drift", "cand_cfo"), rows)
+    v = {(r.profile, r.id): r.verdict for r in ev.itertuples()}
+    assert v["ideal", "range_bias"] == "does not hold" and v["ideal", "single_peak"] == "holds"
+    assert v["testbed", "range_bias"] == "holds" and v["testbed", "single_peak"] == "does not hold"
+    assert v["cand_drift", "range_bias"] == "holds" and v["cand_drift", "single_peak"] == "holds"
+    assert {v["cand_cfo", i] for i in ("range_bias", "single_peak")} == {"not run"}
+    last = falsification_markdown(ev).strip().splitlines()[-1]
+    assert last == "| **verdict** | | falsified by 1 | falsified by 1 | survives | not run |"

@@ -167,6 +167,9 @@ def falsification_markdown(ev: pd.DataFrame) -> str:
     for c in cands:
         g = ev[ev.profile == c]
         nf, nr = int((g.verdict == FAILS).sum()), int((g.verdict == NOT_RUN).sum())
-        surv.append(("survives" if nf == 0 else f"falsified by {nf}") + (f", {nr} not run" if nr else ""))
+        if nr == len(g):
+            surv.append("not run")
+        else:
+            surv.append(("survives" if nf == 0 else f"falsified by {nf}") + (f", {nr} not run" if nr else ""))
     lines.append("| **verdict** | | " + " | ".join(surv) + " |")
     return "\n".join(lines) + "\n"
