@@ -12,7 +12,7 @@ parameters:
   timing_offset_s: 2.6685127615852163e-08
   timing_cpi_sigma_s: 7.581520350012781e-09
   timing_jitter_sigma_s: 0.0
-  sampling_clock_offset_ppm: 0.0
+  sampling_clock_offset_ppm: 0.9403
   phase_noise_sigma_deg: 0.0
   cfo_jitter_sigma_hz: 0.0
   rx_gain_sigma_db: 0.0
@@ -21,4 +21,6 @@ parameters:
 sources:
   sampling_clock_offset_ppm: >-
     calibrated from one signature, as the testbed profile's timing_jitter_sigma_s: the rank-1
-    echo-cell SNR of 17 dB (App. Detector characterization, l.2255-2257).
+    echo-cell SNR of 17 dB (App. Detector characterization, l.2255-2257). The bisection reaches
+    it at 0.9403 ppm (17.00 dB; seeds 1001-1003, all 64 CPIs). Not a claim that the testbed has
+    a clock offset: rfsimulator has one sample clock (testbed.yaml's own source for 0 ppm).
