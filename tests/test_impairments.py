@@ -218,7 +218,7 @@ def test_unknown_profile_is_a_one_line_manifest_error(tmp_path):
     d["scene"] = str(ROOT / "scenes" / "flat_los.yaml")
     d["impairments"]["profile"] = "tesbed"
     (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
-    with pytest.raises(ManifestError, match=r"impairments\.profile: got 'tesbed'; expected: one of \['ideal', 'testbed'"):
+    with pytest.raises(ManifestError, match=r"impairments\.profile: got 'tesbed'; expected: one of \[.*'ideal', 'testbed'"):
         load_campaign(tmp_path / "m.yaml", memory_bytes=0)
 
 
