@@ -50,6 +50,20 @@ POOLED_CONFIGURATION = "_pooled"  # configuration of a campaign's pooled-family 
 POOLED_SEED = -1
 
 
+def main_profile(profiles) -> str:
+    """The profile whose runs a campaign's plain ``_pooled`` node pools when its configurations
+    run under several (``profile_twins``): ``ideal`` if any does, else the first by name. The
+    runs of every other profile ``P`` pool into their own node, configuration ``_pooled_P``, so a
+    pooled statistic never mixes profiles."""
+    profiles = set(profiles)
+    return "ideal" if "ideal" in profiles or not profiles else sorted(profiles)[0]
+
+
+def pooled_name(profile: str, profiles) -> str:
+    """Configuration name of the pooled rows of ``profile``'s runs (:func:`main_profile`)."""
+    return POOLED_CONFIGURATION if profile == main_profile(profiles) else f"{POOLED_CONFIGURATION}_{profile}"
+
+
 _FAMILIES: dict | None = None  # the declared families, once discovered
 _LOADED = False  # every family module imported
 _DISCOVERING = False  # discovery or loading under way (registries must not recurse into it)

@@ -200,6 +200,28 @@ def test_calibrate_jitter_lands_on_its_target(monkeypatch):
     assert abs(snr - 17.0) <= 0.05 and sigma == pytest.approx(1e-9, rel=0.006)
 
 
+def test_a_candidate_mechanism_is_bisected_or_reported_unreachable(monkeypatch):
+    """calibrate_mechanism: a law that reaches the target inside the bracket is inverted; a law
+    whose floor lies above the target returns the bracket's top and that floor (not reached)."""
+    import numpy as np
+
+    from isac_cli.campaign.manifest import load_campaign
+    from isac_cli.families.testbed import calibration as cal
+
+    c = load_campaign(SMOKE)
+    cfg = c.configs["baseline"]
+    monkeypatch.setattr(cal, "echo_cell_snr_db",  # 17 dB at 1 ppm, falling 10 dB per decade
+                        lambda cfg, scene, seeds, cpis=None: 17.0 - 10 * np.log10(cfg.impairments.sampling_clock_offset_ppm))
+    ppm, snr = cal.calibrate_mechanism(cfg, c.scene, "sampling_clock_offset_ppm", 17.0, [7])
+    assert abs(snr - 17.0) <= 0.05 and ppm == pytest.approx(1.0, rel=0.012)
+    monkeypatch.setattr(cal, "echo_cell_snr_db",  # saturates at 25 dB: 17 dB is out of reach
+                        lambda cfg, scene, seeds, cpis=None: 25.0 + 5.0 / (1.0 + cfg.impairments.phase_noise_sigma_deg))
+    top, snr = cal.calibrate_mechanism(cfg, c.scene, "phase_noise_sigma_deg", 17.0, [7])
+    assert top == cal.CALIBRATABLE["phase_noise_sigma_deg"][1] and snr == pytest.approx(25.0 + 5.0 / 31.0)
+    with pytest.raises(ValueError, match="expected one of"):
+        cal.calibrate_mechanism(cfg, c.scene, "rx_gain_sigma_db", 17.0, [7])
+
+
 def test_a_family_dropped_from_the_manifest_leaves_no_stored_output(tmp_path):
     out = tmp_path / "out"
     m = _manifest(tmp_path, lambda d: None)

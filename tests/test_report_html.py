@@ -355,3 +355,23 @@ def test_report_in_headless_chromium(out, report, tmp_path):
         ctx.close()
     assert n_img == len(list((out / "figures").glob("*.png"))) > 0
     assert not remote, remote  # the pages load offline
+
+
+def test_signatures_and_the_falsification_table_reach_the_report(out, tmp_path):
+    """The report shows `isac signatures`' rows and, once written, the falsification table with
+    its verdict row; without them it says which command writes them."""
+    import pandas as pd
+
+    root = _other_root(out, tmp_path / "sig", ["metrics.parquet", "configs.yaml", "inputs.yaml"])
+    write_report(root, TEMPLATES)
+    index = (root / "report" / "index.html").read_text().replace("<code>", "`").replace("</code>", "`")
+    assert "signatures.csv not found: run `isac signatures`" in index and "run `make mechanisms`" in index
+    sig = [{"id": "range_bias", "profile": "testbed", "verdict": "holds", "measured": "-8.1", "expected": "-8 ± 25%",
+            "quote": "a bias of about -8 m", "source": "main.tex:1548 (Filter Consistency)"}]
+    fal = [{**r, "profile": p, "verdict": v} for r in sig for p, v in (("ideal", "does not hold"), ("cand_x", "holds"))]
+    pd.DataFrame(sig).to_csv(root / "metrics" / "signatures.csv", index=False)
+    pd.DataFrame(fal).to_csv(root / "metrics" / "falsification.csv", index=False)
+    write_report(root, TEMPLATES)
+    md = (root / "report" / "report.md").read_text()
+    assert "main.tex:1548 (Filter Consistency)" in md
+    assert "| **verdict** |  | falsified by 1 | survives |" in md

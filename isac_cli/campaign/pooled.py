@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..determinism import one_thread
-from ..plugins import POOLED_FAMILIES, families
+from ..plugins import POOLED_FAMILIES, families, main_profile
 from .store import (NODE_RECORD, RECORD_HASH, IntegrityError, bytes_hash, canonical_hash, file_lock,
                     load_verified_run, parquet_bytes, pooled_dir, read_node_artifact, read_node_record,
                     record_digest, rows_frame, warn, write_bytes, write_yaml)
@@ -113,7 +113,6 @@ def plan_pooled(campaign, out_root: Path) -> list[PooledJob]:
     """One :class:`PooledJob` per pooled family any configuration of ``campaign`` lists and per
     impairment profile, over every run (configuration x seed) of that profile whose configuration
     lists it: a campaign with profile twins pools each profile on its own."""
-    from ..report.macros import main_profile
     from .executor import plan
 
     families()

@@ -197,8 +197,9 @@ class SensingSource:
         row.update(diag["pairs"][k])
         self.rows.append(row)
         if c in self.snapshot_cpis:
-            for name, pm in self.phy.snapshot(h).items():
-                self.snaps.append(_snapshot_frame(c, g, name, pm, self.phy))
+            phy = self.pair_phy[k]
+            for name, pm in phy.snapshot(h).items():
+                self.snaps.append(_snapshot_frame(c, g, name, pm, phy))
 
     @property
     def _cell_col(self) -> dict:

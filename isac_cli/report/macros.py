@@ -14,7 +14,7 @@ is the one asked for (flat_los ``baseline`` -> ``testbed``, ``hlow`` -> ``hlow_t
 
 from __future__ import annotations
 
-from ..plugins import MACRO_FAMILIES, MacroFamily, macro_family
+from ..plugins import MACRO_FAMILIES, MacroFamily, macro_family, main_profile, pooled_name
 
 __all__ = ["MACRO_FAMILIES", "MacroFamily", "configuration_profile", "macro_family", "main_profile", "pooled_name",
            "profile_twin"]
@@ -23,22 +23,6 @@ __all__ = ["MACRO_FAMILIES", "MacroFamily", "configuration_profile", "macro_fami
 def configuration_profile(cfg: dict) -> str:
     """The impairment profile of a resolved configuration (``configs.yaml`` entry)."""
     return str((cfg.get("impairments") or {}).get("profile", "ideal"))
-
-
-def main_profile(profiles) -> str:
-    """The profile whose runs a campaign's plain ``_pooled`` node pools when its configurations
-    run under several (``profile_twins``): ``ideal`` if any does, else the first by name. The
-    runs of every other profile ``P`` pool into their own node, configuration ``_pooled_P``, so a
-    pooled statistic never mixes profiles."""
-    profiles = set(profiles)
-    return "ideal" if "ideal" in profiles or not profiles else sorted(profiles)[0]
-
-
-def pooled_name(profile: str, profiles) -> str:
-    """Configuration name of the pooled rows of ``profile``'s runs (:func:`main_profile`)."""
-    from ..plugins import POOLED_CONFIGURATION
-
-    return POOLED_CONFIGURATION if profile == main_profile(profiles) else f"{POOLED_CONFIGURATION}_{profile}"
 
 
 def profile_twin(configs: dict, campaign: str, configuration: str | None, profile: str) -> str | None:

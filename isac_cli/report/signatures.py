@@ -152,17 +152,18 @@ def evaluate_candidates(tidy: pd.DataFrame, configs: dict, candidates=CANDIDATES
     return pd.concat(out, ignore_index=True)
 
 
-def falsification_markdown(ev: pd.DataFrame) -> str:
-    """The falsification table: one row per signature, one column per candidate (verdict and the
-    measured value), and a last row saying which candidates no signature falsifies."""
+def falsification_rows(ev: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
+    """The falsification table as (head, rows): one row per signature, one column per candidate
+    (verdict and the measured value), and a last row saying which candidates no signature
+    falsifies. ``ev``: :func:`evaluate_candidates` (or its CSV read as strings)."""
     cands = list(dict.fromkeys(ev.profile))
     mark = {HOLDS: "holds", FAILS: "**falsified**", NOT_RUN: "not run"}
-    lines = ["| signature | expected | " + " | ".join(cands) + " |", "|---|---|" + "---|" * len(cands)]
+    rows = []
     for sid, g in ev.groupby("id", sort=False):
         by = {r.profile: r for r in g.itertuples(index=False)}
-        cells = [f"{mark[by[c].verdict]}: {by[c].measured}" if by[c].verdict != NOT_RUN else f"not run ({by[c].measured})"
-                 for c in cands]
-        lines.append(f"| {sid} | {g.expected.iloc[0]} | " + " | ".join(cells) + " |")
+        rows.append([sid, g.expected.iloc[0]] + [
+            f"{mark[by[c].verdict]}: {by[c].measured}" if by[c].verdict != NOT_RUN else f"not run ({by[c].measured})"
+            for c in cands])
     surv = []
     for c in cands:
         g = ev[ev.profile == c]
@@ -171,5 +172,13 @@ def falsification_markdown(ev: pd.DataFrame) -> str:
             surv.append("not run")
         else:
             surv.append(("survives" if nf == 0 else f"falsified by {nf}") + (f", {nr} not run" if nr else ""))
-    lines.append("| **verdict** | | " + " | ".join(surv) + " |")
+    rows.append(["**verdict**", ""] + surv)
+    return ["signature", "expected", *cands], rows
+
+
+def falsification_markdown(ev: pd.DataFrame) -> str:
+    """:func:`falsification_rows` as a Markdown table."""
+    head, rows = falsification_rows(ev)
+    lines = ["| " + " | ".join(head) + " |", "|---|---|" + "---|" * (len(head) - 2)]
+    lines += ["|" + "|".join(f" {c} " if c else " " for c in r) + "|" for r in rows]
     return "\n".join(lines) + "\n"

@@ -58,38 +58,47 @@ CALIBRATABLE = {
 }
 
 
+def _bisect_log(snr, lo: float, hi: float, target_db: float, tol_db: float, max_iter: int) -> tuple[float, float]:
+    """Bisection in ``log x`` of a decreasing ``snr(x)`` [dB] onto ``target_db`` over [lo, hi]."""
+    lo, hi = np.log(lo), np.log(hi)
+    x, v = float(np.exp(0.5 * (lo + hi))), float("nan")
+    for _ in range(max_iter):
+        x = float(np.exp(0.5 * (lo + hi)))
+        v = snr(x)
+        if abs(v - target_db) <= tol_db:
+            break
+        if v > target_db:
+            lo = np.log(x)
+        else:
+            hi = np.log(x)
+    return x, v
+
+
+def _with(cfg, field: str, value: float):
+    return cfg.model_copy(update={"impairments": cfg.impairments.model_copy(update={field: value})})
+
+
 def calibrate_mechanism(cfg, scene, field: str, target_snr_db: float, seeds, cpis=None, lo: float | None = None,
                         hi: float | None = None, tol_db: float = 0.05, max_iter: int = 30) -> tuple[float, float]:
     """The value of one mechanism parameter ``field`` that puts the rank-``K_c`` echo-cell SNR
     on ``target_snr_db``: bisection in ``log field`` on :func:`echo_cell_snr_db` (same seeds and
     CPIs at every step, so the noise is common) until the SNR is within ``tol_db``. Every other
-    field of ``cfg`` is held. Returns ``(value, measured SNR [dB])``; when the bracket's ends do
-    not straddle the target, the end nearest it (the mechanism cannot produce the target there:
-    the caller reports the measured SNR).
+    field of ``cfg`` is held. Returns ``(value, measured SNR [dB])``; when even the bracket's top
+    leaves the SNR above the target, the top and its SNR (the mechanism cannot produce the target
+    there: the caller reports it).
     """
     if field not in CALIBRATABLE:
         raise ValueError(f"field {field!r}: expected one of {sorted(CALIBRATABLE)}")
     blo, bhi = CALIBRATABLE[field]
-    lo, hi = np.log(lo or blo), np.log(hi or bhi)
+    lo, hi = lo or blo, hi or bhi
 
     def snr(v):
-        c = cfg.model_copy(update={"impairments": cfg.impairments.model_copy(update={field: v})})
-        return echo_cell_snr_db(c, scene, seeds, cpis)
+        return echo_cell_snr_db(_with(cfg, field, v), scene, seeds, cpis)
 
-    v_hi = snr(float(np.exp(hi)))
-    if v_hi > target_snr_db:  # even the bracket's top leaves the SNR above the target
-        return float(np.exp(hi)), v_hi
-    s_mid, v = float(np.exp(0.5 * (lo + hi))), float("nan")
-    for _ in range(max_iter):
-        s_mid = float(np.exp(0.5 * (lo + hi)))
-        v = snr(s_mid)
-        if abs(v - target_snr_db) <= tol_db:
-            break
-        if v > target_snr_db:
-            lo = np.log(s_mid)
-        else:
-            hi = np.log(s_mid)
-    return s_mid, v
+    v_hi = snr(hi)
+    if v_hi > target_snr_db:
+        return float(hi), v_hi
+    return _bisect_log(snr, lo, hi, target_snr_db, tol_db, max_iter)
 
 
 def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None, lo_s: float = 1e-11,
@@ -103,20 +112,5 @@ def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None,
     ``cfg`` (the profile's other mechanisms, the target, ``clutter_rank``) is held.
     Returns ``(sigma_j [s], measured SNR [dB])``.
     """
-
-    def snr(sigma):
-        c = cfg.model_copy(update={"impairments": cfg.impairments.model_copy(update={"timing_jitter_sigma_s": sigma})})
-        return echo_cell_snr_db(c, scene, seeds, cpis)
-
-    lo, hi = np.log(lo_s), np.log(hi_s)
-    s_mid, v = float(np.exp(0.5 * (lo + hi))), float("nan")
-    for _ in range(max_iter):
-        s_mid = float(np.exp(0.5 * (lo + hi)))
-        v = snr(s_mid)
-        if abs(v - target_snr_db) <= tol_db:
-            break
-        if v > target_snr_db:
-            lo = np.log(s_mid)
-        else:
-            hi = np.log(s_mid)
-    return s_mid, v
+    return _bisect_log(lambda s: echo_cell_snr_db(_with(cfg, "timing_jitter_sigma_s", s), scene, seeds, cpis),
+                       lo_s, hi_s, target_snr_db, tol_db, max_iter)
