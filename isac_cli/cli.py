@@ -687,7 +687,7 @@ def report(
     typer.echo(f"wrote {len(files)} file(s); open {out / 'report' / 'index.html'}")
 
 
-calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter, the CFAR offset.")
+calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter (or a candidate mechanism's parameter), the CFAR offset.")
 app.add_typer(calibrate_app, name="calibrate")
 
 
