@@ -98,7 +98,7 @@ multicell: venv
 # issue 23 part 2: the signature-bearing runs (flat, canyon, deflation-rank sweep) under the ideal
 # receiver, the testbed profile and each candidate mechanism profile; 135 runs (~6 min on 2 cores),
 # not in `make all`; prints the falsification table (outputs/metrics/falsification.md)
-MECHANISM_CAMPAIGNS := campaigns/mechanisms_flat.yaml campaigns/mechanisms_canyon.yaml campaigns/mechanisms_rank.yaml
+MECHANISM_CAMPAIGNS := campaigns/mechanisms_flat.yaml campaigns/mechanisms_canyon.yaml campaigns/mechanisms_rank.yaml campaigns/mechanisms_ladder.yaml
 .PHONY: mechanisms
 mechanisms: venv
 	$(call timed,$(ISAC) run $(MECHANISM_CAMPAIGNS),mechanisms)

@@ -6,7 +6,7 @@
 extends: detector_pd.yaml
 campaign: mechanisms_rank
 description: Deflation-rank sweep at +0 dBsm under the testbed profile and each candidate mechanism profile.
-profile_twins: [testbed, cand_phase, cand_cfo, cand_drift]
+profile_twins: [testbed, cand_phase, cand_cfo, cand_drift, cand_capture]
 configurations:
   rcs_0:
     targets: [{name: uav1, trajectory: &transit {kind: transit, start_m: [27.0, -40.0, 55.0], end_m: [27.0, 42.0, 55.0],

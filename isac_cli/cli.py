@@ -702,7 +702,7 @@ def calibrate_jitter(
     every: int = typer.Option(1, "--every", help="Use every n-th CPI (1: all)."),
     field: str = typer.Option("timing_jitter_sigma_s", "--field", help="The mechanism parameter to bisect: "
                               "timing_jitter_sigma_s (the testbed profile's), or a candidate's: phase_noise_sigma_deg, "
-                              "cfo_jitter_sigma_hz, sampling_clock_offset_ppm."),
+                              "cfo_jitter_sigma_hz, sampling_clock_offset_ppm, static_return_loss_db."),
 ):
     """Bisect one mechanism parameter (default: the per-occasion timing jitter) onto a target echo-cell SNR."""
     from .families.testbed.calibration import CALIBRATABLE, calibrate_jitter_sigma_s, calibrate_mechanism

@@ -280,3 +280,71 @@ def test_render_reads_the_twin_under_the_requested_profile(tmp_path):
         assert used["CAMPflat"] == ("testbed" if profile == "testbed" else "baseline",
                                     "testbed" if profile == "testbed" else "ideal")
         assert used["CAMPload"] == ("load", "-")  # no such campaign: rendered as missing, no profile
+
+
+# -- static-return level: the echo share a rank-1 deflation captures (candidate cand_capture) --------
+
+@pytest.mark.parametrize("ratio, rho", [(1e-3, 0.0), (1e-3, 0.4), (0.5, 0.3 + 0.2j), (0.9, 0.5), (1.0, 0.1),
+                                        (2.0, 0.3)])
+def test_rank1_echo_retained_matches_the_deflation(ratio, rho):
+    """H = s a^H + e b^H with orthonormal s (constant) and e (Doppler bin 7), |b|/|a| = ratio,
+    a^H b/(|a||b|) = rho: the echo power the pipeline's rank-1 deflation leaves on the echo's
+    matched slow-time/tone filter equals the closed form."""
+    rng = np.random.default_rng(3)
+    n_occ, n_tone = 64, 96
+    s = np.ones(n_occ) / np.sqrt(n_occ)
+    e = np.exp(2j * np.pi * 7 * np.arange(n_occ) / n_occ) / np.sqrt(n_occ)
+    a = rng.standard_normal(n_tone) + 1j * rng.standard_normal(n_tone)
+    a /= np.linalg.norm(a)
+    w = rng.standard_normal(n_tone) + 1j * rng.standard_normal(n_tone)
+    w -= a * np.vdot(a, w)
+    w /= np.linalg.norm(w)
+    b = ratio * (rho * a + np.sqrt(1 - abs(rho) ** 2) * w)  # a^H b = ratio rho
+    h = (np.outer(s, a.conj()) + np.outer(e, b.conj()))[None]
+    out = deflate(h, 1)[0]
+    amp = np.vdot(e, out @ (b / np.linalg.norm(b)))  # e^H H' b/|b|
+    assert abs(amp) ** 2 / ratio ** 2 == pytest.approx(imp.rank1_echo_retained(ratio, rho), rel=1e-6, abs=1e-12)
+
+
+def test_rank1_capture_needs_the_echo_near_the_static_level():
+    """Far below the static return a rank-1 deflation keeps (1 - |rho|^2)^2 of the echo whatever its
+    level (it removes only the echo's tone-response component along the static's); a 15 dB loss
+    (the text's 32 -> 17 dB) at a small tone correlation needs the echo within a few dB of the static."""
+    for rho in (0.05, 0.2):
+        assert imp.rank1_echo_retained(1e-4, rho) == pytest.approx((1 - rho ** 2) ** 2, rel=1e-6)
+    keep_15db = 10 ** -1.5
+    assert imp.rank1_echo_retained(0.5, 0.2) > keep_15db
+    assert imp.rank1_echo_retained(1.2, 0.2) < keep_15db
+
+
+def test_static_return_loss_scales_only_the_static_taps_and_keeps_stage_keys():
+    em0, cfg0 = _emulator()
+    em1, cfg1 = _emulator(static_return_loss_db=20.0)
+    assert np.allclose(em1.pairs[0].h_static, 0.1 * em0.pairs[0].h_static, rtol=1e-12, atol=0)
+    echo0 = em0.true_channel(3)[0] - em0.pairs[0].h_static[:, :, None, :]
+    echo1 = em1.true_channel(3)[0] - em1.pairs[0].h_static[:, :, None, :]
+    assert np.allclose(echo0, echo1, rtol=1e-9, atol=1e-18)
+    # at its default the field is left out of the dump, so every existing stage key stands
+    assert "static_return_loss_db" not in cfg0.impairments.model_dump()
+    assert cfg1.impairments.model_dump()["static_return_loss_db"] == 20.0
+    assert ImpairmentConfig.model_validate(cfg1.impairments.model_dump()) == cfg1.impairments
+
+
+@pytest.mark.parametrize("rank", [1, 2])
+def test_a_cfo_estimate_error_commutes_with_deflation(rank):
+    """Candidate "CFO estimate pulled by the echo": a wrong phase step phi is the diagonal ramp
+    D = diag(e^{-j phi l}); the deflation vectors of D H are D u, so deflate(D H) = D deflate(H):
+    the error shifts the whole map in Doppler and cannot change any cell's power by deflation
+    rank (so it cannot make the echo-cell SNR rank-dependent, whatever its size)."""
+    from isac_cli.phy.preprocess import compensate_cfo
+
+    rng = np.random.default_rng(11)
+    l = np.arange(N_OCC)[:, None]
+    a = rng.standard_normal(80) + 1j * rng.standard_normal(80)
+    b = 0.05 * (rng.standard_normal(80) + 1j * rng.standard_normal(80))
+    h = (np.ones((N_OCC, 1)) * a + np.exp(2j * np.pi * 5.3 * l / N_OCC) * b
+         + 1e-3 * (rng.standard_normal((N_OCC, 80)) + 1j * rng.standard_normal((N_OCC, 80))))[None]
+    for phi in (0.003, 0.4, 2.0):
+        left = deflate(compensate_cfo(h, phi), rank, num_iter=300)
+        right = compensate_cfo(deflate(h, rank, num_iter=300), phi)
+        assert np.max(np.abs(left - right)) <= 1e-9 * np.max(np.abs(h))

@@ -81,3 +81,32 @@ def test_candidates_are_scored_on_their_own_mechanism_runs():
     assert {v["cand_cfo", i] for i in ("range_bias", "single_peak")} == {"not run"}
     last = falsification_markdown(ev).strip().splitlines()[-1]
     assert last == "| **verdict** | | falsified by 1 | falsified by 1 | survives | not run |"
+
+
+def _ladder_tidy(snrs):
+    """detector_pd's RCS ladder with one echo_snr_db per level (two seeds, same value)."""
+    confs = ["rcs_m20", "rcs_m10", "rcs_0", "rcs_p10", "rcs_p20"]
+    rows = [{"campaign": "detector_pd", "configuration": c, "family": "detector_pd", "pair": -1, "target": "*",
+             "metric": "echo_snr_db", "value": v, "seed": s} for c, v in zip(confs, snrs) for s in (1, 2)]
+    configs = {"detector_pd": {c: {"impairments": {}, "targets": [{"rcs": {"rcs_dbsm": r}}]}
+                               for c, r in zip(confs, (-20.0, -10.0, 0.0, 10.0, 20.0))}}
+    t = pd.DataFrame(rows)
+    return t.assign(pair=t.pair.astype("Int64")), configs
+
+
+@pytest.mark.parametrize("snrs, compressed, non_monotonic", [
+    ((10.0, 20.0, 30.0, 40.0, 50.0), False, False),  # one dB of SNR per dB of RCS: 40 dB span
+    ((12.0, 21.8, 31.3, 40.6, 49.0), True, False),   # 37 dB over 40 dB: compressed, monotone
+    ((15.0, 18.0, 17.0, 21.0, 22.0), True, True),     # 7 dB span with a fall at the operating point
+])
+def test_ladder_rules_read_the_span_and_the_order_of_the_levels(snrs, compressed, non_monotonic):
+    rows = [r for r in load_signatures() if r["id"] in ("snr_compression", "snr_not_monotonic")]
+    t, configs = _ladder_tidy(snrs)
+    ev = evaluate_signatures(t, configs, ("ideal",), rows)
+    v = dict(zip(ev.id, ev.verdict))
+    assert v["snr_compression"] == ("holds" if compressed else "does not hold")
+    assert v["snr_not_monotonic"] == ("holds" if non_monotonic else "does not hold")
+    span = ev[ev.id == "snr_compression"].measured.iloc[0]
+    assert span.startswith(f"span {max(snrs) - min(snrs):.3g}")
+    missing = evaluate_signatures(t[t.configuration != "rcs_p10"], configs, ("ideal",), rows)
+    assert set(missing.verdict) == {"not run"}

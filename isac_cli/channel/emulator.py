@@ -107,6 +107,9 @@ class ChannelEmulator:
         kept, audit = truncate_static(paths, self.cfg.channel.num_static_taps)
         if kept.num_paths:
             h_static = channel_on_tones(kept.delay_s, kept.gain, self.carrier_hz, tone_hz, ref)
+            loss_db = self.cfg.impairments.static_return_loss_db
+            if loss_db:  # candidate mechanism cand_capture (impairments module docstring)
+                h_static *= 10 ** (-loss_db / 20)
         else:
             h_static = np.zeros((self.rx.num_elements, tx.num_elements, len(tone_hz)), complex)
         audit["static_taps_kept"] = ",".join(kept.kind)

@@ -53,6 +53,12 @@ Receive chains (static for the run, one draw per run seed): ``rx_gain_sigma_db``
 ``rx_phase_offsets_deg`` multiplies on top. Per-port deflation is blind to it; the bearing is
 not (:func:`ula_bearing_with_phase_ramp`).
 
+Static-return level (candidate ``cand_capture`` only, issue 23): ``static_return_loss_db``
+attenuates the direct and ground taps of the estimate (``ChannelEmulator._make_pair``). With
+``H = s a^H + e b^H`` (static and echo slow-time vectors ``s``, ``e``, tone responses ``a``,
+``b``), the rank-1 deflation vector is the dominant eigenvector of ``H H^H`` on span{s, e}; it
+takes a share of the echo only when ``|b| / |a|`` approaches 1 (:func:`rank1_echo_retained`).
+
 Whole-CPI loss: ``cpi_drop_probability`` (``ChannelEmulator.dropped``) loses a CPI before
 sensing. None of the mechanisms above removes a CPI by itself; a CPI whose echo falls below
 the clutter residual is lost in the detector, which is measured, not imposed.
@@ -253,3 +259,22 @@ def ula_bearing_with_phase_ramp(azimuth_rad, elevation_rad, ramp_rad: float, spa
     """
     u = np.sin(azimuth_rad) * np.cos(elevation_rad) + ramp_rad / (2 * np.pi * spacing_wavelengths)
     return np.arcsin(np.clip(u, -1, 1))
+
+
+def rank1_echo_retained(amplitude_ratio: float, tone_correlation: complex) -> float:
+    """Fraction of the echo's coherent power that a rank-1 deflation leaves (Sec. Clutter-Subspace
+    Deflation, eq. defl_u / defl_H), for ``H = s a^H + e b^H`` with orthonormal slow-time vectors
+    ``s`` (static), ``e`` (echo) and tone responses with ``|b| / |a| = amplitude_ratio`` and
+    ``a^H b / (|a| |b|) = tone_correlation``.
+
+    On span{s, e}, ``H H^H = |a|^2 [[1, r rho], [r rho*, r^2]]``; ``u_1 = alpha s + beta e`` is
+    its dominant eigenvector, and the echo's matched amplitude ``e^H (I - u_1 u_1^H) H b / |b|``
+    is ``|b| (1 - |beta|^2) - beta alpha* rho |a|``. Returns its power over ``|b|^2``. At
+    ``r -> 0`` it is 1 (nothing captured); at ``r >> 1`` u_1 is the echo and it is ~0.
+    """
+    r, rho = float(amplitude_ratio), complex(tone_correlation)
+    m = np.array([[1.0, r * rho], [r * np.conj(rho), r * r]], complex)
+    w, v = np.linalg.eigh(m)
+    alpha, beta = v[0, -1], v[1, -1]
+    amp = r * (1 - abs(beta) ** 2) - beta * np.conj(alpha) * rho
+    return float(abs(amp) ** 2 / (r * r)) if r > 0 else 1.0

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Annotated, ClassVar, Literal, Union
 
 import yaml
-from pydantic import Field, model_validator
+from pydantic import Field, model_serializer, model_validator
 
 from .base import FieldError, FiniteFloat, Seed, Strict, Vec3
 
@@ -289,6 +289,10 @@ def impairment_profile(name: str) -> dict:
             "parameters": dict(data.get("parameters") or {}), "sources": dict(data.get("sources") or {})}
 
 
+#: ImpairmentConfig fields omitted from its dump (and so from every stage key) at their default
+KEY_NEUTRAL_DEFAULTS = ("static_return_loss_db",)
+
+
 class ImpairmentConfig(Strict):
     """Receiver impairments. ``profile`` names a parameter set (``ideal``: all off; ``testbed``: the
     receiver effects of the paper's text, :func:`impairment_profile`); the profile's parameters
@@ -307,6 +311,9 @@ class ImpairmentConfig(Strict):
         ``1e-6 ppm (t - t_mid)`` within each CPI [ppm]
     phase_noise_sigma_deg : std of a white common phase error per occasion [deg]
     cfo_jitter_sigma_hz : std of a residual CFO redrawn per occasion (random-walk phase) [Hz]
+    static_return_loss_db : attenuation of the static return (direct path and ground taps) in the
+        estimate [dB]; a candidate mechanism only (cand_capture, issue 23), 0 in every published
+        profile
     rx_gain_sigma_db, rx_phase_sigma_deg : std of each receive chain's static gain [dB] and
         phase [deg] error, drawn once per run
     (mechanisms and closed forms: :mod:`isac_cli.channel.impairments`)
@@ -325,6 +332,18 @@ class ImpairmentConfig(Strict):
     cfo_jitter_sigma_hz: float = Field(0.0, ge=0.0)
     rx_gain_sigma_db: float = Field(0.0, ge=0.0)
     rx_phase_sigma_deg: float = Field(0.0, ge=0.0)
+    static_return_loss_db: float = Field(0.0, ge=0.0)
+
+    @model_serializer(mode="wrap")
+    def _omit_key_neutral_defaults(self, handler):
+        # a field added after artifacts were keyed is left out of the dump at its default, so a
+        # configuration that does not use it keeps its stage keys (and cached artifacts)
+        out = handler(self)
+        if isinstance(out, dict):
+            for name in KEY_NEUTRAL_DEFAULTS:
+                if name in out and out[name] == type(self).model_fields[name].default:
+                    del out[name]
+        return out
 
     @model_validator(mode="before")
     @classmethod

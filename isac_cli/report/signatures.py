@@ -2,7 +2,8 @@
 
 Each row of ``isac_cli/families/testbed/signatures.yaml`` quotes one statement of the paper's text
 (file, line, section), names the macro family whose runs carry the quantity and the metric, and
-one rule (``approx``, ``between``, ``at_most_factor``, ``at_most``). Under an impairment profile
+one rule (``approx``, ``between``, ``at_most_factor``, ``at_most``; over a ladder of families,
+``not_monotonic`` and ``span_below``). Under an impairment profile
 the family's twin configuration is read (:meth:`~.render.Context.configuration_of`), as for the
 claims. A row is *not run* when a family has no runs under the profile or no family reports its
 metric, with the reason; nothing is guessed.
@@ -25,7 +26,8 @@ from .render import MISSING, Context
 SIGNATURES = Path(__file__).resolve().parents[1] / "families" / "testbed" / "signatures.yaml"
 ABOUT_REL = 0.25  # "about -8 m": within a quarter of the value
 STATED_REL = 0.15  # a stated value ("32 dB", "2.3 m"): within 15 %
-RULES = ("approx", "between", "at_most_factor", "at_most")
+RULES = ("approx", "between", "at_most_factor", "at_most", "not_monotonic", "span_below")
+LADDER_RULES = ("not_monotonic", "span_below")  # read rule[kind]["families"], in ascending order
 DERIVED = {"range_sd_m": ("range_rmse_m", "range_bias_m")}  # sqrt(rmse^2 - bias^2) of the seed means
 
 
@@ -87,6 +89,12 @@ def evaluate_signatures(tidy: pd.DataFrame, configs: dict, profiles=PROFILES, ro
                 lo, hi = (float(x) for x in rule["between"])
                 expected = f"in [{lo:g}, {hi:g}]"
                 ok = (lambda x: lo <= x <= hi)
+            elif any(k in rule for k in LADDER_RULES):
+                verdict, measured, expected = _ladder(ctx, r)
+                out.append({"id": r["id"], "profile": profile, "verdict": verdict, "measured": measured,
+                            "expected": expected, "quote": r["quote"],
+                            "source": f"{r['file']}:{r['line']} ({r['section']})"})
+                continue
             else:
                 spec = rule.get("at_most_factor") or rule.get("at_most")
                 f = float(spec.get("factor", 1.0))
@@ -106,6 +114,34 @@ def evaluate_signatures(tidy: pd.DataFrame, configs: dict, profiles=PROFILES, ro
     return pd.DataFrame(out)
 
 
+def _ladder(ctx: Context, r: dict) -> tuple[str, str, str]:
+    """(verdict, measured, expected) of a ladder rule: the row's metric over ``families`` (a
+    configuration ladder in ascending order of ``axis``, a configuration field).
+
+    ``not_monotonic``: holds when some step of the ladder lowers the metric.
+    ``span_below``: holds when the metric's span (max - min) is below the span of ``axis``.
+    """
+    kind = next(k for k in LADDER_RULES if k in r["rule"])
+    spec = r["rule"][kind]
+    vals, axis = [], []
+    for fam in spec["families"]:
+        v, why = _metric(ctx, fam, r["metric"])
+        if v is None:
+            return NOT_RUN, why, ""
+        vals.append(v)
+        if kind == "span_below":
+            a = ctx.family(fam).config(spec["axis"])
+            if a is MISSING:
+                return NOT_RUN, f"{fam}: no configuration field {spec['axis']}", ""
+            axis.append(float(a))
+    seq = " / ".join(f"{v:.3g}" for v in vals)
+    if kind == "not_monotonic":
+        ok = any(b < a for a, b in zip(vals, vals[1:]))
+        return (HOLDS if ok else FAILS), seq, "some step lowers it"
+    span, ref = max(vals) - min(vals), max(axis) - min(axis)
+    return (HOLDS if span < ref else FAILS), f"span {span:.3g} ({seq})", f"span < {ref:g} ({spec['axis']})"
+
+
 def signatures_markdown(ev: pd.DataFrame) -> str:
     lines = ["| signature | profile | verdict | measured | expected | source |", "|---|---|---|---|---|---|"]
     for r in ev.itertuples(index=False):
@@ -115,7 +151,7 @@ def signatures_markdown(ev: pd.DataFrame) -> str:
 
 # -- mechanism selection by falsification (issue 23 part 2) ----------------------------------------
 #: the candidate profiles scored beside the ideal receiver and the testbed profile
-CANDIDATES = ("ideal", "testbed", "cand_phase", "cand_cfo", "cand_drift")
+CANDIDATES = ("ideal", "testbed", "cand_phase", "cand_cfo", "cand_drift", "cand_capture")
 #: where each signature family's runs live in the mechanism campaigns (campaigns/mechanisms_*.yaml):
 #: family -> (campaign, base configuration); a profile P's runs are ``<base>_<P>``
 MECHANISM_ROLES = {
@@ -124,6 +160,10 @@ MECHANISM_ROLES = {
     "CAMPpdRankZero": ("mechanisms_rank", "rank0_rcs_0"),
     "CAMPpdOp": ("mechanisms_rank", "rcs_0"),
     "CAMPpdRankTwo": ("mechanisms_rank", "rank2_rcs_0"),
+    "CAMPpdM20": ("mechanisms_ladder", "rcs_m20"),
+    "CAMPpdM10": ("mechanisms_ladder", "rcs_m10"),
+    "CAMPpdP10": ("mechanisms_ladder", "rcs_p10"),
+    "CAMPpdP20": ("mechanisms_ladder", "rcs_p20"),
 }
 
 

@@ -21,6 +21,7 @@ parameters:
   rx_gain_sigma_db: 0.0
   rx_phase_sigma_deg: 0.0
   cpi_drop_probability: 0.0
+  static_return_loss_db: 0.0
 sources:
   timing_offset_s: >-
     quoted. Sec. Filter Consistency (main.tex l.1548-1550): "the bistatic range estimate carries a
@@ -64,3 +65,8 @@ sources:
     macros, e.g. CAMPflatDetGapMax, CAMPpdOpPd) and names no mechanism (Sec. Future Work,
     l.2046-2049: "an upstream diagnosis of the CFO/deflation/CFAR-reference interaction"); a
     dropout must come from a mechanism above or not at all.
+  static_return_loss_db: >-
+    off. The direct path is "the sole strong static return in the flat-LOS single-target scene"
+    (Table simtarget, clutter-deflation rank, l.1353) and arrives first as the timing reference
+    (l.482-484); nothing in the text weakens it. (The candidate profile cand_capture tests the
+    opposite, for the rank pattern.)

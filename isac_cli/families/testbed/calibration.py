@@ -55,6 +55,7 @@ CALIBRATABLE = {
     "phase_noise_sigma_deg": (0.01, 30.0),
     "cfo_jitter_sigma_hz": (0.01, 50.0),
     "sampling_clock_offset_ppm": (0.01, 1000.0),
+    "static_return_loss_db": (1.0, 80.0),
 }
 
 

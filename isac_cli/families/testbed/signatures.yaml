@@ -8,6 +8,8 @@
 #   between: [lo, hi]
 #   at_most_factor: {family, metric, factor}     m <= factor * (the other family's metric)
 #   at_most: {family, metric}                    m <= the other family's metric
+#   not_monotonic: {families: [F1, F2, ...]}     some step F_i -> F_i+1 of the ladder lowers m
+#   span_below: {families: [...], axis: FIELD}   max - min of m over the ladder < that of the field
 # A row whose metric no family reports is "not run" with the reason (nothing is guessed).
 - id: range_bias
   quote: "the bistatic range estimate carries a consistent bias of about -8 m --- roughly one range cell"
@@ -89,3 +91,20 @@
   family: CAMPflat
   metric: azimuth_excess_kurtosis
   rule: {between: [1.0, .inf]}   # heavier tails than a Gaussian's (excess kurtosis 0)
+- id: snr_compression
+  quote: "across the ?? dB of RCS spanned here the median measured echo-cell SNR moves by only ?? dB"
+  file: main.tex
+  line: 2253
+  section: App. Detector characterization
+  family: CAMPpdOp
+  metric: echo_snr_db         # the SNR of the on-target reported detection, as CAMPpdSnrSpan reads it
+  # the held-out span is not guessed: the row checks only that the SNR span is below the RCS span
+  rule: {span_below: {families: [CAMPpdM20, CAMPpdM10, CAMPpdOp, CAMPpdP10, CAMPpdP20], axis: targets.0.rcs.rcs_dbsm}}
+- id: snr_not_monotonic
+  quote: "and it is not even monotonic in RCS"
+  file: main.tex
+  line: 2254
+  section: App. Detector characterization
+  family: CAMPpdOp
+  metric: echo_snr_db
+  rule: {not_monotonic: {families: [CAMPpdM20, CAMPpdM10, CAMPpdOp, CAMPpdP10, CAMPpdP20]}}
