@@ -27,8 +27,11 @@ parameters:
   rx_gain_sigma_db: 0.0
   rx_phase_sigma_deg: 0.0
   cpi_drop_probability: 0.0
-  static_return_loss_db: 52.0
+  static_return_loss_db: 50.73
 sources:
   static_return_loss_db: >-
     calibrated from one signature, as the testbed profile's timing_jitter_sigma_s: the rank-1
-    echo-cell SNR of 17 dB (App. Detector characterization, l.2255-2257). PENDING.
+    echo-cell SNR of 17 dB (App. Detector characterization, l.2255-2257): bisection in
+    log(loss) over [1, 80] dB; 50.73 dB gives a median rank-1 echo-cell SNR of 17.03 dB (seeds
+    1001-1003, all 64 CPIs). Against the text: the direct path is "the sole strong static
+    return" (l.1353); at this loss it is about as strong as the echo (s_2/s_1 ~ 0 dB, not -50).
