@@ -7,14 +7,16 @@ campaign: detector_pfa
 description: Target-absent flat scene; realized P_FA of OS-CFAR, offset learned on 4 seeds, measured on 4 others.
 seeds: [2001, 2002, 2003, 2004, 2005, 2006, 2007, 2008]
 profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
+twin_overrides:   # each twin's CFAR offset is learned on its own profile's target-absent seeds 2001-2004
+  testbed: {sensing: {cfar: {offset_db: 9.380}}}   # isac calibrate cfar --profile testbed (threshold 17.65 dB)
 notes:
   split: >-
     Seeds 2001-2004 (sensing.cfar.calibration_seeds) are the learning set: the calibration offset
     is the smallest histogram edge whose pooled exceedance is at most the nominal 1e-4, minus the
     closed-form alpha_OS. Seeds 2005-2008 are held out and measure the calibrated rate.
   calibration: >-
-    Two steps. (1) Run this campaign; `python -m isac_cli.report.figures_detector calibrate`
-    prints the offset learned on the pooled learning histogram (it does not depend on offset_db:
+    Two steps. (1) Run this campaign; `isac calibrate cfar` (`--profile testbed` for the
+    testbed twins) prints the offset learned on the pooled learning histogram (it does not depend on offset_db:
     the histogram is of the raw margin, before alpha). (2) Write it as offset_db here and in every
     manifest that runs the calibrated detector (detector_pd, detector_speed, flat_los
     configuration calibrated). render-tex prints CAMPpfaCalDb only while the pooled learning runs

@@ -729,20 +729,29 @@ def calibrate_jitter(
 
 
 @calibrate_app.command("cfar")
-def calibrate_cfar(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
+def calibrate_cfar(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/."),
+                   profile: str = typer.Option("ideal", "--profile", help="Whose learning seeds: ideal (the "
+                                               "configurations) or a profile_twins profile (its twins, e.g. "
+                                               "testbed: write the offset in twin_overrides).")):
     """The CFAR offset learned on detector_pfa's pooled learning seeds, and the detector campaigns' pooled results."""
     from .campaign.store import IntegrityError
+    from .config.scenario import impairment_profiles
     from .families.detector.figures import learned_offset, summary
 
+    if profile not in impairment_profiles():
+        _fail(f"error: --profile: got {profile!r}; expected one of {', '.join(impairment_profiles())}")
     try:
-        m = learned_offset(out)
+        m = learned_offset(out, profile)
         if "learned_offset_db" not in m:
-            _fail(f"error: {out / 'runs' / 'detector_pfa'}: no pooled learning result "
-                  "(run `isac run campaigns/detector_pfa.yaml` first; it needs sensing.cfar.calibration_seeds)")
+            _fail(f"error: {out / 'runs' / 'detector_pfa'}: no pooled learning result under profile {profile} "
+                  "(run `isac run campaigns/detector_pfa.yaml` first; it needs sensing.cfar.calibration_seeds"
+                  + ("" if profile == "ideal" else f" and profile_twins: [{profile}]") + ")")
+        where = "manifest" if profile == "ideal" else f"twin_overrides.{profile}"
         typer.echo(f"offset_db: {m['learned_offset_db']:.3f}   # threshold {m['learned_threshold_db']:.2f} dB; "
-                   f"manifest has {m['manifest_offset_db']:.3f} "
+                   f"{where} has {m['manifest_offset_db']:.3f} "
                    f"({'matches' if m['offset_matches_manifest'] else 'differs'})")
-        typer.echo(summary(out))
+        if profile == "ideal":
+            typer.echo(summary(out))
     except IntegrityError as exc:
         _fail(f"error: {exc}")
 

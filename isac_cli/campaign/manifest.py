@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import Field, ValidationError, field_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..channel.scene import Scene
 from ..config import RunConfig, Strict
 from ..config.base import FieldError, Seed
+from ..config.scenario import TWIN_CALIBRATION_FIELDS
 from . import checks
 
 
@@ -53,6 +54,7 @@ class CampaignHeader(Strict):
     seeds: list[Seed] = Field(min_length=1, max_length=MAX_SEEDS)
     configurations: dict[str, dict[str, Any] | None] = Field(min_length=1)
     profile_twins: list[str] = []
+    twin_overrides: dict[str, dict[str, Any]] = {}
     notes: dict[str, str] = {}
 
     @field_validator("campaign")
@@ -78,6 +80,17 @@ class CampaignHeader(Strict):
                 raise FieldError(str(j), name, f"an impairment profile ({', '.join(known)})")
         return v
 
+    @model_validator(mode="after")
+    def _overrides_name_twins(self):
+        for name, over in self.twin_overrides.items():
+            if name not in self.profile_twins:
+                raise FieldError(f"twin_overrides.{name}", name, f"a profile of profile_twins ({self.profile_twins})")
+            extra = _leaf_paths(over) - set(TWIN_CALIBRATION_FIELDS)
+            if extra:
+                raise FieldError(f"twin_overrides.{name}", sorted(extra)[0], "a field a profile's own calibration "
+                                 f"learns: one of {', '.join(TWIN_CALIBRATION_FIELDS)}")
+        return self
+
     @field_validator("seeds")
     @classmethod
     def _distinct_seeds(cls, v):
@@ -91,6 +104,14 @@ class CampaignHeader(Strict):
 
 
 HEADER_KEYS = set(CampaignHeader.model_fields)
+
+
+def _leaf_paths(d: dict, prefix: str = "") -> set[str]:
+    out: set[str] = set()
+    for k, v in d.items():
+        path = f"{prefix}{k}"
+        out |= _leaf_paths(v, path + ".") if isinstance(v, dict) and v else {path}
+    return out
 
 
 def deep_merge(base: dict, override: dict | None) -> dict:
@@ -385,7 +406,10 @@ def _with_twins(path: Path, header: CampaignHeader, body: dict) -> CampaignHeade
     merged over it (so a configuration's explicit impairment values still override the profile's,
     and :func:`~isac_cli.report.macros.profile_twin` finds it only when it states none). A
     configuration already under the profile gets no twin; a twin name the manifest states itself
-    is an error (one source per configuration).
+    is an error (one source per configuration). ``twin_overrides: {<profile>: {...}}`` is merged
+    over each twin of that profile last; it may set only :data:`TWIN_CALIBRATION_FIELDS`, values a
+    receiver's own calibration learns (the CFAR offset learned on the profile's own target-absent
+    seeds, as the paper's two-step procedure does for the ideal receiver).
     """
     if not header.profile_twins:
         return header
@@ -399,7 +423,8 @@ def _with_twins(path: Path, header: CampaignHeader, body: dict) -> CampaignHeade
             if twin in header.configurations:
                 raise ManifestError(f"{path}: configurations.{twin}: got a stated configuration; expected: no "
                                     f"configuration of that name (profile_twins: [{prof}] generates it from {name})")
-            confs[twin] = deep_merge(override or {}, {"impairments": {"profile": prof}})
+            confs[twin] = deep_merge(deep_merge(override or {}, {"impairments": {"profile": prof}}),
+                                     header.twin_overrides.get(prof, {}))
     return header.model_copy(update={"configurations": confs})
 
 

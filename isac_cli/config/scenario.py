@@ -276,6 +276,12 @@ class ChannelConfig(Strict):
 PROFILES_DIR = Path(__file__).with_name("profiles")
 
 
+#: configuration fields (dotted) a profile twin may hold at its own value: what a receiver's own
+#: calibration learns (the CFAR offset on the profile's target-absent seeds); a twin is otherwise
+#: its configuration with only the profile's impairments put over it
+TWIN_CALIBRATION_FIELDS = ("sensing.cfar.offset_db",)
+
+
 def impairment_profiles() -> list[str]:
     """Names of the impairment profiles: the parameter sets ``isac_cli/config/profiles/<name>.yaml``."""
     return sorted(p.stem for p in PROFILES_DIR.glob("*.yaml"))

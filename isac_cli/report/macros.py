@@ -27,7 +27,7 @@ def configuration_profile(cfg: dict) -> str:
 
 def profile_twin(configs: dict, campaign: str, configuration: str | None, profile: str) -> str | None:
     """The configuration of ``campaign`` that is ``configuration`` under ``profile``: identical
-    outside ``impairments``, and whose impairments are ``configuration``'s with the profile's
+    outside ``impairments`` and the fields the profile's own calibration learns, and whose impairments are ``configuration``'s with the profile's
     parameters (:func:`~isac_cli.config.scenario.impairment_profile`) put over them. Returns
     ``configuration`` itself when it already runs under ``profile``, None when the campaign has
     no such configuration (a configuration with only some of the profile's mechanisms is not a twin).
@@ -42,10 +42,29 @@ def profile_twin(configs: dict, campaign: str, configuration: str | None, profil
         return None
     if configuration_profile(base) == profile:
         return configuration
-    rest = {k: v for k, v in base.items() if k != "impairments"}
+    rest = _without_calibration(base)
     want = {**(base.get("impairments") or {}), **impairment_profile(profile)["parameters"], "profile": profile}
     named = f"{configuration}_{profile}"  # the name profile_twins gives it, looked at first
     for name, cfg in sorted(confs.items(), key=lambda kv: kv[0] != named):
-        if cfg.get("impairments") == want and {k: v for k, v in cfg.items() if k != "impairments"} == rest:
+        if cfg.get("impairments") == want and _without_calibration(cfg) == rest:
             return name
     return None
+
+
+def _without_calibration(cfg: dict) -> dict:
+    """``cfg`` without ``impairments`` and the fields a profile's own calibration learns
+    (:data:`~isac_cli.config.scenario.TWIN_CALIBRATION_FIELDS`)."""
+    from ..config.scenario import TWIN_CALIBRATION_FIELDS
+
+    out = {k: v for k, v in cfg.items() if k != "impairments"}
+    for path in TWIN_CALIBRATION_FIELDS:
+        *head, leaf = path.split(".")
+        d = out
+        for k in head:  # copy the dicts on the path only
+            if not isinstance(d.get(k), dict):
+                break
+            d[k] = dict(d[k])
+            d = d[k]
+        else:
+            d.pop(leaf, None)
+    return out

@@ -158,10 +158,13 @@ def fig_detector_margins(out: Path, plt):
 
 # -- isac calibrate cfar: the two-step calibration and a printed summary -------------------------
 
-def learned_offset(out: Path) -> dict:
-    """Pooled learning / held-out result of ``detector_pfa`` under ``out`` (its pooled node)."""
+def learned_offset(out: Path, profile: str | None = None) -> dict:
+    """Pooled learning / held-out result of ``detector_pfa`` under ``out`` (its pooled node; with
+    ``profile``, the node pooling that profile's twins, ``detector_pfa@<profile>``, unless it is
+    the campaign's main profile)."""
+    family = "detector_pfa" if profile in (None, "ideal") else f"detector_pfa@{profile}"
     try:
-        res = pooled_result(out, "detector_pfa", "detector_pfa")
+        res = pooled_result(out, "detector_pfa", family)
     except FileNotFoundError:
         return {}
     return {r["metric"]: r["value"] for r in res.rows}
