@@ -131,3 +131,34 @@ def test_profile_twins_are_generated_and_each_profile_pools_on_its_own(toy_pool,
     m.write_text(yaml.safe_dump(data))
     with pytest.raises(ManifestError, match="profile_twins.0: got 'lab'; expected: an impairment profile"):
         load_campaign(m)
+
+
+def test_twin_overrides_hold_a_twins_own_learned_offset_and_nothing_else(tmp_path):
+    """twin_overrides sets a twin's CFAR offset (what its own calibration learns); the renderer still
+    finds it as the twin; any other field, or a profile without twins, is a one-line error."""
+    from isac_cli.campaign.manifest import ManifestError
+    from isac_cli.report.macros import profile_twin
+
+    smoke = ROOT / "tests" / "data" / "smoke.yaml"
+    data = yaml.safe_load(smoke.read_text())
+    data["scene"] = str((smoke.parent / data["scene"]).resolve())
+    data["profile_twins"] = ["testbed"]
+    data["twin_overrides"] = {"testbed": {"sensing": {"cfar": {"offset_db": 4.25}}}}
+    m = tmp_path / "twins.yaml"
+    m.write_text(yaml.safe_dump(data))
+    c = load_campaign(m)
+    base, twin = c.configs["baseline"], c.configs["baseline_testbed"]
+    assert twin.sensing.cfar.offset_db == 4.25 and base.sensing.cfar.offset_db != 4.25
+    assert base.model_copy(update={"impairments": twin.impairments,
+                                   "sensing": base.sensing.model_copy(update={"cfar": twin.sensing.cfar})}) == twin
+    configs = {"smoke": {n: v.model_dump(mode="json") for n, v in c.configs.items()}}
+    assert profile_twin(configs, "smoke", "baseline", "testbed") == "baseline_testbed"
+    # a configuration differing in any other sensing field is not a twin
+    configs["smoke"]["baseline_testbed"]["sensing"]["num_doppler_bins"] = 32
+    assert profile_twin(configs, "smoke", "baseline", "testbed") is None
+    for over, msg in (({"testbed": {"sensing": {"clutter_rank": 2}}}, "twin_overrides.testbed: got 'sensing.clutter_rank'"),
+                      ({"cand_cfo": {"sensing": {"cfar": {"offset_db": 1.0}}}}, "twin_overrides.cand_cfo: got 'cand_cfo'")):
+        data["twin_overrides"] = over
+        m.write_text(yaml.safe_dump(data))
+        with pytest.raises(ManifestError, match=msg):
+            load_campaign(m)

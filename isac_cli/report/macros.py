@@ -27,14 +27,14 @@ def configuration_profile(cfg: dict) -> str:
 
 def profile_twin(configs: dict, campaign: str, configuration: str | None, profile: str) -> str | None:
     """The configuration of ``campaign`` that is ``configuration`` under ``profile``: identical
-    outside ``impairments`` and the fields the profile's own calibration learns, and whose impairments are ``configuration``'s with the profile's
-    parameters (:func:`~isac_cli.config.scenario.impairment_profile`) put over them. Returns
+    outside ``impairments`` and the fields the profile's own calibration learns, and whose
+    impairments are ``configuration``'s with the profile's parameters (:func:`~isac_cli.config.scenario.impairment_profile`) put over them. Returns
     ``configuration`` itself when it already runs under ``profile``, None when the campaign has
     no such configuration (a configuration with only some of the profile's mechanisms is not a twin).
 
     configs : ``{campaign: {configuration: resolved config}}`` (``outputs/metrics/configs.yaml``).
     """
-    from ..config.scenario import impairment_profile, impairment_profiles
+    from ..config.scenario import ImpairmentConfig, impairment_profile, impairment_profiles
 
     confs = configs.get(campaign, {})
     base = confs.get(configuration) if configuration is not None else None
@@ -44,9 +44,11 @@ def profile_twin(configs: dict, campaign: str, configuration: str | None, profil
         return configuration
     rest = _without_calibration(base)
     want = {**(base.get("impairments") or {}), **impairment_profile(profile)["parameters"], "profile": profile}
+    norm = lambda d: ImpairmentConfig.model_validate(d or {}).model_dump(mode="json")  # noqa: E731
+    want = norm(want)  # both sides as a resolved configuration dumps them
     named = f"{configuration}_{profile}"  # the name profile_twins gives it, looked at first
     for name, cfg in sorted(confs.items(), key=lambda kv: kv[0] != named):
-        if cfg.get("impairments") == want and _without_calibration(cfg) == rest:
+        if _without_calibration(cfg) == rest and norm(cfg.get("impairments")) == want:
             return name
     return None
 
