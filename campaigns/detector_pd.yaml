@@ -26,9 +26,11 @@ notes:
     rank0_rcs_0 and rank2_rcs_0 repeat the operating point at clutter-deflation rank K_c = 0 and 2
     (rcs_0 is K_c = 1) for the echo-cell SNR sweep. These three export the 512 cells of largest
     raw CFAR margin per CPI (sensing.export_candidates); the echo-cell SNR of the sweep
-    (cell_snr_db) is the best on-target cell among them, independent of NMS and keep-strongest:
-    at K_c = 0 the clutter ridge wins those and no reported detection is on target. The other
-    levels use the SNR of the on-target reported detection (echo_snr_db); at rcs_0 both are given.
+    (cell_snr_db) is the best on-target cell among them, independent of NMS, keep-strongest and
+    the threshold: at K_c = 0 the clutter ridge wins those and no reported detection is on target.
+    Every RCS level exports them too, so the ladder's echo-cell SNR (CAMPpdSnrSpan, the
+    snr_compression / snr_not_monotonic signatures) is defined at a threshold no echo reaches;
+    echo_snr_db (the on-target reported detection) is kept beside it.
 sensing:
   cfar:
     threshold_mode: calibrated
@@ -43,15 +45,19 @@ configurations:
       - name: uav1
         trajectory: &transit {kind: transit, start_m: [27.0, -40.0, 55.0], end_m: [27.0, 42.0, 55.0], speed_mps: 2.0}
         rcs: {kind: explicit, rcs_dbsm: -20.0}
+    sensing: {export_candidates: 512}
   rcs_m10:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: -10.0}}]
+    sensing: {export_candidates: 512}
   rcs_0:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: 0.0}}]
     sensing: {export_candidates: 512}
   rcs_p10:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: 10.0}}]
+    sensing: {export_candidates: 512}
   rcs_p20:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: 20.0}}]
+    sensing: {export_candidates: 512}
   rank0_rcs_0:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: 0.0}}]
     sensing: {clutter_rank: 0, export_candidates: 512}

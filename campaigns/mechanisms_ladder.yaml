@@ -12,9 +12,13 @@ configurations:
   rcs_m20:
     targets: [{name: uav1, trajectory: &transit {kind: transit, start_m: [27.0, -40.0, 55.0], end_m: [27.0, 42.0, 55.0],
                                                   speed_mps: 2.0}, rcs: {kind: explicit, rcs_dbsm: -20.0}}]
+    sensing: {export_candidates: 512}
   rcs_m10:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: -10.0}}]
+    sensing: {export_candidates: 512}
   rcs_p10:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: 10.0}}]
+    sensing: {export_candidates: 512}
   rcs_p20:
     targets: [{name: uav1, trajectory: *transit, rcs: {kind: explicit, rcs_dbsm: 20.0}}]
+    sensing: {export_candidates: 512}

@@ -84,10 +84,10 @@ def test_candidates_are_scored_on_their_own_mechanism_runs():
 
 
 def _ladder_tidy(snrs):
-    """detector_pd's RCS ladder with one echo_snr_db per level (two seeds, same value)."""
+    """detector_pd's RCS ladder with one cell_snr_db per level (two seeds, same value)."""
     confs = ["rcs_m20", "rcs_m10", "rcs_0", "rcs_p10", "rcs_p20"]
     rows = [{"campaign": "detector_pd", "configuration": c, "family": "detector_pd", "pair": -1, "target": "*",
-             "metric": "echo_snr_db", "value": v, "seed": s} for c, v in zip(confs, snrs) for s in (1, 2)]
+             "metric": "cell_snr_db", "value": v, "seed": s} for c, v in zip(confs, snrs) for s in (1, 2)]
     configs = {"detector_pd": {c: {"impairments": {}, "targets": [{"rcs": {"rcs_dbsm": r}}]}
                                for c, r in zip(confs, (-20.0, -10.0, 0.0, 10.0, 20.0))}}
     t = pd.DataFrame(rows)

@@ -97,7 +97,7 @@
   line: 2253
   section: App. Detector characterization
   family: CAMPpdOp
-  metric: echo_snr_db         # the SNR of the on-target reported detection, as CAMPpdSnrSpan reads it
+  metric: cell_snr_db         # the echo-cell SNR of the rank rows, at every level of the ladder
   # the held-out span is not guessed: the row checks only that the SNR span is below the RCS span
   rule: {span_below: {families: [CAMPpdM20, CAMPpdM10, CAMPpdOp, CAMPpdP10, CAMPpdP20], axis: targets.0.rcs.rcs_dbsm}}
 - id: snr_not_monotonic
@@ -106,5 +106,5 @@
   line: 2254
   section: App. Detector characterization
   family: CAMPpdOp
-  metric: echo_snr_db
+  metric: cell_snr_db
   rule: {not_monotonic: {families: [CAMPpdM20, CAMPpdM10, CAMPpdOp, CAMPpdP10, CAMPpdP20]}}
