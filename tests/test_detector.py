@@ -265,15 +265,18 @@ def test_default_sensing_exports_nothing_new(flat_scene):
 # -- manifests and templates -------------------------------------------------------------------
 
 def test_calibrated_manifests_state_the_learned_offset():
-    """Every calibrated detector states the offset of detector_pfa.yaml (learned on its
-    calibration seeds; render-tex verifies it against the pooled learning histogram)."""
-    src = load_campaign(ROOT / "campaigns" / "detector_pfa.yaml").configs["baseline"].sensing.cfar
-    assert src.threshold_mode == "calibrated" and src.calibration_seeds
+    """Every calibrated detector states the offset detector_pfa.yaml learns under the same profile
+    (its configuration for ideal, its twin for testbed: learned on the profile's own calibration
+    seeds; render-tex verifies it against the pooled learning histogram), and the two differ."""
+    pfa = load_campaign(ROOT / "campaigns" / "detector_pfa.yaml").configs
+    src = {"ideal": pfa["baseline"].sensing.cfar, "testbed": pfa["baseline_testbed"].sensing.cfar}
+    assert all(s.threshold_mode == "calibrated" and s.calibration_seeds for s in src.values())
+    assert src["ideal"].offset_db != src["testbed"].offset_db
     for name in ("detector_pd", "detector_speed", "flat_los"):
         for conf, cfg in load_campaign(ROOT / "campaigns" / f"{name}.yaml").configs.items():
-            c = cfg.sensing.cfar
+            c, s = cfg.sensing.cfar, src[cfg.impairments.profile]
             if c.threshold_mode == "calibrated":
-                assert (c.offset_db, c.calibration_seeds) == (src.offset_db, src.calibration_seeds), (name, conf)
+                assert (c.offset_db, c.calibration_seeds) == (s.offset_db, s.calibration_seeds), (name, conf)
 
 
 def test_cfar_table_layout(tmp_path):
