@@ -59,6 +59,12 @@ def main_profile(profiles) -> str:
     return "ideal" if "ideal" in profiles or not profiles else sorted(profiles)[0]
 
 
+def pooled_node_name(family: str, profile: str | None) -> str:
+    """Folder of a pooled node under ``_pooled/``: the family, ``<family>@<profile>`` for a
+    campaign's runs under a profile other than its main one (``profile`` None: the main one)."""
+    return family if profile is None else f"{family}@{profile}"
+
+
 def pooled_name(profile: str, profiles) -> str:
     """Configuration name of the pooled rows of ``profile``'s runs (:func:`main_profile`)."""
     return POOLED_CONFIGURATION if profile == main_profile(profiles) else f"{POOLED_CONFIGURATION}_{profile}"

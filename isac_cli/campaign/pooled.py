@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..determinism import one_thread
-from ..plugins import POOLED_FAMILIES, families, main_profile
+from ..plugins import POOLED_FAMILIES, families, main_profile, pooled_node_name
 from .store import (NODE_RECORD, RECORD_HASH, IntegrityError, bytes_hash, canonical_hash, file_lock,
                     load_verified_run, parquet_bytes, pooled_dir, read_node_artifact, read_node_record,
                     record_digest, rows_frame, warn, write_bytes, write_yaml)
@@ -38,9 +38,8 @@ class PooledJob:
 
     @property
     def node_name(self) -> str:
-        """Folder of the node under ``_pooled/``: the family, ``<family>@<profile>`` for a
-        campaign's runs under a profile other than its main one."""
-        return self.family if self.profile is None else f"{self.family}@{self.profile}"
+        """Folder of the node under ``_pooled/`` (:func:`~isac_cli.plugins.pooled_node_name`)."""
+        return pooled_node_name(self.family, self.profile)
 
     @property
     def run_id(self) -> str:

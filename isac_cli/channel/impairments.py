@@ -274,7 +274,7 @@ def rank1_echo_retained(amplitude_ratio: float, tone_correlation: complex) -> fl
     """
     r, rho = float(amplitude_ratio), complex(tone_correlation)
     m = np.array([[1.0, r * rho], [r * np.conj(rho), r * r]], complex)
-    w, v = np.linalg.eigh(m)
+    v = np.linalg.eigh(m)[1]  # eigenvalues ascending: the last column is u_1
     alpha, beta = v[0, -1], v[1, -1]
     amp = r * (1 - abs(beta) ** 2) - beta * np.conj(alpha) * rho
     return float(abs(amp) ** 2 / (r * r)) if r > 0 else 1.0

@@ -28,7 +28,8 @@ def configuration_profile(cfg: dict) -> str:
 def profile_twin(configs: dict, campaign: str, configuration: str | None, profile: str) -> str | None:
     """The configuration of ``campaign`` that is ``configuration`` under ``profile``: identical
     outside ``impairments`` and the fields the profile's own calibration learns, and whose
-    impairments are ``configuration``'s with the profile's parameters (:func:`~isac_cli.config.scenario.impairment_profile`) put over them. Returns
+    impairments are ``configuration``'s with the profile's parameters
+    (:func:`~isac_cli.config.scenario.impairment_profile`) put over them. Returns
     ``configuration`` itself when it already runs under ``profile``, None when the campaign has
     no such configuration (a configuration with only some of the profile's mechanisms is not a twin).
 

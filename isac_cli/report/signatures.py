@@ -89,12 +89,9 @@ def evaluate_signatures(tidy: pd.DataFrame, configs: dict, profiles=PROFILES, ro
                 lo, hi = (float(x) for x in rule["between"])
                 expected = f"in [{lo:g}, {hi:g}]"
                 ok = (lambda x: lo <= x <= hi)
-            elif any(k in rule for k in LADDER_RULES):
+            elif any(k in rule for k in LADDER_RULES):  # decided over the ladder, not on v alone
                 verdict, measured, expected = _ladder(ctx, r)
-                out.append({"id": r["id"], "profile": profile, "verdict": verdict, "measured": measured,
-                            "expected": expected, "quote": r["quote"],
-                            "source": f"{r['file']}:{r['line']} ({r['section']})"})
-                continue
+                v = None
             else:
                 spec = rule.get("at_most_factor") or rule.get("at_most")
                 f = float(spec.get("factor", 1.0))

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from ...metrics.stats import wilson_interval
-from ...plugins import figure
+from ...plugins import figure, pooled_node_name
 from ...report.reading import COL_W, campaign_run_dirs, load_run, pooled_result
 from ..cfar.figures import roc_summary
 from . import metrics as dm
@@ -162,9 +162,9 @@ def learned_offset(out: Path, profile: str | None = None) -> dict:
     """Pooled learning / held-out result of ``detector_pfa`` under ``out`` (its pooled node; with
     ``profile``, the node pooling that profile's twins, ``detector_pfa@<profile>``, unless it is
     the campaign's main profile)."""
-    family = "detector_pfa" if profile in (None, "ideal") else f"detector_pfa@{profile}"
-    try:
-        res = pooled_result(out, "detector_pfa", family)
+    try:  # detector_pfa's configurations are ideal: its main profile
+        res = pooled_result(out, "detector_pfa", pooled_node_name("detector_pfa", None if profile in (None, "ideal")
+                                                                  else profile))
     except FileNotFoundError:
         return {}
     return {r["metric"]: r["value"] for r in res.rows}
