@@ -376,3 +376,62 @@ def test_native_cosine_windows_are_scipys_bits(kind):
         ref = get_window(kind, n, fftbins=False)
         got = _general_cosine(n, _COSINE_WINDOWS[kind])
         assert got.dtype == ref.dtype and np.array_equal(got, ref), (kind, n)
+
+
+def test_window_mainlobe_and_canceller_image_band():
+    from isac_cli.phy.nms import canceller_image_band
+    from isac_cli.phy.rdmap import mainlobe_halfwidth_cycles
+
+    assert mainlobe_halfwidth_cycles("none", 64) == pytest.approx(1 / 64, abs=1e-12)
+    # the symmetric Hann window's first null is at 2 / (n - 1) cycles per sample
+    assert mainlobe_halfwidth_cycles("hann", 64) == pytest.approx(2 / 63, abs=1 / (64 * 64))
+    assert canceller_image_band(64, 128, "hann") == (64, 4)
+    assert canceller_image_band(64, 128, "none") == (64, 2)
+    assert canceller_image_band(64, 256, "hann") == (128, 8)
+
+
+def _slow_target_h(native_bins, snr_db=40.0, seed=6, extra=()):
+    v = native_bins * LAM / (N_OCC * T_SRS)  # bistatic range rate [m/s] of that Doppler offset
+    return synth([(45.0, v, -5.0, 0.0, amp_for_cell_snr_db(snr_db)), *extra], static_amp=30.0,
+                 noise_var=1e-3, seed=seed)
+
+
+def test_deflation_leaves_a_zero_doppler_image_of_a_slow_target():
+    # x - u (u^H x) with u the constant clutter vector is x minus its CPI mean: the mean's windowed
+    # spectrum is a replica at zero Doppler, relative amplitude |D_rect(f)| (Dirichlet kernel)
+    phy = pipeline(range_window="hann")
+    f = 2.5 / N_OCC
+    dirichlet = abs(np.sin(np.pi * f * N_OCC) / (N_OCC * np.sin(np.pi * f)))
+    x, _ = phy.clean(_slow_target_h(2.5))
+    p = np.sum(np.abs(phy.rd_map(x)) ** 2, axis=0)
+    rb = int(round(45.0 / phy.range_bin_m))
+    col = p[rb - 2:rb + 3].max(axis=0)
+    target_bin = 64 + 5
+    assert int(np.argmax(col)) == target_bin
+    # the Hann window's own response at 2.5 bins (-31.5 dB) adds to or subtracts from the image
+    level_db = 10 * np.log10(col[64] / col[target_bin])
+    assert level_db == pytest.approx(20 * np.log10(dirichlet), abs=3.5)
+    assert col[64] > col[63] and col[64] > col[65]  # a peak of its own, 5 bins from the target
+
+
+def test_image_band_nms_drops_the_image_and_keeps_a_slow_target_elsewhere():
+    base = dict(range_window="hann", nms_range_radius_bins=13, nms_doppler_radius_bins=4, keep_within_db=20.0)
+    h = _slow_target_h(2.5)
+    rep, _ = pipeline(**base).process(h, 0, 0, 0.0)
+    near_zero = [d for d in rep.detections if abs(d.doppler_bin - 64) <= 4]
+    assert len(rep.detections) == 2 and len(near_zero) == 1  # the target and its image
+    rep, _ = pipeline(**base, nms_image_band=True).process(h, 0, 0, 0.0)
+    assert [d.doppler_bin for d in rep.detections] == [69]
+    # a second, genuinely slow target outside the first's range neighbourhood is still reported
+    slow = (75.0, 0.5 * LAM / (N_OCC * T_SRS), 10.0, 0.0, amp_for_cell_snr_db(34.0))
+    phy = pipeline(**base, nms_image_band=True)
+    rep, _ = phy.process(_slow_target_h(2.5, extra=(slow,)), 0, 0, 0.0)
+    got = sorted(d.range_bin * phy.range_bin_m for d in rep.detections)
+    assert len(got) == 2 and got == pytest.approx([45.0, 75.0], abs=phy.range_bin_m)
+
+
+def test_image_band_flag_is_key_neutral_at_its_default():
+    # a sensing configuration that does not use the flag keeps its stage keys (cached artifacts)
+    assert "nms_image_band" not in SensingConfig().model_dump()
+    assert SensingConfig(nms_image_band=True).model_dump()["nms_image_band"] is True
+    assert SensingConfig(nms_image_band=False).model_dump() == SensingConfig().model_dump()

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, ClassVar
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_serializer
 
 # allow_inf_nan=False: NaN or inf in any float field is a manifest error, never a silent run.
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
@@ -13,6 +13,25 @@ Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class KeyNeutral(Strict):
+    """A model whose ``key_neutral_fields`` are left out of its dump while at their default.
+
+    A field added after artifacts were keyed is listed here, so a configuration that does not
+    use it keeps its stage keys (and cached artifacts).
+    """
+
+    key_neutral_fields: ClassVar[tuple[str, ...]] = ()
+
+    @model_serializer(mode="wrap")
+    def _omit_key_neutral_defaults(self, handler):
+        out = handler(self)
+        if isinstance(out, dict):
+            for name in self.key_neutral_fields:
+                if name in out and out[name] == type(self).model_fields[name].default:
+                    del out[name]
+        return out
 
 
 class FieldError(ValueError):

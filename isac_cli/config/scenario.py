@@ -9,9 +9,9 @@ from pathlib import Path
 from typing import Annotated, ClassVar, Literal, Union
 
 import yaml
-from pydantic import Field, model_serializer, model_validator
+from pydantic import Field, model_validator
 
-from .base import FieldError, FiniteFloat, Seed, Strict, Vec3
+from .base import FieldError, FiniteFloat, KeyNeutral, Seed, Strict, Vec3
 
 
 class ArrayConfig(Strict):
@@ -299,7 +299,7 @@ def impairment_profile(name: str) -> dict:
 KEY_NEUTRAL_DEFAULTS = ("static_return_loss_db",)
 
 
-class ImpairmentConfig(Strict):
+class ImpairmentConfig(KeyNeutral):
     """Receiver impairments. ``profile`` names a parameter set (``ideal``: all off; ``testbed``: the
     receiver effects of the paper's text, :func:`impairment_profile`); the profile's parameters
     fill every field the manifest does not state, so explicit values override the profile.
@@ -340,16 +340,7 @@ class ImpairmentConfig(Strict):
     rx_phase_sigma_deg: float = Field(0.0, ge=0.0)
     static_return_loss_db: float = Field(0.0, ge=0.0)
 
-    @model_serializer(mode="wrap")
-    def _omit_key_neutral_defaults(self, handler):
-        # a field added after artifacts were keyed is left out of the dump at its default, so a
-        # configuration that does not use it keeps its stage keys (and cached artifacts)
-        out = handler(self)
-        if isinstance(out, dict):
-            for name in KEY_NEUTRAL_DEFAULTS:
-                if name in out and out[name] == type(self).model_fields[name].default:
-                    del out[name]
-        return out
+    key_neutral_fields: ClassVar[tuple[str, ...]] = KEY_NEUTRAL_DEFAULTS
 
     @model_validator(mode="before")
     @classmethod

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from pydantic import Field, model_validator
 
-from .base import Strict
+from .base import KeyNeutral, Strict
 
 MAX_REPORTED_DETECTIONS = 16  # the detection report's count field (paper Table report)
 
@@ -32,7 +34,7 @@ class CfarConfig(Strict):
     calibration_seeds: list[int] = []
 
 
-class SensingConfig(Strict):
+class SensingConfig(KeyNeutral):
     """Sensing parameters. Gates are in report units: excess range [m], |range rate| [m/s]."""
 
     clutter_rank: int = Field(1, ge=0)
@@ -51,6 +53,10 @@ class SensingConfig(Strict):
     doppler_gate_mps: tuple[float, float | None] = (0.0, None)
     nms_range_radius_bins: int = Field(18, ge=0)
     nms_doppler_radius_bins: int | None = Field(None, ge=0)  # None: all Doppler bins
+    # a kept peak also suppresses the canceller's zero-Doppler image of itself in its range
+    # neighbourhood (isac_cli.phy.nms.canceller_image_band); matters only with a finite
+    # nms_doppler_radius_bins (the paper's NMS already spans every Doppler bin)
+    nms_image_band: bool = False
     keep_within_db: float | None = Field(20.0, gt=0)  # keep-strongest selectivity
     max_detections: int = Field(16, ge=0, le=MAX_REPORTED_DETECTIONS)
     gated_map: bool = True  # Doppler-transform only the gated range bins (+ CFAR margin)
@@ -61,6 +67,8 @@ class SensingConfig(Strict):
     export_candidates: int = Field(0, ge=0, le=65536)
     subbin: str = Field("none", pattern="^(none|parabolic)$")  # range/Doppler peak interpolation
     rd_snapshot_cpis: list[int] = []  # CPIs whose range-Doppler power map is stored (figures)
+
+    key_neutral_fields: ClassVar[tuple[str, ...]] = ("nms_image_band",)
 
     @model_validator(mode="after")
     def _gates(self):

@@ -11,7 +11,7 @@ from scipy.special import gammaincinv
 from ..config import Numerology, SensingConfig
 from . import cfar as cf
 from .aoa import dual_phase_ramp_upa
-from .nms import single_peak_nms
+from .nms import canceller_image_band, single_peak_nms
 from .preprocess import clutter_vectors, compensate_cfo, deflate, estimate_cfo_phase_step, project_out
 from .rdmap import doppler_cells, noncoherent_sum, pruned_range_profiles, range_doppler
 from .sm_sens import Detection, DetectionReport
@@ -41,6 +41,8 @@ class SensingPipeline:
         self.doppler_mps = v
         dhi = cfg.doppler_gate_mps[1] if cfg.doppler_gate_mps[1] is not None else self.range_rate_limit_mps
         self.dopp_ok = (np.abs(v) >= cfg.doppler_gate_mps[0]) & (np.abs(v) <= dhi)
+        self.image_band = (canceller_image_band(num.srs.num_occasions, nd, cfg.doppler_window)
+                           if cfg.nms_image_band else None)
         self.num_rows, self.num_cols, self.spacing = num_rows, num_cols, spacing_wavelengths
         tr = self.window.train_r
         # Range bins the detector reads: the gate plus the training margin on each side (circular).
@@ -199,7 +201,8 @@ class SensingPipeline:
             near = 10 * np.log10(pc / pc.max()) >= -self.cfg.keep_within_db
             ri, di, r_loc = ri[near], di[near], r_loc[near]
         keep = single_peak_nms(to_abs[r_loc], di, p[r_loc, di], self.cfg.nms_range_radius_bins,
-                               self.cfg.nms_doppler_radius_bins, p.shape[1], self.cfg.max_detections)
+                               self.cfg.nms_doppler_radius_bins, p.shape[1], self.cfg.max_detections,
+                               self.image_band)
         r_k, d_k = r_loc[keep], di[keep]
         if self.cfg.keep_within_db is not None and len(keep):
             pk = p[r_k, d_k]

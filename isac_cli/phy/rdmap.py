@@ -46,6 +46,23 @@ def _window_cached(kind: str, n: int, dtype: str) -> np.ndarray:
     return w
 
 
+@lru_cache(maxsize=None)
+def mainlobe_halfwidth_cycles(kind: str | None, n: int) -> float:
+    """First null of the ``n``-point window's spectrum |W(f)|, f in cycles per sample (the main
+    lobe's half-width; rect: 1 / n, symmetric Hann: 2 / (n - 1)).
+
+    Found as the first local minimum of |W| on a 64x zero-padded DFT (float64).
+    """
+    w = _window(kind, n, np.float64)
+    w = np.ones(n) if w is None else np.asarray(w, np.float64)
+    pad = 64 * n
+    mag = np.abs(np.fft.rfft(w, pad))
+    rising = np.flatnonzero(np.diff(mag) > 0)
+    if rising.size == 0:
+        raise ValueError(f"window {kind!r} of {n} points has no spectral null below Nyquist")
+    return float(rising[0]) / pad
+
+
 def range_dft_matrix(num_tones: int, num_range: int, range_bins: np.ndarray, dtype=np.complex64,
                      window: str | None = None) -> np.ndarray:
     """Pruned inverse DFT matrix ``F[k, m] = w_k e^{+j 2 pi k b_m / K}`` [tone, len(range_bins)].
