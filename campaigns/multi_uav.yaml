@@ -25,6 +25,18 @@ notes:
     keep-strongest window) and the NMS neighbourhood is one main lobe of the windowed waveform:
     2 c/B = 16 m = 13 range bins, and 2 Doppler cells = 4 bins of the 2x zero-padded DFT. Two
     targets inside one such cell are one peak: the resolution limit, not a tracker failure.
+  image_band: >-
+    Rank-1 deflation removes each return's projection on the (constant) clutter vector, i.e. its
+    CPI mean, so a slow UAV leaves a replica of itself at zero Doppler, at its own range and
+    bearing, about -18 dB at 2.5 native Doppler bins out (the rectangular Dirichlet kernel), and a
+    UAV crossing zero Doppler is split into two lobes either side of the notch. Under the 4-bin
+    Doppler NMS each replica or second lobe is a detection, and under 1-of-1 initiation a track:
+    in the ideal flat scene every spurious track life of the paper's tracker starts from a
+    detection within 0.21 m/s of zero Doppler (n1: a second life in every seed, IDF1 0.883).
+    nms_image_band makes a kept peak also suppress the cells of its range neighbourhood inside
+    the Hann window's main lobe around zero Doppler (+-4 bins, isac_cli/phy/nms.py): inside the
+    notch targets are resolved in range only, as under the paper's all-Doppler NMS. The
+    *_noimage configurations keep the plain 4-bin NMS for comparison.
   tracker: >-
     The paper's tracker with unique identities (a three-slot pool cannot name eight tracks; a
     reused slot would count as an identity switch); JPDA with its default P_D = 0.9 and
@@ -66,7 +78,7 @@ targets:   # the eight-UAV scene; n1 / n2 / n4 take the first 1 / 2 / 4
     trajectory: {kind: transit, start_m: [-27.7, 11.3, 50.7], end_m: [39.8, 0.4, 50.7], speed_mps: 1.667}
     rcs: {kind: explicit, rcs_dbsm: 13.9}
 num_cpi: 64
-sensing: {range_window: hann, nms_range_radius_bins: 13, nms_doppler_radius_bins: 4, rd_snapshot_cpis: []}
+sensing: {range_window: hann, nms_range_radius_bins: 13, nms_doppler_radius_bins: 4, nms_image_band: true, rd_snapshot_cpis: []}
 tracker: {id_policy: unique}
 metrics:
   families: [tracking, multi_target]
@@ -90,6 +102,18 @@ configurations:
   n2_jpda_testbed: {targets: [*uav1, *uav2], tracker: {associator: jpda, jpda: {initiation: map}}, impairments: {profile: testbed}}
   n4_jpda_testbed: {targets: [*uav1, *uav2, *uav3, *uav4], tracker: {associator: jpda, jpda: {initiation: map}}, impairments: {profile: testbed}}
   n8_jpda_testbed: {tracker: {associator: jpda, jpda: {initiation: map}}, impairments: {profile: testbed}}
+  # the receiver without the image band (the plain 4-bin Doppler NMS), for comparison
+  n1_noimage: {targets: [*uav1], sensing: {nms_image_band: false}}
+  n4_noimage: {targets: [*uav1, *uav2, *uav3, *uav4], sensing: {nms_image_band: false}}
+  n8_noimage: {sensing: {nms_image_band: false}}
+  # uav2-uav4 each flown alone (uav1 alone is n1): the per-target GOSPA of the 4-UAV scene
+  # beside the same targets without the others separates crowding from each path's geometry
+  solo2: {targets: [*uav2]}
+  solo3: {targets: [*uav3]}
+  solo4: {targets: [*uav4]}
+  solo2_testbed: {targets: [*uav2], impairments: {profile: testbed}}
+  solo3_testbed: {targets: [*uav3], impairments: {profile: testbed}}
+  solo4_testbed: {targets: [*uav4], impairments: {profile: testbed}}
   # the ground tracks above at the tracker's 55 m height prior: association and identity without
   # the prior's height mismatch (which alone puts uav3, 6.9 m above it, ~20 m off in x)
   n2_h55:
