@@ -68,7 +68,9 @@ class BistaticModel:
         """Predicted measurement ``[R_bi, v_bi, az(, el)]`` of state ``x``."""
         p, v = self.position_velocity(x)
         dg, du = p - self.p_gnb_m, p - self.p_ue_m
-        rg, ru = np.linalg.norm(dg), np.linalg.norm(du)
+        # np.linalg.norm's own arithmetic for a real vector (sqrt of x.dot(x)), without its
+        # dispatch: the same bits at a third of the cost (hx is the numeric Jacobian's inner call)
+        rg, ru = np.sqrt(dg.dot(dg)), np.sqrt(du.dot(du))
         z = [rg + ru, -v @ (dg / rg + du / ru)]
         dl = self._local(dg)
         if self.azimuth_model == "cone":
