@@ -255,7 +255,7 @@ def test_bench_compares_each_stage_with_its_own_floor():
 def test_stage_bench_puts_every_stage_beside_a_floor():
     """`isac bench` covers the channel at both fidelities, the codec and the tracker (GNN, JPDA):
     each row's ratio statistics are of the per-round ratios, and MET follows its median."""
-    from isac_cli.bench.stages import TARGETS, stage_bench
+    from isac_cli.bench.stages import ABS_TARGETS_MS, TARGETS, stage_bench
 
     r = stage_bench(repeat=2)
     rows = {row["name"]: row for row in r["rows"]}
@@ -263,4 +263,8 @@ def test_stage_bench_puts_every_stage_beside_a_floor():
     for name, row in rows.items():
         assert 0 < row["ratio_min"] <= row["ratio_median"] <= row["ratio_max"]
         assert row["stage_ms"] > 0 and row["floor_ms"] > 0 and row["floor_def"]
-        assert row["met"] is (None if TARGETS[name] is None else row["ratio_median"] <= TARGETS[name])
+        if name in ABS_TARGETS_MS:  # an absolute target on the per-CPI time
+            assert row["per_unit_ms"] == pytest.approx(row["stage_ms"] / row["num_units"])
+            assert row["met"] is (row["per_unit_ms"] <= ABS_TARGETS_MS[name])
+        else:
+            assert row["met"] is (None if TARGETS[name] is None else row["ratio_median"] <= TARGETS[name])

@@ -27,6 +27,9 @@ when its median ratio does.
   :meth:`~isac_cli.tracking.xapp.Tracker.step`. Floor: Stone Soup's extended Kalman predictor
   and updater (the ``dev`` extra) doing the same predicts and updates with the same bistatic
   measurement function and numeric Jacobian; without Stone Soup the line says so.
+* **tracker step, 8 UAVs** (24 CPIs of the 8-UAV scene of campaigns/multi_uav.yaml, its receiver):
+  the GNN tracker's step, judged on its absolute median time per CPI (issue 21: <= 2 ms). Floor:
+  Stone Soup's EKF as above, one filter per detection rank (filter work only, no association).
 * **metrics (tracking)** (one flat-LOS run's truth, detections and tracks): the stage is the
   tracking family's per-run computation (:func:`~isac_cli.metrics.run_metrics.target_tracking_metrics`
   and :func:`~isac_cli.metrics.run_metrics.multitarget_metrics`: on-target verdicts, nearest state
@@ -49,7 +52,9 @@ from ..determinism import compute_boundary
 
 TARGETS = {"channel (estimate)": 2.0, "channel (waveform)": 2.0, "sensing (gated)": 2.0, "sensing (full map)": None,
            "OS-CFAR": None, "report codec": None, "tracker step (GNN)": 1.5,
-           "tracker step (JPDA)": 1.5, "metrics (tracking)": None}
+           "tracker step (JPDA)": 1.5, "tracker step, 8 UAVs": None, "metrics (tracking)": None}
+# absolute targets [ms per call of the unit the pair names] (issue 21: the GNN step at 8 UAVs)
+ABS_TARGETS_MS = {"tracker step, 8 UAVs": 2.0}
 
 
 @dataclass(frozen=True)
@@ -61,6 +66,7 @@ class Pair:
     stage: Callable[[], object]
     floor: Callable[[], object]
     floor_def: str
+    num_units: int = 1  # the stage's work in units (CPIs) for a per-unit figure
 
 
 def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
@@ -82,11 +88,16 @@ def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
     for p in pairs:
         s, f = (np.asarray(v) for v in ts[p.name])
         r = s / f
-        target = TARGETS.get(p.name)
+        target, abs_target = TARGETS.get(p.name), ABS_TARGETS_MS.get(p.name)
+        per_unit_ms = float(np.median(s) * 1e3 / p.num_units)
+        met = None if target is None else bool(np.median(r) <= target)
+        if abs_target is not None:
+            met = per_unit_ms <= abs_target
         out.append({"name": p.name, "floor_def": p.floor_def, "stage_ms": float(np.median(s) * 1e3),
                     "floor_ms": float(np.median(f) * 1e3), "ratio_min": float(r.min()),
                     "ratio_median": float(np.median(r)), "ratio_max": float(r.max()), "target": target,
-                    "met": None if target is None else bool(np.median(r) <= target)})
+                    "abs_target_ms": abs_target, "per_unit_ms": per_unit_ms, "num_units": p.num_units,
+                    "met": met})
     return out
 
 
@@ -221,10 +232,12 @@ def _tracker_pairs(seed: int) -> list[Pair]:
     return out
 
 
-def _stone_soup_floor(cfg, pairs, per_cpi):
+def _stone_soup_floor(cfg, pairs, per_cpi, every_detection: bool = False):
     """A callable doing, with Stone Soup's EKF, one predict per CPI and one update per detection
     of the strongest report's first detection (the work the GNN tracker's filter does on a
-    single target), or None without Stone Soup."""
+    single target), or None without Stone Soup. ``every_detection``: one filter per detection
+    rank, each predicted every CPI and updated by its rank's detection (the filter work of as
+    many tracks as detections, association aside)."""
     try:
         from datetime import datetime, timedelta
 
@@ -260,23 +273,68 @@ def _stone_soup_floor(cfg, pairs, per_cpi):
     pred, upd = ExtendedKalmanPredictor(trans), ExtendedKalmanUpdater(meas)
     t0 = datetime(2026, 1, 1)
     L = model.baseline_m
-    zs = [(t_s, np.array([[r.detections[0].excess_range_m + L], [r.detections[0].range_rate_mps],
-                          [np.radians(r.detections[0].azimuth_deg)]]) if r.detections else None)
+    def vec(d):
+        return np.array([[d.excess_range_m + L], [d.range_rate_mps], [np.radians(d.azimuth_deg)]])
+
+    num_filters = max((len(r.detections) for _, _, reps in per_cpi for r in reps[:1]), default=1) \
+        if every_detection else 1
+    zs = [(t_s, [vec(r.detections[k]) if k < len(r.detections) else None for k in range(num_filters)])
           for _, t_s, reps in per_cpi for r in reps[:1]]
 
     def floor():
-        state = GaussianState(np.array([[27.0], [0.0], [-40.0], [2.0]]), np.diag([64.0, 1.0, 64.0, 1.0]), timestamp=t0)
-        for t_s, z in zs:
-            p = pred.predict(state, timestamp=t0 + timedelta(seconds=t_s))
-            if z is None:
-                state = p
-                continue
-            hyp = upd.predict_measurement(p, measurement_model=meas)
-            state = upd.update(SingleHypothesis(p, Detection(z, timestamp=p.timestamp, measurement_model=meas),
-                                                hyp))
-        return state
+        states = [GaussianState(np.array([[27.0], [0.0], [-40.0], [2.0]]), np.diag([64.0, 1.0, 64.0, 1.0]),
+                                timestamp=t0) for _ in range(num_filters)]
+        for t_s, z_k in zs:
+            for k, z in enumerate(z_k):
+                p = pred.predict(states[k], timestamp=t0 + timedelta(seconds=t_s))
+                if z is None:
+                    states[k] = p
+                    continue
+                hyp = upd.predict_measurement(p, measurement_model=meas)
+                states[k] = upd.update(SingleHypothesis(p, Detection(z, timestamp=p.timestamp, measurement_model=meas),
+                                                        hyp))
+        return states
 
     return floor
+
+
+def _tracker_multi_pair(seed: int, num_cpi: int = 24) -> Pair:
+    """The paper's tracker (GNN, unique identities) over an 8-UAV flat-LOS run's reports: the
+    eight paths of campaigns/multi_uav.yaml (:func:`~isac_cli.families.multi_uav.design.search`)
+    and its receiver (Hann range window, 13 x 4 bin NMS with the canceller image band)."""
+    from ..campaign.stages import SensingSource
+    from ..channel.scene import Scene
+    from ..families.multi_uav.design import DURATION_S, search
+    from ..phy.sm_sens import decode, encode
+    from ..tracking.xapp import Tracker
+
+    targets = [{"name": f"uav{k + 1}", "trajectory": {"kind": "transit", "start_m": [float(v) for v in p0],
+                                                       "end_m": [float(v) for v in p1],
+                                                       "speed_mps": float(np.linalg.norm(p1 - p0) / DURATION_S)},
+                "rcs": {"kind": "explicit", "rcs_dbsm": 13.9}} for k, (p0, p1) in enumerate(search())]
+    cfg = _flat_config(num_cpi=num_cpi, targets=targets,
+                       sensing={"range_window": "hann", "nms_range_radius_bins": 13, "nms_doppler_radius_bins": 4,
+                                "nms_image_band": True},
+                       tracker={"id_policy": "unique"})
+    src = SensingSource(cfg.scenario(), cfg.sensing, Scene(name="flat"), seed)
+    per_cpi = []
+    for c in range(src.num_cpi):
+        got = src.channel(c)
+        reports = [decode(encode(src.sense(c, k, rx)[0], src.limits)) for k, rx in enumerate(got[0])]
+        per_cpi.append((c, src.t_s(c), reports))
+    pairs = cfg.bistatic_pairs
+
+    def stage():
+        tr = Tracker(cfg.tracker, pairs, False)
+        for c, t_s, reports in per_cpi:
+            tr.step(c, t_s, reports)
+
+    ss = _stone_soup_floor(cfg, pairs, per_cpi, every_detection=True)
+    if ss is None:
+        return Pair("tracker step, 8 UAVs", stage, stage, "Stone Soup not installed (the dev extra): no floor, ratio 1",
+                    num_cpi)
+    return Pair("tracker step, 8 UAVs", stage, ss, "Stone Soup EKF, one filter per detection rank predicted every "
+                "CPI and updated by it (filter work only, no association)", num_cpi)
 
 
 def _metrics_pair(seed: int) -> Pair:
@@ -330,7 +388,8 @@ def _metrics_pair(seed: int) -> Pair:
 @compute_boundary  # one BLAS thread, as every node of isac run
 def stage_bench(repeat: int = 10, seed: int = 1001) -> dict:
     """Every stage of this module's docstring against its floor; ``{"load": ..., "rows": [...]}``."""
-    pairs = [*_channel_pairs(seed), *_sensing_pairs(seed), _codec_pair(), *_tracker_pairs(seed), _metrics_pair(seed)]
+    pairs = [*_channel_pairs(seed), *_sensing_pairs(seed), _codec_pair(), *_tracker_pairs(seed),
+             _tracker_multi_pair(seed), _metrics_pair(seed)]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     rows = alternate(pairs, repeat)
     return {"repeat": repeat, "load_before": load, "load_after": os.getloadavg()[0] if hasattr(os, "getloadavg")
