@@ -385,9 +385,13 @@ def test_window_mainlobe_and_canceller_image_band():
     assert mainlobe_halfwidth_cycles("none", 64) == pytest.approx(1 / 64, abs=1e-12)
     # the symmetric Hann window's first null is at 2 / (n - 1) cycles per sample
     assert mainlobe_halfwidth_cycles("hann", 64) == pytest.approx(2 / 63, abs=1 / (64 * 64))
-    assert canceller_image_band(64, 128, "hann") == (64, 4)
-    assert canceller_image_band(64, 128, "none") == (64, 2)
-    assert canceller_image_band(64, 256, "hann") == (128, 8)
+    bands = [canceller_image_band(64, 128, "hann"), canceller_image_band(64, 128, "none"),
+             canceller_image_band(64, 256, "hann")]
+    assert [(b.centre, b.radius) for b in bands] == [(64, 4), (64, 2), (128, 8)]
+    assert bands[0].source.all()  # no keep window: every peak's image may show
+    # with a 20 dB keep window only peaks within 3.5 native bins of zero Doppler have an image
+    # above it: the Dirichlet kernel is -20 dB at ~3.2 bins (1 / (pi f N)), Hann adds < -31 dB
+    assert np.flatnonzero(canceller_image_band(64, 128, "hann", 20.0).source).tolist() == list(range(57, 72))
 
 
 def _slow_target_h(native_bins, snr_db=40.0, seed=6, extra=()):
@@ -428,6 +432,22 @@ def test_image_band_nms_drops_the_image_and_keeps_a_slow_target_elsewhere():
     rep, _ = phy.process(_slow_target_h(2.5, extra=(slow,)), 0, 0, 0.0)
     got = sorted(d.range_bin * phy.range_bin_m for d in rep.detections)
     assert len(got) == 2 and got == pytest.approx([45.0, 75.0], abs=phy.range_bin_m)
+
+
+def test_image_band_keeps_a_slow_target_in_another_beam_at_the_same_range():
+    # inside the notch a second target 5 m away in range is not resolved in range or Doppler,
+    # but 45 deg away in azimuth it is outside the 4-element array's half-power beam
+    base = dict(range_window="hann", nms_range_radius_bins=13, nms_doppler_radius_bins=4, keep_within_db=20.0,
+                nms_image_band=True)
+    phy = pipeline(**base)
+    slow = (50.0, -1.5 * LAM / (N_OCC * T_SRS), 40.0, 0.0, amp_for_cell_snr_db(38.0))
+    rep, _ = phy.process(_slow_target_h(2.5, extra=(slow,)), 0, 0, 0.0)
+    az = sorted(d.azimuth_deg for d in rep.detections)
+    assert len(az) == 2 and az == pytest.approx([-5.0, 40.0], abs=3.0)
+    # a target in the first one's beam (az -5 deg) with its peak in the band is taken for its image
+    slow_same_beam = (50.0, 0.5 * LAM / (N_OCC * T_SRS), -5.0, 0.0, slow[4])
+    rep, _ = phy.process(_slow_target_h(2.5, extra=(slow_same_beam,)), 0, 0, 0.0)
+    assert [d.doppler_bin for d in rep.detections] == [69]
 
 
 def test_image_band_flag_is_key_neutral_at_its_default():

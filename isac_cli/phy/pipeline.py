@@ -41,7 +41,7 @@ class SensingPipeline:
         self.doppler_mps = v
         dhi = cfg.doppler_gate_mps[1] if cfg.doppler_gate_mps[1] is not None else self.range_rate_limit_mps
         self.dopp_ok = (np.abs(v) >= cfg.doppler_gate_mps[0]) & (np.abs(v) <= dhi)
-        self.image_band = (canceller_image_band(num.srs.num_occasions, nd, cfg.doppler_window)
+        self.image_band = (canceller_image_band(num.srs.num_occasions, nd, cfg.doppler_window, cfg.keep_within_db)
                            if cfg.nms_image_band else None)
         self.num_rows, self.num_cols, self.spacing = num_rows, num_cols, spacing_wavelengths
         tr = self.window.train_r
@@ -200,9 +200,11 @@ class SensingPipeline:
             pc = p[r_loc, di]
             near = 10 * np.log10(pc / pc.max()) >= -self.cfg.keep_within_db
             ri, di, r_loc = ri[near], di[near], r_loc[near]
+        # the array snapshot of each candidate cell: the image band suppresses only within a beam
+        sig = X[:, r_loc, di].T if self.image_band is not None else None
         keep = single_peak_nms(to_abs[r_loc], di, p[r_loc, di], self.cfg.nms_range_radius_bins,
                                self.cfg.nms_doppler_radius_bins, p.shape[1], self.cfg.max_detections,
-                               self.image_band)
+                               self.image_band, sig)
         r_k, d_k = r_loc[keep], di[keep]
         if self.cfg.keep_within_db is not None and len(keep):
             pk = p[r_k, d_k]
