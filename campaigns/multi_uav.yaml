@@ -34,9 +34,10 @@ notes:
     in the ideal flat scene every spurious track life of the paper's tracker starts from a
     detection within 0.21 m/s of zero Doppler (n1: a second life in every seed, IDF1 0.883).
     nms_image_band makes a kept peak also suppress the cells of its range neighbourhood inside
-    the Hann window's main lobe around zero Doppler (+-4 bins, isac_cli/phy/nms.py): inside the
-    notch targets are resolved in range only, as under the paper's all-Doppler NMS. The
-    *_noimage configurations keep the plain 4-bin NMS for comparison.
+    the Hann window's main lobe around zero Doppler (+-4 bins) and inside its half-power beam, for
+    peaks close enough to zero Doppler for their image to clear the 20 dB keep window
+    (isac_cli/phy/nms.py): inside the notch targets are resolved in range and by the array's
+    beam, not in Doppler. The *_noimage configurations keep the plain 4-bin NMS for comparison.
   tracker: >-
     The paper's tracker with unique identities (a three-slot pool cannot name eight tracks; a
     reused slot would count as an identity switch); JPDA with its default P_D = 0.9 and
