@@ -333,7 +333,7 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
         for row in sb["rows"]:
             tgt = "" if row["target"] is None else (f"; target <= {row['target']:g}: "
                                                     f"{'MET' if row['met'] else 'NOT MET'}")
-            if row.get("abs_target_ms") is not None:
+            if row["abs_target_ms"] is not None:
                 tgt = (f"; {row['per_unit_ms']:.2f} ms per CPI ({row['num_units']} CPIs), target <= "
                        f"{row['abs_target_ms']:g} ms: {'MET' if row['met'] else 'NOT MET'}")
             typer.echo(f"  {row['name']:20s} stage {row['stage_ms']:8.2f} ms  floor {row['floor_ms']:8.2f} ms  "
@@ -342,7 +342,7 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
             typer.echo(f"  {'':20s} floor: {row['floor_def']}")
         judged = [row for row in sb["rows"] if row["met"] is not None]
         missed = [row["name"] for row in judged if not row["met"]]
-        typer.echo(f"targets: {len(judged) - len(missed)} of {len(judged)} met at the median ratio"
+        typer.echo(f"targets: {len(judged) - len(missed)} of {len(judged)} met at the median (ratio, or time per CPI)"
                    + (f" (not met: {', '.join(missed)})" if missed else ""))
         if part == "stages":
             return

@@ -196,33 +196,42 @@ def _codec_pair() -> Pair:
                 "the 16 x 8 fields to float32 / int16 bytes and back (numpy)")
 
 
-def _tracker_pairs(seed: int) -> list[Pair]:
-    """The tracker over one flat-LOS run's reports, GNN and JPDA, against Stone Soup's EKF."""
+def _recorded_reports(cfg, seed: int) -> list[tuple]:
+    """``[(cpi, t_s, [report per pair])]`` of a run, each report through the SM-SENS codec."""
     from ..campaign.stages import SensingSource
     from ..channel.scene import Scene
     from ..phy.sm_sens import decode, encode
-    from ..tracking.xapp import Tracker
 
-    cfg = _flat_config(num_cpi=24)
     src = SensingSource(cfg.scenario(), cfg.sensing, Scene(name="flat"), seed)
     per_cpi = []
     for c in range(src.num_cpi):
         got = src.channel(c)
-        reports = []
-        for k, rx in enumerate(got[0]):
-            rep, _, _, _ = src.sense(c, k, rx)
-            reports.append(decode(encode(rep, src.limits)))
+        reports = [decode(encode(src.sense(c, k, rx)[0], src.limits)) for k, rx in enumerate(got[0])]
         per_cpi.append((c, src.t_s(c), reports))
+    return per_cpi
+
+
+def _tracker_stage(tcfg, pairs, per_cpi) -> Callable[[], None]:
+    """A fresh tracker stepped over every recorded CPI."""
+    from ..tracking.xapp import Tracker
+
+    def stage():
+        tr = Tracker(tcfg, pairs, False)
+        for c, t_s, reports in per_cpi:
+            tr.step(c, t_s, reports)
+
+    return stage
+
+
+def _tracker_pairs(seed: int) -> list[Pair]:
+    """The tracker over one flat-LOS run's reports, GNN and JPDA, against Stone Soup's EKF."""
+    cfg = _flat_config(num_cpi=24)
+    per_cpi = _recorded_reports(cfg, seed)
     pairs = cfg.bistatic_pairs
     ss = _stone_soup_floor(cfg, pairs, per_cpi)
     out = []
     for name, over in (("tracker step (GNN)", {}), ("tracker step (JPDA)", {"associator": "jpda"})):
-        tcfg = cfg.tracker.model_copy(update=over)
-
-        def stage(tcfg=tcfg):
-            tr = Tracker(tcfg, pairs, False)
-            for c, t_s, reports in per_cpi:
-                tr.step(c, t_s, reports)
+        stage = _tracker_stage(cfg.tracker.model_copy(update=over), pairs, per_cpi)
 
         if ss is None:
             out.append(Pair(name, stage, stage, "Stone Soup not installed (the dev extra): no floor, ratio 1"))
@@ -302,11 +311,7 @@ def _tracker_multi_pair(seed: int, num_cpi: int = 24) -> Pair:
     """The paper's tracker (GNN, unique identities) over an 8-UAV flat-LOS run's reports: the
     eight paths of campaigns/multi_uav.yaml (:func:`~isac_cli.families.multi_uav.design.search`)
     and its receiver (Hann range window, 13 x 4 bin NMS with the canceller image band)."""
-    from ..campaign.stages import SensingSource
-    from ..channel.scene import Scene
     from ..families.multi_uav.design import DURATION_S, search
-    from ..phy.sm_sens import decode, encode
-    from ..tracking.xapp import Tracker
 
     targets = [{"name": f"uav{k + 1}", "trajectory": {"kind": "transit", "start_m": [float(v) for v in p0],
                                                        "end_m": [float(v) for v in p1],
@@ -316,19 +321,9 @@ def _tracker_multi_pair(seed: int, num_cpi: int = 24) -> Pair:
                        sensing={"range_window": "hann", "nms_range_radius_bins": 13, "nms_doppler_radius_bins": 4,
                                 "nms_image_band": True},
                        tracker={"id_policy": "unique"})
-    src = SensingSource(cfg.scenario(), cfg.sensing, Scene(name="flat"), seed)
-    per_cpi = []
-    for c in range(src.num_cpi):
-        got = src.channel(c)
-        reports = [decode(encode(src.sense(c, k, rx)[0], src.limits)) for k, rx in enumerate(got[0])]
-        per_cpi.append((c, src.t_s(c), reports))
+    per_cpi = _recorded_reports(cfg, seed)
     pairs = cfg.bistatic_pairs
-
-    def stage():
-        tr = Tracker(cfg.tracker, pairs, False)
-        for c, t_s, reports in per_cpi:
-            tr.step(c, t_s, reports)
-
+    stage = _tracker_stage(cfg.tracker, pairs, per_cpi)
     ss = _stone_soup_floor(cfg, pairs, per_cpi, every_detection=True)
     if ss is None:
         return Pair("tracker step, 8 UAVs", stage, stage, "Stone Soup not installed (the dev extra): no floor, ratio 1",

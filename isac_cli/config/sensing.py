@@ -53,9 +53,9 @@ class SensingConfig(KeyNeutral):
     doppler_gate_mps: tuple[float, float | None] = (0.0, None)
     nms_range_radius_bins: int = Field(18, ge=0)
     nms_doppler_radius_bins: int | None = Field(None, ge=0)  # None: all Doppler bins
-    # a kept peak also suppresses the canceller's zero-Doppler image of itself in its range
-    # neighbourhood (isac_cli.phy.nms.canceller_image_band); matters only with a finite
-    # nms_doppler_radius_bins (the paper's NMS already spans every Doppler bin)
+    # a kept peak near zero Doppler also suppresses the canceller's zero-Doppler image of itself
+    # in its range neighbourhood and half-power beam (isac_cli.phy.nms.canceller_image_band);
+    # matters only with a finite nms_doppler_radius_bins (the paper's NMS spans every Doppler bin)
     nms_image_band: bool = False
     keep_within_db: float | None = Field(20.0, gt=0)  # keep-strongest selectivity
     max_detections: int = Field(16, ge=0, le=MAX_REPORTED_DETECTIONS)

@@ -50,7 +50,6 @@ def single_peak_nms(r: np.ndarray, d: np.ndarray, power: np.ndarray, range_radiu
     return np.array(keep, dtype=int)
 
 
-
 @dataclass(frozen=True)
 class ImageBand:
     """Where the clutter canceller puts a target's image, and which targets' images can be seen.
@@ -84,23 +83,22 @@ def canceller_image_band(num_occasions: int, num_doppler: int, doppler_window: s
     its bin), reaches the keep-strongest window (``keep_within_db`` below the peak: a fainter
     image is dropped by that window anyway); every bin with ``keep_within_db`` None.
     """
-    from .rdmap import _window, mainlobe_halfwidth_cycles
+    from .rdmap import mainlobe_halfwidth_cycles, window_values
 
     f_null = mainlobe_halfwidth_cycles(doppler_window, num_occasions)
     centre, radius = num_doppler // 2, int(np.floor(f_null * num_doppler + 1e-9))
     if keep_within_db is None:
         return ImageBand(centre, radius, np.ones(num_doppler, bool))
-    w = _window(doppler_window, num_occasions, np.float64)
-    w = np.ones(num_occasions) if w is None else np.asarray(w, np.float64)
+    w = window_values(doppler_window, num_occasions)
     l = np.arange(num_occasions)
 
     def spectrum(f):  # |W(f)| / W(0)
         return np.abs(np.exp(-2j * np.pi * np.asarray(f)[..., None] * l) @ w) / w.sum()
 
-    def dirichlet(f):
+    def dirichlet(f):  # |sin(pi f N) / (N sin(pi f))|, 1 at f = 0
         den = num_occasions * np.sin(np.pi * f)
-        safe = np.where(np.abs(den) < 1e-12, 1.0, den)
-        return np.where(np.abs(den) < 1e-12, 1.0, np.abs(np.sin(np.pi * f * num_occasions) / safe))
+        at_zero = np.abs(den) < 1e-12
+        return np.where(at_zero, 1.0, np.abs(np.sin(np.pi * f * num_occasions) / np.where(at_zero, 1.0, den)))
 
     f_bin = (np.arange(num_doppler) - centre) / num_doppler
     off = np.linspace(-0.5, 0.5, 17) / num_doppler  # target frequencies across a bin

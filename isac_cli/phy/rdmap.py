@@ -46,6 +46,12 @@ def _window_cached(kind: str, n: int, dtype: str) -> np.ndarray:
     return w
 
 
+def window_values(kind: str | None, n: int) -> np.ndarray:
+    """The ``n``-point window ``kind`` as float64 values, ones for none/rect."""
+    w = _window(kind, n, np.float64)
+    return np.ones(n) if w is None else np.asarray(w, np.float64)
+
+
 @lru_cache(maxsize=None)
 def mainlobe_halfwidth_cycles(kind: str | None, n: int) -> float:
     """First null of the ``n``-point window's spectrum |W(f)|, f in cycles per sample (the main
@@ -53,8 +59,7 @@ def mainlobe_halfwidth_cycles(kind: str | None, n: int) -> float:
 
     Found as the first local minimum of |W| on a 64x zero-padded DFT (float64).
     """
-    w = _window(kind, n, np.float64)
-    w = np.ones(n) if w is None else np.asarray(w, np.float64)
+    w = window_values(kind, n)
     pad = 64 * n
     mag = np.abs(np.fft.rfft(w, pad))
     rising = np.flatnonzero(np.diff(mag) > 0)
