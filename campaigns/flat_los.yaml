@@ -100,5 +100,5 @@ configurations:
     impairments: {profile: testbed, timing_cpi_sigma_s: 0.0, timing_jitter_sigma_s: 0.0}
   testbed_spread:       # the per-CPI timing-reference error only (2.3 m spread)
     impairments: {profile: testbed, timing_offset_s: 0.0, timing_jitter_sigma_s: 0.0}
-  testbed_jitter:       # the per-occasion timing jitter only (rank-1 clutter residual)
-    impairments: {profile: testbed, timing_offset_s: 0.0, timing_cpi_sigma_s: 0.0}
+  testbed_jitter:       # the falsified candidate's per-occasion timing jitter only (rank-1 clutter residual)
+    impairments: {profile: cand_jitter, timing_offset_s: 0.0, timing_cpi_sigma_s: 0.0}

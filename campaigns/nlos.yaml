@@ -7,4 +7,4 @@ scene: ../scenes/street_canyon.yaml
 configurations:
   baseline: {}
   testbed: {impairments: {profile: testbed}}   # the testbed impairment profile (isac_cli/config/profiles/)
-  testbed_jitter: {impairments: {profile: testbed, timing_offset_s: 0.0, timing_cpi_sigma_s: 0.0}}
+  testbed_jitter: {impairments: {profile: cand_jitter, timing_offset_s: 0.0, timing_cpi_sigma_s: 0.0}}

@@ -222,19 +222,23 @@ def test_unknown_profile_is_a_one_line_manifest_error(tmp_path):
         load_campaign(tmp_path / "m.yaml", memory_bytes=0)
 
 
-def test_testbed_jitter_reproduces_its_calibration_signature():
-    """The stored sigma_j puts the rank-1 echo-cell SNR of the +0 dBsm flat-LOS transit on 17 dB
-    (the calibration used all 64 CPIs of seeds 1001-1003; here every 8th CPI of one seed)."""
+def test_cand_jitter_reproduces_its_calibration_signature():
+    """The jitter candidate's stored sigma_j puts the rank-1 echo-cell SNR of the +0 dBsm flat-LOS
+    transit on 17 dB (the calibration used all 64 CPIs of seeds 1001-1003; here every 8th CPI of
+    one seed); the testbed profile, without it, stays near the ideal receiver's ~31 dB."""
     from conftest import ROOT, run_config
     from isac_cli.channel.scene import load_scene
 
-    cfg = run_config(impairments={"profile": "testbed", "cfo_hz": 1.5},
-                     targets=[dict(name="uav1", trajectory=dict(kind="transit", start_m=[27, -40, 55], end_m=[27, 42, 55],
-                                                                speed_mps=2.0), rcs=dict(kind="explicit", rcs_dbsm=0.0))])
     from isac_cli.families.testbed.calibration import echo_cell_snr_db
 
-    snr = echo_cell_snr_db(cfg, load_scene(ROOT / "scenes" / "flat_los.yaml"), [1001], range(3, 64, 8))
-    assert snr == pytest.approx(17.0, abs=1.0)
+    def snr(profile):
+        cfg = run_config(impairments={"profile": profile, "cfo_hz": 1.5},
+                         targets=[dict(name="uav1", trajectory=dict(kind="transit", start_m=[27, -40, 55], end_m=[27, 42, 55],
+                                                                    speed_mps=2.0), rcs=dict(kind="explicit", rcs_dbsm=0.0))])
+        return echo_cell_snr_db(cfg, load_scene(ROOT / "scenes" / "flat_los.yaml"), [1001], range(3, 64, 8))
+
+    assert snr("cand_jitter") == pytest.approx(17.0, abs=1.0)
+    assert snr("testbed") > 27.0
 
 
 # -- rendering under a profile reads each configuration's twin --------------------------------------
@@ -245,7 +249,7 @@ def test_profile_twin_matches_everything_but_the_profile_expansion():
 
     ideal = {"profile": "ideal", "cfo_hz": 1.5, "timing_offset_s": 0.0, "timing_jitter_sigma_s": 0.0}
     tb = {**ideal, **impairment_profile("testbed")["parameters"], "profile": "testbed"}
-    partial = {**tb, "timing_jitter_sigma_s": 0.0}
+    partial = {**tb, "timing_cpi_sigma_s": 0.0}
     configs = {"c": {"baseline": {"impairments": ideal, "tracker": {"h": 55}},
                      "hlow": {"impairments": ideal, "tracker": {"h": 15}},
                      "testbed_jitter_off": {"impairments": partial, "tracker": {"h": 55}},

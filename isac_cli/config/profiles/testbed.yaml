@@ -8,13 +8,14 @@
 # tracking metric; everything downstream of the channel is a prediction. A mechanism with no
 # signature in the text is off (0) and says why.
 description: >-
-  OAI gNB uplink timing reference: a constant -8 m excess-range bias, a per-CPI reference error
-  (the 2.3 m residual spread) and per-occasion timing jitter (the rank-1 echo-cell SNR of 17 dB);
-  no clock, oscillator or chain impairments (rfsimulator IQ loopback, calibrated ports).
+  OAI gNB uplink timing reference: a constant -8 m excess-range bias and a per-CPI reference
+  error (the 2.3 m residual spread); no clock, oscillator or chain impairments (rfsimulator IQ
+  loopback, calibrated ports). The rank-1 echo-cell SNR of 17 dB has no surviving mechanism
+  (per-occasion timing jitter, cand_jitter, is falsified).
 parameters:
   timing_offset_s: 2.6685127615852163e-08
   timing_cpi_sigma_s: 7.581520350012781e-09
-  timing_jitter_sigma_s: 8.159e-10
+  timing_jitter_sigma_s: 0.0
   sampling_clock_offset_ppm: 0.0
   phase_noise_sigma_deg: 0.0
   cfo_jitter_sigma_hz: 0.0
@@ -36,14 +37,16 @@ sources:
     (README, measured) -- and the per-CPI reference error c sigma, held over the CPI (a range
     shift, not a smear): sigma = sqrt(2.3^2 - 0.3521^2) m / c = 7.5815 ns.
   timing_jitter_sigma_s: >-
-    calibrated from one signature: App. Detector Characterization, "Why RCS and not measured
-    echo-cell SNR" (l.2255-2257): "echo-cell SNR falls from 32 to 17 to 15 dB at deflation rank 0,
-    1 and 2". Calibration: bisection in log sigma_j
-    (isac_cli.channel.impairments.calibrate_jitter_sigma_s) until the median rank-1 echo-cell
-    SNR (detector_pd's cell_snr_db: best on-target SNR among the 512 cells of largest raw margin)
-    of the flat-LOS transit at the appendix's +0 dBsm operating point (campaigns/detector_pd.yaml,
-    rcs_0), seeds 1001-1003, all 64 CPIs, with the two timing parameters above, is 17 dB. The
-    rank-0 and rank-2 values are predictions (README, "Impairment profiles").
+    off: falsified. Per-occasion timing jitter was this profile's mechanism for the rank-1
+    echo-cell SNR of 17 dB (App. Detector Characterization, l.2255-2257), calibrated on it
+    (candidate profile cand_jitter, sigma_j = 0.8159 ns). Its other predictions contradict the
+    text: a static-clutter residual puts several detections in every flat-LOS CPI (0 %
+    single-detection CPIs against "a single physical target yields a single detection per
+    CPI", l.1193), leaves no flat-LOS single-detection rate for the canyon's to collapse from
+    (l.2433), raises the echo-cell SNR from 17 to 30 dB at rank 2 (against 15, l.2256) and
+    makes the whole-CPI dropout rank-dependent (l.2047). `isac signatures --candidates`
+    measures each. A mechanism falsified by a stated signature is not kept, so the rank-1
+    signature is left without a mechanism here (README, "The testbed profile and its rivals").
   sampling_clock_offset_ppm: >-
     off. The text states no clock offset or delay drift, and its radio link is OAI rfsimulator's
     baseband IQ loopback, which "has no physical RF stage" (Table simtarget, l.1381): one
