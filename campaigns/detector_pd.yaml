@@ -6,7 +6,7 @@ description: Flat-LOS transit, RCS ladder -20..+20 dBsm, calibrated OS-CFAR; def
 seeds: [1001, 1002, 1003]
 profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 twin_overrides:   # each twin's CFAR offset is learned on its own profile's target-absent seeds 2001-2004
-  testbed: {sensing: {cfar: {offset_db: 9.380}}}   # isac calibrate cfar --profile testbed (threshold 17.65 dB)
+  testbed: {sensing: {cfar: {offset_db: -2.870}}}   # isac calibrate cfar --profile testbed (threshold 5.40 dB)
 notes:
   levels: >-
     One configuration per RCS level. The analytic tracer renders the echo with the bistatic radar

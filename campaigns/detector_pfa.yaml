@@ -8,7 +8,7 @@ description: Target-absent flat scene; realized P_FA of OS-CFAR, offset learned 
 seeds: [2001, 2002, 2003, 2004, 2005, 2006, 2007, 2008]
 profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 twin_overrides:   # each twin's CFAR offset is learned on its own profile's target-absent seeds 2001-2004
-  testbed: {sensing: {cfar: {offset_db: 9.380}}}   # isac calibrate cfar --profile testbed (threshold 17.65 dB)
+  testbed: {sensing: {cfar: {offset_db: -2.870}}}   # isac calibrate cfar --profile testbed (threshold 5.40 dB)
 notes:
   split: >-
     Seeds 2001-2004 (sensing.cfar.calibration_seeds) are the learning set: the calibration offset

@@ -7,7 +7,7 @@ description: Flat-LOS transit at v_y = 1.5, 2, 3, 5 m/s, 5 seeds, calibrated OS-
 seeds: [1001, 1002, 1003, 1004, 1005]
 profile_twins: [testbed]   # every configuration again under the testbed profile as <name>_testbed (issue 23)
 twin_overrides:   # each twin's CFAR offset is learned on its own profile's target-absent seeds 2001-2004
-  testbed: {sensing: {cfar: {offset_db: 9.380}}}   # isac calibrate cfar --profile testbed (threshold 17.65 dB)
+  testbed: {sensing: {cfar: {offset_db: -2.870}}}   # isac calibrate cfar --profile testbed (threshold 5.40 dB)
 notes:
   target: >-
     The paper's speed study uses the 3 m sphere at the operating echo level: the flat_los target

@@ -94,7 +94,7 @@ configurations:
   calibrated_testbed:   # the offset learned on the testbed's own target-absent replay (detector_pfa.yaml's twin)
     impairments: {profile: testbed}
     sensing:
-      cfar: {threshold_mode: calibrated, offset_db: 9.380, calibration_seeds: [2001, 2002, 2003, 2004]}
+      cfar: {threshold_mode: calibrated, offset_db: -2.870, calibration_seeds: [2001, 2002, 2003, 2004]}
   # -- one testbed mechanism at a time (the others set to zero): which mechanism moves which quantity
   testbed_bias:         # the constant timing-reference error only (-8 m)
     impairments: {profile: testbed, timing_cpi_sigma_s: 0.0, timing_jitter_sigma_s: 0.0}

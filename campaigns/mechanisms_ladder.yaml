@@ -7,7 +7,7 @@ campaign: mechanisms_ladder
 description: RCS ladder (-20..+20 dBsm) under the testbed profile and each candidate mechanism profile.
 profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture]
 twin_overrides:   # like for like: every candidate at the ideal receiver's learned CFAR offset (detector_pd's
-  testbed: {sensing: {cfar: {offset_db: -2.820}}}   # testbed twin has the testbed's own, 9.380 dB)
+  testbed: {sensing: {cfar: {offset_db: -2.820}}}   # testbed twin has the testbed's own, -2.870 dB)
 configurations:
   rcs_m20:
     targets: [{name: uav1, trajectory: &transit {kind: transit, start_m: [27.0, -40.0, 55.0], end_m: [27.0, 42.0, 55.0],
