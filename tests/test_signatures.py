@@ -110,3 +110,19 @@ def test_ladder_rules_read_the_span_and_the_order_of_the_levels(snrs, compressed
     assert span.startswith(f"span {max(snrs) - min(snrs):.3g}")
     missing = evaluate_signatures(t[t.configuration != "rcs_p10"], configs, ("ideal",), rows)
     assert set(missing.verdict) == {"not run"}
+
+
+def test_continuity_rows_read_the_shortfall_100_minus_continuity():
+    """The text gives the continuity shortfall (100 - continuity ~ 46 %), so the row reads 100 - the
+    measured continuity: 54 % holds, 100 % (no shortfall) does not."""
+    rows = [r for r in load_signatures() if r["id"] == "continuity_shortfall"]
+    configs = {"flat_los": {"baseline": {"impairments": {}}}}
+
+    def verdict(cont):
+        t = pd.DataFrame([{"campaign": "flat_los", "configuration": "baseline", "family": "tracking", "pair": -1,
+                           "target": "*", "metric": "continuity_pct", "value": cont, "seed": s} for s in (1, 2)])
+        ev = evaluate_signatures(t.assign(pair=t.pair.astype("Int64")), configs, ("ideal",), rows)
+        return ev.verdict.iloc[0], float(ev.measured.iloc[0])
+
+    assert verdict(54.0) == ("holds", 46.0)
+    assert verdict(100.0) == ("does not hold", 0.0)

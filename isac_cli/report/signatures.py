@@ -28,7 +28,12 @@ ABOUT_REL = 0.25  # "about -8 m": within a quarter of the value
 STATED_REL = 0.15  # a stated value ("32 dB", "2.3 m"): within 15 %
 RULES = ("approx", "between", "at_most_factor", "at_most", "not_monotonic", "span_below")
 LADDER_RULES = ("not_monotonic", "span_below")  # read rule[kind]["families"], in ascending order
-DERIVED = {"range_sd_m": ("range_rmse_m", "range_bias_m")}  # sqrt(rmse^2 - bias^2) of the seed means
+#: metrics the rows read that are functions of the seed means of measured ones: (function, inputs)
+DERIVED = {
+    "range_sd_m": (lambda rmse, bias: math.sqrt(max(rmse**2 - bias**2, 0.0)), ("range_rmse_m", "range_bias_m")),
+    "continuity_shortfall_pct": (lambda c: 100.0 - c, ("continuity_pct",)),  # "100 - continuity"
+    "coasted_shortfall_pct": (lambda c: 100.0 - c, ("continuity_coasted_pct",)),
+}
 
 
 class SignatureError(ValueError):
@@ -53,10 +58,10 @@ def _metric(ctx: Context, family: str, metric: str):
     if sel.num_runs() is MISSING or (ctx.profile is not None and ctx.used[family][1] != ctx.profile):
         return None, f"{family}: no runs under this profile"
     if metric in DERIVED:
-        a, b = (_metric(ctx, family, m) for m in DERIVED[metric])
-        if a[0] is None or b[0] is None:
-            return None, a[1] or b[1]
-        return math.sqrt(max(a[0] ** 2 - b[0] ** 2, 0.0)), ""
+        fn, names = DERIVED[metric]
+        got = [_metric(ctx, family, m) for m in names]
+        missing = next((why for v, why in got if v is None), None)
+        return (None, missing) if missing is not None else (fn(*(v for v, _ in got)), "")
     if metric == "pd":
         v, _ = sel.pooled("pd", "observable_cpi")
     else:

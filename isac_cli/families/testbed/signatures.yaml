@@ -108,3 +108,19 @@
   family: CAMPpdOp
   metric: cell_snr_db
   rule: {not_monotonic: {families: [CAMPpdM20, CAMPpdM10, CAMPpdOp, CAMPpdP10, CAMPpdP20]}}
+- id: continuity_shortfall
+  quote: "so the baseline's 100 - ?? ~ 46 % continuity shortfall is not a detection problem but a track-management one"
+  file: coast_bridging.tex    # \input by main.tex l.1790 (Sec. Track fragmentation)
+  line: 14
+  section: Track fragmentation (coast-bridging)
+  family: CAMPflat
+  metric: continuity_shortfall_pct   # 100 - track continuity [%]
+  rule: {approx: 46.0, rel: about}
+- id: bridged_shortfall
+  quote: "the residual 100 - ?? ~ 12 % is track initiation and re-confirmation latency"
+  file: main.tex
+  line: 2059
+  section: Future Work (Tracking)
+  family: CAMPflatBridge
+  metric: coasted_shortfall_pct      # 100 - coast-bridged continuity [%]
+  rule: {approx: 12.0, rel: about}
