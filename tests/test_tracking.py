@@ -248,6 +248,49 @@ def test_associator_takes_nearest_gated_detection_and_leaves_the_rest():
     assert assoc.associate([a, b], meas, R3) == [(0, 1)]
 
 
+def test_cost_matrix_pre_gate_is_exact_against_every_solve():
+    """The bound y_k^2 / S_kk <= y^T S^-1 y skips solves only outside the gate: over random tracks
+    and detections scattered across the gate's edge the cost matrix equals the one that solves
+    every (track, detection) pair, bit for bit, in-gate entries included."""
+    rng = np.random.default_rng(7)
+    assoc = GatedHungarianAssociator(gate=16.0, snr_weight=0.0, snr_std_db=6.0)
+    n_in = 0
+    for _ in range(40):
+        tracks = [_track(i, [27.0 + rng.normal(0, 5), rng.uniform(-40, 40), rng.normal(0, 2), rng.normal(0, 2)],
+                         np.diag(rng.uniform(0.5, 30.0, 4))) for i in range(3)]
+        x = tracks[0].ekf.x
+        zs = M2.hx(x) + rng.normal(0, 1, (12, 3)) * [6.0, 1.0, 0.1]
+        meas = _meas(zs)
+        got = assoc.cost_matrix(tracks, meas, R3)
+        want = np.full_like(got, NO_ASSOCIATION_COST)
+        for i, tr in enumerate(tracks):
+            H = M2.jacobian_numeric(tr.ekf.x)
+            S = H @ tr.ekf.P @ H.T + R3
+            for j, z in enumerate(zs):
+                y = M2.residual(z, M2.hx(tr.ekf.x))
+                d2 = float(y @ np.linalg.solve(S, y))
+                want[i, j] = d2 if d2 <= 16.0 else NO_ASSOCIATION_COST
+        assert np.array_equal(got, want)
+        n_in += int(np.sum(got < NO_ASSOCIATION_COST))
+    assert 50 < n_in < 40 * 3 * 12 - 50  # both sides of the gate were exercised
+
+
+def test_linearisation_is_memoised_per_state_and_read_only():
+    """H(x) and h(x) are computed once per state: the same object for the same state, a new one for
+    a changed state, equal to a fresh computation, and not writable (callers share it)."""
+    m = BistaticModel(P_GNB, P_UE, 2, 55.0, False)
+    x = np.array([27.0, -30.0, 0.0, 2.0])
+    H = m.jacobian_numeric(x)
+    assert m.jacobian_numeric(x.copy()) is H and not H.flags.writeable
+    assert np.array_equal(H, m._jacobian_numeric(x, 1e-6)) and np.array_equal(m.hx_at(x), m.hx(x))
+    x2 = x + [0.0, 1.0, 0.0, 0.0]
+    assert m.jacobian_numeric(x2) is not H and not np.array_equal(m.jacobian_numeric(x2), H)
+    with pytest.raises(ValueError):
+        H[0, 0] = 1.0
+    import pickle
+    assert pickle.loads(pickle.dumps(m))._memo == {}  # the cache does not travel
+
+
 def test_associator_snr_term_breaks_a_near_tie():
     x = np.array([27.0, -30.0, 0.0, 2.0])
     P = np.diag([4.0, 4.0, 0.25, 0.25])

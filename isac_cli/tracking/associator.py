@@ -121,9 +121,13 @@ class GatedHungarianAssociator(Associator):
             x = tr.ekf.x
             H = m.jacobian_numeric(x)
             S = H @ tr.ekf.P @ H.T + R
-            hx = m.hx(x)
-            for j in range(len(z)):
-                y = m.residual(z[j], hx)
+            Y = m.residual(z, m.hx_at(x))  # every detection's residual at once (element-wise: same bits)
+            # d2 = y^T S^-1 y = max_w (w^T y)^2 / (w^T S w) >= y_k^2 / S_kk for every k (w = e_k): a
+            # detection whose bound already clears the gate (by a margin far above rounding) is
+            # outside it without its solve
+            bound = np.max(Y * Y / np.diag(S), axis=1) if len(Y) else np.zeros(0)
+            for j in np.flatnonzero(bound <= self.gate * (1 + 1e-9)):
+                y = Y[j]
                 d2 = float(y @ np.linalg.solve(S, y))
                 if d2 <= self.gate:
                     snr_term = 0.0 if np.isnan(tr.snr_db) else ((snr[j] - tr.snr_db) / self.snr_std_db) ** 2

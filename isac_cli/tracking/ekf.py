@@ -119,11 +119,11 @@ class BistaticEKF:
         at the current (predicted) state (Bar-Shalom et al. 2001, Sec. 10.3)."""
         H = model.jacobian_numeric(self.f.x)
         S = H @ self.f.P @ H.T + R
-        y = model.residual(z, model.hx(self.f.x))
+        y = model.residual(z, model.hx_at(self.f.x))
         return y, S
 
     def update(self, z: np.ndarray, model: BistaticModel, R: np.ndarray) -> float:
         """EKF update with the pair's model (paper eq. kf_upd); returns the NIS ``y^T S^-1 y``."""
-        self.f.update(np.asarray(z, float), model.jacobian_numeric, model.hx, R=R, residual=model.residual)
+        self.f.update(np.asarray(z, float), model.jacobian_numeric, model.hx_at, R=R, residual=model.residual)
         self.last_nis = float(self.f.y @ self.f.SI @ self.f.y)
         return self.last_nis

@@ -8,7 +8,7 @@ radar-sign range rate [m/s], azimuth and elevation at the gNB phase centre [rad]
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -36,6 +36,28 @@ class BistaticModel:
     use_elevation: bool = False
     azimuth_model: str = "azimuth"
     yaw_rad: float = 0.0
+    # the linearisation at a state, kept for the few states of one CPI: association, the update
+    # and filterpy's own update ask for the same h(x) and H(x) of one predicted state
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def _memoised(self, kind: str, x: np.ndarray, compute):
+        key = (kind, x.tobytes())
+        out = self._memo.get(key)
+        if out is None:
+            if len(self._memo) >= 256:
+                self._memo.clear()
+            out = compute()
+            out.setflags(write=False)  # shared between callers: nobody may change it
+            self._memo[key] = out
+        return out
+
+    def __getstate__(self):  # the memo is a cache, not state
+        d = dict(self.__dict__)
+        d["_memo"] = {}
+        return d
+
+    def __setstate__(self, d):
+        self.__dict__.update(d)
 
     def _local(self, d: np.ndarray) -> np.ndarray:
         """A direction in the array frame (rotated by ``-yaw`` about +z)."""
@@ -81,14 +103,24 @@ class BistaticModel:
             z.append(np.arctan2(dg[2], np.hypot(dg[0], dg[1])))
         return np.array(z)
 
+    def hx_at(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`hx` of ``x``, computed once per state (read-only result)."""
+        x = np.asarray(x, float)
+        return self._memoised("hx", x, lambda: self.hx(x))
+
     def residual(self, z, hx):
-        """``z - h(x)`` with angle components wrapped to (-pi, pi]."""
+        """``z - h(x)`` with angle components wrapped to (-pi, pi]; z : [dim_z] or [num, dim_z]."""
         y = np.asarray(z, float) - hx
-        y[2:] = wrap_angle(y[2:])
+        y[..., 2:] = wrap_angle(y[..., 2:])
         return y
 
     def jacobian_numeric(self, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
-        """Central-difference Jacobian ``dh/dx`` (what the paper's xApp uses)."""
+        """Central-difference Jacobian ``dh/dx`` (what the paper's xApp uses) [dim_z, n];
+        computed once per state and step (read-only result)."""
+        x = np.asarray(x, float)
+        return self._memoised(("J", step), x, lambda: self._jacobian_numeric(x, step))
+
+    def _jacobian_numeric(self, x: np.ndarray, step: float) -> np.ndarray:
         n = len(x)
         J = np.zeros((self.dim_z, n))
         for i in range(n):
