@@ -9,3 +9,4 @@ description: The flat_los baseline transit under the ideal receiver, the testbed
 profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture]
 configurations:
   baseline: {}
+  bridge: {tracker: {bridging: {enabled: true}}}   # the bridged-continuity row (CAMPflatBridge): same detections

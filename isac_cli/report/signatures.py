@@ -158,6 +158,7 @@ CANDIDATES = ("ideal", "testbed", "cand_jitter", "cand_phase", "cand_cfo", "cand
 #: family -> (campaign, base configuration); a profile P's runs are ``<base>_<P>``
 MECHANISM_ROLES = {
     "CAMPflat": ("mechanisms_flat", "baseline"),
+    "CAMPflatBridge": ("mechanisms_flat", "bridge"),
     "CAMPnlos": ("mechanisms_canyon", "baseline"),
     "CAMPpdRankZero": ("mechanisms_rank", "rank0_rcs_0"),
     "CAMPpdOp": ("mechanisms_rank", "rcs_0"),
