@@ -690,7 +690,7 @@ def report(
     typer.echo(f"wrote {len(files)} file(s); open {out / 'report' / 'index.html'}")
 
 
-calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: the testbed profile's jitter (or a candidate mechanism's parameter), the CFAR offset.")
+calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: a candidate mechanism's parameter (per-occasion timing jitter by default), the CFAR offset.")
 app.add_typer(calibrate_app, name="calibrate")
 
 
@@ -704,7 +704,7 @@ def calibrate_jitter(
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Seeds (default: the manifest's first three)."),
     every: int = typer.Option(1, "--every", help="Use every n-th CPI (1: all)."),
     field: str = typer.Option("timing_jitter_sigma_s", "--field", help="The mechanism parameter to bisect: "
-                              "timing_jitter_sigma_s (the testbed profile's), or a candidate's: phase_noise_sigma_deg, "
+                              "timing_jitter_sigma_s (cand_jitter's), or another candidate's: phase_noise_sigma_deg, "
                               "cfo_jitter_sigma_hz, sampling_clock_offset_ppm, static_return_loss_db."),
 ):
     """Bisect one mechanism parameter (default: the per-occasion timing jitter) onto a target echo-cell SNR."""

@@ -274,8 +274,9 @@ def test_calibrated_manifests_state_the_learned_offset():
     assert src["ideal"].offset_db != src["testbed"].offset_db
     for name in ("detector_pd", "detector_speed", "flat_los"):
         for conf, cfg in load_campaign(ROOT / "campaigns" / f"{name}.yaml").configs.items():
-            c, s = cfg.sensing.cfar, src[cfg.impairments.profile]
-            if c.threshold_mode == "calibrated":
+            c = cfg.sensing.cfar
+            if c.threshold_mode == "calibrated":  # only ideal and testbed configurations are calibrated
+                s = src[cfg.impairments.profile]
                 assert (c.offset_db, c.calibration_seeds) == (s.offset_db, s.calibration_seeds), (name, conf)
 
 

@@ -1,13 +1,14 @@
-"""The one calibration of the testbed profile's per-occasion timing jitter (``isac calibrate jitter``).
+"""The calibration of a candidate mechanism onto the rank-1 echo-cell SNR (``isac calibrate jitter``).
 
-The testbed profile (``isac_cli/config/profiles/testbed.yaml``) quotes every parameter from the
-paper's text or derives it from one stated signature by one documented calibration. The jitter
-``timing_jitter_sigma_s`` is the derived one: the rank-1 echo-cell SNR the text states for the
-+0 dBsm operating point (17 dB at K_c = 1, App. Detector characterization) fixes it through
-:func:`calibrate_jitter_sigma_s`, a bisection of :func:`echo_cell_snr_db` (the ``detector_pd``
-family's ``cell_snr_db`` definition) over the same seeds and CPIs at every step. It runs the
-channel and the gNB transforms, so it is a command of its own, never part of a metric.
-"""
+Every profile (``isac_cli/config/profiles/``) quotes each parameter from the paper's text or derives
+it from one stated signature by one documented calibration. A candidate mechanism of the rank
+pattern (issue 23) is derived from the rank-1 echo-cell SNR the text states for the +0 dBsm
+operating point (17 dB at K_c = 1, App. Detector characterization): :func:`calibrate_jitter_sigma_s`
+(per-occasion timing jitter, ``cand_jitter``; the testbed profile's until the jitter was falsified)
+and :func:`calibrate_mechanism` (any field of :data:`CALIBRATABLE`) bisect :func:`echo_cell_snr_db`
+(the ``detector_pd`` family's ``cell_snr_db`` definition) over the same seeds and CPIs at every
+step. It runs the channel and the gNB transforms, so it is a command of its own, never part of a
+metric."""
 
 from __future__ import annotations
 
