@@ -484,3 +484,16 @@ def test_step_rejects_malformed_input():
     gap = detections_frame([(0, DetectionReport(0, 0, rep.detections * 2))]).assign(rank=[0, 2])
     with pytest.raises(ValueError, match="not 0..1"):
         reports_from_detections(gap)
+
+
+def test_jpda_gate_probability_is_the_chi2_cdf():
+    """P_G = F_chi2(gate; dim_z): for two degrees of freedom 1 - exp(-gate / 2), and for three
+    erf(sqrt(g/2)) - sqrt(2 g / pi) exp(-g / 2) (the closed forms of the chi-square cdf)."""
+    import math
+
+    from isac_cli.tracking.jpda import gate_probability
+
+    assert gate_probability(16.0, 2) == pytest.approx(1 - math.exp(-8.0), rel=1e-12)
+    g = 9.0
+    want3 = math.erf(math.sqrt(g / 2)) - math.sqrt(2 * g / math.pi) * math.exp(-g / 2)
+    assert gate_probability(g, 3) == pytest.approx(want3, rel=1e-12)

@@ -33,6 +33,7 @@ PDA update of track i (the EKF's Joseph form for the conditional covariance):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from math import gamma as gamma_fn
 from typing import Sequence
 
@@ -78,6 +79,13 @@ def gate_volume(S: np.ndarray, gate: float) -> float:
     return float(np.pi ** (n / 2) / gamma_fn(n / 2 + 1) * gate ** (n / 2) * np.sqrt(np.linalg.det(S)))
 
 
+@lru_cache(maxsize=None)
+def gate_probability(gate: float, dim_z: int) -> float:
+    """``P_G = F_chi2(gate; dim_z)``: the probability a detected target's measurement falls inside
+    the gate (scipy's chi2 cdf, once per gate and dimension rather than once per CPI)."""
+    return float(chi2.cdf(gate, dim_z))
+
+
 class JPDAAssociator(Associator):
     """JPDA association probabilities per track (see the module docstring).
 
@@ -119,7 +127,7 @@ class JPDAAssociator(Associator):
         n_t = len(tracks)
         gated = [np.flatnonzero(d2 <= self.gate) for (_, _, _, d2) in g]
         dim_z = R.shape[0]
-        p_g = float(chi2.cdf(self.gate, dim_z))
+        p_g = gate_probability(self.gate, dim_z)
         beta = [dict() for _ in range(n_t)]
         beta0 = [1.0] * n_t
         best: dict[int, dict] = {}  # cluster (by its first track) -> most probable joint event
