@@ -497,3 +497,25 @@ def test_jpda_gate_probability_is_the_chi2_cdf():
     g = 9.0
     want3 = math.erf(math.sqrt(g / 2)) - math.sqrt(2 * g / math.pi) * math.exp(-g / 2)
     assert gate_probability(g, 3) == pytest.approx(want3, rel=1e-12)
+
+
+@pytest.mark.parametrize("dim, elevation, azimuth_model, yaw", [(2, False, "azimuth", 0.0), (2, False, "cone", 0.0),
+                                                               (3, True, "azimuth", 0.3), (3, True, "cone", -1.1)])
+def test_batched_measurement_function_and_jacobian_are_bit_identical(dim, elevation, azimuth_model, yaw):
+    """hx_rows(X)[i] == hx(X[i]) and the numeric Jacobian (2n perturbed states in one call) equals the
+    column-by-column central difference, bit for bit, over random states: the tracker's artifacts
+    do not depend on which form computed them."""
+    m = BistaticModel(P_GNB, P_UE, dim, 55.0, elevation, azimuth_model, yaw)
+    rng = np.random.default_rng(11)
+    n = 4 if dim == 2 else 6
+    X = rng.normal(size=(400, n)) * rng.lognormal(2, 1, size=n)
+    Z = m.hx_rows(X)
+    assert all(np.array_equal(Z[i], m.hx(x)) for i, x in enumerate(X))
+    for x in X[:100]:
+        ref = np.zeros((m.dim_z, n))
+        for i in range(n):
+            e = np.zeros(n)
+            e[i] = 1e-6 * max(1.0, abs(x[i]))
+            ref[:, i] = m.residual(m.hx(x + e), m.hx(x - e)) / (2 * e[i])
+        assert np.array_equal(m._jacobian_numeric(x, 1e-6), ref)
+    assert np.allclose(m._jacobian_numeric(X[0], 1e-6), m.jacobian_analytic(X[0]), rtol=1e-5, atol=1e-8)

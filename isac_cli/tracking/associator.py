@@ -126,9 +126,12 @@ class GatedHungarianAssociator(Associator):
             # detection whose bound already clears the gate (by a margin far above rounding) is
             # outside it without its solve
             bound = np.max(Y * Y / np.diag(S), axis=1) if len(Y) else np.zeros(0)
-            for j in np.flatnonzero(bound <= self.gate * (1 + 1e-9)):
-                y = Y[j]
-                d2 = float(y @ np.linalg.solve(S, y))
+            idx = np.flatnonzero(bound <= self.gate * (1 + 1e-9))
+            # one stacked solve, one single-RHS system per detection (a multi-RHS solve would
+            # change the bits), and vecdot (ndarray.dot's kernel): the same d2 as one by one
+            Yg = Y[idx]
+            d2s = np.vecdot(Yg, np.linalg.solve(np.broadcast_to(S, (len(idx),) + S.shape), Yg[:, :, None])[:, :, 0])
+            for j, d2 in zip(idx, d2s.tolist()):
                 if d2 <= self.gate:
                     snr_term = 0.0 if np.isnan(tr.snr_db) else ((snr[j] - tr.snr_db) / self.snr_std_db) ** 2
                     cost[i, j] = d2 + self.snr_weight * snr_term

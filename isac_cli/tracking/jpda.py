@@ -116,7 +116,7 @@ class JPDAAssociator(Associator):
             H = m.jacobian_numeric(x)
             S = H @ P @ H.T + R
             hx = m.hx_at(x)
-            nu = np.array([m.residual(z, hx) for z in meas.z]).reshape(len(meas), -1)
+            nu = m.residual(np.asarray(meas.z, float).reshape(len(meas), -1), hx)  # element-wise: same bits
             d2 = np.einsum("ij,ij->i", nu, np.linalg.solve(S, nu.T).T) if len(meas) else np.zeros(0)
             out.append((H, S, nu, d2))
         return out

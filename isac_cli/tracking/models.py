@@ -103,6 +103,36 @@ class BistaticModel:
             z.append(np.arctan2(dg[2], np.hypot(dg[0], dg[1])))
         return np.array(z)
 
+    def hx_rows(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`hx` of each row of ``X`` [num, n] -> [num, dim_z], vectorised.
+
+        The same arithmetic as :meth:`hx` element by element, its dot products by ``np.vecdot``
+        (the kernel of ``ndarray.dot``), so each row is bit-identical to ``hx(X[i])``
+        (``tests/test_tracking.py`` checks it over random states of every model variant).
+        """
+        X = np.asarray(X, float)
+        m = len(X)
+        if self.dim == 2:
+            P = np.column_stack([X[:, 0], X[:, 1], np.full(m, self.height_m)])
+            V = np.column_stack([X[:, 2], X[:, 3], np.zeros(m)])
+        else:
+            P, V = X[:, [0, 1, 4]], X[:, [2, 3, 5]]
+        DG, DU = P - self.p_gnb_m, P - self.p_ue_m
+        rg, ru = np.sqrt(np.vecdot(DG, DG)), np.sqrt(np.vecdot(DU, DU))
+        cols = [rg + ru, np.vecdot(-V, DG / rg[:, None] + DU / ru[:, None])]
+        if self.yaw_rad == 0.0:
+            l0, l1 = DG[:, 0], DG[:, 1]
+        else:
+            c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
+            l0, l1 = c * DG[:, 0] + s * DG[:, 1], -s * DG[:, 0] + c * DG[:, 1]
+        if self.azimuth_model == "cone":
+            cols.append(np.arcsin(np.clip(l1 / rg, -1, 1)))
+        else:
+            cols.append(np.arctan2(l1, l0))
+        if self.use_elevation:
+            cols.append(np.arctan2(DG[:, 2], np.hypot(DG[:, 0], DG[:, 1])))
+        return np.column_stack(cols)
+
     def hx_at(self, x: np.ndarray) -> np.ndarray:
         """:meth:`hx` of ``x``, computed once per state (read-only result)."""
         x = np.asarray(x, float)
@@ -121,13 +151,13 @@ class BistaticModel:
         return self._memoised(("J", step), x, lambda: self._jacobian_numeric(x, step))
 
     def _jacobian_numeric(self, x: np.ndarray, step: float) -> np.ndarray:
+        # column i is (h(x + e_i) - h(x - e_i)) / (2 e_i), e_i = step max(1, |x_i|) on axis i: the
+        # 2n perturbed states in one :meth:`hx_rows` call (the same bits as n pairs of hx calls)
+        d = step * np.maximum(1.0, np.abs(x))
+        E = np.diag(d)
+        Z = self.hx_rows(np.concatenate([x + E, x - E]))
         n = len(x)
-        J = np.zeros((self.dim_z, n))
-        for i in range(n):
-            e = np.zeros(n)
-            e[i] = step * max(1.0, abs(x[i]))
-            J[:, i] = self.residual(self.hx(x + e), self.hx(x - e)) / (2 * e[i])
-        return J
+        return (self.residual(Z[:n], Z[n:]) / (2 * d)[:, None]).T
 
     def jacobian_analytic(self, x: np.ndarray) -> np.ndarray:
         """Closed-form ``dh/dx`` for either azimuth model.
