@@ -125,7 +125,7 @@ class GatedHungarianAssociator(Associator):
             # d2 = y^T S^-1 y = max_w (w^T y)^2 / (w^T S w) >= y_k^2 / S_kk for every k (w = e_k): a
             # detection whose bound already clears the gate (by a margin far above rounding) is
             # outside it without its solve
-            bound = np.max(Y * Y / np.diag(S), axis=1) if len(Y) else np.zeros(0)
+            bound = np.max(Y * Y / np.diag(S), axis=1)
             idx = np.flatnonzero(bound <= self.gate * (1 + 1e-9))
             # one stacked solve, one single-RHS system per detection (a multi-RHS solve would
             # change the bits), and vecdot (ndarray.dot's kernel): the same d2 as one by one

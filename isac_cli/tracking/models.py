@@ -52,19 +52,7 @@ class BistaticModel:
         return out
 
     def __getstate__(self):  # the memo is a cache, not state
-        d = dict(self.__dict__)
-        d["_memo"] = {}
-        return d
-
-    def __setstate__(self, d):
-        self.__dict__.update(d)
-
-    def _local(self, d: np.ndarray) -> np.ndarray:
-        """A direction in the array frame (rotated by ``-yaw`` about +z)."""
-        if self.yaw_rad == 0.0:
-            return d
-        c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
-        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+        return {**self.__dict__, "_memo": {}}
 
     def _world(self, d: np.ndarray) -> np.ndarray:
         """A direction of the array frame in the ENU frame (rotated by ``+yaw``)."""
@@ -87,28 +75,15 @@ class BistaticModel:
         return np.array([x[0], x[1], x[4]]), np.array([x[2], x[3], x[5]])
 
     def hx(self, x: np.ndarray) -> np.ndarray:
-        """Predicted measurement ``[R_bi, v_bi, az(, el)]`` of state ``x``."""
-        p, v = self.position_velocity(x)
-        dg, du = p - self.p_gnb_m, p - self.p_ue_m
-        # np.linalg.norm's own arithmetic for a real vector (sqrt of x.dot(x)), without its
-        # dispatch: the same bits at a third of the cost (hx is the numeric Jacobian's inner call)
-        rg, ru = np.sqrt(dg.dot(dg)), np.sqrt(du.dot(du))
-        z = [rg + ru, -v @ (dg / rg + du / ru)]
-        dl = self._local(dg)
-        if self.azimuth_model == "cone":
-            z.append(np.arcsin(np.clip(dl[1] / rg, -1, 1)))
-        else:
-            z.append(np.arctan2(dl[1], dl[0]))
-        if self.use_elevation:
-            z.append(np.arctan2(dg[2], np.hypot(dg[0], dg[1])))
-        return np.array(z)
+        """Predicted measurement ``[R_bi, v_bi, az(, el)]`` of state ``x`` (:meth:`hx_rows` of one row)."""
+        return self.hx_rows(np.asarray(x, float)[None])[0]
 
     def hx_rows(self, X: np.ndarray) -> np.ndarray:
-        """:meth:`hx` of each row of ``X`` [num, n] -> [num, dim_z], vectorised.
+        """Predicted measurement ``[R_bi, v_bi, az(, el)]`` of each row of ``X`` [num, n] -> [num, dim_z].
 
-        The same arithmetic as :meth:`hx` element by element, its dot products by ``np.vecdot``
-        (the kernel of ``ndarray.dot``), so each row is bit-identical to ``hx(X[i])``
-        (``tests/test_tracking.py`` checks it over random states of every model variant).
+        Element-wise arithmetic and ``np.vecdot`` (the kernel of ``ndarray.dot``), so a row gives the
+        same bits alone or in a stack (``tests/test_tracking.py`` checks it over random states of
+        every model variant), and the same bits as the per-state loop it replaced.
         """
         X = np.asarray(X, float)
         m = len(X)
