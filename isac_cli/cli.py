@@ -334,7 +334,8 @@ def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median
             tgt = "" if row["target"] is None else (f"; target <= {row['target']:g}: "
                                                     f"{'MET' if row['met'] else 'NOT MET'}")
             if row["abs_target_ms"] is not None:
-                tgt = (f"; {row['per_unit_ms']:.2f} ms per CPI ({row['num_units']} CPIs), target <= "
+                tgt = (f"; step median {row['unit_median_ms']:.2f} ms, mean {row['per_unit_ms']:.2f} ms "
+                       f"({row['num_units']} CPIs, births included), target median <= "
                        f"{row['abs_target_ms']:g} ms: {'MET' if row['met'] else 'NOT MET'}")
             typer.echo(f"  {row['name']:20s} stage {row['stage_ms']:8.2f} ms  floor {row['floor_ms']:8.2f} ms  "
                        f"ratio min {row['ratio_min']:.2f} / median {row['ratio_median']:.2f} / max "

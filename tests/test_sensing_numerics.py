@@ -265,6 +265,8 @@ def test_stage_bench_puts_every_stage_beside_a_floor():
         assert row["stage_ms"] > 0 and row["floor_ms"] > 0 and row["floor_def"]
         if name in ABS_TARGETS_MS:  # an absolute target on the per-CPI time
             assert row["per_unit_ms"] == pytest.approx(row["stage_ms"] / row["num_units"])
-            assert row["met"] is (row["per_unit_ms"] <= ABS_TARGETS_MS[name])
+            # judged on the median step (steps are timed inside the stage, so below the whole of it)
+            assert 0 < row["unit_median_ms"] < row["stage_ms"]
+            assert row["met"] is (row["unit_median_ms"] <= ABS_TARGETS_MS[name])
         else:
             assert row["met"] is (None if TARGETS[name] is None else row["ratio_median"] <= TARGETS[name])

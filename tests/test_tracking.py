@@ -291,6 +291,18 @@ def test_linearisation_is_memoised_per_state_and_read_only():
     assert pickle.loads(pickle.dumps(m))._memo == {}  # the cache does not travel
 
 
+def test_cv_transition_and_noise_are_cached_read_only_and_exact():
+    """F(dt) and Q(dt) are built once per interval (every CPI repeats it): equal to a fresh build,
+    the same object on the next call, and read-only, so no filter can change another's."""
+    from isac_cli.tracking.ekf import ConstantVelocityPredictor, cv_process_noise, cv_transition
+
+    p = ConstantVelocityPredictor(0.7, 3)
+    Q = p.process_noise(0.1)
+    assert p.process_noise(0.1) is Q and not Q.flags.writeable
+    assert np.array_equal(Q, cv_process_noise(0.1, 0.7, 3)) and np.array_equal(p.transition(0.1), cv_transition(0.1, 3))
+    assert not np.array_equal(p.process_noise(0.2), Q) and Q[0, 0] == 0.7**2 * 0.1**4 / 4
+
+
 def test_associator_snr_term_breaks_a_near_tie():
     x = np.array([27.0, -30.0, 0.0, 2.0])
     P = np.diag([4.0, 4.0, 0.25, 0.25])
@@ -519,3 +531,11 @@ def test_batched_measurement_function_and_jacobian_are_bit_identical(dim, elevat
             ref[:, i] = m.residual(m.hx(x + e), m.hx(x - e)) / (2 * e[i])
         assert np.array_equal(m._jacobian_numeric(x, 1e-6), ref)
     assert np.allclose(m._jacobian_numeric(X[0], 1e-6), m.jacobian_analytic(X[0]), rtol=1e-5, atol=1e-8)
+    # several states' h(x) and H from one stacked call (the associators' linearise) carry the bits
+    # of one call per state, and are what hx_at / jacobian_numeric then return
+    fresh = BistaticModel(P_GNB, P_UE, dim, 55.0, elevation, azimuth_model, yaw)
+    fresh.linearise(list(X[:30]))
+    for x in X[:30]:
+        assert np.array_equal(fresh.hx_at(x), m.hx(x)) and not fresh.hx_at(x).flags.writeable
+        assert np.array_equal(fresh.jacobian_numeric(x), m._jacobian_numeric(x, 1e-6))
+    assert len(fresh._memo) == 60

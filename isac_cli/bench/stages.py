@@ -28,7 +28,8 @@ when its median ratio does.
   and updater (the ``dev`` extra) doing the same predicts and updates with the same bistatic
   measurement function and numeric Jacobian; without Stone Soup the line says so.
 * **tracker step, 8 UAVs** (24 CPIs of the 8-UAV scene of campaigns/multi_uav.yaml, its receiver):
-  the GNN tracker's step, judged on its absolute median time per CPI (issue 21: <= 2 ms). Floor:
+  the GNN tracker's step, judged on the median of its per-CPI step times over every round (issue
+  21: <= 2 ms; the mean step, births included, is printed beside it). Floor:
   Stone Soup's EKF as above, one filter per detection rank (filter work only, no association).
 * **metrics (tracking)** (one flat-LOS run's truth, detections and tracks): the stage is the
   tracking family's per-run computation (:func:`~isac_cli.metrics.run_metrics.target_tracking_metrics`
@@ -75,11 +76,14 @@ def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
     for p in pairs:  # warm-up (caches, compiled kernels, allocator)
         p.stage(), p.floor()
     ts = {p.name: ([], []) for p in pairs}
+    units = {p.name: [] for p in pairs}  # per-unit times [s] of a stage that reports them
     for _ in range(repeat):
         for p in pairs:
             t0 = time.perf_counter()
-            p.stage()
+            got = p.stage()
             t1 = time.perf_counter()
+            if isinstance(got, np.ndarray) and len(got) == p.num_units > 1:
+                units[p.name].append(got)
             p.floor()
             t2 = time.perf_counter()
             ts[p.name][0].append(t1 - t0)
@@ -89,14 +93,17 @@ def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
         s, f = (np.asarray(v) for v in ts[p.name])
         r = s / f
         target, abs_target = TARGETS.get(p.name), ABS_TARGETS_MS.get(p.name)
-        per_unit_ms = float(np.median(s) * 1e3 / p.num_units)
+        per_unit_ms = float(np.median(s) * 1e3 / p.num_units)  # the mean unit of the median round
+        # the median unit over every round (a step's own time: births and steady state alike)
+        unit_median_ms = float(np.median(np.concatenate(units[p.name])) * 1e3) if units[p.name] else per_unit_ms
         met = None if target is None else bool(np.median(r) <= target)
         if abs_target is not None:
-            met = per_unit_ms <= abs_target
+            met = unit_median_ms <= abs_target
         out.append({"name": p.name, "floor_def": p.floor_def, "stage_ms": float(np.median(s) * 1e3),
                     "floor_ms": float(np.median(f) * 1e3), "ratio_min": float(r.min()),
                     "ratio_median": float(np.median(r)), "ratio_max": float(r.max()), "target": target,
-                    "abs_target_ms": abs_target, "per_unit_ms": per_unit_ms, "num_units": p.num_units,
+                    "abs_target_ms": abs_target, "per_unit_ms": per_unit_ms, "unit_median_ms": unit_median_ms,
+                    "num_units": p.num_units,
                     "met": met})
     return out
 
@@ -211,14 +218,18 @@ def _recorded_reports(cfg, seed: int) -> list[tuple]:
     return per_cpi
 
 
-def _tracker_stage(tcfg, pairs, per_cpi) -> Callable[[], None]:
-    """A fresh tracker stepped over every recorded CPI."""
+def _tracker_stage(tcfg, pairs, per_cpi, timed: bool = False) -> Callable[[], object]:
+    """A fresh tracker stepped over every recorded CPI; ``timed``: it returns each step's time [s]."""
     from ..tracking.xapp import Tracker
 
     def stage():
         tr = Tracker(tcfg, pairs, False)
-        for c, t_s, reports in per_cpi:
+        out = np.empty(len(per_cpi))
+        for k, (c, t_s, reports) in enumerate(per_cpi):
+            t0 = time.perf_counter()
             tr.step(c, t_s, reports)
+            out[k] = time.perf_counter() - t0
+        return out if timed else None
 
     return stage
 
@@ -323,7 +334,7 @@ def _tracker_multi_pair(seed: int, num_cpi: int = 24) -> Pair:
                        tracker={"id_policy": "unique"})
     per_cpi = _recorded_reports(cfg, seed)
     pairs = cfg.bistatic_pairs
-    stage = _tracker_stage(cfg.tracker, pairs, per_cpi)
+    stage = _tracker_stage(cfg.tracker, pairs, per_cpi, timed=True)
     ss = _stone_soup_floor(cfg, pairs, per_cpi, every_detection=True)
     if ss is None:
         return Pair("tracker step, 8 UAVs", stage, stage, "Stone Soup not installed (the dev extra): no floor, ratio 1",

@@ -115,6 +115,7 @@ class GatedHungarianAssociator(Associator):
         """Cost ``c`` [num_tracks, num_detections]; :data:`NO_ASSOCIATION_COST` outside the gate."""
         z, snr, m = meas.z, meas.snr_db, meas.model
         cost = np.full((len(tracks), len(z)), NO_ASSOCIATION_COST)
+        m.linearise([tr.ekf.x for tr in tracks])  # every track's h(x) and H in one stacked call
         for i, tr in enumerate(tracks):
             # H, S and h(x) depend on the track only: once per track, not per (track, detection)
             # (the same arithmetic as BistaticEKF.innovation, so the same bits)

@@ -9,6 +9,7 @@ open-loop prediction of a stored posterior.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from functools import lru_cache
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
@@ -46,6 +47,15 @@ def cv_process_noise(dt: float, sigma_a: float, dim: int) -> np.ndarray:
     return Q
 
 
+@lru_cache(maxsize=64)
+def _cached(fn, *args) -> np.ndarray:
+    """``fn(*args)`` once per argument tuple, read-only (the CPI interval repeats every step, and
+    filterpy only reads F and Q)."""
+    out = fn(*args)
+    out.setflags(write=False)
+    return out
+
+
 class Predictor(ABC):
     """Predictor role: propagates a Gaussian state over ``dt`` seconds."""
 
@@ -74,10 +84,10 @@ class ConstantVelocityPredictor(Predictor):
         self.dim = dim
 
     def transition(self, dt: float) -> np.ndarray:
-        return cv_transition(dt, self.dim)
+        return _cached(cv_transition, float(dt), self.dim)
 
     def process_noise(self, dt: float) -> np.ndarray:
-        return cv_process_noise(dt, self.sigma_a_mps2, self.dim)
+        return _cached(cv_process_noise, float(dt), self.sigma_a_mps2, self.dim)
 
     def predict(self, ekf: "BistaticEKF", dt: float) -> None:
         ekf.f.F = self.transition(dt)

@@ -111,6 +111,7 @@ class JPDAAssociator(Associator):
     def _gated(self, tracks: Sequence[Track], meas: PairMeasurements, R: np.ndarray):
         m = meas.model
         out = []
+        m.linearise([tr.ekf.x for tr in tracks])  # every track's h(x) and H in one stacked call
         for tr in tracks:
             x, P = tr.ekf.x, tr.ekf.P
             H = m.jacobian_numeric(x)

@@ -88,25 +88,58 @@ class BistaticModel:
         X = np.asarray(X, float)
         m = len(X)
         if self.dim == 2:
-            P = np.column_stack([X[:, 0], X[:, 1], np.full(m, self.height_m)])
-            V = np.column_stack([X[:, 2], X[:, 3], np.zeros(m)])
+            P = np.empty((m, 3))
+            P[:, :2] = X[:, :2]
+            P[:, 2] = self.height_m
+            V = np.zeros((m, 3))
+            V[:, :2] = X[:, 2:4]
         else:
             P, V = X[:, [0, 1, 4]], X[:, [2, 3, 5]]
         DG, DU = P - self.p_gnb_m, P - self.p_ue_m
         rg, ru = np.sqrt(np.vecdot(DG, DG)), np.sqrt(np.vecdot(DU, DU))
-        cols = [rg + ru, np.vecdot(-V, DG / rg[:, None] + DU / ru[:, None])]
+        out = np.empty((m, self.dim_z))  # filled column by column: the same values as a column stack
+        out[:, 0] = rg + ru
+        out[:, 1] = np.vecdot(-V, DG / rg[:, None] + DU / ru[:, None])
         if self.yaw_rad == 0.0:
             l0, l1 = DG[:, 0], DG[:, 1]
         else:
             c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
             l0, l1 = c * DG[:, 0] + s * DG[:, 1], -s * DG[:, 0] + c * DG[:, 1]
         if self.azimuth_model == "cone":
-            cols.append(np.arcsin(np.clip(l1 / rg, -1, 1)))
+            out[:, 2] = np.arcsin(np.clip(l1 / rg, -1, 1))
         else:
-            cols.append(np.arctan2(l1, l0))
+            out[:, 2] = np.arctan2(l1, l0)
         if self.use_elevation:
-            cols.append(np.arctan2(DG[:, 2], np.hypot(DG[:, 0], DG[:, 1])))
-        return np.column_stack(cols)
+            out[:, 3] = np.arctan2(DG[:, 2], np.hypot(DG[:, 0], DG[:, 1]))
+        return out
+
+    def linearise(self, states, step: float = 1e-6) -> None:
+        """Compute :meth:`hx_at` and :meth:`jacobian_numeric` of several states [n] in one
+        :meth:`hx_rows` call (the states and their 2n perturbations stacked) and keep them in the
+        memo; rows are independent in :meth:`hx_rows`, so each result has the bits of its own call.
+        """
+        todo = []
+        for x in states:
+            x = np.asarray(x, float)
+            if ("hx", x.tobytes()) not in self._memo or ((("J", step)), x.tobytes()) not in self._memo:
+                todo.append(x)
+        if not todo:
+            return
+        if len(self._memo) + 2 * len(todo) > 256:
+            self._memo.clear()
+        n = len(todo[0])
+        ds = [step * np.maximum(1.0, np.abs(x)) for x in todo]
+        blocks = []
+        for x, d in zip(todo, ds):
+            E = np.diag(d)
+            blocks += [x[None], x + E, x - E]
+        Z = self.hx_rows(np.concatenate(blocks))
+        for k, (x, d) in enumerate(zip(todo, ds)):
+            z = Z[k * (2 * n + 1):(k + 1) * (2 * n + 1)]
+            hx, J = z[0].copy(), (self.residual(z[1:n + 1], z[n + 1:]) / (2 * d)[:, None]).T
+            for key, out in ((("hx", x.tobytes())), hx), ((("J", step), x.tobytes()), J):
+                out.setflags(write=False)
+                self._memo[key] = out
 
     def hx_at(self, x: np.ndarray) -> np.ndarray:
         """:meth:`hx` of ``x``, computed once per state (read-only result)."""
