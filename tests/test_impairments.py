@@ -352,3 +352,35 @@ def test_a_cfo_estimate_error_commutes_with_deflation(rank):
         left = deflate(compensate_cfo(h, phi), rank, num_iter=300)
         right = compensate_cfo(deflate(h, rank, num_iter=300), phi)
         assert np.max(np.abs(left - right)) <= 1e-9 * np.max(np.abs(h))
+
+
+def test_echo_speckle_keeps_the_mean_power_and_a_coherent_share():
+    """s = sqrt(1 - f) + sqrt(f) w: E[s] = sqrt(1 - f) and E|s|^2 = 1 within Monte Carlo error
+    (n = 200k draws: the standard error of the mean power is 1/sqrt(n) for f = 1), independent
+    across elements, and the same draws for the same (seed, pair, target, cpi)."""
+    f, shape = 0.7, (500, 4, 100)
+    s = imp.echo_speckle(f, 1001, 0, 0, 5, shape)
+    n = s.size
+    assert abs(np.mean(s) - np.sqrt(1 - f)) < 5 * np.sqrt(f / n)
+    assert abs(np.mean(np.abs(s) ** 2) - 1.0) < 5 * np.sqrt(2 * f) / np.sqrt(n) * 2
+    d = s - np.sqrt(1 - f)
+    assert abs(np.mean(d[:, 0] * np.conj(d[:, 1]))) < 5 * f / np.sqrt(d[:, 0].size)  # elements independent
+    assert np.array_equal(s, imp.echo_speckle(f, 1001, 0, 0, 5, shape))
+    assert not np.array_equal(s, imp.echo_speckle(f, 1001, 0, 0, 6, shape))
+
+
+def test_echo_speckle_touches_only_the_echo_and_keeps_stage_keys():
+    em0, cfg0 = _emulator()
+    em1, cfg1 = _emulator(echo_diffuse_fraction=0.5)
+    plain = em0.true_channel(3)[0]
+    assert np.array_equal(em0.true_channel(3, 1001)[0], plain)  # f = 0: no draw, same bits
+    assert np.array_equal(em1.true_channel(3)[0], plain)        # no seed: the deterministic echo
+    static = em0.pairs[0].h_static[:, :, None, :]
+    echo, speckled = plain - static, em1.true_channel(3, 1001)[0] - static
+    # the speckled echo's component along the plain echo keeps sqrt(1 - f) of its amplitude
+    # (64 occasions x 4 x 1 element pairs of independent draws: a loose Monte Carlo bound)
+    ratio = np.vdot(echo, speckled) / np.vdot(echo, echo)
+    assert abs(ratio - np.sqrt(0.5)) < 0.15
+    assert np.mean(np.abs(speckled) ** 2) == pytest.approx(np.mean(np.abs(echo) ** 2), rel=0.3)
+    assert "echo_diffuse_fraction" not in cfg0.impairments.model_dump()
+    assert cfg1.impairments.model_dump()["echo_diffuse_fraction"] == 0.5

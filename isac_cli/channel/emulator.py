@@ -133,19 +133,24 @@ class ChannelEmulator:
         return self.noise_sc_mw / (self.tone_power_mw / num_tx_ports)
 
     # -- per CPI ----------------------------------------------------------------------------
-    def true_channel(self, c: int) -> list[np.ndarray]:
-        """Noise-free channel per pair ``[rx, tx, occ, tone]``."""
+    def true_channel(self, c: int, seed: int | None = None) -> list[np.ndarray]:
+        """Noise-free channel per pair ``[rx, tx, occ, tone]``; with ``seed``, each echo carries
+        its diffuse speckle (``impairments.echo_diffuse_fraction``, a no-op at 0)."""
         t = self.occasion_times(c)
+        f_diffuse = self.cfg.impairments.echo_diffuse_fraction
         hs = []
-        for pc in self.pairs:
+        for k, pc in enumerate(self.pairs):
             static = pc.h_static[:, :, None, :]  # [rx, tx, 1, tone], the same at every occasion
             h = None
-            for traj, rcs in zip(self.trajectories, self.rcs_m2):
+            for j, (traj, rcs) in enumerate(zip(self.trajectories, self.rcs_m2)):
                 pos, _ = traj.state(t)
                 e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m,
                                            self.rx.centre_m, pos, rcs)
+                gain = e.gain
+                if f_diffuse > 0 and seed is not None:
+                    gain = gain * impairments.echo_speckle(f_diffuse, seed, k, j, c, gain.shape)
                 # echo arrays [occ, rx, tx] -> [rx, tx, occ, tone]
-                he = channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], e.gain.transpose(1, 2, 0)[None],
+                he = channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], gain.transpose(1, 2, 0)[None],
                                       self.carrier_hz, pc.tone_hz, pc.ref_delay_s)
                 if h is None:  # static + first echo, out of place (no broadcast copy of the static part)
                     h = np.add(static, he)
@@ -170,7 +175,7 @@ class ChannelEmulator:
         :func:`~isac_cli.phy.preprocess.srs_estimate` turns either into ``H``.
         """
         cfg = self.cfg
-        h_true = self.true_channel(c)
+        h_true = self.true_channel(c, seed)
         t = self.occasion_times(c)
         out = []
         if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:

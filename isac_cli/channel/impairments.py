@@ -59,6 +59,17 @@ attenuates the direct and ground taps of the estimate (``ChannelEmulator._make_p
 ``b``), the rank-1 deflation vector is the dominant eigenvector of ``H H^H`` on span{s, e}; it
 takes a share of the echo only when ``|b| / |a|`` approaches 1 (:func:`rank1_echo_retained`).
 
+Echo speckle (candidate ``cand_speckle`` only, issue 23): the paper's target is a ray-traced
+diffuse sphere whose echo coefficients are re-solved at every simulation step; a coherent sum of
+a few hundred Monte-Carlo diffuse rays per element pair is speckle that decorrelates between
+solves 2 cm apart (one SRS period at 2 m/s). ``echo_diffuse_fraction`` ``f`` models it as a gain
+per occasion, receive and transmit element (:func:`echo_speckle`)
+
+.. math:: s = \\sqrt{1 - f} + \\sqrt{f}\\, w, \\qquad w \\sim \\mathcal{CN}(0, 1)\\ \\text{i.i.d.},
+
+which keeps the echo's mean power (``E|s|^2 = 1``) and leaves ``1 - f`` of it coherent: the
+diffuse share spreads over every Doppler bin at the echo's range and decorrelates the array.
+
 Whole-CPI loss: ``cpi_drop_probability`` (``ChannelEmulator.dropped``) loses a CPI before
 sensing. None of the mechanisms above removes a CPI by itself; a CPI whose echo falls below
 the clutter residual is lost in the detector, which is measured, not imposed.
@@ -75,6 +86,17 @@ from ..constants import SPEED_OF_LIGHT
 
 #: stream names of :func:`~isac_cli.config.rng_for` (stage "channel"); the pair index is appended
 STREAMS = ("timing_cpi", "timing_jitter", "phase_noise", "cfo_jitter")
+#: the echo speckle's stream: ``speckle<pair>_<target>`` (one per pair and target)
+SPECKLE_STREAM = "speckle"
+
+
+def echo_speckle(fraction: float, seed: int, pair: int, target: int, cpi: int, shape: tuple) -> np.ndarray:
+    """Speckle gains ``sqrt(1 - f) + sqrt(f) w`` [shape], ``w`` i.i.d. CN(0, 1) drawn from
+    ``rng_for(seed, "channel", "speckle<pair>_<target>", cpi)``; ``shape`` is the echo gain's
+    ``[occasion, rx, tx]``. Mean power 1: the echo's RCS is unchanged on average."""
+    rng = rng_for(seed, "channel", f"{SPECKLE_STREAM}{pair}_{target}", cpi)
+    w = rng.standard_normal((*shape, 2))
+    return np.sqrt(1.0 - fraction) + np.sqrt(fraction / 2.0) * (w[..., 0] + 1j * w[..., 1])
 
 
 @dataclass(frozen=True)

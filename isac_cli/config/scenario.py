@@ -296,7 +296,7 @@ def impairment_profile(name: str) -> dict:
 
 
 #: ImpairmentConfig fields omitted from its dump (and so from every stage key) at their default
-KEY_NEUTRAL_DEFAULTS = ("static_return_loss_db",)
+KEY_NEUTRAL_DEFAULTS = ("static_return_loss_db", "echo_diffuse_fraction")
 
 
 class ImpairmentConfig(KeyNeutral):
@@ -320,6 +320,10 @@ class ImpairmentConfig(KeyNeutral):
     static_return_loss_db : attenuation of the static return (direct path and ground taps) in the
         estimate [dB]; a candidate mechanism only (cand_capture, issue 23), 0 in every published
         profile
+    echo_diffuse_fraction : share of each echo's power [0, 1] that is redrawn at every SRS
+        occasion and receive element as zero-mean complex Gaussian speckle (the Monte-Carlo
+        diffuse rays of a ray-traced diffuse sphere, re-solved per step); a candidate mechanism
+        only (cand_speckle, issue 23), 0 in every published profile
     rx_gain_sigma_db, rx_phase_sigma_deg : std of each receive chain's static gain [dB] and
         phase [deg] error, drawn once per run
     (mechanisms and closed forms: :mod:`isac_cli.channel.impairments`)
@@ -339,6 +343,7 @@ class ImpairmentConfig(KeyNeutral):
     rx_gain_sigma_db: float = Field(0.0, ge=0.0)
     rx_phase_sigma_deg: float = Field(0.0, ge=0.0)
     static_return_loss_db: float = Field(0.0, ge=0.0)
+    echo_diffuse_fraction: float = Field(0.0, ge=0.0, le=1.0)
 
     key_neutral_fields: ClassVar[tuple[str, ...]] = KEY_NEUTRAL_DEFAULTS
 

@@ -57,6 +57,7 @@ CALIBRATABLE = {
     "cfo_jitter_sigma_hz": (0.01, 50.0),
     "sampling_clock_offset_ppm": (0.01, 1000.0),
     "static_return_loss_db": (1.0, 80.0),
+    "echo_diffuse_fraction": (1e-3, 1.0),
 }
 
 

@@ -124,3 +124,67 @@
   family: CAMPflatBridge
   metric: coasted_shortfall_pct      # 100 - coast-bridged continuity [%]
   rule: {approx: 12.0, rel: about}
+- id: range_rmse_cell
+  quote: "sits at about one 8.0 m resolution cell of (eq. dr) --- slightly above it"
+  file: main.tex
+  line: 1676
+  section: Detection and Tracking Performance (measurement accuracy)
+  family: CAMPflat
+  metric: range_rmse_m        # the excess-range RMSE (CAMPflatRangeR)
+  rule: {between: [8.0, 10.0]}   # at or above one cell, by less than "about" allows (ABOUT_REL)
+- id: range_rate_rmse
+  quote: "the range-rate error over a full transit is 0.89 m/s (N=5), about six times the one-Doppler-cell 0.14 m/s"
+  file: main.tex
+  line: 1538
+  section: Filter Consistency
+  family: CAMPflat
+  metric: range_rate_rmse_mps
+  rule: {approx: 0.89, rel: stated}
+- id: nees_six_fold
+  quote: "NEES, by contrast, averages ?? against an expected 4 --- ??, the state covariance roughly six times smaller than the estimation error"
+  file: main.tex
+  line: 1531
+  section: Filter Consistency
+  family: CAMPflat
+  metric: nees                # pooled NEES of the 4-D state; "six times smaller" read as NEES / 4 ~ 6
+  rule: {approx: 24.0, rel: about}
+- id: cross_range_cell
+  quote: "The cross-range figure is about one 8.0 m range cell, at the measurement floor"
+  file: main.tex
+  line: 1723
+  section: Detection and Tracking Performance (tracking accuracy)
+  family: CAMPflat
+  metric: dy_rmse_m
+  rule: {approx: 8.0, rel: about}
+- id: range_endfire_ratio
+  quote: "the range error grows by 1.34x from broadside toward the low-beta transit ends"
+  file: main.tex
+  line: 1686
+  section: Detection and Tracking Performance (error vs bistatic angle)
+  family: CAMPflat
+  metric: range_endfire_broadside_ratio
+  rule: {approx: 1.34, rel: stated}
+- id: azimuth_endfire_ratio
+  quote: "and the azimuth error by 1.94x (correlations -0.51 and -0.24 over 368 target-matched CPIs)"
+  file: main.tex
+  line: 1688
+  section: Detection and Tracking Performance (error vs bistatic angle)
+  family: CAMPflat
+  metric: azimuth_endfire_broadside_ratio
+  rule: {approx: 1.94, rel: stated}
+- id: range_beta_corr
+  quote: "and the azimuth error by 1.94x (correlations -0.51 and -0.24 over 368 target-matched CPIs)"
+  file: main.tex
+  line: 1688
+  section: Detection and Tracking Performance (error vs bistatic angle)
+  family: CAMPflat
+  metric: range_beta_corr     # correlation of |range error| with the bistatic angle
+  rule: {approx: -0.51, rel: stated}
+- id: azimuth_beta_corr
+  quote: "and the azimuth error by 1.94x (correlations -0.51 and -0.24 over 368 target-matched CPIs)"
+  file: main.tex
+  line: 1688
+  section: Detection and Tracking Performance (error vs bistatic angle)
+  family: CAMPflat
+  metric: azimuth_beta_corr
+  rule: {approx: -0.24, rel: stated}
