@@ -40,15 +40,15 @@ class BistaticModel:
     # and filterpy's own update ask for the same h(x) and H(x) of one predicted state
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def _memoised(self, kind: str, x: np.ndarray, compute):
-        key = (kind, x.tobytes())
-        out = self._memo.get(key)
-        if out is None:
-            if len(self._memo) >= 256:
-                self._memo.clear()
-            out = compute()
-            out.setflags(write=False)  # shared between callers: nobody may change it
-            self._memo[key] = out
+    def _memoised(self, kind, x: np.ndarray, compute):
+        out = self._memo.get((kind, x.tobytes()))
+        return self._store(kind, x, compute()) if out is None else out
+
+    def _store(self, kind, x: np.ndarray, out: np.ndarray) -> np.ndarray:
+        if len(self._memo) >= 256:
+            self._memo.clear()
+        out.setflags(write=False)  # shared between callers: nobody may change it
+        self._memo[(kind, x.tobytes())] = out
         return out
 
     def __getstate__(self):  # the memo is a cache, not state
@@ -115,31 +115,22 @@ class BistaticModel:
 
     def linearise(self, states, step: float = 1e-6) -> None:
         """Compute :meth:`hx_at` and :meth:`jacobian_numeric` of several states [n] in one
-        :meth:`hx_rows` call (the states and their 2n perturbations stacked) and keep them in the
+        :meth:`hx_rows` call (each state and its 2n perturbations stacked) and keep them in the
         memo; rows are independent in :meth:`hx_rows`, so each result has the bits of its own call.
         """
-        todo = []
-        for x in states:
-            x = np.asarray(x, float)
-            if ("hx", x.tobytes()) not in self._memo or ((("J", step)), x.tobytes()) not in self._memo:
-                todo.append(x)
+        todo = [x for x in (np.asarray(v, float) for v in states)
+                if ("hx", x.tobytes()) not in self._memo or (("J", step), x.tobytes()) not in self._memo]
         if not todo:
             return
-        if len(self._memo) + 2 * len(todo) > 256:
+        if len(self._memo) + 2 * len(todo) > 256:  # room for the whole batch
             self._memo.clear()
-        n = len(todo[0])
-        ds = [step * np.maximum(1.0, np.abs(x)) for x in todo]
-        blocks = []
-        for x, d in zip(todo, ds):
-            E = np.diag(d)
-            blocks += [x[None], x + E, x - E]
-        Z = self.hx_rows(np.concatenate(blocks))
-        for k, (x, d) in enumerate(zip(todo, ds)):
-            z = Z[k * (2 * n + 1):(k + 1) * (2 * n + 1)]
-            hx, J = z[0].copy(), (self.residual(z[1:n + 1], z[n + 1:]) / (2 * d)[:, None]).T
-            for key, out in ((("hx", x.tobytes())), hx), ((("J", step), x.tobytes()), J):
-                out.setflags(write=False)
-                self._memo[key] = out
+        rows = [self._perturbed(x, step) for x in todo]
+        Z = self.hx_rows(np.concatenate([np.concatenate([x[None], X]) for x, (_, X) in zip(todo, rows)]))
+        b = 2 * len(todo[0]) + 1
+        for k, (x, (d, _)) in enumerate(zip(todo, rows)):
+            z = Z[k * b:(k + 1) * b]
+            self._store("hx", x, z[0].copy())
+            self._store(("J", step), x, self._central_difference(z[1:], d))
 
     def hx_at(self, x: np.ndarray) -> np.ndarray:
         """:meth:`hx` of ``x``, computed once per state (read-only result)."""
@@ -159,12 +150,21 @@ class BistaticModel:
         return self._memoised(("J", step), x, lambda: self._jacobian_numeric(x, step))
 
     def _jacobian_numeric(self, x: np.ndarray, step: float) -> np.ndarray:
-        # column i is (h(x + e_i) - h(x - e_i)) / (2 e_i), e_i = step max(1, |x_i|) on axis i: the
-        # 2n perturbed states in one :meth:`hx_rows` call (the same bits as n pairs of hx calls)
+        d, X = self._perturbed(x, step)
+        return self._central_difference(self.hx_rows(X), d)
+
+    @staticmethod
+    def _perturbed(x: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+        """Steps ``d_i = step max(1, |x_i|)`` [n] and the 2n states ``[x + d_i e_i; x - d_i e_i]``
+        [2n, n], for one :meth:`hx_rows` call (the same bits as n pairs of hx calls)."""
         d = step * np.maximum(1.0, np.abs(x))
         E = np.diag(d)
-        Z = self.hx_rows(np.concatenate([x + E, x - E]))
-        n = len(x)
+        return d, np.concatenate([x + E, x - E])
+
+    def _central_difference(self, Z: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Column i of ``dh/dx`` [dim_z, n]: ``(h(x + d_i e_i) - h(x - d_i e_i)) / (2 d_i)`` from
+        the :meth:`_perturbed` rows' measurements ``Z`` [2n, dim_z]."""
+        n = len(d)
         return (self.residual(Z[:n], Z[n:]) / (2 * d)[:, None]).T
 
     def jacobian_analytic(self, x: np.ndarray) -> np.ndarray:
