@@ -317,7 +317,8 @@ def _level_counts(slab: np.ndarray, levels: np.ndarray, w: CfarWindow, n: int, n
     return c.reshape(nd, n, -1)[..., :len(levels)].astype(np.int64).transpose(1, 2, 0)
 
 
-def os_statistic_slab(slab: np.ndarray, w: CfarWindow, k: int, n: int, nd: int) -> np.ndarray:
+def os_statistic_slab(slab: np.ndarray, w: CfarWindow, k: int, n: int, nd: int,
+                      backend: CfarBackend | None = None) -> np.ndarray:
     """Exact k-th smallest ring value of the ``n x nd`` cells of a padded slab: [n, nd], slab dtype.
 
     Cell (i, c) is centred at slab cell (t_r + i, t_d + c), as in :func:`_packed_level_counts`.
@@ -329,6 +330,8 @@ def os_statistic_slab(slab: np.ndarray, w: CfarWindow, k: int, n: int, nd: int) 
     (no window is gathered or partitioned). The value is a slab element, so it is the one
     ``np.partition`` of the ring gives, bit for bit. L only balances the two costs (counts grow
     with L, the walk with M/L). A slab with a non-finite value falls back to the partition.
+    ``backend`` (see :func:`os_backend`): the compiled kernel
+    (:func:`~isac_cli.phy.cfar_kernels.os_select`, same ladder, same walk, same values) or numpy.
     """
     R, D = slab.shape
     if not np.isfinite(slab).all():
@@ -341,6 +344,11 @@ def os_statistic_slab(slab: np.ndarray, w: CfarWindow, k: int, n: int, nd: int) 
     num_levels = max(1, int(1.5 * np.sqrt(M)))
     lv = np.unique(sv[(np.arange(num_levels) * M) // num_levels])  # equal-rank steps; ties merge
     starts = np.searchsorted(sv, lv, side="left")  # sorted index of each bracket's first cell
+    kernel = os_kernel(backend, "os_select") if w.num_ref < 2 ** 16 else None
+    if kernel is not None:
+        pr, pc = np.divmod(order.astype(np.int32), np.int32(D))
+        return kernel(slab, sv, pr, pc, starts.astype(np.int64), k, n, nd, w.train_r, w.train_d,
+                      w.guard_r, w.guard_d, _workspace((R + 1, D + 1, len(lv))))
     ends = np.append(starts[1:], M)
     pr, pd = np.divmod(order, D)
     key = (pr * (2 * D) + pd).astype(np.int32)  # sorted slab cell -> (row, col) flat in a [., 2D] table
@@ -419,15 +427,17 @@ def _workspace(shape: tuple[int, int, int]) -> np.ndarray:
     return ws
 
 
-def os_kernel(backend: CfarBackend | None):
-    """The compiled decision kernel when the backend is numba and it loads, else None (numpy).
+def os_kernel(backend: CfarBackend | None, name: str = "os_decide"):
+    """The compiled kernel ``name`` of :mod:`~isac_cli.phy.cfar_kernels` (the decisions
+    ``os_decide`` or the exact statistic ``os_select``) when the backend is numba and it loads,
+    else None (numpy).
 
     ``auto`` falls back to numpy, with one warning, if numba is installed but cannot be
     imported (e.g. built for another numpy); an explicit ``numba`` raises instead."""
     if os_backend(backend) != "numba":
         return None
     try:
-        from .cfar_kernels import os_decide
+        from . import cfar_kernels
     except Exception as exc:  # an installed but broken numba
         reason = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
         if (backend or os.environ.get(BACKEND_ENV, "auto")) == "numba":
@@ -438,7 +448,7 @@ def os_kernel(backend: CfarBackend | None):
             warnings.warn(f"numba does not load ({reason}); OS-CFAR uses the numpy path (same decisions)")
             _KERNEL_FAILED.append(reason)
         return None
-    return os_decide
+    return getattr(cfar_kernels, name)
 
 
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,

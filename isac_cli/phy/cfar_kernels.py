@@ -41,18 +41,10 @@ def _ring_count_below(slab, i, c, th, hr, hd, e0, e1, f0, f1):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
-    """Exact OS-CFAR decisions ``#(ring < t) >= k``: bool [n, nd].
-
-    slab : float [n + 2 t_r, nd + 2 t_d], the padded (circular) power slab; cell (i, c) is centred
-    at slab cell (t_r + i, t_d + c). levels : sorted, slab dtype [L]. t : float64 [n, nd], the
-    cells' thresholds ``P / alpha``. S : uint16 [R + 1, D' + 1, L], a workspace for the
-    summed-area table of ``#(v < L_j)`` modulo 2^16 (a ring count is below 2^16, so box
-    differences taken modulo 2^16 are exact); every entry is written here (no allocation of
-    ~1 MB per call: its page faults cost as much as the table).
-    """
+def _level_sat(slab, levels, S):
+    """Summed-area table of ``#(v < L_j)`` modulo 2^16 into S [R + 1, D + 1, L] (level axis
+    innermost; every entry written)."""
     R, Dp = slab.shape
-    n, nd = t.shape
     L = levels.shape[0]
     S[0, :, :] = 0
     S[:, 0, :] = 0
@@ -64,6 +56,22 @@ def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
             for j in range(L):
                 run[j] += v < levels[j]
                 S[r + 1, c + 1, j] = S[r, c + 1, j] + run[j]
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
+    """Exact OS-CFAR decisions ``#(ring < t) >= k``: bool [n, nd].
+
+    slab : float [n + 2 t_r, nd + 2 t_d], the padded (circular) power slab; cell (i, c) is centred
+    at slab cell (t_r + i, t_d + c). levels : sorted, slab dtype [L]. t : float64 [n, nd], the
+    cells' thresholds ``P / alpha``. S : uint16 [R + 1, D' + 1, L], a workspace for the
+    summed-area table of ``#(v < L_j)`` modulo 2^16 (a ring count is below 2^16, so box
+    differences taken modulo 2^16 are exact); every entry is written here (no allocation of
+    ~1 MB per call: its page faults cost as much as the table).
+    """
+    n, nd = t.shape
+    L = levels.shape[0]
+    _level_sat(slab, levels, S)
     hr = 2 * train_r + 1
     hd = 2 * train_d + 1
     g0r = train_r - guard_r
@@ -95,3 +103,61 @@ def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
                     th_s = np.nextafter(th_s, slab.dtype.type(np.inf))
                 det[i, c] = _ring_count_below(slab, i, c, th_s, hr, hd, e0, e1, f0, f1) >= k
     return det
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def os_select(slab, sv, pos_r, pos_c, starts, k, n, nd, train_r, train_d, guard_r, guard_d, S):
+    """Exact k-th smallest ring value of the ``n x nd`` cells of a padded slab: [n, nd], slab dtype.
+
+    The compiled form of :func:`isac_cli.phy.cfar.os_statistic_slab` (bracket, then select):
+    ``sv`` [M] the slab's values sorted ascending, ``pos_r``/``pos_c`` int32 [M] the slab row
+    and column of each; ``starts`` int64 [L] the sorted index of each level's first value
+    (``L_j = sv[starts[j]]``, ``starts[0] = 0``, increasing, so ``v < L_j`` iff v sorts before
+    ``starts[j]``). The ring counts at the levels (summed-area table S, uint16 [R + 1, D + 1, L],
+    as in :func:`os_decide`) give each cell its bracket ``[L_j, L_j+1)`` and the count ``c_j``
+    below it by binary search; ``X_(k)`` is the ``(k - c_j)``-th sorted bracket value that lies
+    in the cell's ring. The slab must be finite (the caller falls back otherwise). Returned
+    values are slab elements, so they equal ``np.partition`` of the ring bit for bit.
+    """
+    M = sv.shape[0]
+    L = starts.shape[0]
+    levels = np.empty(L, slab.dtype)
+    for j in range(L):
+        levels[j] = sv[starts[j]]
+    _level_sat(slab, levels, S)
+    hr = 2 * train_r + 1
+    hd = 2 * train_d + 1
+    g0r = train_r - guard_r
+    g0d = train_d - guard_d
+    out = np.empty((n, nd), slab.dtype)
+    for i in range(n):
+        e0 = i + g0r
+        e1 = e0 + 2 * guard_r + 1
+        for c in range(nd):
+            f0 = c + g0d
+            f1 = f0 + 2 * guard_d + 1
+            lo = 0
+            hi = L  # levels with a ring count below k: [0, lo) (level 0 is the minimum: count 0)
+            while lo < hi:
+                j = (lo + hi) // 2
+                outer = np.int64(S[i + hr, c + hd, j]) - S[i, c + hd, j] - S[i + hr, c, j] + S[i, c, j]
+                inner = np.int64(S[e1, f1, j]) - S[e0, f1, j] - S[e1, f0, j] + S[e0, f0, j]
+                if ((outer - inner) & 0xFFFF) < k:
+                    lo = j + 1
+                else:
+                    hi = j
+            jb = lo - 1
+            outer = np.int64(S[i + hr, c + hd, jb]) - S[i, c + hd, jb] - S[i + hr, c, jb] + S[i, c, jb]
+            inner = np.int64(S[e1, f1, jb]) - S[e0, f1, jb] - S[e1, f0, jb] + S[e0, f0, jb]
+            need = k - ((outer - inner) & 0xFFFF)
+            stop = starts[jb + 1] if jb + 1 < L else M
+            cnt = 0
+            for s in range(starts[jb], stop):
+                r = pos_r[s]
+                d = pos_c[s]
+                if i <= r < i + hr and c <= d < c + hd and not (e0 <= r < e1 and f0 <= d < f1):
+                    cnt += 1
+                    if cnt == need:
+                        out[i, c] = sv[s]
+                        break
+    return out
