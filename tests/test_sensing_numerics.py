@@ -252,6 +252,20 @@ def test_bench_compares_each_stage_with_its_own_floor():
     assert (r["numpy_stage"] is None) == (r["os_backend"] == "numpy")
 
 
+def test_bench_timing_order_flips_every_round():
+    """Stage and floor (and the sensing bench's functions) swap places each round, so neither
+    always runs second on caches the other warmed."""
+    from isac_cli.bench import _timings
+    from isac_cli.bench.stages import Pair, alternate
+
+    calls = []
+    alternate([Pair("x", lambda: calls.append("s"), lambda: calls.append("f"), "-")], repeat=4)
+    assert "".join(calls) == "sf" + "sf" "fs" "sf" "fs"  # warm-up, then ABBA rounds
+    calls.clear()
+    _timings({"a": lambda: calls.append("a"), "b": lambda: calls.append("b"), "c": lambda: calls.append("c")}, 3)
+    assert "".join(calls) == "abc" + "abc" "cba" "abc"
+
+
 def test_stage_bench_puts_every_stage_beside_a_floor():
     """`isac bench` covers the channel at both fidelities, the codec and the tracker (GNN, JPDA):
     each row's ratio statistics are of the per-round ratios, and MET follows its median."""

@@ -44,12 +44,15 @@ TARGET_RATIO = 2.0
 
 
 def _timings(fns: dict, repeat: int) -> dict[str, np.ndarray]:
-    """Per-function wall times [s] over ``repeat`` rounds, the functions run in turn each round."""
+    """Per-function wall times [s] over ``repeat`` rounds, the functions run in turn each round,
+    in reverse order every other round (a function run after another on the same inputs finds
+    the caches warm: no fixed order favours one)."""
     for f in fns.values():  # warm-up (caches, DFT matrices, allocator)
         f()
     ts = {name: [] for name in fns}
-    for _ in range(repeat):
-        for name, f in fns.items():
+    items = list(fns.items())
+    for i in range(repeat):
+        for name, f in (items if i % 2 == 0 else items[::-1]):
             t0 = time.perf_counter()
             f()
             ts[name].append(time.perf_counter() - t0)

@@ -4,7 +4,10 @@ A *floor* is the arithmetic a stage cannot avoid, done alone on the same inputs;
 stage / floor says how much the stage spends beyond it. Stage and floor are timed in
 alternation (so machine drift hits both), ``repeat`` rounds, and the ratio is taken per round:
 its minimum, median and maximum are reported with the load average. A stage meets its target
-when its median ratio does.
+when its median ratio does. The order within a round flips every round (stage then floor, then
+floor then stage): whichever runs second reuses the caches the first warmed on the same inputs
+(measured: the gated sensing floor is 2.24 ms second and 2.70 ms first), so a fixed order would
+favour one side.
 
 * **channel, estimate fidelity** (flat-LOS transit, one CPI, one pair): the stage is
   :meth:`~isac_cli.channel.emulator.ChannelEmulator.cpi`. Floor: the per-path, per-element
@@ -77,17 +80,28 @@ def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
         p.stage(), p.floor()
     ts = {p.name: ([], []) for p in pairs}
     units = {p.name: [] for p in pairs}  # per-unit times [s] of a stage that reports them
-    for _ in range(repeat):
+    for i in range(repeat):
         for p in pairs:
-            t0 = time.perf_counter()
-            got = p.stage()
-            t1 = time.perf_counter()
+            # ABBA: the one run second finds the caches warm from the same inputs, so the
+            # order flips every round (stage first, then floor first)
+            if i % 2 == 0:
+                t0 = time.perf_counter()
+                got = p.stage()
+                t1 = time.perf_counter()
+                p.floor()
+                t2 = time.perf_counter()
+                s_t, f_t = t1 - t0, t2 - t1
+            else:
+                t0 = time.perf_counter()
+                p.floor()
+                t1 = time.perf_counter()
+                got = p.stage()
+                t2 = time.perf_counter()
+                s_t, f_t = t2 - t1, t1 - t0
             if isinstance(got, np.ndarray) and len(got) == p.num_units > 1:
                 units[p.name].append(got)
-            p.floor()
-            t2 = time.perf_counter()
-            ts[p.name][0].append(t1 - t0)
-            ts[p.name][1].append(t2 - t1)
+            ts[p.name][0].append(s_t)
+            ts[p.name][1].append(f_t)
     out = []
     for p in pairs:
         s, f = (np.asarray(v) for v in ts[p.name])
