@@ -177,6 +177,11 @@ def test_a_numba_that_does_not_load_falls_back_to_numpy_or_fails_if_asked_for(mo
     assert np.array_equal(got, _os_brute(p, rows, w, k, 1.0))
     with pytest.raises(RuntimeError, match="numba does not load"):
         cf.os_detect(p, rows, w, k, 1.0, backend="numba")
+    slab = cf._slab(p, rows, w)  # the exact statistic falls back the same way
+    assert np.array_equal(cf.os_statistic_slab(slab, w, k, len(rows), 16, backend="auto"),
+                          cf.os_statistic_slab(slab, w, k, len(rows), 16, backend="numpy"))
+    with pytest.raises(RuntimeError, match="numba does not load"):
+        cf.os_statistic_slab(slab, w, k, len(rows), 16, backend="numba")
 
 
 def test_os_detect_exact_when_the_uint16_count_table_wraps(cfar_backend):

@@ -437,7 +437,7 @@ def os_kernel(backend: CfarBackend | None, name: str = "os_decide"):
     if os_backend(backend) != "numba":
         return None
     try:
-        from . import cfar_kernels
+        from .cfar_kernels import os_decide, os_select
     except Exception as exc:  # an installed but broken numba
         reason = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
         if (backend or os.environ.get(BACKEND_ENV, "auto")) == "numba":
@@ -448,7 +448,7 @@ def os_kernel(backend: CfarBackend | None, name: str = "os_decide"):
             warnings.warn(f"numba does not load ({reason}); OS-CFAR uses the numpy path (same decisions)")
             _KERNEL_FAILED.append(reason)
         return None
-    return getattr(cfar_kernels, name)
+    return {"os_decide": os_decide, "os_select": os_select}[name]
 
 
 def os_detect(p: np.ndarray, rows: np.ndarray, w: CfarWindow, k: int, alpha: float,
