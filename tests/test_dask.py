@@ -77,6 +77,10 @@ def test_a_killed_worker_s_runs_are_rescheduled(tmp_path):
     out = tmp_path / "dask"
     jobs = plan(load_campaign(m), out)
     client, cluster = dask_executor.connect("local", 2)
+    import dask
+
+    # the local workers run without the statistical profiler (connect's config reaches them)
+    assert set(client.run(lambda: dask.config.get("distributed.worker.profile.enabled")).values()) == {False}
     killed = []
 
     def kill_one_worker():  # as soon as a sensing stage is being computed: a worker busy with a run
@@ -102,13 +106,18 @@ def test_a_killed_worker_s_runs_are_rescheduled(tmp_path):
 
 
 @pytest.mark.parametrize("num_jobs,num_workers", [(0, 2), (1, 2), (7, 2), (8, 2), (75, 2), (75, 3), (9, 16)])
-def test_chunks_cover_each_job_once_in_order_and_balanced(num_jobs, num_workers):
-    from isac_cli.campaign.dask_executor import TASKS_PER_WORKER, chunks
+def test_chunks_cover_each_job_once_in_order_and_shrink_to_single_runs(num_jobs, num_workers):
+    from isac_cli.campaign.dask_executor import GUIDED_SHARE, chunks
 
     jobs = list(range(num_jobs))
     got = chunks(jobs, num_workers)
     assert [j for c in got for j in c] == jobs
-    assert len(got) == min(num_jobs, num_workers * TASKS_PER_WORKER)
-    if got:
-        sizes = [len(c) for c in got]
-        assert min(sizes) >= 1 and max(sizes) - min(sizes) <= 1
+    sizes = [len(c) for c in got]
+    assert all(a >= b >= 1 for a, b in zip(sizes, sizes[1:]))  # non-increasing, none empty
+    div = GUIDED_SHARE * num_workers
+    left = num_jobs
+    for s in sizes:  # each takes ceil(left / (share * workers)) of what is left
+        assert s == -(-left // div)
+        left -= s
+    if num_jobs >= div:  # the wave ends on single runs, one per worker at least, in fewer tasks than runs
+        assert sizes[-num_workers:] == [1] * num_workers and len(got) < num_jobs

@@ -2,8 +2,8 @@
 
 Optional (``pip install 'isac[dask]'``). Same contract as :func:`executor.run_jobs`: each
 task executes a chunk of jobs in turn (runs with their family nodes, or campaign pooled nodes;
-at most :data:`TASKS_PER_WORKER` tasks per worker and wave, so small runs do not each pay a
-scheduler round trip), the first
+guided chunks, large first and single runs last, so small runs do not each pay a scheduler
+round trip and the workers finish a wave together), the first
 run of each shared sensing key goes in a first wave, pooled nodes in the last, ``on_done(job, status)`` is called on the client as runs finish. The
 workers must see ``--out`` at the same absolute path (a shared filesystem); the run and
 cache-entry ``flock`` locks keep two workers (or a worker and a local ``isac run``) from
@@ -32,22 +32,21 @@ def _execute_on_worker(jobs: list, force: bool, fresh: frozenset) -> list:
     return out
 
 
-# Tasks per worker and wave: enough for the scheduler to balance uneven runs, few enough that
-# the per-task cost (submission, pickling, a scheduler round trip: ~0.1-0.3 s on a LocalCluster)
-# stays small beside a 1-2 s run.
-TASKS_PER_WORKER = 4
+# Guided chunks: each takes 1/GUIDED_SHARE of the jobs left per worker (at least one), so a wave
+# starts with large chunks (few scheduler round trips, ~0.1-0.3 s each on a LocalCluster) and
+# ends with single runs that even out the workers' finishing times (runs differ in cost: one
+# that computes a sensing node against one that reuses it).
+GUIDED_SHARE = 2
 
 
-def chunks(batch: list, num_workers: int, per_worker: int = TASKS_PER_WORKER) -> list[list]:
-    """Split one wave into at most ``num_workers * per_worker`` contiguous chunks of near-equal
-    length (every job once, in order)."""
-    n = max(1, min(len(batch), num_workers * per_worker))
-    size, extra = divmod(len(batch), n)
-    out, i = [], 0
-    for c in range(n):
-        step = size + (c < extra)
-        if step:
-            out.append(batch[i:i + step])
+def chunks(batch: list, num_workers: int, share: int = GUIDED_SHARE) -> list[list]:
+    """Split one wave into contiguous chunks of non-increasing length (every job once, in order):
+    each chunk holds ``ceil(left / (share * num_workers))`` of the jobs still left."""
+    out, i, n = [], 0, len(batch)
+    div = max(1, share * max(1, num_workers))
+    while i < n:
+        step = -(-(n - i) // div)
+        out.append(batch[i:i + step])
         i += step
     return out
 
@@ -67,7 +66,10 @@ def connect(scheduler: str, n_workers: int = 2):
     # threshold turns off glibc's dynamic mmap threshold, so every temporary above 128 KiB is
     # an mmap/munmap with fresh page faults: a flat-LOS run's channel stage took 1.35x as long
     # (and 2.4x the system time) as in the process pool. The local workers keep glibc's default.
-    with _sigint_blocked(), dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    # The worker's statistical profiler (a stack sample of every thread each 10 ms, for Dask's
+    # dashboard, which a local run does not open) is off.
+    with _sigint_blocked(), dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                                             "distributed.worker.profile.enabled": False}):
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
     return Client(cluster), cluster
