@@ -84,20 +84,14 @@ def alternate(pairs: list[Pair], repeat: int) -> list[dict]:
         for p in pairs:
             # ABBA: the one run second finds the caches warm from the same inputs, so the
             # order flips every round (stage first, then floor first)
-            if i % 2 == 0:
+            for fn in ((p.stage, p.floor) if i % 2 == 0 else (p.floor, p.stage)):
                 t0 = time.perf_counter()
-                got = p.stage()
-                t1 = time.perf_counter()
-                p.floor()
-                t2 = time.perf_counter()
-                s_t, f_t = t1 - t0, t2 - t1
-            else:
-                t0 = time.perf_counter()
-                p.floor()
-                t1 = time.perf_counter()
-                got = p.stage()
-                t2 = time.perf_counter()
-                s_t, f_t = t2 - t1, t1 - t0
+                r = fn()
+                dt = time.perf_counter() - t0
+                if fn is p.stage:
+                    got, s_t = r, dt
+                else:
+                    f_t = dt
             if isinstance(got, np.ndarray) and len(got) == p.num_units > 1:
                 units[p.name].append(got)
             ts[p.name][0].append(s_t)

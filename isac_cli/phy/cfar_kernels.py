@@ -58,6 +58,30 @@ def _level_sat(slab, levels, S):
                 S[r + 1, c + 1, j] = S[r, c + 1, j] + run[j]
 
 
+@njit(cache=True, nogil=True, boundscheck=False, inline="always")
+def _sat_ring_count(S, i, c, j, hr, hd, e0, e1, f0, f1):
+    """#(ring < L_j) of the window with top-left corner (i, c) from the summed-area table S:
+    the outer box less the guard box, modulo 2^16 (exact: a ring count is below 2^16)."""
+    outer = np.int64(S[i + hr, c + hd, j]) - S[i, c + hd, j] - S[i + hr, c, j] + S[i, c, j]
+    inner = np.int64(S[e1, f1, j]) - S[e0, f1, j] - S[e1, f0, j] + S[e0, f0, j]
+    return (outer - inner) & 0xFFFF
+
+
+@njit(cache=True, nogil=True, boundscheck=False, inline="always")
+def _levels_below_k(S, i, c, hr, hd, e0, e1, f0, f1, k, L):
+    """The number of levels whose ring count is below ``k`` (counts grow with the level), by
+    binary search over the table's L levels."""
+    lo = 0
+    hi = L
+    while lo < hi:
+        j = (lo + hi) // 2
+        if _sat_ring_count(S, i, c, j, hr, hd, e0, e1, f0, f1) < k:
+            lo = j + 1
+        else:
+            hi = j
+    return lo
+
+
 @njit(cache=True, nogil=True, boundscheck=False)
 def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
     """Exact OS-CFAR decisions ``#(ring < t) >= k``: bool [n, nd].
@@ -83,16 +107,7 @@ def os_decide(slab, levels, t, k, train_r, train_d, guard_r, guard_d, S):
         for c in range(nd):
             f0 = c + g0d
             f1 = f0 + 2 * guard_d + 1
-            lo = 0
-            hi = L  # the number of levels whose ring count is below k lies in [lo, hi]
-            while lo < hi:
-                j = (lo + hi) // 2
-                outer = np.int64(S[i + hr, c + hd, j]) - S[i, c + hd, j] - S[i + hr, c, j] + S[i, c, j]
-                inner = np.int64(S[e1, f1, j]) - S[e0, f1, j] - S[e1, f0, j] + S[e0, f0, j]
-                if ((outer - inner) & 0xFFFF) < k:
-                    lo = j + 1
-                else:
-                    hi = j
+            lo = _levels_below_k(S, i, c, hr, hd, e0, e1, f0, f1, k, L)
             th = t[i, c]
             if lo < L and th >= levels[lo]:
                 det[i, c] = True  # X_(k) < L_lo <= t
@@ -136,20 +151,9 @@ def os_select(slab, sv, pos_r, pos_c, starts, k, n, nd, train_r, train_d, guard_
         for c in range(nd):
             f0 = c + g0d
             f1 = f0 + 2 * guard_d + 1
-            lo = 0
-            hi = L  # levels with a ring count below k: [0, lo) (level 0 is the minimum: count 0)
-            while lo < hi:
-                j = (lo + hi) // 2
-                outer = np.int64(S[i + hr, c + hd, j]) - S[i, c + hd, j] - S[i + hr, c, j] + S[i, c, j]
-                inner = np.int64(S[e1, f1, j]) - S[e0, f1, j] - S[e1, f0, j] + S[e0, f0, j]
-                if ((outer - inner) & 0xFFFF) < k:
-                    lo = j + 1
-                else:
-                    hi = j
-            jb = lo - 1
-            outer = np.int64(S[i + hr, c + hd, jb]) - S[i, c + hd, jb] - S[i + hr, c, jb] + S[i, c, jb]
-            inner = np.int64(S[e1, f1, jb]) - S[e0, f1, jb] - S[e1, f0, jb] + S[e0, f0, jb]
-            need = k - ((outer - inner) & 0xFFFF)
+            # level 0 is the slab's minimum (count 0 < k), so the bracket index jb is >= 0
+            jb = _levels_below_k(S, i, c, hr, hd, e0, e1, f0, f1, k, L) - 1
+            need = k - _sat_ring_count(S, i, c, jb, hr, hd, e0, e1, f0, f1)
             stop = starts[jb + 1] if jb + 1 < L else M
             cnt = 0
             for s in range(starts[jb], stop):
