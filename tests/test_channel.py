@@ -112,6 +112,17 @@ def test_two_ues_separated_by_comb(flat_scene):
     assert not np.allclose(h[0], h[1])
 
 
+def test_ues_on_shared_resource_elements_are_refused(flat_scene):
+    # the manifest refuses a shared comb; the grid refuses tones that land on another UE's, even
+    # where that UE's channel happens to be zero
+    em = ChannelEmulator(run_config(), flat_scene)
+    pc = em.pairs[0]
+    h = np.zeros_like(em.true_channel(0)[0][:, 0])
+    with pytest.raises(ValueError, match="share SRS resource elements"):
+        waveform_grid([h, h], [pc.sequence] * 2, [pc.subcarriers, pc.subcarriers[::3]], em.tone_power_mw,
+                      em.noise_sc_mw, None, OutputStage("none"), fft_size=1536, cp_len=108, num_prb=106)
+
+
 @pytest.mark.parametrize("fidelity", ["estimate", "waveform"])
 def test_noise_level_matches_link_budget(flat_scene, fidelity):
     cfg = run_config(channel=dict(fidelity=fidelity, output_stage=dict(kind="agc")),

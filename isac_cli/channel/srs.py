@@ -154,7 +154,11 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
     the occasion's stretch of the uplink stream but that are not generated here (the PUSCH
     symbols, :func:`isac_cli.channel.uplink.gaussian_peak`); it enters the running peak.
     """
-    peak = np.max(np.maximum(np.abs(x.real), np.abs(x.imag)), axis=(0, 2))  # [occ]
+    # one pass per step over the interleaved (re, im) float view: max(|re|, |im|) is the max of
+    # |v| over both components, and both components are scaled, rounded and clipped alike
+    xf = np.ascontiguousarray(x, complex).view(np.float64)  # [rx, occ, 2 sample]
+    mag = np.abs(xf)
+    peak = np.max(mag, axis=(0, 2))  # [occ]
     n_occ = x.shape[1]
     if stage.kind == "none":
         return OutputResult(x, np.zeros(0), 0, 0.0, peak)
@@ -167,20 +171,20 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
     else:
         raise ValueError(f"unknown output stage {stage.kind!r}")
     gb = g[None, :, None]
-    xr, xi = x.real * gb, x.imag * gb
-    yr, yi = np.rint(xr), np.rint(xi)
+    xs = np.multiply(xf, gb)  # [LSB]
+    yq = np.rint(xs)
     lim = stage.full_scale
-    clipped = int(sum(np.count_nonzero(a > lim) + np.count_nonzero(a < -lim) for a in (yr, yi)))
-    np.clip(yr, -lim - 1, lim, out=yr)
-    np.clip(yi, -lim - 1, lim, out=yi)
-    np.subtract(xr, yr, out=xr)  # minus the rounding + clipping error [LSB]
-    np.subtract(xi, yi, out=xi)
-    err = np.einsum("ros,ros->o", xr, xr) + np.einsum("ros,ros->o", xi, xi)  # per occasion [LSB^2]
+    np.abs(yq, out=mag)  # |y| > FS: above FS or below -FS (the word's -FS - 1 counts as clipped)
+    clipped = int(np.count_nonzero(mag > lim))
+    np.clip(yq, -lim - 1, lim, out=yq)
+    np.subtract(xs, yq, out=xs)  # minus the rounding + clipping error [LSB]
+    # per occasion [LSB^2], the in-phase sum plus the quadrature sum, each over a contiguous
+    # component array (einsum's summation order depends on the strides)
+    er, ei = np.ascontiguousarray(xs[..., 0::2]), np.ascontiguousarray(xs[..., 1::2])
+    err = np.einsum("ros,ros->o", er, er) + np.einsum("ros,ros->o", ei, ei)
     q = float(np.sum(err / g**2) / x.size)
-    y = np.empty(x.shape, complex)
-    np.divide(yr, gb, out=y.real)
-    np.divide(yi, gb, out=y.imag)
-    return OutputResult(y, g, clipped, q, peak)
+    np.divide(yq, gb, out=yq)
+    return OutputResult(yq.view(complex), g, clipped, q, peak)
 
 
 def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, int]:
@@ -229,16 +233,26 @@ def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers:
     grid = np.zeros((n_rx, n_occ, fft_size), complex)
     bins = []
     amp = np.sqrt(tone_power_mw)
+    used = np.zeros(fft_size, bool)  # the subcarriers a UE's SRS already occupies
     for h, s, sc in zip(h_true, seqs, subcarriers):
         b = (sc - centre) % fft_size
-        if np.any(np.abs(grid[..., b]) > 0):
+        if np.any(used[b]):
             raise ValueError("two UEs share SRS resource elements; use distinct comb offsets")
-        grid[..., b] += h * (amp * s)
+        used[b] = True
+        grid[..., b] = h * (amp * s)
         bins.append(b)
-    x = np.fft.ifft(grid, axis=-1, norm="ortho")
-    x = np.concatenate([x[..., -cp_len:], x], axis=-1)  # cyclic prefix
+    x = np.empty((n_rx, n_occ, cp_len + fft_size), complex)
+    x[..., cp_len:] = np.fft.ifft(grid, axis=-1, norm="ortho")
+    x[..., :cp_len] = x[..., fft_size:]  # cyclic prefix
     if rng is not None and noise_sc_mw > 0:
-        x = x + np.sqrt(noise_sc_mw / 2) * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
+        # x + s (a + j b), a then b, added per component in place (the same sums, bit for bit)
+        s_ = np.sqrt(noise_sc_mw / 2)
+        a = rng.standard_normal(x.shape)
+        a *= s_
+        x.real += a
+        rng.standard_normal(x.shape, out=a)
+        a *= s_
+        x.imag += a
     res = output_stage_detail(x, stage, other_peak)
     yf = np.fft.fft(res.y[..., cp_len:], axis=-1, norm="ortho")
     return [SrsGrid(yf, b, amp * s) for b, s in zip(bins, seqs)], res

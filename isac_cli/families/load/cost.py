@@ -67,14 +67,25 @@ def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
         def synth():
             g = np.zeros((h.shape[0], h.shape[1], num.fft_size), complex)
             g[..., b] = h * (amp * pc.sequence)
-            x = np.fft.ifft(g, axis=-1, norm="ortho")
-            return np.concatenate([x[..., -num.cp_length:], x], axis=-1)
+            x = np.empty((h.shape[0], h.shape[1], num.cp_length + num.fft_size), complex)
+            x[..., num.cp_length:] = np.fft.ifft(g, axis=-1, norm="ortho")
+            x[..., :num.cp_length] = x[..., num.fft_size:]
+            return x
 
         ms, x = _cpu(synth, 1)
         add("SRS OFDM synthesis (RE map, IFFT, CP)", ms)
         rng = rng_for(seed, "channel", "noise", c)
         s_ = np.sqrt(em.noise_sc_mw / 2)
-        ms, x = _cpu(lambda: x + s_ * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)), 1)
+        def noise():
+            a = rng.standard_normal(x.shape)
+            a *= s_
+            x.real += a
+            rng.standard_normal(x.shape, out=a)
+            a *= s_
+            x.imag += a
+            return x
+
+        ms, x = _cpu(noise, 1)
         add("thermal noise on the SRS symbols", ms)
         other = None
         if cfg.channel.uplink is not None:
