@@ -761,6 +761,9 @@ def calibrate_cfar(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output r
 
 
 def main():  # console-script entry point
+    from .process import tune_gc
+
+    tune_gc()
     app()
 
 

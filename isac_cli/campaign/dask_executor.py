@@ -18,13 +18,16 @@ from __future__ import annotations
 import logging
 import uuid
 
+from ..process import tune_gc
 from .executor import _keys_of, _sigint_blocked, batches
 
 LOCAL = "local"
 
 
 def _execute_on_worker(jobs: list, force: bool, fresh: frozenset) -> list:
-    """Execute a chunk of jobs in turn on one worker: ``[(status, counts)]`` in the chunk's order."""
+    """Execute a chunk of jobs in turn on one worker: ``[(status, counts)]`` in the chunk's order
+    (the worker's garbage collector tuned as in the console script, :mod:`isac_cli.process`)."""
+    tune_gc()
     out = []
     for job in jobs:
         counts: dict = {}

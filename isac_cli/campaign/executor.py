@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
+from ..process import tune_gc
 from .manifest import Campaign, RunConfig
 from ..plugins import METRICS_PREFIX
 from .stages import STAGES, TIMING_ARTIFACTS, family_nodes, family_run_data, node_keys, run_stage, stage_keys
@@ -267,7 +268,10 @@ def _watch_parent(parent: int) -> None:
 
 def _worker_init(parent: int) -> None:
     """Pool worker setup: Ctrl-C is the parent's business (it cancels and terminates the pool);
-    SIGTERM unwinds; and the worker exits if its parent dies, even by SIGKILL."""
+    SIGTERM unwinds; and the worker exits if its parent dies, even by SIGKILL. The garbage
+    collector is tuned as in the console script (:mod:`isac_cli.process`) before the first job's
+    imports."""
+    tune_gc()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="isac-parent-watch").start()
