@@ -227,3 +227,19 @@ def test_rescale_elevation_is_a_mis_stated_row_spacing():
     assert np.allclose(np.sin(np.radians(e2)), 0.9 * np.sin(np.radians(el)))
     u_y = np.sin(np.radians(az)) * np.cos(np.radians(el))
     assert np.allclose(np.sin(np.radians(a2)) * np.cos(np.radians(e2)), u_y)  # the column ramp is unchanged
+
+
+def test_snapshot_fixes_of_noiseless_detections_recover_the_height(flat_scene):
+    from isac_cli.families.multistatic.metrics import snapshot_fix_errors
+
+    cfg = run_config(ues=[dict(name="ue1", position_m=[55.0, 0.0, 1.5]),
+                          dict(name="ue2", position_m=list(UE2), comb_offset=1)])
+    truth = harness_truth(cfg, flat_scene)
+    pairs = [(P_GNB, P_UE), (P_GNB, UE2)]
+    det = analytic_detections(truth, pairs, rng_for(1, "harness", "noise"), 0.0, 0.0, 0.0, None)
+    # one pair only at three CPIs (no fix there), and the rows out of order
+    lone = det.cpi.unique()[[3, 10, 40]]
+    det = det[~((det.pair == 1) & det.cpi.isin(lone))].sample(frac=1.0, random_state=0)
+    e = snapshot_fix_errors(truth, det, pairs)
+    assert len(e) == det.cpi.nunique() - 3
+    assert np.max(np.abs(e)) < 1e-6

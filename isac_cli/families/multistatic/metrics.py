@@ -23,23 +23,36 @@ CELLS = (("MSa", "ula_1ue", "ULA, 1 UE"), ("MSb", "ula_2ue", "ULA, 2 UE"), ("MSc
 # -- offline fusion proof (paper App. Multistatic, "Fusion and Observability") ------------------------
 
 
+def _runs(sorted_keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end index of each run of equal values in ``sorted_keys`` [n]."""
+    if not len(sorted_keys):
+        return np.zeros(0, int), np.zeros(0, int)
+    edges = np.flatnonzero(np.diff(sorted_keys)) + 1
+    return np.r_[0, edges], np.r_[edges, len(sorted_keys)]
+
+
 def snapshot_fix_errors(truth, det, pairs) -> np.ndarray:
     """Per CPI, the height error [m] of the least-squares fix of every pair's bistatic ellipsoid
     and the gNB azimuth (:func:`~isac_cli.families.upa.harness.two_pair_intersection`), started at the
     truth: the geometric conditioning of one CPI's measurements, no filter. Needs two pairs."""
     from ..upa.harness import two_pair_intersection
 
-    t = truth.drop_duplicates(["cpi", "pair"]).set_index(["cpi", "pair"])
+    t = truth.drop_duplicates(["cpi", "pair"])
+    truth_at = {(int(c), int(k)): i for i, (c, k) in enumerate(zip(t.cpi.to_numpy(), t.pair.to_numpy()))}
+    t_xyz = t[["x_m", "y_m", "z_m"]].to_numpy(float)
     base = np.array([np.linalg.norm(np.subtract(g, u)) for g, u in pairs])
+    # numpy columns, one CPI's rows at a time by pair (pandas per CPI cost ~2 ms of each fix)
+    order = np.lexsort((det.pair.to_numpy(), det.cpi.to_numpy()))
+    cpi, pair = det.cpi.to_numpy()[order], det.pair.to_numpy()[order]
+    excess, az_deg = det.excess_range_m.to_numpy()[order], det.azimuth_deg.to_numpy()[order]
     out = []
-    for c, g in det.groupby("cpi"):
-        if g.pair.nunique() < 2:
+    for lo, hi in zip(*_runs(cpi)):
+        k = pair[lo:hi]
+        if len(np.unique(k)) < 2:
             continue
-        g = g.sort_values("pair")
-        tc = t.loc[(c, int(g.pair.iloc[0]))]
-        p0 = tc[["x_m", "y_m", "z_m"]].to_numpy(float)
-        R = g.excess_range_m.to_numpy() + base[g.pair.to_numpy()]
-        p = two_pair_intersection(R, [pairs[k] for k in g.pair], np.radians(g.azimuth_deg.iloc[0]), p0)
+        p0 = t_xyz[truth_at[(int(cpi[lo]), int(k[0]))]]
+        R = excess[lo:hi] + base[k]
+        p = two_pair_intersection(R, [pairs[i] for i in k], np.radians(az_deg[lo]), p0)
         out.append(p[2] - p0[2])
     return np.array(out)
 

@@ -316,14 +316,14 @@ def two_pair_intersection(z_range_m: np.ndarray, pairs, azimuth_rad: float, x0: 
 
     Minimises ``sum_i (|p - g| + |p - u_i| - R_i)^2 + (rho (az(p) - azimuth))^2`` over ``p`` [3]
     (``rho`` the horizontal distance from the gNB, so the bearing residual is in metres too) by
-    Levenberg-Marquardt (:func:`scipy.optimize.least_squares`, analytic Jacobian) from ``x0`` [3].
+    Levenberg-Marquardt (MINPACK's lmder through :func:`scipy.optimize.leastsq`, analytic Jacobian) from ``x0`` [3].
     z_range_m : total bistatic paths ``R_i`` [m] of the pairs (p_gnb, p_ue_i), which share the
     gNB. Two ellipsoids with a common focus and a bearing fix a point: the pairs' range
     diversity replaces the vertical aperture (paper App. Multistatic, eq. excess_i). With noisy
     ranges the ellipsoids need not meet the bearing's half-plane; the point is then the
     least-squares compromise.
     """
-    from scipy.optimize import least_squares
+    from scipy.optimize import leastsq
 
     g = np.asarray(pairs[0][0], float)
     us = np.array([u for _, u in pairs], float)
@@ -344,4 +344,9 @@ def two_pair_intersection(z_range_m: np.ndarray, pairs, azimuth_rad: float, x0: 
         # d(rho daz)/dp = daz d rho/dp + rho d az/dp
         return np.vstack([J, (daz * np.array([d[0], d[1], 0.0]) + np.array([-d[1], d[0], 0.0])) / rho])
 
-    return least_squares(fun, np.asarray(x0, float), jac=jac, method="lm", xtol=1e-12, ftol=1e-12).x
+    # MINPACK's lmder as least_squares(method="lm", x_scale="jac") calls it (the same arguments,
+    # so the same point), without that wrapper's ~0.4 ms of set-up per call (7680 fixes per
+    # fusion campaign)
+    x0 = np.asarray(x0, float)
+    return leastsq(fun, x0, Dfun=jac, full_output=False, col_deriv=False, ftol=1e-12, xtol=1e-12, gtol=1e-8,
+                   maxfev=100 * x0.size, factor=100.0, diag=None)[0]
