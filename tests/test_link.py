@@ -406,3 +406,32 @@ def test_exact_pusch_samples_give_the_model_gain(flat_scene):
         diff.append(g["exact"] - g["model"])
     assert np.mean(diff) == pytest.approx(0.0, abs=0.3)
     assert np.max(np.abs(diff)) < 1.0
+
+
+@pytest.mark.parametrize("kind, gain_db", [("agc", 0.0), ("pinned", 96.0), ("pinned", 104.0)])
+def test_output_stage_compiled_pass_equals_numpy_bit_for_bit(kind, gain_db):
+    pytest.importorskip("numba")
+    rng = np.random.default_rng(11)
+    # a heavy tail, so the pinned gains clip a few to a third of the components (both signs)
+    x = (rng.standard_t(3, (3, 12, 400)) + 1j * rng.standard_t(3, (3, 12, 400))) * 1e-1
+    st = OutputStage(kind, headroom_db=3.0, gain_db=gain_db, bits=16)
+    other = np.abs(rng.standard_normal(12))
+    a = output_stage_detail(x, st, other, backend="numpy")
+    b = output_stage_detail(x, st, other)
+    if kind == "pinned":
+        assert a.clipped > 100
+    assert b.clipped == a.clipped and b.quant_noise_mw == a.quant_noise_mw
+    assert np.array_equal(a.y.view(float), b.y.view(float)) and np.array_equal(a.gain, b.gain)
+
+
+def test_output_stage_without_numba_is_the_numpy_pass(monkeypatch):
+    import isac_cli.channel.srs as srs
+
+    monkeypatch.setattr(srs, "_KERNEL", [None])  # as when numba does not load
+    rng = np.random.default_rng(2)
+    x = rng.standard_normal((2, 4, 64)) + 1j * rng.standard_normal((2, 4, 64))
+    st = OutputStage("pinned", gain_db=84.0, bits=16)
+    a, b = output_stage_detail(x, st, backend="numpy"), output_stage_detail(x, st)
+    assert a.clipped == b.clipped > 0 and np.array_equal(a.y, b.y) and a.quant_noise_mw == b.quant_noise_mw
+    with pytest.raises(ValueError, match="expected auto or numpy"):
+        output_stage_detail(x, st, backend="cuda")

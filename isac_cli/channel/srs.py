@@ -146,13 +146,16 @@ class OutputResult:
         return float(20 * np.log10(np.mean(self.gain))) if self.gain.size else 0.0
 
 
-def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarray | None = None) -> OutputResult:
+def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarray | None = None,
+                        backend: str = "auto") -> OutputResult:
     """Gain and fixed-point quantisation of ``x : complex [rx, occasion, sample]`` (sqrt(mW)).
 
     The running peak is taken per occasion in time order, so the gain at an occasion never
     depends on later occasions. ``other_peak [occasion]`` is the peak of samples the AGC sees in
     the occasion's stretch of the uplink stream but that are not generated here (the PUSCH
     symbols, :func:`isac_cli.channel.uplink.gaussian_peak`); it enters the running peak.
+    ``backend``: ``auto`` (the compiled pass of the ``fast`` extra when numba loads) or ``numpy``;
+    both give the same bits.
     """
     # one pass per step over the interleaved (re, im) float view: max(|re|, |im|) is the max of
     # |v| over both components, and both components are scaled, rounded and clipped alike
@@ -170,21 +173,42 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
         g = np.full(n_occ, 10 ** (stage.gain_db / 20))
     else:
         raise ValueError(f"unknown output stage {stage.kind!r}")
-    gb = g[None, :, None]
-    xs = np.multiply(xf, gb)  # [LSB]
-    yq = np.rint(xs)
     lim = stage.full_scale
-    np.abs(yq, out=mag)  # |y| > FS: above FS or below -FS (the word's -FS - 1 counts as clipped)
-    clipped = int(np.count_nonzero(mag > lim))
-    np.clip(yq, -lim - 1, lim, out=yq)
-    np.subtract(xs, yq, out=xs)  # minus the rounding + clipping error [LSB]
+    if backend not in ("auto", "numpy"):
+        raise ValueError(f"output stage backend {backend!r}: expected auto or numpy")
+    kernel = _quantise_kernel() if backend == "auto" else None
+    if kernel is not None:  # one compiled pass, the same bits (isac_cli.channel.output_kernels)
+        yq, er, ei = np.empty_like(xf), np.empty(x.shape), np.empty(x.shape)
+        clipped = int(kernel(xf, np.ascontiguousarray(g, np.float64), float(lim), yq, er, ei))
+    else:
+        gb = g[None, :, None]
+        xs = np.multiply(xf, gb)  # [LSB]
+        yq = np.rint(xs)
+        np.abs(yq, out=mag)  # |y| > FS: above FS or below -FS (the word's -FS - 1 counts as clipped)
+        clipped = int(np.count_nonzero(mag > lim))
+        np.clip(yq, -lim - 1, lim, out=yq)
+        np.subtract(xs, yq, out=xs)  # minus the rounding + clipping error [LSB]
+        er, ei = np.ascontiguousarray(xs[..., 0::2]), np.ascontiguousarray(xs[..., 1::2])
+        np.divide(yq, gb, out=yq)
     # per occasion [LSB^2], the in-phase sum plus the quadrature sum, each over a contiguous
     # component array (einsum's summation order depends on the strides)
-    er, ei = np.ascontiguousarray(xs[..., 0::2]), np.ascontiguousarray(xs[..., 1::2])
     err = np.einsum("ros,ros->o", er, er) + np.einsum("ros,ros->o", ei, ei)
     q = float(np.sum(err / g**2) / x.size)
-    np.divide(yq, gb, out=yq)
     return OutputResult(yq.view(complex), g, clipped, q, peak)
+
+
+_KERNEL: list = []
+
+
+def _quantise_kernel():
+    """The compiled quantiser of the ``fast`` extra, or None when numba does not load (numpy)."""
+    if not _KERNEL:
+        try:
+            from .output_kernels import quantise
+        except Exception:  # numba missing or broken: the numpy path gives the same bits
+            quantise = None
+        _KERNEL.append(quantise)
+    return _KERNEL[0]
 
 
 def output_stage(x: np.ndarray, stage: OutputStage) -> tuple[np.ndarray, float, int]:
