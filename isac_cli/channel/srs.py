@@ -157,6 +157,8 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
     ``backend``: ``auto`` (the compiled pass of the ``fast`` extra when numba loads) or ``numpy``;
     both give the same bits.
     """
+    if backend not in ("auto", "numpy"):
+        raise ValueError(f"output stage backend {backend!r}: expected auto or numpy")
     # one pass per step over the interleaved (re, im) float view: max(|re|, |im|) is the max of
     # |v| over both components, and both components are scaled, rounded and clipped alike
     xf = np.ascontiguousarray(x, complex).view(np.float64)  # [rx, occ, 2 sample]
@@ -174,8 +176,6 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
     else:
         raise ValueError(f"unknown output stage {stage.kind!r}")
     lim = stage.full_scale
-    if backend not in ("auto", "numpy"):
-        raise ValueError(f"output stage backend {backend!r}: expected auto or numpy")
     kernel = _quantise_kernel() if backend == "auto" else None
     if kernel is not None:  # one compiled pass, the same bits (isac_cli.channel.output_kernels)
         yq, er, ei = np.empty_like(xf), np.empty(x.shape), np.empty(x.shape)
