@@ -236,6 +236,30 @@ class SrsGrid:
     reference: np.ndarray
 
 
+def ofdm_symbols(grid: np.ndarray, cp_len: int) -> np.ndarray:
+    """OFDM symbols with cyclic prefix of ``grid : complex [..., fft_size]`` (orthonormal IFFT):
+    complex [..., cp_len + fft_size] (TS 38.211 §5.3.1)."""
+    fft_size = grid.shape[-1]
+    x = np.empty((*grid.shape[:-1], cp_len + fft_size), complex)
+    x[..., cp_len:] = np.fft.ifft(grid, axis=-1, norm="ortho")
+    x[..., :cp_len] = x[..., fft_size:]
+    return x
+
+
+def add_thermal_noise(x: np.ndarray, rng: np.random.Generator, noise_var_mw: float) -> np.ndarray:
+    """``x + sqrt(noise_var_mw / 2) (a + j b)`` in place, ``a`` then ``b`` standard normal draws of
+    ``x``'s shape: complex Gaussian noise of variance ``noise_var_mw`` per sample [mW]. Added per
+    component, so the sums are those of the complex expression, bit for bit. Returns ``x``."""
+    s = np.sqrt(noise_var_mw / 2)
+    a = rng.standard_normal(x.shape)
+    a *= s
+    x.real += a
+    rng.standard_normal(x.shape, out=a)
+    a *= s
+    x.imag += a
+    return x
+
+
 def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
                   tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
                   stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int,
@@ -265,18 +289,9 @@ def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers:
         used[b] = True
         grid[..., b] = h * (amp * s)
         bins.append(b)
-    x = np.empty((n_rx, n_occ, cp_len + fft_size), complex)
-    x[..., cp_len:] = np.fft.ifft(grid, axis=-1, norm="ortho")
-    x[..., :cp_len] = x[..., fft_size:]  # cyclic prefix
+    x = ofdm_symbols(grid, cp_len)
     if rng is not None and noise_sc_mw > 0:
-        # x + s (a + j b), a then b, added per component in place (the same sums, bit for bit)
-        s_ = np.sqrt(noise_sc_mw / 2)
-        a = rng.standard_normal(x.shape)
-        a *= s_
-        x.real += a
-        rng.standard_normal(x.shape, out=a)
-        a *= s_
-        x.imag += a
+        add_thermal_noise(x, rng, noise_sc_mw)
     res = output_stage_detail(x, stage, other_peak)
     yf = np.fft.fft(res.y[..., cp_len:], axis=-1, norm="ortho")
     return [SrsGrid(yf, b, amp * s) for b, s in zip(bins, seqs)], res

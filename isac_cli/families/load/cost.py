@@ -18,7 +18,7 @@ import numpy as np
 
 from ...campaign.manifest import load_campaign
 from ...channel.emulator import ChannelEmulator
-from ...channel.srs import OutputStage, output_stage_detail
+from ...channel.srs import OutputStage, add_thermal_noise, ofdm_symbols, output_stage_detail
 from ...channel.uplink import array_peak, gaussian_clip_count
 from ...config import rng_for
 from ...constants import SC_PER_PRB
@@ -67,25 +67,12 @@ def cost_split(cfg, scene, cpis: int = 8, seed: int = 1001) -> dict[str, float]:
         def synth():
             g = np.zeros((h.shape[0], h.shape[1], num.fft_size), complex)
             g[..., b] = h * (amp * pc.sequence)
-            x = np.empty((h.shape[0], h.shape[1], num.cp_length + num.fft_size), complex)
-            x[..., num.cp_length:] = np.fft.ifft(g, axis=-1, norm="ortho")
-            x[..., :num.cp_length] = x[..., num.fft_size:]
-            return x
+            return ofdm_symbols(g, num.cp_length)
 
         ms, x = _cpu(synth, 1)
         add("SRS OFDM synthesis (RE map, IFFT, CP)", ms)
         rng = rng_for(seed, "channel", "noise", c)
-        s_ = np.sqrt(em.noise_sc_mw / 2)
-        def noise():
-            a = rng.standard_normal(x.shape)
-            a *= s_
-            x.real += a
-            rng.standard_normal(x.shape, out=a)
-            a *= s_
-            x.imag += a
-            return x
-
-        ms, x = _cpu(noise, 1)
+        ms, x = _cpu(lambda: add_thermal_noise(x, rng, em.noise_sc_mw), 1)
         add("thermal noise on the SRS symbols", ms)
         other = None
         if cfg.channel.uplink is not None:
