@@ -761,8 +761,9 @@ def calibrate_cfar(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output r
 
 
 def main():  # console-script entry point
-    from .process import tune_gc
+    from .process import one_blas_thread_by_default, tune_gc
 
+    one_blas_thread_by_default()  # before any command imports numpy
     tune_gc()
     app()
 

@@ -1,5 +1,6 @@
 """Process-wide settings of an ``isac`` process: the console script and every pool worker apply
-:func:`tune_gc` before their imports.
+:func:`tune_gc` before their imports, and the console script :func:`one_blas_thread_by_default`
+before anything loads numpy (its pool workers inherit the environment).
 
 Start-up creates ~2e5 long-lived objects (imported modules, pydantic validators, numba types,
 scipy's distribution tables). At CPython's default gen-0 threshold (700 allocations) a one-seed
@@ -12,6 +13,7 @@ most that many container objects wait for a collection (a few MB).
 from __future__ import annotations
 
 import gc
+import os
 
 #: allocations between young-generation collections [objects] (CPython's default: 700)
 GC_GEN0_THRESHOLD = 100_000
@@ -21,3 +23,22 @@ def tune_gc() -> None:
     """Raise the young generation's threshold; the older generations keep theirs."""
     _, g1, g2 = gc.get_threshold()
     gc.set_threshold(GC_GEN0_THRESHOLD, g1, g2)
+
+
+#: thread-count variables a BLAS / OpenMP runtime reads once, when it loads
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread_by_default() -> None:
+    """Start the BLAS runtimes with one thread unless the user chose a count.
+
+    Every node already computes on one thread (:mod:`isac_cli.determinism` pins the pools at the
+    compute boundary, whatever the environment), so a larger pool is never used in an ``isac``
+    process. Starting one anyway is not free: each OpenBLAS that loads (numpy's and scipy's are
+    separate libraries) starts ``nproc - 1`` threads that spin while they wait, ~0.25 CPU-s on
+    this 2-core machine for ``import numpy, scipy.linalg`` (0.46 -> 0.23 CPU-s). A variable the
+    user set is left as it is; the bytes are the same either way (tests/test_determinism.py).
+    Must run before the first ``import numpy`` of the process to have any effect.
+    """
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")

@@ -39,3 +39,23 @@ def test_console_script_tunes_before_the_command(monkeypatch):
         assert seen == [GC_GEN0_THRESHOLD]
     finally:
         gc.set_threshold(*before)
+
+
+def test_console_script_starts_blas_with_one_thread_unless_the_user_chose(tmp_path):
+    """`isac` sets OPENBLAS_NUM_THREADS=1 before numpy loads; a user's own value wins."""
+    import subprocess
+    import sys
+
+    probe = ("import os, sys; from isac_cli import cli; cli.app = lambda: None; "
+             "assert 'numpy' not in sys.modules; cli.main(); "
+             "import numpy; from threadpoolctl import threadpool_info; "
+             "print(os.environ['OPENBLAS_NUM_THREADS'], "
+             "max(p['num_threads'] for p in threadpool_info() if p['internal_api'] == 'openblas'))")
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["1", "1"]
+    env["OPENBLAS_NUM_THREADS"] = "2"
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["2", "2"]
