@@ -19,10 +19,10 @@ def chi2_mean_verdict(mean: float, n: float, dof: int, confidence: float = 0.95)
     "over-confident". The one verdict rule of the project (metrics and render-tex)."""
     if not n or not np.isfinite(mean):
         return "undetermined", (float("nan"), float("nan"))
-    from scipy.stats import chi2
+    from ..chisquare import chi2_ppf
 
     a = 1 - confidence
-    lo, hi = chi2.ppf([a / 2, 1 - a / 2], n * dof) / n
+    lo, hi = chi2_ppf(np.array([a / 2, 1 - a / 2]), n * dof) / n
     verdict = "conservative" if mean < lo else ("over-confident" if mean > hi else "consistent")
     return verdict, (float(lo), float(hi))
 

@@ -1,4 +1,7 @@
-"""Constant-velocity bistatic EKF on filterpy's ExtendedKalmanFilter (paper eqs. kf_pred-kf_upd).
+"""Constant-velocity bistatic EKF (paper eqs. kf_pred-kf_upd) on filterpy's ExtendedKalmanFilter steps.
+
+The steps are :mod:`isac_cli.tracking.kalman`, filterpy's computation call for call (the same bits;
+filterpy itself is the tests' reference, not a run-time import).
 
 The predictor role (Stone Soup's ``predictor``) sits here with the filter: :class:`Predictor`
 is the base, :class:`ConstantVelocityPredictor` the discrete white-noise-acceleration (DWNA)
@@ -12,8 +15,7 @@ from abc import ABC, abstractmethod
 from functools import lru_cache
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
-
+from .kalman import ExtendedKalmanFilter
 from .models import BistaticModel
 
 

@@ -38,8 +38,8 @@ from math import gamma as gamma_fn
 from typing import Sequence
 
 import numpy as np
-from scipy.stats import chi2
 
+from ..chisquare import chi2_cdf
 from ..config import TrackerConfig
 from .associator import Associator
 from .types import PairMeasurements, Track
@@ -82,8 +82,8 @@ def gate_volume(S: np.ndarray, gate: float) -> float:
 @lru_cache(maxsize=None)
 def gate_probability(gate: float, dim_z: int) -> float:
     """``P_G = F_chi2(gate; dim_z)``: the probability a detected target's measurement falls inside
-    the gate (scipy's chi2 cdf, once per gate and dimension rather than once per CPI)."""
-    return float(chi2.cdf(gate, dim_z))
+    the gate, once per gate and dimension rather than once per CPI (:mod:`isac_cli.chisquare`)."""
+    return chi2_cdf(gate, dim_z)
 
 
 class JPDAAssociator(Associator):

@@ -25,8 +25,7 @@ from dataclasses import dataclass
 from weakref import WeakKeyDictionary
 
 import numpy as np
-from scipy.stats import chi2
-
+from ..chisquare import chi2_ppf
 from ..config import TrackerConfig
 from .deleter import CoastLimitDeleter, CompositeDeleter, FailedConfirmationDeleter
 from .ekf import ConstantVelocityPredictor
@@ -75,7 +74,7 @@ class StitchingTrackManager(TrackManager):
         dim = 2 if cfg.kind == "2d" else 3
         deleter = CompositeDeleter([FailedConfirmationDeleter(cfg.confirm_n),
                                     CoastLimitDeleter(cfg.coast_limit, cfg.adaptive_coast)])
-        gate = cfg.stitching.gate if cfg.stitching.gate is not None else float(chi2.ppf(0.99, 2 * dim))
+        gate = cfg.stitching.gate if cfg.stitching.gate is not None else chi2_ppf(0.99, 2 * dim)
         return cls(MofNConfirmer(cfg.confirm_m, cfg.confirm_n), deleter, UniqueIdPolicy(),
                    MahalanobisMerger(cfg.merge_gate) if cfg.merge else None, gate, cfg.stitching.horizon_s,
                    ConstantVelocityPredictor(cfg.sigma_a_mps2, dim))
