@@ -1,7 +1,7 @@
 """Start-up import cost of the ``isac`` command line (``python -X importtime``; never a timed test).
 
-For ``import isac_cli.cli`` (what ``isac --help`` pays) and for ``isac validate`` on the flat-LOS
-manifest, prints the total import time (sum of the per-module self times) and the heavy
+For ``import isac_cli.cli`` (what ``isac --help`` pays), for ``isac validate`` on the flat-LOS
+manifest and for a one-seed ``isac run`` of its baseline (into a temporary folder), prints the total import time (sum of the per-module self times) and the heavy
 third-party packages pulled in (outermost only), each with the isac_cli module that imported
 it, i.e. the module to make lazy. Run from the repository root: python benchmarks/startup_imports.py
 """
@@ -9,6 +9,7 @@ it, i.e. the module to make lazy. Run from the repository root: python benchmark
 import re
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,3 +44,6 @@ def profile(args: list[str]) -> None:
 if __name__ == "__main__":
     profile(["-c", "import isac_cli.cli"])
     profile(["-m", "isac_cli.cli", "validate", "campaigns/flat_los.yaml"])
+    with tempfile.TemporaryDirectory() as out:
+        profile(["-m", "isac_cli.cli", "run", "campaigns/flat_los.yaml", "-c", "baseline", "-s", "1001",
+                 "--out", out, "--force", "-j", "1"])
