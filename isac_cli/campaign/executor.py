@@ -25,7 +25,8 @@ from .. import __version__
 from ..process import tune_gc
 from .manifest import Campaign, RunConfig
 from ..plugins import METRICS_PREFIX
-from .stages import STAGES, TIMING_ARTIFACTS, family_nodes, family_run_data, node_keys, run_stage, stage_keys
+from .stages import (STAGES, TIMING_ARTIFACTS, channel_key, compute_sensing_variants, family_nodes, family_run_data,
+                     node_keys, run_stage, stage_keys)
 from .store import (INCOMPLETE, LEGACY_RECORD, RECORD_HASH, WALLCLOCK, IntegrityError, StageCache, bytes_hash,
                     cache_root, file_hash, file_lock, read_parquet_bytes, read_run_record, read_wallclock,
                     record_digest, run_dir, run_id, wallclock_record, warn, write_bytes, write_yaml)
@@ -40,6 +41,9 @@ class RunJob:
     cfg: RunConfig
     scene: Scene
     out_root: Path
+    #: ``((sensing key, SensingConfig), ...)`` of other runs' sensing over this run's channel,
+    #: computed with this run's (:func:`batches`; the channel is emulated once for all)
+    sensing_siblings: tuple = ()
 
     @property
     def run_dir(self) -> Path:
@@ -238,9 +242,22 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset(), co
                     continue
                 _remove_stale_temps(cache.entry(st.name, key))
                 up = {st.upstream: tables[st.upstream]} if st.upstream else {}
-                out = run_stage(st, job.cfg, job.scene, job.seed, up)
+                siblings = [(k, s) for k, s in job.sensing_siblings if (k not in fresh if force else
+                            not cache.has(st.name, k))] if st.name == "sensing" else []
+                if siblings:  # one channel, every pending sensing variant of it
+                    outs = compute_sensing_variants(job.cfg.scenario(), [job.cfg.sensing] + [s for _, s in siblings],
+                                                    job.scene, job.seed)
+                    out = outs[0]
+                else:
+                    out = run_stage(st, job.cfg, job.scene, job.seed, up)
                 blobs.update(cache.put(st.name, key, out))
                 tables[st.name] = out
+            for (k, _), sib in zip(siblings, outs[1:] if siblings else ()):
+                with cache.lock(st.name, k):  # one lock at a time: no order to deadlock on
+                    if force or not cache.has(st.name, k):
+                        _remove_stale_temps(cache.entry(st.name, k))
+                        cache.put(st.name, k, sib)
+                        count_node(counts, st.name, True)
         compute_families(job, keys, blobs, cache, force, fresh, counts=counts)
         # the run's files are the verified (or just written) bytes of the cache entries
         write_run(job, keys, blobs)
@@ -302,21 +319,40 @@ def _execute_star(args):
 
 
 def _keys_of(job) -> set:
-    return {(name, key) for name, key in job.node_keys().items()}
+    """The nodes a job computes (a run's sensing siblings included)."""
+    return {(name, key) for name, key in job.node_keys().items()} | \
+        {("sensing", k) for k, _ in getattr(job, "sensing_siblings", ())}
 
 
 def batches(jobs: list) -> list[list]:
     """Runs that share a sensing key must not race to compute it: the first of each group goes
     in the first batch, the rest in the second (run after the first); campaign-level (pooled)
-    nodes, which read finished runs, go last."""
+    nodes, which read finished runs, go last.
+
+    Runs of one channel (:func:`~isac_cli.campaign.stages.channel_key`) with different sensing
+    keys (a CFAR, deflation or keep-strongest variant) are folded into the first such run: it
+    emulates the channel once and computes each variant's sensing node
+    (``RunJob.sensing_siblings``); the others go in the second batch and find theirs cached."""
     first, rest, last, seen = [], [], [], set()
+    leader: dict[str, int] = {}  # channel key -> the index in ``first`` of the run that emulates it
     for j in jobs:
         if not isinstance(j, RunJob):
             last.append(j)
             continue
         k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
-        (rest if k in seen else first).append(j)
+        if k in seen:
+            rest.append(j)
+            continue
         seen.add(k)
+        ck = channel_key(j.cfg, j.scene, j.seed)
+        if ck in leader:  # another sensing of a channel a first-batch run emulates: it computes this one too
+            i = leader[ck]
+            first[i] = dataclasses.replace(first[i], sensing_siblings=(*first[i].sensing_siblings,
+                                                                       (k, j.cfg.sensing)))
+            rest.append(j)
+        else:
+            leader[ck] = len(first)
+            first.append(j)
     return [b for b in (first, rest, last) if b]
 
 

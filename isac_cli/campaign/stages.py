@@ -11,6 +11,7 @@ its outputs are ``metrics.<family>`` (tidy rows) and ``metrics.<family>.<table>`
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -62,6 +63,12 @@ def stage_keys(cfg: RunConfig, scene: Scene, seed: int) -> dict[str, str]:
     return keys
 
 
+def channel_key(cfg: RunConfig, scene: Scene, seed: int) -> str:
+    """What the channel of a run reads (scenario, scene, seed): runs with the same channel key and
+    different sensing keys are sensing variants of one channel (:func:`compute_sensing_variants`)."""
+    return canonical_hash({"channel": {"scenario": _dump(cfg.scenario()), "scene": _dump(scene)}, "seed": seed})
+
+
 def node_keys(cfg: RunConfig, scene: Scene, seed: int, artifact_hashes: dict[str, str] | None = None) -> dict[str, str]:
     """Keys of every node of a run: the stages, then each family node (see the module docstring).
 
@@ -107,7 +114,8 @@ class SensingSource:
     produce the same tables from one implementation.
     """
 
-    def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, cell: int = 0):
+    def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, cell: int = 0,
+                 emulator=None):
         from ..channel.emulator import ChannelEmulator
         from ..phy.pipeline import SensingPipeline
         from ..phy.sm_sens import run_limits
@@ -122,7 +130,9 @@ class SensingSource:
         self.pair_offset = sum(len(c.ues) for c in scenario.cell_list[:cell])
         self.multicell = bool(scenario.cells)
         self.scenario, self.sensing, self.seed = cells[cell], sensing, cell_seed(int(seed), cell)
-        self.em = ChannelEmulator(self.scenario, scene)
+        # ``emulator``: another source's, of the same scenario, scene, seed and cell (a sensing
+        # variant of the same channel, :func:`compute_sensing_variants`)
+        self.em = ChannelEmulator(self.scenario, scene) if emulator is None else emulator
         self.phy = SensingPipeline.from_config(self.scenario, sensing)
         # the report's fields carry what the gates can produce (the receiver expects the same):
         # range_gate_m, which holds every per-pair gate
@@ -148,14 +158,17 @@ class SensingSource:
         rows are recorded here: one per pair, flagged dropped)."""
         t0 = time.perf_counter()
         if self.em.dropped(c, self.seed):
-            ms = (time.perf_counter() - t0) * 1e3
-            for k in range(self.num_pairs):
-                self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": self.pair_offset + k, "dropped": True,
-                                  "num_detections": 0, **self._cell_col})
-                self.timing.append({"cpi": c, "pair": self.pair_offset + k, "channel_ms": ms})
+            self.record_dropped(c, (time.perf_counter() - t0) * 1e3)
             return None
         hs, diag = self.em.cpi(c, self.seed)
         return hs, diag, (time.perf_counter() - t0) * 1e3
+
+    def record_dropped(self, c: int, channel_ms: float) -> None:
+        """The rows of a CPI lost whole: one per pair, flagged dropped."""
+        for k in range(self.num_pairs):
+            self.rows.append({"cpi": c, "t_s": self.t_s(c), "pair": self.pair_offset + k, "dropped": True,
+                              "num_detections": 0, **self._cell_col})
+            self.timing.append({"cpi": c, "pair": self.pair_offset + k, "channel_ms": channel_ms})
 
     @compute_boundary
     def warm_up(self) -> float:
@@ -228,16 +241,42 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
     xApp decodes (float32 fields), not the sensing stage's float64 values. Per-CPI tables are
     long-format: one row per CPI x pair.
     """
+    return compute_sensing_variants(scenario, [sensing], scene, seed, progress)[0]
+
+
+@compute_boundary
+def compute_sensing_variants(scenario: ScenarioConfig, sensings: list[SensingConfig], scene: Scene, seed: int,
+                             progress=None) -> list[dict[str, pd.DataFrame]]:
+    """The sensing stage's tables for each of ``sensings`` over one channel: every CPI is
+    emulated once and each variant's gNB senses its own copy of what was received.
+
+    The channel reads the scenario, scene and seed only (never the sensing configuration), and
+    each variant's pipeline gets the same arrays a run of its own would emulate, so every
+    variant's tables are the bytes of :func:`compute_sensing` with that variant alone
+    (tests/test_determinism.py). The executor groups the runs of a campaign that differ in
+    sensing only (a CFAR, deflation or keep-strongest sweep) into one such call.
+    """
     from ..phy.sm_sens import decode, encode
 
-    sources = [SensingSource(scenario, sensing, scene, seed, cell) for cell in range(1 + len(scenario.cells))]
-    for c in range(sources[0].num_cpi):
-        for src in sources:  # each cell's gNB senses its own pairs
-            got = src.channel(c)
-            if got is not None:
+    if not sensings:
+        raise ValueError("compute_sensing_variants: no sensing configuration")
+    cells = range(1 + len(scenario.cells))
+    lead = [SensingSource(scenario, sensings[0], scene, seed, cell) for cell in cells]
+    variants = [lead] + [[SensingSource(scenario, s, scene, seed, cell, emulator=lead[cell].em) for cell in cells]
+                         for s in sensings[1:]]
+    for c in range(lead[0].num_cpi):
+        for cell, src0 in enumerate(lead):  # each cell's gNB senses its own pairs
+            got = src0.channel(c)
+            for v, srcs in enumerate(variants):
+                src = srcs[cell]
+                if got is None:
+                    if v:
+                        src.record_dropped(c, src0.timing[-1]["channel_ms"])
+                    continue
                 hs, diag, channel_ms = got
+                last = v == len(variants) - 1  # the last variant senses the emulator's own arrays
                 for k, received in enumerate(hs):
-                    report, sdiag, sensing_ms, h = src.sense(c, k, received)
+                    report, sdiag, sensing_ms, h = src.sense(c, k, received if last else _copy(received))
                     # SM-SENS transport: the xApp sees exactly what the wire format carries
                     tt = time.perf_counter()
                     payload = encode(report, src.limits)
@@ -246,9 +285,15 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
                     src.record(c, k, h, decoded, sdiag, diag, len(payload), channel_ms, sensing_ms, codec_ms)
         if progress:
             progress()
-    if len(sources) == 1:
-        return sources[0].tables()
-    return merge_cell_tables([src.tables() for src in sources])
+    out = []
+    for srcs in variants:
+        out.append(srcs[0].tables() if len(srcs) == 1 else merge_cell_tables([src.tables() for src in srcs]))
+    return out
+
+
+def _copy(received):
+    """A private copy of one pair's received CPI (an estimate array or a waveform grid)."""
+    return received.copy() if isinstance(received, np.ndarray) else copy.deepcopy(received)
 
 
 def merge_cell_tables(per_cell: list[dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame]:
