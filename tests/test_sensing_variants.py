@@ -37,10 +37,12 @@ def _bytes(tables: dict) -> dict:
 @pytest.mark.parametrize("base,extra", [
     (SMOKE, "impairments: {cfo_hz: 1.5, cpi_drop_probability: 0.4}\n"),  # whole-CPI drops recorded per variant
     (CELLS, ""),  # two cells: one emulator per cell, shared by the variants
+    (SMOKE, "channel: {fidelity: waveform}\n"),  # each variant demodulates its own copy of the grid
 ])
 def test_each_variant_is_the_bytes_of_its_own_sensing_stage(tmp_path, base, extra):
     camp = load_campaign(_manifest(tmp_path, base, extra), allow_outside=True)
     cfgs = [camp.configs[n] for n in VARIANTS]
+    assert cfgs[0].channel.fidelity == ("waveform" if "waveform" in extra else "estimate")
     assert len({channel_key(c, camp.scene, 7) for c in cfgs}) == 1
     assert len({stage_keys(c, camp.scene, 7)["sensing"] for c in cfgs}) == len(VARIANTS)
     together = compute_sensing_variants(cfgs[0].scenario(), [c.sensing for c in cfgs], camp.scene, 7)
@@ -49,7 +51,7 @@ def test_each_variant_is_the_bytes_of_its_own_sensing_stage(tmp_path, base, extr
         assert _bytes(got) == _bytes(alone)
     # the variants do differ (the comparison is not of four copies)
     assert len({b"".join(v for _, v in sorted(_bytes(t).items())) for t in together}) == len(VARIANTS)
-    if extra:
+    if "cpi_drop" in extra:
         dropped = together[0]["cpi"].dropped
         assert 0 < dropped.sum() < len(dropped)
         assert all(t["cpi"].dropped.tolist() == dropped.tolist() for t in together)
