@@ -372,6 +372,12 @@ def _abort_pool(pool: ProcessPoolExecutor) -> None:
             if p.is_alive():
                 p.kill()
                 p.join(1)
+        # let the pool's manager thread finish closing its wake-up pipe now: at interpreter exit
+        # CPython 3.11's concurrent.futures wakes every manager thread without a lock, and a pipe
+        # closed in between prints an "Exception ignored ... Bad file descriptor" traceback
+        manager = getattr(pool, "_executor_manager_thread", None)
+        if manager is not None:
+            manager.join(max(0.0, deadline - time.monotonic()) + 1)
     finally:
         if main:
             signal.signal(signal.SIGINT, old)
