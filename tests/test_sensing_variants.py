@@ -2,6 +2,7 @@
 differs only in sensing, and each run's artifacts are the bytes it computes alone."""
 
 import hashlib
+from pathlib import Path
 
 import pytest
 
@@ -23,7 +24,7 @@ VARIANTS = {  # sensing overrides only: one channel, four sensing nodes
 }
 
 
-def _manifest(tmp_path, base, extra: str = "") -> "Path":  # noqa: F821
+def _manifest(tmp_path, base, extra: str = "") -> Path:
     confs = "\n".join(f"  {n}: {o}" for n, o in VARIANTS.items())
     p = tmp_path / "variants.yaml"
     p.write_text(f"extends: {base}\ncampaign: variants\nseeds: [7, 8]\n{extra}configurations:\n{confs}\n")

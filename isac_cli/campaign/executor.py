@@ -245,14 +245,15 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset(), co
                 siblings = [(k, s) for k, s in job.sensing_siblings if (k not in fresh if force else
                             not cache.has(st.name, k))] if st.name == "sensing" else []
                 if siblings:  # one channel, every pending sensing variant of it
-                    outs = compute_sensing_variants(job.cfg.scenario(), [job.cfg.sensing] + [s for _, s in siblings],
-                                                    job.scene, job.seed)
-                    out = outs[0]
+                    out, *outs = compute_sensing_variants(job.cfg.scenario(),
+                                                          [job.cfg.sensing] + [s for _, s in siblings],
+                                                          job.scene, job.seed)
+                    pending = [(k, sib) for (k, _), sib in zip(siblings, outs)]
                 else:
-                    out = run_stage(st, job.cfg, job.scene, job.seed, up)
+                    out, pending = run_stage(st, job.cfg, job.scene, job.seed, up), []
                 blobs.update(cache.put(st.name, key, out))
                 tables[st.name] = out
-            for (k, _), sib in zip(siblings, outs[1:] if siblings else ()):
+            for k, sib in pending:
                 with cache.lock(st.name, k):  # one lock at a time: no order to deadlock on
                     if force or not cache.has(st.name, k):
                         _remove_stale_temps(cache.entry(st.name, k))

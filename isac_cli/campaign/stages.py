@@ -253,7 +253,7 @@ def compute_sensing_variants(scenario: ScenarioConfig, sensings: list[SensingCon
     The channel reads the scenario, scene and seed only (never the sensing configuration), and
     each variant's pipeline gets the same arrays a run of its own would emulate, so every
     variant's tables are the bytes of :func:`compute_sensing` with that variant alone
-    (tests/test_determinism.py). The executor groups the runs of a campaign that differ in
+    (tests/test_sensing_variants.py). The executor groups the runs of a campaign that differ in
     sensing only (a CFAR, deflation or keep-strongest sweep) into one such call.
     """
     from ..phy.sm_sens import decode, encode

@@ -15,6 +15,7 @@ from abc import ABC, abstractmethod
 from functools import lru_cache
 
 import numpy as np
+
 from .kalman import ExtendedKalmanFilter
 from .models import BistaticModel
 
