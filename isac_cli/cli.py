@@ -510,9 +510,9 @@ def dashboard(
         _fail(f"error: --run {run_dir}: no such run directory")
     run_id = None
     if store:
-        import yaml
+        from .yamlio import load_yaml
 
-        rec = yaml.safe_load((run_dir / "run.yaml").read_text()) if (run_dir / "run.yaml").exists() else None
+        rec = load_yaml((run_dir / "run.yaml").read_text()) if (run_dir / "run.yaml").exists() else None
         if rec is None:
             _fail(f"error: {run_dir / 'run.yaml'}: needed to name the run in --store {store}")
         from .campaign.store import run_id as _run_id

@@ -456,3 +456,28 @@ def test_wall_clock_tables_are_read_only_as_recorded(aggregated):
     _scale_column(run_dir / "timing.parquet", "sensing_ms", 1e3)
     with pytest.raises(IntegrityError, match=r"run smoke/baseline/seed-7: timing.parquet altered since the run"):
         load_run(run_dir).table("timing")
+
+
+def test_the_records_parse_and_print_as_yaml_safe_load_and_safe_dump_do():
+    """yamlio (libyaml under PyYAML's safe constructor and representer) reads manifests and
+    records to the objects of yaml.safe_load, with its errors, and prints safe_dump's text."""
+    from isac_cli import yamlio
+    from isac_cli.campaign import store
+
+    doc = ("a: 1\nb: -2.5e-3\nc: .inf\nd: ~\ne: [1, 'x', true, 0x1f]\nf: {g: 2026-12-21, h: 'µs'}\n"
+           "i: &k [1, 2]\nj: *k\nl: 1_000\nm: '0012'\nn: 012\n")
+    assert yamlio.load_yaml(doc) == yaml.safe_load(doc)
+    for f in sorted((ROOT / "campaigns").glob("*.yaml")):
+        text = f.read_text()
+        assert yamlio.load_yaml(text) == yaml.safe_load(text), f.name
+    with pytest.raises(yaml.YAMLError):
+        yamlio.load_yaml("a: [1, 2\nb: 3\n")
+    with pytest.raises(yaml.constructor.ConstructorError):  # safe: no Python objects
+        yamlio.load_yaml("!!python/object/apply:os.system ['true']")
+    assert store.parse_yaml_mapping(b"- 1\n- 2\n") is None and store.parse_yaml_mapping(b"\xff") is None
+    record = {"z": 1, "a": [0.1, 1e-300, float("inf"), None, True], "long": "word " * 40,
+              "quote": "it's: a # test\nsecond line", "unicode": "σ_R = 4 m, 10⁻³", "empty": {}, "n": [[], [1]]}
+    assert yamlio.dump_yaml(record) == yaml.safe_dump(record, sort_keys=False)
+    assert yamlio.load_yaml(yamlio.dump_yaml(record)) == record
+    if yaml.__with_libyaml__:  # the PyPI wheels carry libyaml
+        assert yamlio._SAFE_LOADER is yaml.CSafeLoader and yamlio._SAFE_DUMPER is yaml.CSafeDumper

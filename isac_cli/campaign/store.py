@@ -16,6 +16,7 @@ import pandas as pd
 import yaml
 
 from ..plugins import METRICS_PREFIX, POOLED_CONFIGURATION, family_artifact, frame_rows  # noqa: F401  (the layout)
+from ..yamlio import dump_yaml, load_yaml  # noqa: F401  (the steps find them here)
 
 try:
     import fcntl
@@ -63,7 +64,7 @@ def read_parquet_bytes(data: bytes) -> pd.DataFrame:
 def parse_yaml_mapping(data: bytes) -> dict | None:
     """The mapping a YAML document holds, or None if it is not UTF-8 YAML or holds anything else."""
     try:
-        obj = yaml.safe_load(data.decode("utf-8"))
+        obj = load_yaml(data.decode("utf-8"))
     except (UnicodeDecodeError, yaml.YAMLError):
         return None
     return obj if isinstance(obj, dict) else None
@@ -164,7 +165,7 @@ def write_bytes(data: bytes, path: Path) -> None:
 def write_yaml(obj, path: Path) -> None:
     def w(tmp):
         with open(tmp, "w") as fh:
-            yaml.safe_dump(obj, fh, sort_keys=False)
+            fh.write(dump_yaml(obj))
 
     _atomic(Path(path), w)
 
@@ -360,14 +361,6 @@ def rows_frame(rows: list[dict]) -> pd.DataFrame:
 
 
 # -- verified reads of a run (what every reader after `isac run` uses) -------------------------------
-def _yaml_mapping_fast(data: bytes) -> dict | None:
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    try:
-        obj = yaml.load(data.decode("utf-8"), Loader=loader)
-    except (UnicodeDecodeError, yaml.YAMLError):
-        return None
-    return obj if isinstance(obj, dict) else None
-
 
 def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict, bytes]:
     """A run directory's intact ``run.yaml`` (its own digest checked) and its bytes; raises
@@ -378,7 +371,7 @@ def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict,
         data = (d / "run.yaml").read_bytes()
     except FileNotFoundError:
         raise IntegrityError(f"run {rid}: run.yaml missing; rerun `isac run`") from None
-    rec = _yaml_mapping_fast(data)
+    rec = parse_yaml_mapping(data)
     problem = None
     if rec is None:
         problem = "unreadable or not a run record"
@@ -506,7 +499,7 @@ def read_node_record(d: Path) -> dict:
     """The intact ``node.yaml`` of a pooled node directory, else IntegrityError."""
     rid = "/".join(Path(d).parts[-3:])
     try:
-        rec = _yaml_mapping_fast((Path(d) / NODE_RECORD).read_bytes())
+        rec = parse_yaml_mapping((Path(d) / NODE_RECORD).read_bytes())
     except FileNotFoundError:
         raise IntegrityError(f"pooled node {rid}: {NODE_RECORD} missing; rerun `isac run`") from None
     if rec is None or not isinstance(rec.get("artifacts"), dict) or rec.get(RECORD_HASH) != record_digest(rec):

@@ -68,8 +68,8 @@ class Scene(_Strict):
 
 def load_scene(path: str | Path) -> Scene:
     """Read a scene YAML file (validation errors propagate as pydantic ValidationError)."""
-    import yaml
+    from ..yamlio import load_yaml
 
     with open(path) as fh:
-        data = yaml.safe_load(fh)
+        data = load_yaml(fh.read())
     return Scene.model_validate(data)

@@ -8,9 +8,9 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, ClassVar, Literal, Union
 
-import yaml
 from pydantic import Field, model_validator
 
+from ..yamlio import load_yaml
 from .base import FieldError, FiniteFloat, KeyNeutral, Seed, Strict, Vec3
 
 
@@ -290,7 +290,7 @@ def impairment_profiles() -> list[str]:
 @lru_cache(maxsize=None)
 def impairment_profile(name: str) -> dict:
     """A profile file: ``{"profile", "description", "parameters": {field: value}, "sources": {field: text}}``."""
-    data = yaml.safe_load((PROFILES_DIR / f"{name}.yaml").read_text()) or {}
+    data = load_yaml((PROFILES_DIR / f"{name}.yaml").read_text()) or {}
     return {"profile": name, "description": data.get("description", ""),
             "parameters": dict(data.get("parameters") or {}), "sources": dict(data.get("sources") or {})}
 

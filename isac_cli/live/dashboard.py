@@ -280,10 +280,11 @@ def record_meta(rec: dict, num_cpi: int, t_cpi_s: float) -> dict:
 def store_from_artifacts(run_dir: Path) -> SqliteStore:
     """An in-memory store holding a recorded run's truth and tracks (from its Parquet files)."""
     import pandas as pd
-    import yaml
+
+    from ..yamlio import load_yaml
 
     d = Path(run_dir)
-    rec = yaml.safe_load((d / "run.yaml").read_text())
+    rec = load_yaml((d / "run.yaml").read_text())
     truth = pd.read_parquet(d / "truth.parquet")
     tracks = pd.read_parquet(d / "tracks.parquet")
     cpis = pd.read_parquet(d / "cpi.parquet").drop_duplicates("cpi").sort_values("cpi")

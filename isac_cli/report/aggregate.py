@@ -18,7 +18,6 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-import yaml
 
 from ..campaign import store
 from ..campaign.store import (METRICS_PREFIX, IntegrityError, bytes_hash, parquet_bytes,
@@ -117,8 +116,8 @@ INPUTS = "inputs.yaml"
 
 
 def _yaml(obj) -> bytes:
-    """YAML bytes by libyaml's emitter where it is built in (the pure-Python one is ~10x slower)."""
-    return yaml.dump(obj, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False).encode()
+    """YAML bytes (:func:`isac_cli.campaign.store.dump_yaml`)."""
+    return store.dump_yaml(obj).encode()
 
 
 def write_tables(out: Path, out_dir: Path, warn=None) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -158,7 +157,7 @@ def read_metrics(metrics_dir: Path) -> tuple[pd.DataFrame, dict, dict[str, str]]
         if hashes[name] != written.get(name):
             raise IntegrityError(f"{f}: not what `isac aggregate` wrote (hash mismatch); {rerun}")
         try:
-            out[name] = read_parquet_bytes(data) if name.endswith(".parquet") else yaml.safe_load(data.decode())
+            out[name] = read_parquet_bytes(data) if name.endswith(".parquet") else store.load_yaml(data.decode())
         except Exception as exc:
             raise IntegrityError(f"{f}: unreadable ({type(exc).__name__}); {rerun}") from None
     return out["metrics.parquet"], out["configs.yaml"] or {}, hashes

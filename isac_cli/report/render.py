@@ -15,7 +15,7 @@ from jinja2.sandbox import SandboxedEnvironment
 import numpy as np
 import pandas as pd
 
-from ..campaign.store import write_text
+from ..campaign.store import dump_yaml, write_text
 from ..metrics.stats import chi2_mean_verdict
 from ..plugins import POOLED_CONFIGURATION
 from .macros import MACRO_FAMILIES, MacroFamily, configuration_profile, main_profile, pooled_name, profile_twin
@@ -306,8 +306,6 @@ def render_all(tidy: pd.DataFrame, templates_dir, out_dir: Path,
     """
     import hashlib
 
-    import yaml
-
     dirs = [Path(d) for d in (templates_dir if isinstance(templates_dir, (list, tuple)) else [templates_dir])]
     found: dict[str, Path] = {}
     for d in dirs:
@@ -341,7 +339,7 @@ def render_all(tidy: pd.DataFrame, templates_dir, out_dir: Path,
         written.append(out)
     if inputs is not None:
         record = {**inputs, "profile": profile, "templates": templates, "outputs": outputs}
-        write_text(yaml.safe_dump(record, sort_keys=False), Path(out_dir) / "inputs.yaml")
+        write_text(dump_yaml(record), Path(out_dir) / "inputs.yaml")
     if used is not None:
         used.update(ctx.used)
     if provenance is not None:

@@ -18,8 +18,8 @@ import math
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
+from ..yamlio import load_yaml
 from .claims import FAILS, HOLDS, NOT_RUN, PROFILES
 from .render import MISSING, Context
 
@@ -41,7 +41,7 @@ class SignatureError(ValueError):
 
 
 def load_signatures(path: Path = SIGNATURES) -> list[dict]:
-    rows = yaml.safe_load(Path(path).read_text()) or []
+    rows = load_yaml(Path(path).read_text()) or []
     for i, r in enumerate(rows):
         for k in ("id", "quote", "file", "line", "section", "family", "metric", "rule"):
             if k not in r:
