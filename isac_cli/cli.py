@@ -130,8 +130,8 @@ def run(
 
     Per run: truth, sensing, tracking, then one node per metric family or study the manifest
     lists; per campaign, its pooled (campaign-level) families once every run it reads is
-    complete. Every node is cached under a hash of its inputs; runs that differ only in sensing
-    share one channel emulation. Progress is shown per node kind.
+    complete. Every node is cached under a hash of its inputs; runs that differ only in the
+    output stage and sensing share one channel emulation. Progress is shown per node kind.
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 

@@ -1,7 +1,9 @@
-"""Sensing variants of one channel: the executor emulates a channel once for every run that
-differs only in sensing, and each run's artifacts are the bytes it computes alone."""
+"""Variants of one channel: the executor emulates a channel once (up to the output stage) for
+every run that differs only in output stage and sensing, and each run's artifacts are the bytes
+it computes alone."""
 
 import hashlib
+import math
 from pathlib import Path
 
 import pytest
@@ -24,8 +26,20 @@ VARIANTS = {  # sensing overrides only: one channel, four sensing nodes
 }
 
 
-def _manifest(tmp_path, base, extra: str = "") -> Path:
-    confs = "\n".join(f"  {n}: {o}" for n, o in VARIANTS.items())
+# the output stage behind one waveform channel (with a loaded link: the PUSCH peaks it sees), and
+# a sensing variant behind two of them
+STAGES = {
+    "agc16": {},
+    "agc8": {"channel": {"output_stage": {"bits": 8}}},
+    "pinned": {"channel": {"output_stage": {"kind": "pinned", "gain_db": 150.0}}},
+    "agc8_ca": {"channel": {"output_stage": {"bits": 8}}, "sensing": {"cfar": {"kind": "ca"}}},
+    "none_rank0": {"channel": {"output_stage": {"kind": "none"}}, "sensing": {"clutter_rank": 0}},
+}
+LOADED = "channel: {fidelity: waveform, uplink: {offered_rate_mbps: 10.0}}\n"
+
+
+def _manifest(tmp_path, base, extra: str = "", variants: dict = VARIANTS) -> Path:
+    confs = "\n".join(f"  {n}: {o}" for n, o in variants.items())
     p = tmp_path / "variants.yaml"
     p.write_text(f"extends: {base}\ncampaign: variants\nseeds: [7, 8]\n{extra}configurations:\n{confs}\n")
     return p
@@ -46,7 +60,7 @@ def test_each_variant_is_the_bytes_of_its_own_sensing_stage(tmp_path, base, extr
     assert cfgs[0].channel.fidelity == ("waveform" if "waveform" in extra else "estimate")
     assert len({channel_key(c, camp.scene, 7) for c in cfgs}) == 1
     assert len({stage_keys(c, camp.scene, 7)["sensing"] for c in cfgs}) == len(VARIANTS)
-    together = compute_sensing_variants(cfgs[0].scenario(), [c.sensing for c in cfgs], camp.scene, 7)
+    together = compute_sensing_variants([(c.scenario(), c.sensing) for c in cfgs], camp.scene, 7)
     for cfg, got in zip(cfgs, together):
         alone = compute_sensing(cfg.scenario(), cfg.sensing, camp.scene, 7, {})
         assert _bytes(got) == _bytes(alone)
@@ -56,6 +70,24 @@ def test_each_variant_is_the_bytes_of_its_own_sensing_stage(tmp_path, base, extr
         dropped = together[0]["cpi"].dropped
         assert 0 < dropped.sum() < len(dropped)
         assert all(t["cpi"].dropped.tolist() == dropped.tolist() for t in together)
+
+
+def test_output_stage_variants_are_the_bytes_of_their_own_sensing_stage(tmp_path):
+    camp = load_campaign(_manifest(tmp_path, SMOKE, LOADED, STAGES), allow_outside=True)
+    cfgs = [camp.configs[n] for n in STAGES]
+    assert len({channel_key(c, camp.scene, 7) for c in cfgs}) == 1
+    assert len({c.channel.output_stage.model_dump_json() for c in cfgs}) == 4
+    together = compute_sensing_variants([(c.scenario(), c.sensing) for c in cfgs], camp.scene, 7)
+    for cfg, got in zip(cfgs, together):
+        assert _bytes(got) == _bytes(compute_sensing(cfg.scenario(), cfg.sensing, camp.scene, 7, {}))
+    gains = [float(t["cpi"].output_gain_db.iloc[-1]) for t in together]
+    # the AGC scales to the word's full scale (2^(bits-1) - 1), pinned is its gain, none has none
+    assert gains[1] == gains[3] and gains[0] - gains[1] == pytest.approx(20 * math.log10(32767 / 127), abs=1e-9)
+    assert gains[2] == pytest.approx(150.0) and gains[4] == 0.0 and len({b"".join(v for _, v in sorted(_bytes(t).items())) for t in together}) == 5
+    # a scenario that differs before the output stage is another channel
+    other = cfgs[1].scenario().model_copy(update={"num_cpi": 2})
+    with pytest.raises(ValueError, match="beyond channel.output_stage"):
+        compute_sensing_variants([(cfgs[0].scenario(), cfgs[0].sensing), (other, cfgs[1].sensing)], camp.scene, 7)
 
 
 def test_batches_fold_the_variants_of_a_channel_into_one_run(tmp_path):
@@ -75,8 +107,9 @@ def _artifacts(run_dir):
             if p.stem not in TIMING_ARTIFACTS} | {"run.yaml": (run_dir / "run.yaml").read_bytes()}
 
 
-def test_folded_runs_write_the_artifacts_of_runs_computed_alone(tmp_path):
-    camp = load_campaign(_manifest(tmp_path, SMOKE), allow_outside=True)
+@pytest.mark.parametrize("extra,variants", [("", VARIANTS), (LOADED, STAGES)])
+def test_folded_runs_write_the_artifacts_of_runs_computed_alone(tmp_path, extra, variants):
+    camp = load_campaign(_manifest(tmp_path, SMOKE, extra, variants), allow_outside=True)
     counts: dict = {}
 
     def tally(c):
@@ -85,7 +118,7 @@ def test_folded_runs_write_the_artifacts_of_runs_computed_alone(tmp_path):
 
     results = run_jobs(plan(camp, tmp_path / "folded"), num_jobs=1, on_nodes=tally)
     assert {s for _, s in results} == {"done"}
-    assert counts["sensing"][0] == len(VARIANTS) * 2  # each sensing node computed once
+    assert counts["sensing"][0] == len(variants) * 2  # each sensing node computed once
     for j in plan(camp, tmp_path / "alone"):  # each run by itself, no siblings, its own cache
         solo = RunJob(j.campaign, j.configuration, j.seed, j.cfg, j.scene, tmp_path / "alone" / j.configuration)
         assert execute(solo) == "done"

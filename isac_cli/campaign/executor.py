@@ -41,8 +41,9 @@ class RunJob:
     cfg: RunConfig
     scene: Scene
     out_root: Path
-    #: ``((sensing key, SensingConfig), ...)`` of other runs' sensing over this run's channel,
-    #: computed with this run's (:func:`batches`; the channel is emulated once for all)
+    #: ``((sensing key, (ScenarioConfig, SensingConfig)), ...)`` of other runs' sensing over this
+    #: run's channel, computed with this run's (:func:`batches`; the channel is emulated once for
+    #: all, up to the output stage)
     sensing_siblings: tuple = ()
 
     @property
@@ -242,13 +243,13 @@ def execute(job: RunJob, force: bool = False, fresh: frozenset = frozenset(), co
                     continue
                 _remove_stale_temps(cache.entry(st.name, key))
                 up = {st.upstream: tables[st.upstream]} if st.upstream else {}
-                siblings = [(k, s) for k, s in job.sensing_siblings if (k not in fresh if force else
-                            not cache.has(st.name, k))] if st.name == "sensing" else []
-                if siblings:  # one channel, every pending sensing variant of it
-                    out, *outs = compute_sensing_variants(job.cfg.scenario(),
-                                                          [job.cfg.sensing] + [s for _, s in siblings],
+                todo = [(k, v) for k, v in job.sensing_siblings if (k not in fresh if force else
+                        not cache.has(st.name, k))] if st.name == "sensing" else []
+                siblings = [v for _, v in todo]
+                if siblings:  # one channel, every pending variant of it
+                    out, *outs = compute_sensing_variants([(job.cfg.scenario(), job.cfg.sensing)] + siblings,
                                                           job.scene, job.seed)
-                    pending = [(k, sib) for (k, _), sib in zip(siblings, outs)]
+                    pending = [(k, sib) for (k, _), sib in zip(todo, outs)]
                 else:
                     out, pending = run_stage(st, job.cfg, job.scene, job.seed, up), []
                 blobs.update(cache.put(st.name, key, out))
@@ -331,8 +332,8 @@ def batches(jobs: list) -> list[list]:
     nodes, which read finished runs, go last.
 
     Runs of one channel (:func:`~isac_cli.campaign.stages.channel_key`) with different sensing
-    keys (a CFAR, deflation or keep-strongest variant) are folded into the first such run: it
-    emulates the channel once and computes each variant's sensing node
+    keys (an output-stage, CFAR, deflation or keep-strongest variant) are folded into the first
+    such run: it emulates the channel once and computes each variant's sensing node
     (``RunJob.sensing_siblings``); the others go in the second batch and find theirs cached."""
     first, rest, last, seen = [], [], [], set()
     leader: dict[str, int] = {}  # channel key -> the index in ``first`` of the run that emulates it
@@ -349,7 +350,7 @@ def batches(jobs: list) -> list[list]:
         if ck in leader:  # another sensing of a channel a first-batch run emulates: it computes this one too
             i = leader[ck]
             first[i] = dataclasses.replace(first[i], sensing_siblings=(*first[i].sensing_siblings,
-                                                                       (k, j.cfg.sensing)))
+                                                                       (k, (j.cfg.scenario(), j.cfg.sensing))))
             rest.append(j)
         else:
             leader[ck] = len(first)

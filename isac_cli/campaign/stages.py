@@ -64,9 +64,19 @@ def stage_keys(cfg: RunConfig, scene: Scene, seed: int) -> dict[str, str]:
 
 
 def channel_key(cfg: RunConfig, scene: Scene, seed: int) -> str:
-    """What the channel of a run reads (scenario, scene, seed): runs with the same channel key and
-    different sensing keys are sensing variants of one channel (:func:`compute_sensing_variants`)."""
-    return canonical_hash({"channel": {"scenario": _dump(cfg.scenario()), "scene": _dump(scene)}, "seed": seed})
+    """What the channel of a run reads up to the gNB's output stage (the scenario but its
+    ``channel.output_stage``, the scene, the seed: :meth:`ChannelEmulator.front
+    <isac_cli.channel.emulator.ChannelEmulator.front>`). Runs with the same channel key and
+    different sensing keys (another output stage, CFAR, deflation rank ...) are variants of one
+    channel (:func:`compute_sensing_variants`)."""
+    return canonical_hash({"channel": {"scenario": _front_dump(cfg.scenario()), "scene": _dump(scene)},
+                           "seed": seed})
+
+
+def _front_dump(scenario: ScenarioConfig) -> dict:
+    d = _dump(scenario)
+    del d["channel"]["output_stage"]  # the cells of a multi-cell scenario share its channel
+    return d
 
 
 def node_keys(cfg: RunConfig, scene: Scene, seed: int, artifact_hashes: dict[str, str] | None = None) -> dict[str, str]:
@@ -156,11 +166,29 @@ class SensingSource:
     def channel(self, c: int):
         """``(hs, diag, channel_ms)`` of CPI ``c``, or None when the CPI is lost whole (its
         rows are recorded here: one per pair, flagged dropped)."""
+        got = self.channel_front(c)
+        if got is None:
+            return None
+        front, front_ms = got
+        hs, diag, finish_ms = self.channel_finish(front)
+        return hs, diag, front_ms + finish_ms
+
+    @compute_boundary
+    def channel_front(self, c: int):
+        """``(front, channel_ms)`` of CPI ``c`` up to the output stage
+        (:meth:`~isac_cli.channel.emulator.ChannelEmulator.front`), or None when it is lost whole."""
         t0 = time.perf_counter()
         if self.em.dropped(c, self.seed):
             self.record_dropped(c, (time.perf_counter() - t0) * 1e3)
             return None
-        hs, diag = self.em.cpi(c, self.seed)
+        return self.em.front(c, self.seed), (time.perf_counter() - t0) * 1e3
+
+    @compute_boundary
+    def channel_finish(self, front):
+        """``(hs, diag, channel_ms)``: ``front`` behind this source's own output stage (the
+        emulator may be another variant's, :func:`compute_sensing_variants`)."""
+        t0 = time.perf_counter()
+        hs, diag = self.em.finish(front, self.scenario.channel.output_stage)
         return hs, diag, (time.perf_counter() - t0) * 1e3
 
     def record_dropped(self, c: int, channel_ms: float) -> None:
@@ -241,40 +269,54 @@ def compute_sensing(scenario: ScenarioConfig, sensing: SensingConfig, scene: Sce
     xApp decodes (float32 fields), not the sensing stage's float64 values. Per-CPI tables are
     long-format: one row per CPI x pair.
     """
-    return compute_sensing_variants(scenario, [sensing], scene, seed, progress)[0]
+    return compute_sensing_variants([(scenario, sensing)], scene, seed, progress)[0]
 
 
 @compute_boundary
-def compute_sensing_variants(scenario: ScenarioConfig, sensings: list[SensingConfig], scene: Scene, seed: int,
+def compute_sensing_variants(variants: list[tuple[ScenarioConfig, SensingConfig]], scene: Scene, seed: int,
                              progress=None) -> list[dict[str, pd.DataFrame]]:
-    """The sensing stage's tables for each of ``sensings`` over one channel: every CPI is
-    emulated once and each variant's gNB senses its own copy of what was received.
+    """The sensing stage's tables for each ``(scenario, sensing)`` of ``variants`` over one
+    channel: every CPI is emulated once up to the output stage
+    (:meth:`~isac_cli.channel.emulator.ChannelEmulator.front`), then each variant puts it
+    behind its own output stage and its gNB senses its own copy of what it received.
 
-    The channel reads the scenario, scene and seed only (never the sensing configuration), and
-    each variant's pipeline gets the same arrays a run of its own would emulate, so every
-    variant's tables are the bytes of :func:`compute_sensing` with that variant alone
-    (tests/test_sensing_variants.py). The executor groups the runs of a campaign that differ in
-    sensing only (a CFAR, deflation or keep-strongest sweep) into one such call.
+    The variants' scenarios may differ in ``channel.output_stage`` only (one
+    :func:`channel_key`); their sensing configurations in anything. Each variant's pipeline gets
+    the arrays a run of its own would emulate, so every variant's tables are the bytes of
+    :func:`compute_sensing` with that variant alone (tests/test_sensing_variants.py). The
+    executor groups the runs that share a channel key (an output-stage, CFAR, deflation or
+    keep-strongest sweep) into one such call.
     """
     from ..phy.sm_sens import decode, encode
 
-    if not sensings:
-        raise ValueError("compute_sensing_variants: no sensing configuration")
-    cells = range(1 + len(scenario.cells))
-    lead = [SensingSource(scenario, sensings[0], scene, seed, cell) for cell in cells]
-    variants = [lead] + [[SensingSource(scenario, s, scene, seed, cell, emulator=lead[cell].em) for cell in cells]
-                         for s in sensings[1:]]
+    if not variants:
+        raise ValueError("compute_sensing_variants: no variant")
+    scenarios = [sc if type(sc) is ScenarioConfig else sc.scenario() for sc, _ in variants]
+    fronts = {canonical_hash(_front_dump(sc)) for sc in scenarios}
+    if len(fronts) > 1:
+        raise ValueError("compute_sensing_variants: the scenarios differ beyond channel.output_stage")
+    cells = range(1 + len(scenarios[0].cells))
+    lead = [SensingSource(scenarios[0], variants[0][1], scene, seed, cell) for cell in cells]
+    sources = [lead] + [[SensingSource(sc, s, scene, seed, cell, emulator=lead[cell].em) for cell in cells]
+                        for sc, (_, s) in zip(scenarios[1:], variants[1:])]
+    # variants behind one output stage share what it gives; each other stage finishes the front anew
+    stage_of = [canonical_hash(_dump(sc.channel.output_stage)) for sc in scenarios]
     for c in range(lead[0].num_cpi):
         for cell, src0 in enumerate(lead):  # each cell's gNB senses its own pairs
-            got = src0.channel(c)
-            for v, srcs in enumerate(variants):
+            got = src0.channel_front(c)
+            finished: dict[str, tuple] = {}
+            for v, srcs in enumerate(sources):
                 src = srcs[cell]
                 if got is None:
                     if v:
                         src.record_dropped(c, src0.timing[-1]["channel_ms"])
                     continue
-                hs, diag, channel_ms = got
-                last = v == len(variants) - 1  # the last variant senses the emulator's own arrays
+                front, front_ms = got
+                if stage_of[v] not in finished:
+                    finished[stage_of[v]] = src.channel_finish(front)
+                hs, diag, finish_ms = finished[stage_of[v]]
+                channel_ms = front_ms + finish_ms
+                last = v == len(sources) - 1  # the last variant senses the arrays given, the others a copy
                 for k, received in enumerate(hs):
                     report, sdiag, sensing_ms, h = src.sense(c, k, received if last else _copy(received))
                     # SM-SENS transport: the xApp sees exactly what the wire format carries
@@ -286,7 +328,7 @@ def compute_sensing_variants(scenario: ScenarioConfig, sensings: list[SensingCon
         if progress:
             progress()
     out = []
-    for srcs in variants:
+    for srcs in sources:
         out.append(srcs[0].tables() if len(srcs) == 1 else merge_cell_tables([src.tables() for src in srcs]))
     return out
 

@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..config import Numerology, ScenarioConfig, TargetConfig, rng_for
+from ..config import Numerology, OutputStageConfig, ScenarioConfig, TargetConfig, rng_for
 from ..constants import SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions, rotate_yaw
 from . import impairments
@@ -25,7 +25,8 @@ from .link_budget import rcs_for_echo_power_dbsm, sphere_rcs_m2, thermal_noise_d
 from .scene import Scene
 from .scheduler import UplinkScheduler
 from ..phy.preprocess import comb_ls
-from .srs import OutputStage, channel_on_tones, srs_sequence, srs_subcarriers, tone_offsets_hz, waveform_grid
+from .srs import (OutputStage, SrsSamples, channel_on_tones, demodulate, srs_sequence, srs_subcarriers, tone_offsets_hz,
+                  waveform_samples)
 from .tracer import TRACERS, truncate_static
 from .uplink import UplinkFrame, array_peak, gaussian_clip_count, pusch_grid
 
@@ -48,6 +49,25 @@ class PairChannel:
     ref_delay_s: float
     h_static: np.ndarray  # [rx, tx, tone]
     audit: dict
+
+
+@dataclass(frozen=True)
+class CpiFront:
+    """One CPI of a channel up to the gNB's output stage (:meth:`ChannelEmulator.front`).
+
+    h_true : per pair, complex [rx, tx, occasion, tone], the impaired true channel
+    estimates : estimate fidelity: per pair, complex64 [rx, tx, occasion, tone]
+    samples : waveform fidelity: the noisy uplink samples of the SRS
+    uplink : loaded link: ``(cov, n_samples, peaks)`` of the PUSCH symbols the output stage sees
+    (:meth:`isac_cli.channel.scheduler.LinkTrace.window_groups`; ``peaks [occ, G]``)
+    """
+
+    c: int
+    seed: int
+    h_true: list
+    estimates: list | None = None
+    samples: SrsSamples | None = None
+    uplink: tuple | None = None
 
 
 class ChannelEmulator:
@@ -167,17 +187,24 @@ class ChannelEmulator:
         return bool(p > 0 and rng_for(seed, "channel", "dropout", c).random() < p)
 
     def cpi(self, c: int, seed: int) -> tuple[list, dict]:
-        """What the gNB receives of CPI ``c`` per pair, and the CPI's channel diagnostics.
+        """What the gNB receives of CPI ``c`` per pair, and the CPI's channel diagnostics:
+        :meth:`finish` of :meth:`front`.
 
         At estimate fidelity: the LS estimate's statistics, ``H : complex64 [rx, tx, occasion,
         tone]`` (the true channel plus the estimate's noise); at waveform fidelity: the received
         grid (:class:`~isac_cli.channel.srs.SrsGrid`). The gNB's
         :func:`~isac_cli.phy.preprocess.srs_estimate` turns either into ``H``.
         """
+        return self.finish(self.front(c, seed))
+
+    def front(self, c: int, seed: int) -> CpiFront:
+        """CPI ``c`` up to the output stage: the impaired true channel per pair, then at estimate
+        fidelity the LS estimates, at waveform fidelity the noisy uplink samples and the peaks of
+        the PUSCH symbols the AGC sees. Reads nothing of ``channel.output_stage``, so runs that
+        differ only there (and in sensing) share it (:func:`isac_cli.campaign.stages.channel_key`)."""
         cfg = self.cfg
         h_true = self.true_channel(c, seed)
         t = self.occasion_times(c)
-        out = []
         if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:
             cfo_rng = rng_for(seed, "channel", "cfo", c)
         for k, h in enumerate(h_true):
@@ -192,6 +219,7 @@ class ChannelEmulator:
             h_true[k] = impairments.impair(h, cfg.impairments, seed, k, c, t, self.t_srs,
                                            self.pairs[k].tone_hz)
         if cfg.channel.fidelity == "estimate":
+            out = []
             for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
                 rng = rng_for(seed, "channel", f"noise{k}", c)
                 s = np.sqrt(self.tone_noise_var(pc.tx.num_elements) / 2)
@@ -205,47 +233,60 @@ class ChannelEmulator:
                 np.multiply(a, s, out=a)
                 np.add(h.imag, a, out=est.imag, casting="same_kind")
                 out.append(est)
-            gain_db, clipped = 0.0, 0
-        else:
-            out, wdiag, pair_diag = self._waveform_cpi(c, seed, h_true)
-            gain_db, clipped = wdiag.pop("output_gain_db"), wdiag.pop("clipped_samples")
-        diag = {"cpi": {"output_gain_db": gain_db, "clipped_samples": clipped}, "pairs": self.pair_diagnostics}
-        if cfg.channel.fidelity != "estimate":
-            diag["cpi"].update(wdiag)
-            diag["pairs"] = pair_diag
-        if cfg.channel.uplink is not None:
-            diag["cpi"].update(self.link_trace(seed).cpi_summary(c))
-        return out, diag
-
-    # -- waveform level and the loaded link (channel.fidelity: waveform, channel.uplink) --------
-    def _waveform_cpi(self, c: int, seed: int, h_true: list[np.ndarray]):
-        """SRS symbols generated exactly, the PUSCH symbols of the same stretch of the uplink
-        stream seen by the output stage through their peak law (or generated, ``pusch_samples:
-        exact``), quantised and demodulated. Returns the received grids (one
-        :class:`~isac_cli.channel.srs.SrsGrid` per pair: the gNB estimates them), the per-CPI
-        output-stage diagnostics and per-pair diagnostics with the estimate's effective SNR."""
-        cfg = self.cfg
+            return CpiFront(c, seed, h_true, estimates=out)
         if any(pc.tx.num_elements != 1 for pc in self.pairs):
             raise ValueError("waveform fidelity supports one SRS port per UE")
-        os_ = cfg.channel.output_stage
-        st = OutputStage(os_.kind, os_.headroom_db, os_.gain_db, os_.bits)
+        # SRS symbols generated exactly; the PUSCH symbols of the same stretch of the uplink stream
+        # reach the output stage through their peak law (or generated, ``pusch_samples: exact``)
         num = self.numerology
-        other = None
+        uplink = None
         if cfg.channel.uplink is not None:
             cov, n_samples, coherent = self.link_trace(seed).window_groups(c, self.noise_sc_mw, num.fft_size)
             if cfg.channel.uplink.pusch_samples == "exact":
                 peaks = self._exact_window_peaks(c, seed).max(axis=-1)  # [occ, G]
             else:
                 peaks = array_peak(rng_for(seed, "channel", "pusch_peak", c), cov, n_samples, coherent)
-            other = peaks.max(axis=1)  # [occ]
-        grids, res = waveform_grid(
+            uplink = (cov, n_samples, peaks)
+        samples = waveform_samples(
             [h[:, 0] for h in h_true], [pc.sequence for pc in self.pairs], [pc.subcarriers for pc in self.pairs],
-            self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c), st,
-            fft_size=num.fft_size, cp_len=num.cp_length, num_prb=cfg.radio.num_prb, other_peak=other)
+            self.tone_power_mw, self.noise_sc_mw, rng_for(seed, "channel", "noise", c),
+            fft_size=num.fft_size, cp_len=num.cp_length, num_prb=cfg.radio.num_prb)
+        return CpiFront(c, seed, h_true, samples=samples, uplink=uplink)
+
+    def finish(self, front: CpiFront, output_stage: OutputStageConfig | None = None) -> tuple[list, dict]:
+        """What the gNB receives of ``front``'s CPI behind ``output_stage`` (default: this
+        scenario's ``channel.output_stage``; at estimate fidelity there is none), and the CPI's
+        diagnostics. ``front`` is read, never written: each output stage of one channel finishes
+        it in turn (the gNB's own copy of the estimates is the caller's to make)."""
+        cfg = self.cfg
+        if cfg.channel.fidelity == "estimate":
+            out, gain_db, clipped = front.estimates, 0.0, 0
+        else:
+            out, wdiag, pair_diag = self._waveform_finish(
+                front, cfg.channel.output_stage if output_stage is None else output_stage)
+            gain_db, clipped = wdiag.pop("output_gain_db"), wdiag.pop("clipped_samples")
+        diag = {"cpi": {"output_gain_db": gain_db, "clipped_samples": clipped}, "pairs": self.pair_diagnostics}
+        if cfg.channel.fidelity != "estimate":
+            diag["cpi"].update(wdiag)
+            diag["pairs"] = pair_diag
+        if cfg.channel.uplink is not None:
+            diag["cpi"].update(self.link_trace(front.seed).cpi_summary(front.c))
+        return out, diag
+
+    # -- waveform level and the loaded link (channel.fidelity: waveform, channel.uplink) --------
+    def _waveform_finish(self, front: CpiFront, os_: OutputStageConfig):
+        """The output stage and OFDM demodulation of the front's samples. Returns the received
+        grids (one :class:`~isac_cli.channel.srs.SrsGrid` per pair: the gNB estimates them), the
+        per-CPI output-stage diagnostics and per-pair diagnostics with the estimate's effective SNR."""
+        cfg, c, seed = self.cfg, front.c, front.seed
+        st = OutputStage(os_.kind, os_.headroom_db, os_.gain_db, os_.bits)
+        other = None if front.uplink is None else front.uplink[2].max(axis=1)  # [occ]
+        grids, res = demodulate(front.samples, st, other)
         d = {"output_gain_db": res.gain_db, "clipped_samples": res.clipped, "clipped_srs_samples": res.clipped,
              "quant_noise_rel_db": float(10 * np.log10(res.quant_noise_mw / self.noise_sc_mw))
              if res.quant_noise_mw > 0 else float("-inf")}
         if other is not None:
+            cov, n_samples, peaks = front.uplink
             d["pusch_peak_over_srs_db"] = float(20 * np.log10(np.max(other) / np.max(res.peak)))
             if st.kind != "none":
                 lim = (st.full_scale + 0.5) / res.gain[:, None, None]  # [occ, 1, 1]
@@ -255,7 +296,7 @@ class ChannelEmulator:
                                              peaks[..., None], lim) if cfg.channel.uplink.pusch_samples == "model" else 0
                 d["clipped_samples"] = int(res.clipped + np.sum(n_clip))
         pair_diag = []
-        for k, (pc, h, g) in enumerate(zip(self.pairs, h_true, grids)):
+        for k, (pc, h, g) in enumerate(zip(self.pairs, front.h_true, grids)):
             # the effective SNR of the comb-LS estimate the gNB will form (its own function, full precision)
             e = comb_ls(g.grid, g.reference, g.bins)
             sig = float(np.mean(np.abs(h[:, 0]) ** 2))

@@ -260,21 +260,32 @@ def add_thermal_noise(x: np.ndarray, rng: np.random.Generator, noise_var_mw: flo
     return x
 
 
-def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
-                  tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
-                  stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int,
-                  other_peak: np.ndarray | None = None) -> tuple[list[SrsGrid], OutputResult]:
-    """Waveform-level SRS up to the received grid: RE mapping, OFDM with CP, noise, output stage,
-    OFDM demodulation (TS 38.211 §5.3.1).
+@dataclass(frozen=True)
+class SrsSamples:
+    """The uplink samples of the UEs' SRS up to the gNB's output stage (RE mapping, OFDM with CP,
+    thermal noise): what every output stage of one channel receives.
+
+    x : complex [rx, occasion, cp_len + fft_size] [sqrt(mW)]
+    bins : per UE, int [tone], the grid indices of its SRS tones
+    references : per UE, complex [tone], the transmitted SRS symbols, amplitude included
+    """
+
+    x: np.ndarray
+    bins: list
+    references: list
+    cp_len: int
+
+
+def waveform_samples(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
+                     tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None, *,
+                     fft_size: int, cp_len: int, num_prb: int) -> SrsSamples:
+    """RE mapping, OFDM with CP (TS 38.211 §5.3.1) and thermal noise of the UEs' SRS.
 
     h_true : per UE, complex [rx, occasion, tone] (single SRS port per UE)
     seqs, subcarriers : per UE, SRS sequence and carrier subcarrier indices [tone]
     tone_power_mw : transmitted power per SRS tone [mW]; noise_sc_mw : thermal noise per
     subcarrier [mW]. With ortho FFTs the per-sample noise variance equals ``noise_sc_mw``.
     fft_size, cp_len, num_prb : OFDM numerology (:class:`isac_cli.config.Numerology`)
-    other_peak : per-occasion peak of the ungenerated samples the AGC sees (PUSCH symbols)
-    Returns one :class:`SrsGrid` per UE (one grid shared by all) and the output stage's
-    :class:`OutputResult`.
     """
     n_rx, n_occ, _ = h_true[0].shape
     centre = num_prb * SC_PER_PRB // 2
@@ -292,6 +303,30 @@ def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers:
     x = ofdm_symbols(grid, cp_len)
     if rng is not None and noise_sc_mw > 0:
         add_thermal_noise(x, rng, noise_sc_mw)
-    res = output_stage_detail(x, stage, other_peak)
-    yf = np.fft.fft(res.y[..., cp_len:], axis=-1, norm="ortho")
-    return [SrsGrid(yf, b, amp * s) for b, s in zip(bins, seqs)], res
+    return SrsSamples(x, bins, [amp * s for s in seqs], cp_len)
+
+
+def demodulate(samples: SrsSamples, stage: OutputStage, other_peak: np.ndarray | None = None
+               ) -> tuple[list[SrsGrid], OutputResult]:
+    """The output stage (:func:`output_stage_detail`), then OFDM demodulation: one
+    :class:`SrsGrid` per UE (one grid shared by all) and the stage's :class:`OutputResult`.
+    ``samples`` is read, never written (several output stages may demodulate one channel)."""
+    res = output_stage_detail(samples.x, stage, other_peak)
+    yf = np.fft.fft(res.y[..., samples.cp_len:], axis=-1, norm="ortho")
+    return [SrsGrid(yf, b, ref) for b, ref in zip(samples.bins, samples.references)], res
+
+
+def waveform_grid(h_true: list[np.ndarray], seqs: list[np.ndarray], subcarriers: list[np.ndarray],
+                  tone_power_mw: float, noise_sc_mw: float, rng: np.random.Generator | None,
+                  stage: OutputStage, *, fft_size: int, cp_len: int, num_prb: int,
+                  other_peak: np.ndarray | None = None) -> tuple[list[SrsGrid], OutputResult]:
+    """Waveform-level SRS up to the received grid: :func:`waveform_samples` (RE mapping, OFDM
+    with CP, noise), then :func:`demodulate` (output stage, OFDM demodulation).
+
+    other_peak : per-occasion peak of the ungenerated samples the AGC sees (PUSCH symbols)
+    Returns one :class:`SrsGrid` per UE (one grid shared by all) and the output stage's
+    :class:`OutputResult`.
+    """
+    samples = waveform_samples(h_true, seqs, subcarriers, tone_power_mw, noise_sc_mw, rng,
+                               fft_size=fft_size, cp_len=cp_len, num_prb=num_prb)
+    return demodulate(samples, stage, other_peak)
