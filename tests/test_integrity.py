@@ -481,3 +481,32 @@ def test_the_records_parse_and_print_as_yaml_safe_load_and_safe_dump_do():
     assert yamlio.load_yaml(yamlio.dump_yaml(record)) == record
     if yaml.__with_libyaml__:  # the PyPI wheels carry libyaml
         assert yamlio._SAFE_LOADER is yaml.CSafeLoader and yamlio._SAFE_DUMPER is yaml.CSafeDumper
+
+
+def test_a_sigterm_landing_in_a_weakref_callback_still_unwinds_the_worker(tmp_path):
+    """A pool worker's SIGTERM handler raises to unwind; run inside a weakref callback (as the
+    import system's module-lock callback once was, mid-import) the exception cannot propagate and
+    Python would print "Exception ignored ..." and carry on. The worker delivers it again, so the
+    code running afterwards unwinds, and nothing is printed."""
+    script = tmp_path / "w.py"
+    script.write_text(
+        "import os, signal, sys, time, weakref\n"
+        "from isac_cli.campaign import executor\n"
+        "executor._worker_init(os.getppid())\n"
+        "class A: pass\n"
+        "a = A()\n"
+        "def cb(ref):\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "    time.sleep(0.05)  # the handler runs here, inside the callback\n"
+        "r = weakref.ref(a, cb)\n"
+        "try:\n"
+        "    del a\n"
+        "    print('callback done', flush=True)\n"
+        "    time.sleep(5)\n"
+        "    print('not unwound', flush=True)\n"
+        "except executor._Terminated as e:\n"
+        "    print('unwound', e.code, flush=True)\n")
+    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=30,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert p.stdout.split("\n")[:2] == ["callback done", "unwound 143"], (p.stdout, p.stderr)
+    assert p.stderr == ""

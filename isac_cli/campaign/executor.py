@@ -276,6 +276,20 @@ def _on_sigterm(signum, frame):
     raise _Terminated(128 + signal.SIGTERM)
 
 
+def _defer_unraisable_termination(hook):
+    """``sys.unraisablehook`` for a worker: a SIGTERM whose handler ran where an exception cannot
+    propagate (a weakref callback such as the import system's module-lock one, a ``__del__``)
+    would be printed as "Exception ignored ..." and lost. It is delivered again instead, from a
+    thread a moment later, so that it unwinds the code the main thread is running."""
+    def unraisable(u):
+        if isinstance(u.exc_value, _Terminated):
+            threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGTERM)).start()
+            return
+        hook(u)
+
+    return unraisable
+
+
 def _watch_parent(parent: int) -> None:
     while True:
         time.sleep(0.2)
@@ -293,6 +307,7 @@ def _worker_init(parent: int) -> None:
     tune_gc()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
+    sys.unraisablehook = _defer_unraisable_termination(sys.unraisablehook)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="isac-parent-watch").start()
 
 
