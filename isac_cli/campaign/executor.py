@@ -400,6 +400,42 @@ def _abort_pool(pool: ProcessPoolExecutor) -> None:
             signal.signal(signal.SIGINT, old)
 
 
+#: Below this many (CPI x pair) sensings per process, ``auto`` runs the OS-CFAR on numpy: loading
+#: the compiled kernel (numba's import and its cached kernels, ~0.5 CPU-s per process) costs more
+#: than the numpy path's ~3 ms more per CPI and pair (one flat-LOS seed, 64 CPIs: 0.19 CPU-s more
+#: on numpy, 0.53 CPU-s less without numba; break-even ~180). Same decisions either way.
+COMPILED_CFAR_MIN_SENSINGS = 160
+
+
+def cfar_backend_for(jobs: list, num_processes: int) -> str | None:
+    """``"numpy"`` when ``jobs`` hold too little sensing work per process for the compiled
+    OS-CFAR to pay for its load (:data:`COMPILED_CFAR_MIN_SENSINGS`), else None (``auto``: the
+    compiled kernel where numba is installed). None whenever ``$ISAC_CFAR_BACKEND`` is set: the
+    user's choice stands."""
+    from ..phy.cfar import BACKEND_ENV
+
+    if os.environ.get(BACKEND_ENV):
+        return None
+    work = sum(int(j.cfg.resolved_num_cpi or 0) * len(j.cfg.bistatic_pairs) for j in jobs if isinstance(j, RunJob))
+    return "numpy" if work < COMPILED_CFAR_MIN_SENSINGS * max(1, num_processes) else None
+
+
+@contextlib.contextmanager
+def _cfar_backend(name: str | None):
+    """``$ISAC_CFAR_BACKEND`` set to ``name`` while the jobs run (pool workers inherit it), then
+    restored; nothing when ``name`` is None."""
+    from ..phy.cfar import BACKEND_ENV
+
+    if name is None:
+        yield
+        return
+    os.environ[BACKEND_ENV] = name
+    try:
+        yield
+    finally:
+        os.environ.pop(BACKEND_ENV, None)
+
+
 def run_jobs(jobs: list, num_jobs: int | None = None, force: bool = False, on_done=None, on_nodes=None):
     """Execute ``jobs`` (runs, then campaign-level pooled nodes) in a process pool of
     ``num_jobs`` workers (default: all cores).
@@ -407,11 +443,18 @@ def run_jobs(jobs: list, num_jobs: int | None = None, force: bool = False, on_do
     Runs sharing a cached stage are ordered so the first one computes it (runs of one seed
     are grouped); ``on_done(job, status)`` is called as each finishes, ``on_nodes(counts)`` with
     its node tally (``{kind: [computed, reused]}``). On KeyboardInterrupt the pending runs are
-    cancelled and the workers terminated before it propagates.
+    cancelled and the workers terminated before it propagates. A small amount of sensing work
+    runs its OS-CFAR on numpy (:func:`cfar_backend_for`).
     """
     num_jobs = num_jobs or os.cpu_count() or 1
+    in_process = num_jobs == 1 or len(jobs) == 1
+    with _cfar_backend(cfar_backend_for(jobs, 1 if in_process else min(num_jobs, len(jobs)))):
+        return _run_jobs(jobs, num_jobs, force, on_done, on_nodes, in_process)
+
+
+def _run_jobs(jobs, num_jobs, force, on_done, on_nodes, in_process):
     results = []
-    if num_jobs == 1 or len(jobs) == 1:
+    if in_process:
         fresh: set = set()
         for j in [j for b in batches(jobs) for j in b]:
             counts: dict = {}
