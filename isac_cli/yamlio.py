@@ -1,8 +1,12 @@
 """YAML in and out through libyaml where PyYAML is built with it.
 
 libyaml's scanner, parser and emitter under PyYAML's own safe constructor and representer give
-the objects of ``yaml.safe_load`` and the text of ``yaml.safe_dump`` (tests/test_integrity.py),
-3-4x faster on the large records the steps write and read (configs.yaml, inputs.yaml, run.yaml).
+the objects of ``yaml.safe_load`` and, for every record the steps write, the text of
+``yaml.safe_dump`` (tests/test_integrity.py), 3-4x faster on the large ones (configs.yaml,
+inputs.yaml, run.yaml). The two emitters break a double-quoted scalar longer than the line
+differently (non-ASCII, control characters); both read back to the same value, and the records'
+digests hash objects, not text. The two scanners differ on some malformed input (a tab after
+``key:`` is accepted by libyaml only).
 """
 
 from __future__ import annotations

@@ -41,9 +41,9 @@ def test_run_jobs_restores_the_environment(tmp_path, monkeypatch):
     assert BACKEND_ENV not in os.environ
 
 
-def _run(out: Path, env: dict) -> str:
+def _run(manifest: Path, out: Path, env: dict) -> str:
     code = ("import sys\nfrom isac_cli.cli import main\n"
-            f"sys.argv = ['isac', 'run', {str(SMOKE)!r}, '--out', {str(out)!r}, '-j', '1']\n"
+            f"sys.argv = ['isac', 'run', {str(manifest)!r}, '--out', {str(out)!r}, '-j', '1', '--allow-outside']\n"
             "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
             "print('numba' in sys.modules)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
@@ -58,9 +58,13 @@ def _artifacts(root: Path) -> dict:
 
 
 @pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="the fast extra (numba) is not installed")
-def test_a_small_run_never_imports_numba_and_gives_the_compiled_kernels_bytes(tmp_path):
+@pytest.mark.parametrize("extra", ["", "channel: {fidelity: waveform, output_stage: {bits: 8}}\n"],
+                         ids=["estimate", "waveform"])  # waveform: the output-stage quantiser's kernel too
+def test_a_small_run_never_imports_numba_and_gives_the_compiled_kernels_bytes(tmp_path, extra):
+    manifest = tmp_path / "small.yaml"
+    manifest.write_text(f"extends: {SMOKE}\ncampaign: small\n{extra}")
     env = {k: v for k, v in os.environ.items() if k != BACKEND_ENV}
-    assert _run(tmp_path / "auto", env) == "False"
-    assert _run(tmp_path / "numba", {**env, BACKEND_ENV: "numba"}) == "True"
+    assert _run(manifest, tmp_path / "auto", env) == "False"
+    assert _run(manifest, tmp_path / "numba", {**env, BACKEND_ENV: "numba"}) == "True"
     got, ref = _artifacts(tmp_path / "auto"), _artifacts(tmp_path / "numba")
     assert len(got) >= 5 and got == ref

@@ -460,7 +460,8 @@ def test_wall_clock_tables_are_read_only_as_recorded(aggregated):
 
 def test_the_records_parse_and_print_as_yaml_safe_load_and_safe_dump_do():
     """yamlio (libyaml under PyYAML's safe constructor and representer) reads manifests and
-    records to the objects of yaml.safe_load, with its errors, and prints safe_dump's text."""
+    records to the objects of yaml.safe_load, with its errors, and prints safe_dump's text (a
+    long double-quoted scalar: the same value, broken differently)."""
     from isac_cli import yamlio
     from isac_cli.campaign import store
 
@@ -479,6 +480,9 @@ def test_the_records_parse_and_print_as_yaml_safe_load_and_safe_dump_do():
               "quote": "it's: a # test\nsecond line", "unicode": "σ_R = 4 m, 10⁻³", "empty": {}, "n": [[], [1]]}
     assert yamlio.dump_yaml(record) == yaml.safe_dump(record, sort_keys=False)
     assert yamlio.load_yaml(yamlio.dump_yaml(record)) == record
+    # a double-quoted scalar longer than the line is broken differently, to the same value
+    wrapped = {"p": "é" + " word" * 20, "q": "tab\there " * 12 + "\x07"}
+    assert yaml.safe_load(yamlio.dump_yaml(wrapped)) == wrapped == yamlio.load_yaml(yaml.safe_dump(wrapped))
     if yaml.__with_libyaml__:  # the PyPI wheels carry libyaml
         assert yamlio._SAFE_LOADER is yaml.CSafeLoader and yamlio._SAFE_DUMPER is yaml.CSafeDumper
 

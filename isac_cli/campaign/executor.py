@@ -400,10 +400,10 @@ def _abort_pool(pool: ProcessPoolExecutor) -> None:
             signal.signal(signal.SIGINT, old)
 
 
-#: Below this many (CPI x pair) sensings per process, ``auto`` runs the OS-CFAR on numpy: loading
-#: the compiled kernel (numba's import and its cached kernels, ~0.5 CPU-s per process) costs more
-#: than the numpy path's ~3 ms more per CPI and pair (one flat-LOS seed, 64 CPIs: 0.19 CPU-s more
-#: on numpy, 0.53 CPU-s less without numba; break-even ~180). Same decisions either way.
+#: Below this many (CPI x pair) sensings per process, ``auto`` runs the OS-CFAR (and the waveform
+#: quantiser) on numpy: loading the compiled kernels (numba's import and its cache, ~0.5 CPU-s per
+#: process) costs more than the numpy path's ~3 ms more per CPI and pair (one flat-LOS seed, 64
+#: CPIs: 0.19 CPU-s more on numpy, 0.53 CPU-s less without numba; break-even ~180). Same bits.
 COMPILED_CFAR_MIN_SENSINGS = 160
 
 

@@ -75,7 +75,8 @@ def channel_key(cfg: RunConfig, scene: Scene, seed: int) -> str:
 
 def _front_dump(scenario: ScenarioConfig) -> dict:
     d = _dump(scenario)
-    del d["channel"]["output_stage"]  # the cells of a multi-cell scenario share its channel
+    # the front reads no output stage (the cells of a multi-cell scenario have none of their own)
+    del d["channel"]["output_stage"]
     return d
 
 

@@ -9,6 +9,7 @@ quantisation) and demodulates and LS-estimates them. Both return
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,8 +155,8 @@ def output_stage_detail(x: np.ndarray, stage: OutputStage, other_peak: np.ndarra
     depends on later occasions. ``other_peak [occasion]`` is the peak of samples the AGC sees in
     the occasion's stretch of the uplink stream but that are not generated here (the PUSCH
     symbols, :func:`isac_cli.channel.uplink.gaussian_peak`); it enters the running peak.
-    ``backend``: ``auto`` (the compiled pass of the ``fast`` extra when numba loads) or ``numpy``;
-    both give the same bits.
+    ``backend``: ``auto`` (the compiled pass of the ``fast`` extra when numba loads, unless
+    ``$ISAC_CFAR_BACKEND`` is ``numpy``) or ``numpy``; both give the same bits.
     """
     if backend not in ("auto", "numpy"):
         raise ValueError(f"output stage backend {backend!r}: expected auto or numpy")
@@ -201,7 +202,11 @@ _KERNEL: list = []
 
 
 def _quantise_kernel():
-    """The compiled quantiser of the ``fast`` extra, or None when numba does not load (numpy)."""
+    """The compiled quantiser of the ``fast`` extra, or None (numpy) when numba does not load or
+    ``$ISAC_CFAR_BACKEND`` is ``numpy`` (the compiled kernels go together: a run too small for
+    numba to pay for its load, :func:`isac_cli.campaign.executor.cfar_backend_for`, loads none)."""
+    if os.environ.get("ISAC_CFAR_BACKEND") == "numpy":
+        return None
     if not _KERNEL:
         try:
             from .output_kernels import quantise
