@@ -18,6 +18,16 @@ if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
 settings.register_profile("isac", database=None)
 settings.load_profile("isac")
 
+# The suite starts many Python processes (the CLI, the live plane, pool workers), each importing
+# the package anew. Where the environment forbids bytecode (PYTHONDONTWRITEBYTECODE), each would
+# compile it from source again; their bytecode goes to a temporary prefix instead (outside the
+# tree, removed at exit). Speed only: nothing a test asserts depends on it.
+if os.environ.get("PYTHONDONTWRITEBYTECODE") and not os.environ.get("PYTHONPYCACHEPREFIX"):
+    _pyc_home = tempfile.mkdtemp(prefix="isac-pycache-")
+    atexit.register(shutil.rmtree, _pyc_home, ignore_errors=True)
+    os.environ["PYTHONPYCACHEPREFIX"] = _pyc_home
+    del os.environ["PYTHONDONTWRITEBYTECODE"]
+
 from isac_cli.campaign.manifest import RunConfig
 from isac_cli.channel.scene import load_scene
 
