@@ -13,15 +13,15 @@ from __future__ import annotations
 
 import yaml
 
-_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-_SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
 def load_yaml(text: str):
     """``yaml.safe_load(text)`` (raises ``yaml.YAMLError``)."""
-    return yaml.load(text, Loader=_SAFE_LOADER)
+    return yaml.load(text, Loader=SAFE_LOADER)
 
 
 def dump_yaml(obj) -> str:
     """``yaml.safe_dump(obj, sort_keys=False)``."""
-    return yaml.dump(obj, Dumper=_SAFE_DUMPER, sort_keys=False)
+    return yaml.dump(obj, Dumper=SAFE_DUMPER, sort_keys=False)

@@ -484,7 +484,7 @@ def test_the_records_parse_and_print_as_yaml_safe_load_and_safe_dump_do():
     wrapped = {"p": "é" + " word" * 20, "q": "tab\there " * 12 + "\x07"}
     assert yaml.safe_load(yamlio.dump_yaml(wrapped)) == wrapped == yamlio.load_yaml(yaml.safe_dump(wrapped))
     if yaml.__with_libyaml__:  # the PyPI wheels carry libyaml
-        assert yamlio._SAFE_LOADER is yaml.CSafeLoader and yamlio._SAFE_DUMPER is yaml.CSafeDumper
+        assert yamlio.SAFE_LOADER is yaml.CSafeLoader and yamlio.SAFE_DUMPER is yaml.CSafeDumper
 
 
 def test_a_sigterm_landing_in_a_weakref_callback_still_unwinds_the_worker(tmp_path):

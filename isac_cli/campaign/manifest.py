@@ -20,6 +20,7 @@ from ..channel.scene import Scene
 from ..config import RunConfig, Strict
 from ..config.base import FieldError, Seed
 from ..config.scenario import TWIN_CALIBRATION_FIELDS
+from ..yamlio import SAFE_LOADER
 from . import checks
 
 
@@ -176,7 +177,7 @@ class Campaign:
         return [(c, s) for c in self.configs for s in self.header.seeds]
 
 
-class _UniqueKeyLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+class _UniqueKeyLoader(SAFE_LOADER):
     """SafeLoader (libyaml's parser where PyYAML has it: ~6x faster) that refuses duplicate
     mapping keys (a duplicate configuration would win silently)."""
 

@@ -361,7 +361,6 @@ def rows_frame(rows: list[dict]) -> pd.DataFrame:
 
 
 # -- verified reads of a run (what every reader after `isac run` uses) -------------------------------
-
 def read_verified_record(d: Path, expected_id: str | None = None) -> tuple[dict, bytes]:
     """A run directory's intact ``run.yaml`` (its own digest checked) and its bytes; raises
     :class:`IntegrityError` (one line) otherwise."""

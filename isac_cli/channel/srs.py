@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..constants import SC_PER_PRB
+from ..phy.cfar import BACKEND_ENV
 
 
 def _largest_prime_below(n: int) -> int:
@@ -205,7 +206,7 @@ def _quantise_kernel():
     """The compiled quantiser of the ``fast`` extra, or None (numpy) when numba does not load or
     ``$ISAC_CFAR_BACKEND`` is ``numpy`` (the compiled kernels go together: a run too small for
     numba to pay for its load, :func:`isac_cli.campaign.executor.cfar_backend_for`, loads none)."""
-    if os.environ.get("ISAC_CFAR_BACKEND") == "numpy":
+    if os.environ.get(BACKEND_ENV) == "numpy":
         return None
     if not _KERNEL:
         try:
