@@ -102,6 +102,16 @@ def candidates_on_target(truth: pd.DataFrame, det: pd.DataFrame, hyps: pd.DataFr
     return pd.concat(parts, ignore_index=True).drop_duplicates(["cpi", "target", "identity"])
 
 
+def _by_cpi(cpi: np.ndarray) -> dict[int, tuple[int, int]]:
+    """``{cpi: (start, end)}`` of the rows of each CPI after a stable sort by ``cpi`` (the groups
+    ``groupby("cpi")`` forms, in the same within-group order, without a frame per group)."""
+    if not len(cpi):
+        return {}
+    edges = np.flatnonzero(cpi[1:] != cpi[:-1]) + 1
+    starts, ends = np.r_[0, edges], np.r_[edges, len(cpi)]
+    return {int(cpi[a]): (int(a), int(b)) for a, b in zip(starts, ends)}
+
+
 def clear_mot(objects: pd.DataFrame, candidates: pd.DataFrame) -> pd.DataFrame:
     """CLEAR-MOT matching over CPIs (module docstring).
 
@@ -110,18 +120,30 @@ def clear_mot(objects: pd.DataFrame, candidates: pd.DataFrame) -> pd.DataFrame:
     target, identity (None when missed), switch (bool).
     """
     last: dict = {}
-    out = []
-    cand_by = {c: g for c, g in candidates.groupby("cpi")} if len(candidates) else {}
-    for c, og in objects.groupby("cpi", sort=True):
-        oids = list(og.target)
-        cg = cand_by.get(c)
-        hids = list(dict.fromkeys(cg.identity)) if cg is not None else []
+    out_cpi, out_target, out_ident, out_switch = [], [], [], []
+    # numpy columns split by CPI once (a pandas group per CPI cost ~0.3 ms each)
+    if len(candidates):
+        order = np.argsort(candidates.cpi.to_numpy(), kind="stable")
+        c_cpi = candidates.cpi.to_numpy()[order]
+        c_target = candidates.target.to_numpy()[order].tolist()
+        c_ident = candidates.identity.to_numpy()[order].tolist()
+        c_d = candidates.d.to_numpy(float)[order]
+        cand_at = _by_cpi(c_cpi)
+    else:
+        cand_at = {}
+    o_order = np.argsort(objects.cpi.to_numpy(), kind="stable")
+    o_cpi = objects.cpi.to_numpy()[o_order]
+    o_target = objects.target.to_numpy()[o_order].tolist()
+    for c, (oa, ob) in _by_cpi(o_cpi).items():
+        oids = o_target[oa:ob]
+        span = cand_at.get(c)
+        hids = list(dict.fromkeys(c_ident[span[0]:span[1]])) if span is not None else []
         d = np.full((len(oids), len(hids)), np.inf)
         if hids:
             oi, hi = {o: k for k, o in enumerate(oids)}, {h: k for k, h in enumerate(hids)}
-            for r in cg.itertuples(index=False):
-                if r.target in oi:
-                    d[oi[r.target], hi[r.identity]] = r.d
+            for r in range(*span):
+                if c_target[r] in oi:
+                    d[oi[c_target[r]], hi[c_ident[r]]] = c_d[r]
         ok = np.isfinite(d)
         match: dict = {}
         used_h: set = set()
@@ -150,8 +172,14 @@ def clear_mot(objects: pd.DataFrame, candidates: pd.DataFrame) -> pd.DataFrame:
             ident = hids[match[i]] if i in match else None
             if ident is not None:
                 last[o] = ident
-            out.append({"cpi": int(c), "target": o, "identity": ident, "switch": i in switch})
-    return pd.DataFrame(out, columns=["cpi", "target", "identity", "switch"])
+            out_cpi.append(c)
+            out_target.append(o)
+            out_ident.append(ident)
+            out_switch.append(i in switch)
+    if not out_cpi:  # the frame an empty record list gives (object columns)
+        return pd.DataFrame([], columns=["cpi", "target", "identity", "switch"])
+    return pd.DataFrame({"cpi": out_cpi, "target": out_target, "identity": out_ident, "switch": out_switch},
+                        columns=["cpi", "target", "identity", "switch"])
 
 
 IDF1_KEYS = ("idtp", "idfp", "idfn", "idf1", "idp", "idr")  # what :func:`idf1` returns, in order

@@ -32,6 +32,7 @@ Conventions (stated once, used everywhere):
 
 from __future__ import annotations
 
+import bisect
 
 import numpy as np
 import pandas as pd
@@ -152,34 +153,67 @@ def on_target(range_m, rate_mps, true_range_m, true_rate_mps, gates: Gates) -> n
         (np.abs(np.asarray(rate_mps) - np.asarray(true_rate_mps)) <= gates.on_target_rate_mps)
 
 
+def _row_of(*cols) -> dict:
+    """``{key tuple: row}`` of key columns whose rows are unique (the last row wins otherwise)."""
+    return {k: i for i, k in enumerate(zip(*(np.asarray(c).tolist() for c in cols)))}
+
+
 def _track_verdicts(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFrame, gates: Gates):
-    """``(t, measured)``: the track rows with ``on`` (updated in their CPI by a detection on the
-    target) and the mask of measured updates; shared by both variants of :func:`on_target_states`."""
-    d = det.merge(truth_t[["cpi", "pair", "excess_range_m", "range_rate_mps"]], on=["cpi", "pair"],
-                  suffixes=("", "_true"))
-    d["on"] = on_target(d.excess_range_m, d.range_rate_mps, d.excess_range_m_true, d.range_rate_mps_true, gates)
-    t = tracks.merge(d[["cpi", "pair", "rank", "on"]], left_on=["cpi", "pair", "detection"],
-                     right_on=["cpi", "pair", "rank"], how="left")
-    t["on"] = t["on"].fillna(False).astype(bool)
-    measured = (t.status == "confirmed") & (t.detection >= 0) & ~t.bridged
-    t["on"] &= measured
-    return t, measured
+    """``(t, measured)``: the track rows (fresh index) with ``rank`` (of the detection that updated
+    them; float with NaN when some row has none, as a left join gives) and ``on`` (updated in their
+    CPI by a detection on the target), and the mask of measured updates [row]; shared by both
+    variants of :func:`on_target_states`. Keys (cpi, pair) of the truth and (cpi, pair, rank) of
+    the detections are unique by construction; joined on numpy columns (a pandas merge here cost
+    ~3 ms per call on tables of ~100 rows)."""
+    truth_row = _row_of(truth_t.cpi, truth_t.pair)
+    dc, dp, dr = (det[c].to_numpy() for c in ("cpi", "pair", "rank"))
+    ti = np.array([truth_row.get(k, -1) for k in zip(dc.tolist(), dp.tolist())], dtype=np.intp)
+    has = ti >= 0  # a detection without truth at its (cpi, pair) is no verdict (inner join)
+    on_d = on_target(det.excess_range_m.to_numpy()[has], det.range_rate_mps.to_numpy()[has],
+                     truth_t.excess_range_m.to_numpy()[ti[has]], truth_t.range_rate_mps.to_numpy()[ti[has]], gates)
+    rank_d = dr[has]
+    det_row = _row_of(dc[has], dp[has], rank_d)
+    key = zip(tracks.cpi.to_numpy().tolist(), tracks.pair.to_numpy().tolist(), tracks.detection.to_numpy().tolist())
+    mi = np.array([det_row.get(k, -1) for k in key], dtype=np.intp)
+    hit = mi >= 0
+    rank = rank_d[mi] if hit.all() else np.where(hit, rank_d[mi].astype(float) if len(rank_d) else np.nan, np.nan)
+    measured = ((tracks.status.to_numpy() == "confirmed") & (tracks.detection.to_numpy() >= 0)
+                & ~tracks.bridged.to_numpy(bool))
+    on = np.where(hit, on_d[mi] if len(on_d) else False, False) & measured
+    return tracks.reset_index(drop=True).assign(rank=rank, on=on), measured
 
 
-def _states_on_target(t: pd.DataFrame, measured: pd.Series, coasted: bool, tob: pd.DataFrame) -> pd.DataFrame:
+def _states_on_target(t: pd.DataFrame, measured: np.ndarray, coasted: bool, tob: pd.DataFrame) -> pd.DataFrame:
+    """The states of ``t`` associated with the target at its observable CPIs, the truth joined
+    (``x_m_true`` ...), ``dx``/``dy``: rows in CPI order, within a CPI in the order of ``t`` (the
+    coasted variant: measured states first, then the coasted ones in CPI order)."""
+    rows = np.flatnonzero(t.on.to_numpy())
     if coasted:
-        # a coasted state inherits the verdict of its track's latest measured update
-        t = t.copy()  # the verdicts may be shared with the other variant
-        upd = t[measured].sort_values("cpi")[["cpi", "track", "on"]].rename(columns={"on": "last_on", "cpi": "cpi_u"})
-        co = t[t.status == "coasted"].sort_values("cpi")
-        co = pd.merge_asof(co, upd, left_on="cpi", right_on="cpi_u", by="track", allow_exact_matches=False)
-        t.loc[t.status == "coasted", "on"] = False
-        keep = co[co.last_on.fillna(False).astype(bool)]
-        t = pd.concat([t[t.on], keep.drop(columns=["cpi_u", "last_on"]).assign(on=True)], ignore_index=True)
-    else:
-        t = t[t.on]
-    obs = tob[tob.observable][["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]]
-    j = obs.merge(t, on="cpi", suffixes=("_true", ""))
+        # a coasted state inherits the verdict of its track's latest measured update before it
+        track, cpi, on = t.track.to_numpy(), t.cpi.to_numpy(), t.on.to_numpy()
+        last: dict = {}
+        for i in np.flatnonzero(measured)[np.argsort(cpi[measured], kind="stable")].tolist():
+            last.setdefault(int(track[i]), []).append((int(cpi[i]), bool(on[i])))
+        co = np.flatnonzero(t.status.to_numpy() == "coasted")
+        co = co[np.argsort(cpi[co], kind="quicksort")]  # the order pandas' sort_values gives
+        keep = []
+        for i in co.tolist():
+            ups = last.get(int(track[i]), ())
+            k = bisect.bisect_left(ups, (int(cpi[i]),)) - 1  # strictly before this CPI
+            if k >= 0 and ups[k][1]:
+                keep.append(i)
+        rows = np.r_[rows, np.asarray(keep, dtype=np.intp)]
+    obs = tob[tob.observable.to_numpy(bool)]
+    obs_row = {c: i for i, c in enumerate(obs.cpi.to_numpy().tolist())}
+    oi = np.array([obs_row.get(c, -1) for c in t.cpi.to_numpy()[rows].tolist()], dtype=np.intp)
+    sel = np.argsort(oi, kind="stable")
+    sel = sel[oi[sel] >= 0]  # inner join on cpi: CPI order, then the order of the states
+    left = obs[["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]].iloc[oi[sel]].reset_index(drop=True)
+    left.columns = ["cpi", "x_m_true", "y_m_true", "vx_mps_true", "vy_mps_true"]
+    right = t.iloc[rows[sel]].drop(columns=["cpi"]).reset_index(drop=True)
+    if coasted:
+        right["on"] = True
+    j = pd.concat([left, right], axis=1)
     return j.assign(dx=j.x_m - j.x_m_true, dy=j.y_m - j.y_m_true)
 
 
