@@ -101,17 +101,19 @@ class Selector:
     def _rows(self, metric: str, pair: int | None = None, target: str | None = None) -> pd.DataFrame:
         """Rows of ``metric`` (``"family:metric"`` names the metric family too). A bare name
         that two metric families both produce here is an error, not a mean over both."""
-        t, f = self.ctx.tidy, self.fam
+        f = self.fam
         pair = f.pair if pair is None else pair
         target = f.target if target is None else target
         family, _, name = metric.rpartition(":")
         self.ctx.note_read(self, f"stat:{metric}")
-        m = (t.campaign == f.campaign) & (t.metric == name) & (t.pair == pair) & (t.target == target)
-        if family:
-            m &= t.family == family
-        if self.configuration is not None:
-            m &= t.configuration == self.configuration
-        rows = t[m]
+        rows = self.ctx.rows_of(f.campaign, name, pair, target)
+        if family or self.configuration is not None:
+            m = np.ones(len(rows), bool)
+            if family:
+                m &= (rows.family == family).to_numpy()
+            if self.configuration is not None:
+                m &= (rows.configuration == self.configuration).to_numpy()
+            rows = rows[m]
         if not family and "family" in rows and rows.family.nunique() > 1:
             fams = ", ".join(sorted(rows.family.unique()))
             raise ValueError(f"macro family {f.name}: metric {name!r} is produced by several metric families "
@@ -212,12 +214,26 @@ class Context:
 
     def __init__(self, tidy: pd.DataFrame, configs: dict | None = None, profile: str | None = None):
         self.tidy = tidy
+        self._by_key: dict | None = None  # (campaign, metric, pair, target) -> tidy row positions
         self.configs = configs or {}
         self.missing: list[str] = []
         self.profile = profile  # impairment profile to render (None: every family's own configuration)
         self.used: dict[str, tuple[str | None, str]] = {}  # family -> (configuration read, its profile)
         self.provenance: dict[str, tuple[Source, ...]] = {}  # macro -> the sources of its value
         self.begin_template()
+
+    def rows_of(self, campaign: str, metric: str, pair, target) -> pd.DataFrame:
+        """The tidy rows of one (campaign, metric, pair, target), in table order: what the four
+        equality masks select, from an index built on first use (a template reads ~1000 of them;
+        four masks over the whole table each cost ~4 ms)."""
+        if self._by_key is None:
+            t = self.tidy
+            keys = zip(t.campaign.tolist(), t.metric.tolist(), t.pair.tolist(), t.target.tolist())
+            by: dict = {}
+            for i, k in enumerate(keys):
+                by.setdefault(k, []).append(i)
+            self._by_key = by
+        return self.tidy.iloc[self._by_key.get((campaign, metric, pair, target), [])]
 
     def begin_template(self) -> None:
         """Start a template: forget the previous template's reads."""
