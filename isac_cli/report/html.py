@@ -581,8 +581,11 @@ class _Report:
                 body.append("<p>Macros read from here: " + self._macro_links(readers[conf], back) + "</p>")
             st = stats[(stats.campaign == camp) & (stats.configuration == conf)]
             if len(st):
-                rows = [[_e(r.family), _e(r.metric), _e(r.pair), _e(r.target), _e(_num(r["mean"])), _e(_num(r["std"])),
-                         _e(int(r.n))] for _, r in st.sort_values(["family", "metric", "pair", "target"]).iterrows()]
+                st = st.sort_values(["family", "metric", "pair", "target"])
+                # column values, not a Series per row (iterrows cost ~2 s over a make-all tree)
+                rows = [[_e(f), _e(m), _e(p), _e(t), _e(_num(mu)), _e(_num(sd)), _e(int(n))]
+                        for f, m, p, t, mu, sd, n in zip(*(st[c].to_numpy(object) for c in
+                                                           ("family", "metric", "pair", "target", "mean", "std", "n")))]
                 body.append(f"<details><summary>{len(rows)} metric(s) over its seeds</summary>\n"
                             + _html_table(["metric family", "metric", "pair", "target", "mean", "sd", "n"], rows)
                             + "</details>")
