@@ -166,3 +166,14 @@ def test_joins_of_empty_tables_keep_their_shape():
     pd.testing.assert_frame_equal(clear_mot(objects, none), ref_clear_mot(objects, none), check_exact=True)
     pd.testing.assert_frame_equal(clear_mot(objects.iloc[:0], none), ref_clear_mot(objects.iloc[:0], none),
                                   check_exact=True)
+
+
+def test_repeated_join_keys_are_refused_not_multiplied():
+    rng = np.random.default_rng(11)
+    truth, det, tracks = random_run(rng, num_cpi=6)
+    both = truth  # two targets: each (cpi, pair) twice, not one target's truth
+    with pytest.raises(ValueError, match="several rows share a \\(cpi, pair\\)"):
+        _track_verdicts(both, det, tracks, GATES)
+    tt = truth[truth.target == "uav1"]
+    with pytest.raises(ValueError, match="several rows share a \\(cpi, pair, rank\\)"):
+        _track_verdicts(tt, pd.concat([det, det.iloc[:1]]), tracks, GATES)

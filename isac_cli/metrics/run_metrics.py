@@ -154,7 +154,7 @@ def on_target(range_m, rate_mps, true_range_m, true_rate_mps, gates: Gates) -> n
 
 
 def _row_of(*cols) -> dict:
-    """``{key tuple: row}`` of key columns whose rows are unique (the last row wins otherwise)."""
+    """``{key tuple: row}`` of key columns (the last row of a repeated key)."""
     return {k: i for i, k in enumerate(zip(*(np.asarray(c).tolist() for c in cols)))}
 
 
@@ -166,6 +166,8 @@ def _track_verdicts(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFra
     the detections are unique by construction; joined on numpy columns (a pandas merge here cost
     ~3 ms per call on tables of ~100 rows)."""
     truth_row = _row_of(truth_t.cpi, truth_t.pair)
+    if len(truth_row) != len(truth_t):
+        raise ValueError("truth of one target: several rows share a (cpi, pair)")
     dc, dp, dr = (det[c].to_numpy() for c in ("cpi", "pair", "rank"))
     ti = np.array([truth_row.get(k, -1) for k in zip(dc.tolist(), dp.tolist())], dtype=np.intp)
     has = ti >= 0  # a detection without truth at its (cpi, pair) is no verdict (inner join)
@@ -173,6 +175,8 @@ def _track_verdicts(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFra
                      truth_t.excess_range_m.to_numpy()[ti[has]], truth_t.range_rate_mps.to_numpy()[ti[has]], gates)
     rank_d = dr[has]
     det_row = _row_of(dc[has], dp[has], rank_d)
+    if len(det_row) != len(rank_d):
+        raise ValueError("detections: several rows share a (cpi, pair, rank)")
     key = zip(tracks.cpi.to_numpy().tolist(), tracks.pair.to_numpy().tolist(), tracks.detection.to_numpy().tolist())
     mi = np.array([det_row.get(k, -1) for k in key], dtype=np.intp)
     hit = mi >= 0
