@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from isac_cli.metrics.identity import candidates_on_target, clear_mot, objects_from_truth, track_lives
-from isac_cli.metrics.run_metrics import (Gates, _states_on_target, _track_verdicts, closest, on_target,
-                                          target_observable)
+from isac_cli.metrics.run_metrics import (Gates, _states_on_target, _track_verdicts, closest, first_per_group,
+                                          on_target, target_observable)
 from scipy.optimize import linear_sum_assignment
 
 GATES = Gates()
@@ -45,6 +45,20 @@ def ref_states_on_target(t, measured, coasted, tob):
     obs = tob[tob.observable][["cpi", "x_m", "y_m", "vx_mps", "vy_mps"]]
     j = obs.merge(t, on="cpi", suffixes=("_true", ""))
     return j.assign(dx=j.x_m - j.x_m_true, dy=j.y_m - j.y_m_true)
+
+
+def ref_target_observable(truth_t):
+    g = truth_t.sort_values(["cpi", "pair"]).groupby("cpi", as_index=False)
+    first = g[["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"]].first()
+    first["observable"] = g.observable.any().observable.to_numpy()
+    return first
+
+
+def ref_closest(states):
+    if not len(states):
+        return states.assign(d=[])
+    s = states.assign(d=np.hypot(states.dx, states.dy)).sort_values(["cpi", "d", "track"], kind="stable")
+    return s.groupby("cpi", as_index=False).first()
 
 
 def ref_clear_mot(objects, candidates):
@@ -134,9 +148,12 @@ def test_numpy_joins_give_the_pandas_frames(seed):
     truth, det, tracks = random_run(rng)
     if seed % 5 == 0:  # a tracks table whose index is not a range (a filtered, re-sorted one)
         tracks = tracks.sample(frac=1.0, random_state=seed).sort_values(["cpi", "track"], kind="stable")
+    if seed % 4 == 1:  # NaNs in the truth: a group's first non-null value is not its first row's
+        truth.loc[rng.random(len(truth)) < 0.2, "vz_mps"] = np.nan
     for target in ("uav1", "uav2"):
         tt = truth[truth.target == target]
         tob = target_observable(tt)
+        pd.testing.assert_frame_equal(tob, ref_target_observable(tt), check_exact=True)
         t_ref, m_ref = ref_track_verdicts(tt, det, tracks, GATES)
         t_new, m_new = _track_verdicts(tt, det, tracks, GATES)
         pd.testing.assert_frame_equal(t_new, t_ref, check_exact=True)
@@ -145,7 +162,7 @@ def test_numpy_joins_give_the_pandas_frames(seed):
             a = _states_on_target(t_new, m_new, coasted, tob)
             b = ref_states_on_target(t_ref, m_ref, coasted, tob)
             pd.testing.assert_frame_equal(a, b, check_exact=True)
-            pd.testing.assert_frame_equal(closest(a), closest(b), check_exact=True)
+            pd.testing.assert_frame_equal(closest(a), ref_closest(b), check_exact=True)
     for policy in ("unique", "pool"):
         objects = objects_from_truth(truth)
         cand = candidates_on_target(truth, det, track_lives(tracks, policy), GATES)
@@ -156,6 +173,7 @@ def test_joins_of_empty_tables_keep_their_shape():
     rng = np.random.default_rng(7)
     truth, det, tracks = random_run(rng, num_cpi=5)
     tt = truth[truth.target == "uav1"]
+    pd.testing.assert_frame_equal(target_observable(tt.iloc[:0]), ref_target_observable(tt.iloc[:0]), check_exact=True)
     empty_det = det.iloc[:0]
     t_ref, m_ref = ref_track_verdicts(tt, empty_det, tracks, GATES)
     t_new, m_new = _track_verdicts(tt, empty_det, tracks, GATES)
@@ -177,3 +195,20 @@ def test_repeated_join_keys_are_refused_not_multiplied():
     tt = truth[truth.target == "uav1"]
     with pytest.raises(ValueError, match="several rows share a \\(cpi, pair, rank\\)"):
         _track_verdicts(tt, pd.concat([det, det.iloc[:1]]), tracks, GATES)
+
+
+def test_first_per_group_is_pandas_first_with_nulls_of_every_kind():
+    rng = np.random.default_rng(5)
+    n = 200
+    df = pd.DataFrame({"cpi": np.sort(rng.integers(0, 40, n)), "f": rng.normal(size=n), "i": rng.integers(0, 9, n),
+                       "b": rng.random(n) < 0.5, "s": rng.choice(["a", "b", "c"], n).astype(object),
+                       "o": [np.arange(3) * k for k in range(n)]})
+    df.loc[rng.random(n) < 0.4, "f"] = np.nan
+    pd.testing.assert_frame_equal(first_per_group(df, "cpi"), df.groupby("cpi", as_index=False).first(),
+                                  check_exact=True)
+    df.loc[rng.random(n) < 0.4, "s"] = None  # a null that is not a float NaN: pandas' whole answer
+    pd.testing.assert_frame_equal(first_per_group(df, "cpi"), df.groupby("cpi", as_index=False).first(),
+                                  check_exact=True)
+    one = df.drop_duplicates("cpi")  # one row per group
+    pd.testing.assert_frame_equal(first_per_group(one, "cpi"), one.groupby("cpi", as_index=False).first(),
+                                  check_exact=True)

@@ -126,11 +126,37 @@ def angle_dependence(errs: pd.DataFrame) -> dict:
     return out
 
 
+def _group_starts(key: np.ndarray) -> np.ndarray:
+    """First row of each run of equal values of a sorted key [row]."""
+    return np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, dtype=np.intp)
+
+
+def first_per_group(s: pd.DataFrame, key: str) -> pd.DataFrame:
+    """``s.groupby(key, as_index=False).first()`` for ``s`` sorted by ``key`` (the key, then the
+    other columns; per column the group's first non-null value), from the groups' first rows:
+    a pandas group-by costs ~2 ms on these tables. A float column whose first value in some
+    group is NaN takes pandas' per-column answer; any other null there, the whole group-by."""
+    starts = _group_starts(s[key].to_numpy())
+    cols = [key] + [c for c in s.columns if c != key]
+    out = s[cols].iloc[starts].reset_index(drop=True)
+    if len(starts) == len(s):  # one row per group: its values are the first non-null or null
+        return out
+    for c in cols[1:]:
+        if not out[c].isna().to_numpy().any():
+            continue
+        if out[c].dtype.kind != "f":
+            return s.groupby(key, as_index=False).first()
+        out[c] = s.groupby(key, sort=True)[c].first().to_numpy()
+    return out
+
+
 def target_observable(truth_t: pd.DataFrame) -> pd.DataFrame:
     """One row per CPI of one target: position, velocity, observable in any pair."""
-    g = truth_t.sort_values(["cpi", "pair"]).groupby("cpi", as_index=False)
-    first = g[["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"]].first()
-    first["observable"] = g.observable.any().observable.to_numpy()
+    s = truth_t.sort_values(["cpi", "pair"])
+    first = first_per_group(s[["cpi", "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"]], "cpi")
+    starts = _group_starts(s.cpi.to_numpy())
+    first["observable"] = np.logical_or.reduceat(s.observable.to_numpy(bool), starts) if len(starts) else \
+        np.zeros(0, bool)
     return first
 
 
@@ -238,7 +264,7 @@ def closest(states: pd.DataFrame) -> pd.DataFrame:
     if not len(states):
         return states.assign(d=[])
     s = states.assign(d=np.hypot(states.dx, states.dy)).sort_values(["cpi", "d", "track"], kind="stable")
-    return s.groupby("cpi", as_index=False).first()
+    return first_per_group(s, "cpi")
 
 
 def _measured(tracks: pd.DataFrame) -> pd.DataFrame:
