@@ -180,7 +180,7 @@ def on_target(range_m, rate_mps, true_range_m, true_rate_mps, gates: Gates) -> n
 
 
 def _row_of(*cols) -> dict:
-    """``{key tuple: row}`` of key columns (the last row of a repeated key)."""
+    """``{key tuple: row}`` of key columns whose rows have unique keys (callers check)."""
     return {k: i for i, k in enumerate(zip(*(np.asarray(c).tolist() for c in cols)))}
 
 
@@ -215,8 +215,9 @@ def _track_verdicts(truth_t: pd.DataFrame, det: pd.DataFrame, tracks: pd.DataFra
 
 def _states_on_target(t: pd.DataFrame, measured: np.ndarray, coasted: bool, tob: pd.DataFrame) -> pd.DataFrame:
     """The states of ``t`` associated with the target at its observable CPIs, the truth joined
-    (``x_m_true`` ...), ``dx``/``dy``: rows in CPI order, within a CPI in the order of ``t`` (the
-    coasted variant: measured states first, then the coasted ones in CPI order)."""
+    (``x_m_true`` ...), ``dx``/``dy``: rows in CPI order; within a CPI the measured states in the
+    order of ``t``, then (coasted variant) the coasted ones in the order numpy's quicksort of
+    their CPIs gives, as pandas' ``sort_values`` did (ties are not in table order)."""
     rows = np.flatnonzero(t.on.to_numpy())
     if coasted:
         # a coasted state inherits the verdict of its track's latest measured update before it
