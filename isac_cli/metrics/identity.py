@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import linear_sum_assignment
 
-from .run_metrics import Gates, on_target_states, target_observable
+from .run_metrics import Gates, group_bounds, on_target_states, target_observable
 
 
 def track_lives(tracks: pd.DataFrame, id_policy: str = "unique") -> pd.DataFrame:
@@ -105,10 +105,7 @@ def candidates_on_target(truth: pd.DataFrame, det: pd.DataFrame, hyps: pd.DataFr
 def _by_cpi(cpi: np.ndarray) -> dict[int, tuple[int, int]]:
     """``{cpi: (start, end)}`` of the rows of each CPI after a stable sort by ``cpi`` (the groups
     ``groupby("cpi")`` forms, in the same within-group order, without a frame per group)."""
-    if not len(cpi):
-        return {}
-    edges = np.flatnonzero(cpi[1:] != cpi[:-1]) + 1
-    starts, ends = np.r_[0, edges], np.r_[edges, len(cpi)]
+    starts, ends = group_bounds(cpi)
     return {int(cpi[a]): (int(a), int(b)) for a, b in zip(starts, ends)}
 
 

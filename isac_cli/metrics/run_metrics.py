@@ -126,9 +126,14 @@ def angle_dependence(errs: pd.DataFrame) -> dict:
     return out
 
 
-def _group_starts(key: np.ndarray) -> np.ndarray:
-    """First row of each run of equal values of a sorted key [row]."""
-    return np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, dtype=np.intp)
+def group_bounds(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(starts, ends)`` of each run of equal values of a sorted key [row] (the groups a
+    ``groupby`` of a sorted column forms, in row order, without a frame per group)."""
+    key = np.asarray(key)
+    if not len(key):
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    edges = np.flatnonzero(key[1:] != key[:-1]) + 1
+    return np.r_[0, edges], np.r_[edges, len(key)]
 
 
 def first_per_group(s: pd.DataFrame, key: str) -> pd.DataFrame:
@@ -136,7 +141,7 @@ def first_per_group(s: pd.DataFrame, key: str) -> pd.DataFrame:
     other columns; per column the group's first non-null value), from the groups' first rows:
     a pandas group-by costs ~2 ms on these tables. A float column whose first value in some
     group is NaN takes pandas' per-column answer; any other null there, the whole group-by."""
-    starts = _group_starts(s[key].to_numpy())
+    starts = group_bounds(s[key].to_numpy())[0]
     cols = [key] + [c for c in s.columns if c != key]
     out = s[cols].iloc[starts].reset_index(drop=True)
     if len(starts) == len(s):  # one row per group: its values are the first non-null or null
@@ -154,7 +159,7 @@ def target_observable(truth_t: pd.DataFrame) -> pd.DataFrame:
     """One row per CPI of one target: position, velocity, observable in any pair."""
     s = truth_t.sort_values(["cpi", "pair"])
     first = first_per_group(s[["cpi", "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"]], "cpi")
-    starts = _group_starts(s.cpi.to_numpy())
+    starts = group_bounds(s.cpi.to_numpy())[0]
     first["observable"] = np.logical_or.reduceat(s.observable.to_numpy(bool), starts) if len(starts) else \
         np.zeros(0, bool)
     return first
@@ -332,7 +337,7 @@ def _xy_by_cpi(rows: pd.DataFrame) -> dict[int, np.ndarray]:
     cpi = rows.cpi.to_numpy()
     order = np.argsort(cpi, kind="stable")
     c, xy = cpi[order], rows[["x_m", "y_m"]].to_numpy()[order]
-    starts = np.flatnonzero(np.r_[True, c[1:] != c[:-1]])
+    starts = group_bounds(c)[0]
     return {int(c[a]): v for a, v in zip(starts, np.split(xy, starts[1:]))}
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...config import rng_for
+from ...metrics.run_metrics import group_bounds
 from ...plugins import FamilyResult, RunData, study
 
 # (macro family, configuration of campaign multistatic, row label) of the paper's table, and D
@@ -21,14 +22,6 @@ CELLS = (("MSa", "ula_1ue", "ULA, 1 UE"), ("MSb", "ula_2ue", "ULA, 2 UE"), ("MSc
 
 
 # -- offline fusion proof (paper App. Multistatic, "Fusion and Observability") ------------------------
-
-
-def _runs(sorted_keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Start and end index of each run of equal values in ``sorted_keys`` [n]."""
-    if not len(sorted_keys):
-        return np.zeros(0, int), np.zeros(0, int)
-    edges = np.flatnonzero(np.diff(sorted_keys)) + 1
-    return np.r_[0, edges], np.r_[edges, len(sorted_keys)]
 
 
 def snapshot_fix_errors(truth, det, pairs) -> np.ndarray:
@@ -46,7 +39,7 @@ def snapshot_fix_errors(truth, det, pairs) -> np.ndarray:
     cpi, pair = det.cpi.to_numpy()[order], det.pair.to_numpy()[order]
     excess, az_deg = det.excess_range_m.to_numpy()[order], det.azimuth_deg.to_numpy()[order]
     out = []
-    for lo, hi in zip(*_runs(cpi)):
+    for lo, hi in zip(*group_bounds(cpi)):
         k = pair[lo:hi]
         if len(np.unique(k)) < 2:
             continue
