@@ -161,10 +161,11 @@ def test_ideal_is_a_no_op_and_draws_are_deterministic():
     assert imp.impair(h, ImpairmentConfig(), 1, 0, 0, _occasions(), T_SRS, f) is h
     cfg = ImpairmentConfig(timing_jitter_sigma_s=1e-10, phase_noise_sigma_deg=1.0, cfo_jitter_sigma_hz=0.1,
                            rx_gain_sigma_db=0.5, rx_phase_sigma_deg=1.0, sampling_clock_offset_ppm=1e-3)
-    one = imp.impair(h, cfg, 1, 0, 3, _occasions(), T_SRS, f)
-    assert np.array_equal(one, imp.impair(h, cfg, 1, 0, 3, _occasions(), T_SRS, f))
-    assert not np.array_equal(one, imp.impair(h, cfg, 1, 0, 4, _occasions(), T_SRS, f))
-    assert not np.array_equal(one, imp.impair(h, cfg, 1, 1, 3, _occasions(), T_SRS, f))
+    one = imp.impair(h.copy(), cfg, 1, 0, 3, _occasions(), T_SRS, f)  # in place: each call its own copy
+    assert not np.array_equal(one, h)
+    assert np.array_equal(one, imp.impair(h.copy(), cfg, 1, 0, 3, _occasions(), T_SRS, f))
+    assert not np.array_equal(one, imp.impair(h.copy(), cfg, 1, 0, 4, _occasions(), T_SRS, f))
+    assert not np.array_equal(one, imp.impair(h.copy(), cfg, 1, 1, 3, _occasions(), T_SRS, f))
 
 
 def test_emulator_applies_the_mechanisms_before_noise():
@@ -327,7 +328,11 @@ def test_static_return_loss_scales_only_the_static_taps_and_keeps_stage_keys():
     assert np.allclose(em1.pairs[0].h_static, 0.1 * em0.pairs[0].h_static, rtol=1e-12, atol=0)
     echo0 = em0.true_channel(3)[0] - em0.pairs[0].h_static[:, :, None, :]
     echo1 = em1.true_channel(3)[0] - em1.pairs[0].h_static[:, :, None, :]
-    assert np.allclose(echo0, echo1, rtol=1e-9, atol=1e-18)
+    # the echo is what is left of static + echo (complex64) less the static part: equal to the
+    # rounding of that sum, half an ulp of the static amplitude per component
+    ulp = np.spacing(np.float32(np.abs(em0.pairs[0].h_static).max()))
+    assert np.abs(echo0).max() > 1e3 * ulp  # the bound is far below the echo itself
+    np.testing.assert_allclose(echo0, echo1, rtol=0, atol=2 * ulp)
     # at its default the field is left out of the dump, so every existing stage key stands
     assert "static_return_loss_db" not in cfg0.impairments.model_dump()
     assert cfg1.impairments.model_dump()["static_return_loss_db"] == 20.0

@@ -12,8 +12,9 @@ favour one side.
 * **channel, estimate fidelity** (flat-LOS transit, one CPI, one pair): the stage is
   :meth:`~isac_cli.channel.emulator.ChannelEmulator.cpi`. Floor: the per-path, per-element
   phasor synthesis of the echo on every tone and occasion (:func:`~isac_cli.channel.srs.channel_on_tones`
-  on the tracer's delays and gains, computed beforehand), the static part added, and the
-  estimate noise (two Gaussian draws of the estimate's shape, added into complex64).
+  on the tracer's delays and gains, computed beforehand) at the stage's precision (complex64,
+  ``SRS_CHANNEL_DTYPE``), the static part added, and the estimate noise (two Gaussian draws of
+  the estimate's shape, added into complex64).
 * **channel, waveform fidelity** (the idle loaded-link arm, 16-bit AGC): floor as above plus the
   OFDM modulation and demodulation of the CPI's grid (one inverse and one forward FFT of
   ``[rx, occasion, fft size]``) and the thermal noise on the time samples.
@@ -151,7 +152,8 @@ def _channel_pairs(seed: int, c: int = 20) -> list[Pair]:
         waveform = name.endswith("(waveform)")
 
         def floor(delay=delay, gain=gain, static=static, s=s, pc=pc, em=em, num=num, waveform=waveform):
-            h = np.add(static, channel_on_tones(delay, gain, em.carrier_hz, pc.tone_hz, pc.ref_delay_s))
+            h = np.add(static, channel_on_tones(delay, gain, em.carrier_hz, pc.tone_hz, pc.ref_delay_s,
+                                                static.dtype))
             rng = rng_for(seed, "bench", "noise", c)
             if waveform:  # grid, OFDM there and back, noise on the time samples
                 grid = np.zeros((h.shape[0], h.shape[2], num.fft_size), complex)
@@ -161,9 +163,12 @@ def _channel_pairs(seed: int, c: int = 20) -> list[Pair]:
                 return np.fft.fft(x, axis=-1, norm="ortho")
             est = np.empty(h.shape, np.complex64)
             a = rng.standard_normal(h.shape) * s
-            np.add(h.real, a, out=est.real, casting="same_kind")
+            a += h.real
+            est.real = a
             rng.standard_normal(h.shape, out=a)
-            np.add(h.imag, a * s, out=est.imag, casting="same_kind")
+            a *= s
+            a += h.imag
+            est.imag = a
             return est
 
         out.append(Pair(name, lambda em=em: em.cpi(c, seed), floor,

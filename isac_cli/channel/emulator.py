@@ -37,6 +37,13 @@ def target_rcs_m2(t: TargetConfig) -> float:
     return sphere_rcs_m2(t.rcs.radius_m, t.rcs.scattering_coefficient)
 
 
+#: precision of the SRS channel the stage synthesises (static part, echoes, impairments): the
+#: estimates it hands on are complex64, so double precision inside bought digits the output drops
+#: (relative rounding ~1e-7 against thermal noise tens of dB above it); the per-path phases are
+#: still formed in double precision (:func:`~isac_cli.channel.srs.channel_on_tones`)
+SRS_CHANNEL_DTYPE = np.complex64
+
+
 @dataclass
 class PairChannel:
     """Static, per-pair quantities: arrays, kept static paths, tones, sequence."""
@@ -126,12 +133,12 @@ class ChannelEmulator:
         ref += self.cfg.impairments.timing_offset_s  # the gNB's timing reference error
         kept, audit = truncate_static(paths, self.cfg.channel.num_static_taps)
         if kept.num_paths:
-            h_static = channel_on_tones(kept.delay_s, kept.gain, self.carrier_hz, tone_hz, ref)
+            h_static = channel_on_tones(kept.delay_s, kept.gain, self.carrier_hz, tone_hz, ref, SRS_CHANNEL_DTYPE)
             loss_db = self.cfg.impairments.static_return_loss_db
             if loss_db:  # candidate mechanism cand_capture (impairments module docstring)
                 h_static *= 10 ** (-loss_db / 20)
         else:
-            h_static = np.zeros((self.rx.num_elements, tx.num_elements, len(tone_hz)), complex)
+            h_static = np.zeros((self.rx.num_elements, tx.num_elements, len(tone_hz)), SRS_CHANNEL_DTYPE)
         audit["static_taps_kept"] = ",".join(kept.kind)
         return PairChannel(pair, tx, sc, tone_hz, seq, ref, h_static, audit)
 
@@ -156,22 +163,16 @@ class ChannelEmulator:
     def true_channel(self, c: int, seed: int | None = None) -> list[np.ndarray]:
         """Noise-free channel per pair ``[rx, tx, occ, tone]``; with ``seed``, each echo carries
         its diffuse speckle (``impairments.echo_diffuse_fraction``, a no-op at 0)."""
-        t = self.occasion_times(c)
         f_diffuse = self.cfg.impairments.echo_diffuse_fraction
         hs = []
         for k, pc in enumerate(self.pairs):
             static = pc.h_static[:, :, None, :]  # [rx, tx, 1, tone], the same at every occasion
             h = None
-            for j, (traj, rcs) in enumerate(zip(self.trajectories, self.rcs_m2)):
-                pos, _ = traj.state(t)
-                e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m,
-                                           self.rx.centre_m, pos, rcs)
-                gain = e.gain
-                if f_diffuse > 0 and seed is not None:
-                    gain = gain * impairments.echo_speckle(f_diffuse, seed, k, j, c, gain.shape)
-                # echo arrays [occ, rx, tx] -> [rx, tx, occ, tone]
-                he = channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], gain.transpose(1, 2, 0)[None],
-                                      self.carrier_hz, pc.tone_hz, pc.ref_delay_s)
+            for j in range(len(self.trajectories)):
+                if f_diffuse > 0 and seed is not None:  # the speckle draws on the seed: this run's own
+                    he = self._echo(c, k, j, lambda g: g * impairments.echo_speckle(f_diffuse, seed, k, j, c, g.shape))
+                else:
+                    he = self._echo(c, k, j)
                 if h is None:  # static + first echo, out of place (no broadcast copy of the static part)
                     h = np.add(static, he)
                 else:
@@ -180,6 +181,19 @@ class ChannelEmulator:
                 h = np.broadcast_to(static, (*static.shape[:2], self.n_occ, static.shape[3])).copy()
             hs.append(h)
         return hs
+
+    def _echo(self, c: int, k: int, j: int, speckle=None) -> np.ndarray:
+        """Echo of target ``j`` on pair ``k``'s tones in CPI ``c``, ``complex64 [rx, tx, occasion,
+        tone]`` (``speckle``: a function of the tap gains ``[occ, rx, tx]`` that returns them
+        speckled)."""
+        pc = self.pairs[k]
+        pos, _ = self.trajectories[j].state(self.occasion_times(c))
+        e = self.tracer.echo_paths(pc.tx.positions_m, self.rx.positions_m, pc.tx.centre_m, self.rx.centre_m, pos,
+                                   self.rcs_m2[j])
+        gain = e.gain if speckle is None else speckle(e.gain)
+        # echo arrays [occ, rx, tx] -> [rx, tx, occ, tone]
+        return channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], gain.transpose(1, 2, 0)[None], self.carrier_hz,
+                                pc.tone_hz, pc.ref_delay_s, SRS_CHANNEL_DTYPE)
 
     def dropped(self, c: int, seed: int) -> bool:
         """Whether CPI ``c`` is lost whole (impairments.cpi_drop_probability)."""
@@ -207,31 +221,35 @@ class ChannelEmulator:
         t = self.occasion_times(c)
         if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:
             cfo_rng = rng_for(seed, "channel", "cfo", c)
-        for k, h in enumerate(h_true):
-            phase = 2 * np.pi * cfg.impairments.cfo_hz * (t - t[0])
-            if cfg.impairments.cfo_random_phase:
-                phase = phase + cfo_rng.uniform(0, 2 * np.pi)
-            h *= np.exp(1j * phase)[None, None, :, None]  # in place: h is this CPI's own array
+        for k, h in enumerate(h_true):  # in place: h is this CPI's own array
+            phase = None
+            if cfg.impairments.cfo_hz or cfg.impairments.cfo_random_phase:
+                phase = 2 * np.pi * cfg.impairments.cfo_hz * (t - t[0])
+                if cfg.impairments.cfo_random_phase:
+                    phase = phase + cfo_rng.uniform(0, 2 * np.pi)
+            # the CFO's phase with the timing jitter/drift, phase noise and residual-CFO walk in
+            # one product, then the chain mismatch (each a no-op when off)
+            impairments.impair(h, cfg.impairments, seed, k, c, t, self.t_srs, self.pairs[k].tone_hz, phase)
             if cfg.impairments.rx_phase_offsets_deg is not None:
                 rx_ph = np.exp(1j * np.radians(np.asarray(cfg.impairments.rx_phase_offsets_deg)))
-                h *= rx_ph[:, None, None, None]
-            # timing jitter/drift, phase noise, residual-CFO walk, chain mismatch (a no-op when off)
-            h_true[k] = impairments.impair(h, cfg.impairments, seed, k, c, t, self.t_srs,
-                                           self.pairs[k].tone_hz)
+                h *= rx_ph.astype(h.dtype)[:, None, None, None]
         if cfg.channel.fidelity == "estimate":
             out = []
             for k, (pc, h) in enumerate(zip(self.pairs, h_true)):
                 rng = rng_for(seed, "channel", f"noise{k}", c)
                 s = np.sqrt(self.tone_noise_var(pc.tx.num_elements) / 2)
-                # H + s (a + j b), a and b in that order, rounded to complex64 per component (the
-                # same numbers as the complex expression, without its three complex128 temporaries)
+                # H + s (a + j b), a and b in that order, each component summed in double precision
+                # and rounded to complex64 (the sums on contiguous buffers: a strided mixed-precision
+                # add is the slower loop)
                 est = np.empty(h.shape, np.complex64)
                 a = rng.standard_normal(h.shape)
                 np.multiply(a, s, out=a)
-                np.add(h.real, a, out=est.real, casting="same_kind")
+                a += h.real
+                est.real = a
                 rng.standard_normal(h.shape, out=a)
                 np.multiply(a, s, out=a)
-                np.add(h.imag, a, out=est.imag, casting="same_kind")
+                a += h.imag
+                est.imag = a
                 out.append(est)
             return CpiFront(c, seed, h_true, estimates=out)
         if any(pc.tx.num_elements != 1 for pc in self.pairs):
@@ -299,7 +317,7 @@ class ChannelEmulator:
         for k, (pc, h, g) in enumerate(zip(self.pairs, front.h_true, grids)):
             # the effective SNR of the comb-LS estimate the gNB will form (its own function, full precision)
             e = comb_ls(g.grid, g.reference, g.bins)
-            sig = float(np.mean(np.abs(h[:, 0]) ** 2))
+            sig = float(np.mean(np.abs(h[:, 0]) ** 2, dtype=np.float64))
             err = float(np.mean(np.abs(e - h[:, 0]) ** 2))
             pd_ = dict(self.pair_diagnostics[k])
             pd_["srs_snr_eff_db"] = float(10 * np.log10(sig / err)) if err > 0 else float("inf")
@@ -405,7 +423,7 @@ class ChannelEmulator:
         out = []
         for pc in self.pairs:
             with np.errstate(divide="ignore"):  # no static path at all (-inf dB) is a valid answer
-                d = {"static_tone_snr_db": float(10 * np.log10(np.mean(np.abs(pc.h_static) ** 2)
+                d = {"static_tone_snr_db": float(10 * np.log10(np.mean(np.abs(pc.h_static) ** 2, dtype=np.float64)
                                                                  / self.tone_noise_var(pc.tx.num_elements)))}
             d.update({k: v for k, v in pc.audit.items() if k != "static_taps_kept"})
             out.append(d)

@@ -213,17 +213,54 @@ def apply_occasion_state(h: np.ndarray, state: OccasionState, tone_hz: np.ndarra
     return h * np.exp(1j * arg)[None, None]
 
 
+def occasion_rotation(imp: ImpairmentConfig, seed: int, pair: int, cpi: int, occasion_t_s: np.ndarray,
+                      period_s: float, tone_hz: np.ndarray, common_phase_rad: np.ndarray | None = None,
+                      dtype=np.complex64) -> np.ndarray | None:
+    """The factor every occasion-level term of one pair and CPI multiplies the channel by:
+
+    .. math:: R[l, k] = e^{j (2\\pi f_k \\delta_l + \\phi_l + \\vartheta_l)}
+
+    with :func:`timing_error_s` ``delta_l`` and :func:`common_phase_rad` ``phi_l`` (when their
+    mechanisms are on) and ``common_phase_rad`` ``vartheta_l`` (the caller's own per-occasion
+    phase: the emulator's CFO). One product for all of them, as :func:`apply_occasion_state`
+    forms them one at a time.
+
+    Returns ``dtype`` [occasion, tone], [occasion, 1] when no timing term is on (tone
+    independent), or None when there is no phase at all. The argument is formed in double
+    precision and wrapped to [-pi, pi) before the sine and cosine at the result's precision
+    (complex64: phase error ~1e-7 rad, the precision of the channel it multiplies).
+    """
+    t = np.asarray(occasion_t_s, float)
+    arg = np.zeros((len(t), 1)) if common_phase_rad is None else np.asarray(common_phase_rad, float)[:, None]
+    on = common_phase_rad is not None
+    if timing_active(imp) or phase_active(imp):
+        st = occasion_state(imp, seed, pair, cpi, t, period_s)
+        arg = 2 * np.pi * st.timing_error_s[:, None] * np.asarray(tone_hz, float)[None, :] + (st.phase_rad[:, None] + arg)
+        on = True
+    if not on:
+        return None
+    arg = np.mod(arg + np.pi, 2 * np.pi) - np.pi
+    out = np.empty(arg.shape, dtype)
+    a = arg.astype(np.finfo(dtype).dtype)
+    np.cos(a, out=out.real)
+    np.sin(a, out=out.imag)
+    return out
+
+
 def impair(h: np.ndarray, imp: ImpairmentConfig, seed: int, pair: int, cpi: int, occasion_t_s: np.ndarray,
-           period_s: float, tone_hz: np.ndarray) -> np.ndarray:
+           period_s: float, tone_hz: np.ndarray, common_phase_rad: np.ndarray | None = None) -> np.ndarray:
     """Every per-occasion and per-chain mechanism on one pair's noise-free channel of one CPI.
 
-    h : complex [rx, tx, occasion, tone]; returns the impaired channel (``h`` itself when no
-    mechanism of this module is on, so the ideal profile is untouched bit for bit).
+    h : complex [rx, tx, occasion, tone], impaired in place (the CPI's own array) and returned;
+    untouched when no mechanism of this module is on and no ``common_phase_rad`` is given, so
+    the ideal profile keeps its channel bit for bit. ``common_phase_rad`` : float [occasion], a
+    further per-occasion phase folded into the same product (:func:`occasion_rotation`).
     """
-    if timing_active(imp) or phase_active(imp):
-        h = apply_occasion_state(h, occasion_state(imp, seed, pair, cpi, occasion_t_s, period_s), tone_hz)
+    rot = occasion_rotation(imp, seed, pair, cpi, occasion_t_s, period_s, tone_hz, common_phase_rad, h.dtype)
+    if rot is not None:
+        h *= rot[None, None]
     if chains_active(imp):
-        h = h * chain_response(imp, seed, h.shape[0])[:, None, None, None]
+        h *= chain_response(imp, seed, h.shape[0]).astype(h.dtype)[:, None, None, None]
     return h
 
 

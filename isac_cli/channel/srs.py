@@ -69,7 +69,7 @@ def tone_offsets_hz(subcarriers: np.ndarray, scs_hz: float, num_prb: int) -> np.
 
 
 def channel_on_tones(delay_s: np.ndarray, gain: np.ndarray, carrier_hz: float, tone_hz: np.ndarray,
-                     ref_delay_s: float) -> np.ndarray:
+                     ref_delay_s: float, dtype=np.complex128) -> np.ndarray:
     """Frequency response of a sum of taps on the tones.
 
     ``H[..., k] = sum_p g_p exp(-j 2 pi (f_c tau_p + f_k (tau_p - tau_ref)))``: the carrier term
@@ -83,6 +83,9 @@ def channel_on_tones(delay_s: np.ndarray, gain: np.ndarray, carrier_hz: float, t
     ``k = n_b a + b``, ``n_b = ceil(sqrt(K))``: 2 sqrt(K) exponentials per path instead of K,
     and the sum over paths is a batched matrix product. The result agrees with the direct
     form to rounding (relative ~1e-14, the precision of the phase arguments themselves).
+
+    ``dtype`` is the result's: the per-path phasors are computed in double precision either
+    way and rounded to it before the sum (``complex64``: the SRS channel, relative ~1e-7).
     """
     carrier_phase = np.exp(-2j * np.pi * np.mod(carrier_hz * delay_s, 1.0))
     g = gain * carrier_phase
@@ -92,14 +95,14 @@ def channel_on_tones(delay_s: np.ndarray, gain: np.ndarray, carrier_hz: float, t
     step = tone_hz[1] - tone_hz[0] if tone_hz.ndim == 1 and num_tones >= 16 else 0.0
     if not step or not np.all(np.diff(tone_hz) == step):
         ph = np.exp(-2j * np.pi * tau[..., None] * tone_hz)
-        return np.einsum("p...,p...k->...k", g, ph)
+        return np.einsum("p...,p...k->...k", g.astype(dtype, copy=False), ph.astype(dtype, copy=False))
     nb = int(np.ceil(np.sqrt(num_tones)))
     na = -(-num_tones // nb)
     g0 = g * np.exp(-2j * np.pi * tau * tone_hz[0])
     coarse = np.exp(-2j * np.pi * tau[..., None] * (step * nb * np.arange(na)))  # [path, ..., a]
     fine = np.exp(-2j * np.pi * tau[..., None] * (step * np.arange(nb)))  # [path, ..., b]
     coarse *= g0[..., None]
-    h = np.einsum("p...a,p...b->...ab", coarse, fine)
+    h = np.einsum("p...a,p...b->...ab", coarse.astype(dtype, copy=False), fine.astype(dtype, copy=False))
     return h.reshape(*h.shape[:-2], na * nb)[..., :num_tones]
 
 
