@@ -405,7 +405,8 @@ def test_estimate_cost_arithmetic_at_the_default_sizes():
     assert c.map_bytes == ports * g * nd * 8
     want = {
         "channel estimates": ports * occ * tones * 8,
-        "channel synthesis": ports * occ * tones * 16 * 3,
+        "channel synthesis": ports * occ * tones * 8 * 3,
+        "noise-free echoes": 64 * ports * occ * tones * 8,  # every CPI's echo, under ECHO_SHARE_BYTES
         "sensing working copies": ports * occ * tones * 8 * 3,
         "range IDFT": ports * occ * nr * 8 * 2,
         "range-Doppler map": ports * g * (2 * nd + occ) * 8,

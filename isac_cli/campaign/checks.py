@@ -22,7 +22,7 @@ import numpy as np
 
 from ..channel.scene import Scene
 from ..config import RunConfig
-from ..constants import SPEED_OF_LIGHT
+from ..constants import ECHO_SHARE_BYTES, SPEED_OF_LIGHT
 
 MIN_CLEARANCE_M = 1.0  # closest a target's path may pass the gNB or a UE, and the shortest baseline
 MEMORY_FRACTION = 0.8  # of physical memory a single run may plan to use
@@ -184,8 +184,9 @@ def estimate_cost(cfg: RunConfig) -> Cost:
     """CPIs, map size, peak memory and run time of one run of ``cfg`` (a rough model).
 
     Peak memory is the sum of what one CPI holds (each array at its largest pair) plus what
-    grows with the run: the channel estimates ``H`` of every pair (complex64) and the complex128
-    true channel, echo and noise they are synthesised from; the sensing stage's working copies
+    grows with the run: the channel estimates ``H`` of every pair (complex64) and the complex64
+    true channel and echo and float64 noise they are synthesised from; the noise-free echoes the
+    process keeps for its next seed (every CPI, pair and target, up to ``ECHO_SHARE_BYTES``); the sensing stage's working copies
     of ``H`` [rx*tx, occasions, tones]; the range IDFT output [ports, occasions, num_range_bins]
     complex64 and its zero-padded input; the range-Doppler map [ports, gated bins,
     num_doppler_bins] complex64 (the full ``num_range_bins`` rows when ``sensing.gated_map`` is
@@ -227,8 +228,10 @@ def estimate_cost(cfg: RunConfig) -> Cost:
     terms = [
         MemoryTerm("channel estimates H of every pair [rx*tx, occasions, tones] complex64",
                    sum(ports) * occ * tones * 8.0, h_drivers),
-        MemoryTerm("channel synthesis (complex128 true channel, echo, noise)", pmax * occ * tones * 16.0 * 3,
-                   h_drivers),
+        MemoryTerm("channel synthesis (complex64 true channel and echo, float64 noise)",
+                   pmax * occ * tones * 8.0 * 3, h_drivers),
+        MemoryTerm(f"noise-free echoes kept for the next seed (complex64, at most {format_bytes(ECHO_SHARE_BYTES)})",
+                   min(float(ECHO_SHARE_BYTES), c * n_tgt * sum(ports) * occ * tones * 8.0), h_drivers + (cpi_driver,)),
         MemoryTerm("sensing working copies of H [rx*tx, occasions, tones] complex64", pmax * occ * tones * 8.0 * 3,
                    h_drivers),
         MemoryTerm(f"range IDFT output [{pmax}, {occ}, {nr}] complex64 and its padded input",

@@ -143,7 +143,8 @@ class SensingSource:
         self.scenario, self.sensing, self.seed = cells[cell], sensing, cell_seed(int(seed), cell)
         # ``emulator``: another source's, of the same scenario, scene, seed and cell (a sensing
         # variant of the same channel, :func:`compute_sensing_variants`)
-        self.em = ChannelEmulator(self.scenario, scene) if emulator is None else emulator
+        # the hot path: a process's next run of this scenario (the next seed) reuses the echoes
+        self.em = ChannelEmulator(self.scenario, scene, share_echoes=True) if emulator is None else emulator
         self.phy = SensingPipeline.from_config(self.scenario, sensing)
         # the report's fields carry what the gates can produce (the receiver expects the same):
         # range_gate_m, which holds every per-pair gate

@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from ..config import Numerology, OutputStageConfig, ScenarioConfig, TargetConfig, rng_for
-from ..constants import SPEED_OF_LIGHT
+from ..constants import ECHO_SHARE_BYTES, SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions, rotate_yaw
 from . import impairments
 from .kinematics import make_trajectories
@@ -42,6 +42,11 @@ def target_rcs_m2(t: TargetConfig) -> float:
 #: (relative rounding ~1e-7 against thermal noise tens of dB above it); the per-path phases are
 #: still formed in double precision (:func:`~isac_cli.channel.srs.channel_on_tones`)
 SRS_CHANNEL_DTYPE = np.complex64
+
+
+# the shared echoes: {"key": the scenario and scene they belong to, "echo": {(cpi, pair, target):
+# read-only complex64 [rx, tx, occasion, tone]}, "bytes": their size}
+_SHARED = {"key": None, "echo": {}, "bytes": 0}
 
 
 @dataclass
@@ -80,7 +85,7 @@ class CpiFront:
 class ChannelEmulator:
     """Channel stage of one run configuration (see module docstring)."""
 
-    def __init__(self, cfg: ScenarioConfig, scene: Scene):
+    def __init__(self, cfg: ScenarioConfig, scene: Scene, share_echoes: bool = False):
         if not isinstance(cfg, ScenarioConfig):
             raise TypeError(f"ChannelEmulator takes a ScenarioConfig, got {type(cfg).__name__}")
         if type(cfg) is not ScenarioConfig:  # a RunConfig: keep only the channel's slice
@@ -88,6 +93,7 @@ class ChannelEmulator:
         if cfg.cells:
             raise ValueError("ChannelEmulator emulates one cell; build one per cell from cfg.cell_scenarios()")
         self.cfg = cfg
+        self.share_echoes = bool(share_echoes)
         self.numerology = Numerology(cfg.radio, cfg.srs)
         self.scene = scene
         r = cfg.radio
@@ -172,7 +178,7 @@ class ChannelEmulator:
                 if f_diffuse > 0 and seed is not None:  # the speckle draws on the seed: this run's own
                     he = self._echo(c, k, j, lambda g: g * impairments.echo_speckle(f_diffuse, seed, k, j, c, g.shape))
                 else:
-                    he = self._echo(c, k, j)
+                    he = self.echo_on_tones(c, k, j)
                 if h is None:  # static + first echo, out of place (no broadcast copy of the static part)
                     h = np.add(static, he)
                 else:
@@ -194,6 +200,32 @@ class ChannelEmulator:
         # echo arrays [occ, rx, tx] -> [rx, tx, occ, tone]
         return channel_on_tones(e.delay_s.transpose(1, 2, 0)[None], gain.transpose(1, 2, 0)[None], self.carrier_hz,
                                 pc.tone_hz, pc.ref_delay_s, SRS_CHANNEL_DTYPE)
+
+    @cached_property
+    def _share_key(self) -> tuple[str, str]:
+        return self.cfg.model_dump_json(), self.scene.model_dump_json()
+
+    def echo_on_tones(self, c: int, k: int, j: int) -> np.ndarray:
+        """The noise-free echo of target ``j`` on pair ``k``'s tones in CPI ``c``: ``complex64
+        [rx, tx, occasion, tone]``, read-only when shared.
+
+        It is a function of the scenario and the scene alone (DESIGN.md: the channel trace is
+        shared across seeds), so with ``share_echoes`` the emulator keeps it for the next run of
+        the same scenario in this process -- a campaign's seeds, one after another -- up to
+        :data:`ECHO_SHARE_BYTES` (the same numbers either way: computing it is deterministic).
+        """
+        if not self.share_echoes:
+            return self._echo(c, k, j)
+        if _SHARED["key"] != self._share_key:  # another scenario: the last one's are dropped
+            _SHARED.update(key=self._share_key, echo={}, bytes=0)
+        he = _SHARED["echo"].get((c, k, j))
+        if he is None:
+            he = self._echo(c, k, j)
+            if _SHARED["bytes"] + he.nbytes <= ECHO_SHARE_BYTES:
+                he.flags.writeable = False
+                _SHARED["echo"][(c, k, j)] = he
+                _SHARED["bytes"] += he.nbytes
+        return he
 
     def dropped(self, c: int, seed: int) -> bool:
         """Whether CPI ``c`` is lost whole (impairments.cpi_drop_probability)."""
