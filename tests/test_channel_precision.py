@@ -45,6 +45,11 @@ def test_occasion_rotation_is_the_product_of_every_occasion_phase():
     assert only.shape == (64, 1)
     assert np.abs(only[:, 0] - np.exp(1j * cfo)).max() < 8 * EPS32
     assert imp.occasion_rotation(ImpairmentConfig(), 7, 0, 3, t, 0.01, f) is None
+    # carrier-phase mechanisms without a timing term stay tone-independent too
+    ph = ImpairmentConfig(phase_noise_sigma_deg=2.0, cfo_jitter_sigma_hz=0.2)
+    rot = imp.occasion_rotation(ph, 7, 0, 3, t, 0.01, f, cfo)
+    st = imp.occasion_state(ph, 7, 0, 3, t, 0.01)
+    assert rot.shape == (64, 1) and np.abs(rot[:, 0] - np.exp(1j * (st.phase_rad + cfo))).max() < 8 * EPS32
 
 
 def test_estimates_carry_the_double_precision_channel_to_float32_rounding():

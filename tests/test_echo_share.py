@@ -13,9 +13,16 @@ SCENE = Scene(name="flat")
 
 @pytest.fixture(autouse=True)
 def fresh_share():
-    emu._SHARED.update(key=None, echo={}, bytes=0)
+    emu._SHARED.clear()
     yield
-    emu._SHARED.update(key=None, echo={}, bytes=0)
+    emu._SHARED.clear()
+
+
+def _kept(key=None) -> dict:
+    """The kept echoes of one scenario key (default: the only one)."""
+    if key is None:
+        [key] = list(emu._SHARED.by_key)
+    return emu._SHARED.by_key[key]
 
 
 def _front_bytes(em, seed, cpis=(0, 5, 9)):
@@ -25,25 +32,40 @@ def _front_bytes(em, seed, cpis=(0, 5, 9)):
 def test_shared_echoes_give_every_seed_the_bytes_it_computes_alone():
     cfg = run_config(impairments=dict(cfo_hz=1.5, cfo_random_phase=True, timing_cpi_sigma_s=5e-9))
     alone = {s: _front_bytes(emu.ChannelEmulator(cfg, SCENE), s) for s in (1, 2)}
-    assert emu._SHARED["echo"] == {}  # not shared unless asked
+    assert not emu._SHARED.by_key  # not shared unless asked
     shared = {s: _front_bytes(emu.ChannelEmulator(cfg, SCENE, share_echoes=True), s) for s in (1, 2)}
     assert shared == alone and alone[1] != alone[2]
-    assert len(emu._SHARED["echo"]) == 3
-    he = next(iter(emu._SHARED["echo"].values()))
+    assert len(_kept()) == 3
+    he = next(iter(_kept().values()))
     assert he.dtype == emu.SRS_CHANNEL_DTYPE and not he.flags.writeable
+    # each kept echo owns its buffer, so the bytes counted are the bytes held
+    assert all(a.base is None for a in _kept().values())
+    assert emu._SHARED.bytes == sum(a.nbytes for a in _kept().values())
     # the second seed read the first one's arrays
     em = emu.ChannelEmulator(cfg, SCENE, share_echoes=True)
-    assert em.echo_on_tones(5, 0, 0) is emu._SHARED["echo"][(5, 0, 0)]
+    assert em.echo_on_tones(5, 0, 0) is _kept()[(5, 0, 0)]
 
 
-def test_another_scenario_drops_the_shared_echoes():
-    a = emu.ChannelEmulator(run_config(), SCENE, share_echoes=True)
-    a.front(0, 1)
-    first = emu._SHARED["echo"][(0, 0, 0)]
-    b = emu.ChannelEmulator(run_config(ues=[dict(name="ue1", position_m=[60.0, 0.0, 1.5])]), SCENE, share_echoes=True)
-    got = b.echo_on_tones(0, 0, 0)
-    assert list(emu._SHARED["echo"]) == [(0, 0, 0)] and got is not first
-    assert not np.array_equal(got, first)  # the other UE's echo, not the stale one
+def test_scenarios_interleaved_each_keep_their_own_echoes(monkeypatch):
+    """A multi-cell run alternates its cells' scenarios CPI by CPI (and threads of one worker may
+    interleave runs): every entry is kept under the scenario that computed it, up to
+    ECHO_SHARE_SCENARIOS scenarios, the least recently used dropped first."""
+    cfgs = [run_config(ues=[dict(name="ue1", position_m=[55.0 + 5 * i, 0.0, 1.5])]) for i in range(3)]
+    alone = [emu.ChannelEmulator(cfg, SCENE) for cfg in cfgs]
+    shared = [emu.ChannelEmulator(cfg, SCENE, share_echoes=True) for cfg in cfgs]
+    for c in range(3):
+        for a, b in zip(alone, shared):  # interleaved: X computes, Y computes, X reads ...
+            assert b.echo_on_tones(c, 0, 0).tobytes() == a.echo_on_tones(c, 0, 0).tobytes()
+    for a, b in zip(alone, shared):
+        assert b.echo_on_tones(1, 0, 0) is _kept(b._share_key)[(1, 0, 0)]
+        assert b.echo_on_tones(1, 0, 0).tobytes() == a.echo_on_tones(1, 0, 0).tobytes()
+    assert alone[0].echo_on_tones(1, 0, 0).tobytes() != alone[1].echo_on_tones(1, 0, 0).tobytes()
+    monkeypatch.setattr(emu, "ECHO_SHARE_SCENARIOS", 2)
+    fourth = emu.ChannelEmulator(run_config(ues=[dict(name="ue1", position_m=[75.0, 0.0, 1.5])]), SCENE,
+                                 share_echoes=True)
+    fourth.echo_on_tones(0, 0, 0)
+    assert list(emu._SHARED.by_key) == [shared[2]._share_key, fourth._share_key]
+    assert emu._SHARED.bytes == sum(a.nbytes for d in emu._SHARED.by_key.values() for a in d.values())
 
 
 def test_the_share_is_bounded_and_speckle_is_never_shared(monkeypatch):
@@ -53,11 +75,16 @@ def test_the_share_is_bounded_and_speckle_is_never_shared(monkeypatch):
     monkeypatch.setattr(emu, "ECHO_SHARE_BYTES", 2 * one)
     for c in range(1, 5):
         em.echo_on_tones(c, 0, 0)
-    assert emu._SHARED["bytes"] == 2 * one and sorted(emu._SHARED["echo"]) == [(0, 0, 0), (1, 0, 0)]
+    assert emu._SHARED.bytes == 2 * one and sorted(_kept()) == [(0, 0, 0), (1, 0, 0)]
     # past the bound the echo is still returned, computed
     assert np.array_equal(em.echo_on_tones(4, 0, 0), emu.ChannelEmulator(cfg, SCENE).echo_on_tones(4, 0, 0))
-    emu._SHARED.update(key=None, echo={}, bytes=0)
+    emu._SHARED.clear()
     spk = run_config(impairments=dict(echo_diffuse_fraction=0.3))
     em = emu.ChannelEmulator(spk, SCENE, share_echoes=True)
     a, b = em.true_channel(2, seed=1)[0], em.true_channel(2, seed=2)[0]
-    assert emu._SHARED["echo"] == {} and not np.array_equal(a, b)
+    assert not emu._SHARED.by_key and not np.array_equal(a, b)
+    # and the memory estimate counts none for it
+    from isac_cli.campaign.checks import estimate_cost
+
+    [term] = [t for t in estimate_cost(spk).terms if t.name.startswith("noise-free echoes")]
+    assert term.bytes == 0 and [t for t in estimate_cost(cfg).terms if t.name.startswith("noise-free")][0].bytes > 0

@@ -231,6 +231,7 @@ def estimate_cost(cfg: RunConfig) -> Cost:
         MemoryTerm("channel synthesis (complex64 true channel and echo, float64 noise)",
                    pmax * occ * tones * 8.0 * 3, h_drivers),
         MemoryTerm(f"noise-free echoes kept for the next seed (complex64, at most {format_bytes(ECHO_SHARE_BYTES)})",
+                   0.0 if cfg.impairments.echo_diffuse_fraction > 0 else  # speckled echoes are the seed's own
                    min(float(ECHO_SHARE_BYTES), c * n_tgt * sum(ports) * occ * tones * 8.0), h_drivers + (cpi_driver,)),
         MemoryTerm("sensing working copies of H [rx*tx, occasions, tones] complex64", pmax * occ * tones * 8.0 * 3,
                    h_drivers),

@@ -126,7 +126,7 @@ class SensingSource:
     """
 
     def __init__(self, scenario: ScenarioConfig, sensing: SensingConfig, scene: Scene, seed: int, cell: int = 0,
-                 emulator=None):
+                 emulator=None, share_echoes: bool = True):
         from ..channel.emulator import ChannelEmulator
         from ..phy.pipeline import SensingPipeline
         from ..phy.sm_sens import run_limits
@@ -143,8 +143,9 @@ class SensingSource:
         self.scenario, self.sensing, self.seed = cells[cell], sensing, cell_seed(int(seed), cell)
         # ``emulator``: another source's, of the same scenario, scene, seed and cell (a sensing
         # variant of the same channel, :func:`compute_sensing_variants`)
-        # the hot path: a process's next run of this scenario (the next seed) reuses the echoes
-        self.em = ChannelEmulator(self.scenario, scene, share_echoes=True) if emulator is None else emulator
+        # ``share_echoes``: keep the noise-free echoes for this process's next run of the scenario
+        # (the next seed); a process that runs one seed (the live gNB) has no use for them
+        self.em = ChannelEmulator(self.scenario, scene, share_echoes=share_echoes) if emulator is None else emulator
         self.phy = SensingPipeline.from_config(self.scenario, sensing)
         # the report's fields carry what the gates can produce (the receiver expects the same):
         # range_gate_m, which holds every per-pair gate

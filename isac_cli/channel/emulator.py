@@ -11,6 +11,8 @@ noise and CFO phases draw on the run seed.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -44,9 +46,46 @@ def target_rcs_m2(t: TargetConfig) -> float:
 SRS_CHANNEL_DTYPE = np.complex64
 
 
-# the shared echoes: {"key": the scenario and scene they belong to, "echo": {(cpi, pair, target):
-# read-only complex64 [rx, tx, occasion, tone]}, "bytes": their size}
-_SHARED = {"key": None, "echo": {}, "bytes": 0}
+#: scenarios whose echoes are kept at once (a multi-cell run alternates its cells' scenarios)
+ECHO_SHARE_SCENARIOS = 4
+
+
+class _EchoShare:
+    """The echoes a process keeps: per scenario key (most recent last), ``{(cpi, pair, target):
+    read-only complex64 [rx, tx, occasion, tone]}``; at most :data:`ECHO_SHARE_SCENARIOS`
+    scenarios and ``ECHO_SHARE_BYTES`` in all. Every entry is stored under the key of the
+    emulator that computed it, under a lock (threads of one Dask worker)."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.clear()
+
+    def clear(self) -> None:
+        self.by_key: OrderedDict = OrderedDict()
+        self.bytes = 0
+
+    def get(self, key, index):
+        with self.lock:
+            entries = self.by_key.get(key)
+            if entries is None:
+                return None
+            self.by_key.move_to_end(key)
+            return entries.get(index)
+
+    def put(self, key, index, echo: np.ndarray) -> None:
+        with self.lock:
+            if key not in self.by_key:
+                self.by_key[key] = {}
+                while len(self.by_key) > ECHO_SHARE_SCENARIOS:  # the least recently used scenario goes
+                    _, old = self.by_key.popitem(last=False)
+                    self.bytes -= sum(a.nbytes for a in old.values())
+            self.by_key.move_to_end(key)
+            if index not in self.by_key[key] and self.bytes + echo.nbytes <= ECHO_SHARE_BYTES:
+                self.by_key[key][index] = echo
+                self.bytes += echo.nbytes
+
+
+_SHARED = _EchoShare()
 
 
 @dataclass
@@ -212,19 +251,15 @@ class ChannelEmulator:
         It is a function of the scenario and the scene alone (DESIGN.md: the channel trace is
         shared across seeds), so with ``share_echoes`` the emulator keeps it for the next run of
         the same scenario in this process -- a campaign's seeds, one after another -- up to
-        :data:`ECHO_SHARE_BYTES` (the same numbers either way: computing it is deterministic).
+        ``ECHO_SHARE_BYTES`` (the same numbers either way: computing it is deterministic).
         """
         if not self.share_echoes:
             return self._echo(c, k, j)
-        if _SHARED["key"] != self._share_key:  # another scenario: the last one's are dropped
-            _SHARED.update(key=self._share_key, echo={}, bytes=0)
-        he = _SHARED["echo"].get((c, k, j))
+        he = _SHARED.get(self._share_key, (c, k, j))
         if he is None:
-            he = self._echo(c, k, j)
-            if _SHARED["bytes"] + he.nbytes <= ECHO_SHARE_BYTES:
-                he.flags.writeable = False
-                _SHARED["echo"][(c, k, j)] = he
-                _SHARED["bytes"] += he.nbytes
+            he = np.ascontiguousarray(self._echo(c, k, j))  # its own buffer: the bytes kept are those counted
+            he.flags.writeable = False
+            _SHARED.put(self._share_key, (c, k, j), he)
         return he
 
     def dropped(self, c: int, seed: int) -> bool:

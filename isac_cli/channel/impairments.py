@@ -235,7 +235,9 @@ def occasion_rotation(imp: ImpairmentConfig, seed: int, pair: int, cpi: int, occ
     on = common_phase_rad is not None
     if timing_active(imp) or phase_active(imp):
         st = occasion_state(imp, seed, pair, cpi, t, period_s)
-        arg = 2 * np.pi * st.timing_error_s[:, None] * np.asarray(tone_hz, float)[None, :] + (st.phase_rad[:, None] + arg)
+        arg = st.phase_rad[:, None] + arg
+        if timing_active(imp):  # the tone-dependent term (else a zero table: the same phases)
+            arg = 2 * np.pi * st.timing_error_s[:, None] * np.asarray(tone_hz, float)[None, :] + arg
         on = True
     if not on:
         return None

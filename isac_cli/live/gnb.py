@@ -295,7 +295,8 @@ def main(spec: Spec) -> int:
         if spec.cell:
             log.role = f"gnb{spec.cell + 1}"  # the supervisor's name for this cell's process
         camp, cfg = load_run(spec)
-        src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed, cell=spec.cell)
+        # one seed per process: no later run to share the echoes with
+        src = SensingSource(cfg.scenario(), cfg.sensing, camp.scene, spec.seed, cell=spec.cell, share_echoes=False)
         from ..campaign.stages import STAGES, run_stage
         from ..phy.sm_sens import DetectionReport, decode
         from .store import open_store
