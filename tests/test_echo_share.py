@@ -66,6 +66,13 @@ def test_scenarios_interleaved_each_keep_their_own_echoes(monkeypatch):
     fourth.echo_on_tones(0, 0, 0)
     assert list(emu._SHARED.by_key) == [shared[2]._share_key, fourth._share_key]
     assert emu._SHARED.bytes == sum(a.nbytes for d in emu._SHARED.by_key.values() for a in d.values())
+    # at the byte bound the older scenario makes room for the current one
+    one = fourth.echo_on_tones(0, 0, 0).nbytes
+    monkeypatch.setattr(emu, "ECHO_SHARE_BYTES", 4 * one)  # held: 3 of the third's, 1 of the fourth's
+    for c in range(1, 4):
+        fourth.echo_on_tones(c, 0, 0)
+    assert list(emu._SHARED.by_key) == [fourth._share_key] and sorted(_kept()) == [(c, 0, 0) for c in range(4)]
+    assert emu._SHARED.bytes == 4 * one
 
 
 def test_the_share_is_bounded_and_speckle_is_never_shared(monkeypatch):

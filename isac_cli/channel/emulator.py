@@ -53,8 +53,9 @@ ECHO_SHARE_SCENARIOS = 4
 class _EchoShare:
     """The echoes a process keeps: per scenario key (most recent last), ``{(cpi, pair, target):
     read-only complex64 [rx, tx, occasion, tone]}``; at most :data:`ECHO_SHARE_SCENARIOS`
-    scenarios and ``ECHO_SHARE_BYTES`` in all. Every entry is stored under the key of the
-    emulator that computed it, under a lock (threads of one Dask worker)."""
+    scenarios and ``ECHO_SHARE_BYTES`` in all, the least recently used scenario dropped first
+    when either bound is reached. Every entry is stored under the key of the emulator that
+    computed it, under a lock (threads of one Dask worker)."""
 
     def __init__(self):
         self.lock = threading.Lock()
@@ -80,6 +81,10 @@ class _EchoShare:
                     _, old = self.by_key.popitem(last=False)
                     self.bytes -= sum(a.nbytes for a in old.values())
             self.by_key.move_to_end(key)
+            # over the bound, older scenarios make room (a pool worker's earlier configurations)
+            while self.bytes + echo.nbytes > ECHO_SHARE_BYTES and len(self.by_key) > 1:
+                _, old = self.by_key.popitem(last=False)
+                self.bytes -= sum(a.nbytes for a in old.values())
             if index not in self.by_key[key] and self.bytes + echo.nbytes <= ECHO_SHARE_BYTES:
                 self.by_key[key][index] = echo
                 self.bytes += echo.nbytes
