@@ -186,9 +186,9 @@ def estimate_cost(cfg: RunConfig) -> Cost:
     Peak memory is the sum of what one CPI holds (each array at its largest pair) plus what
     grows with the run: the channel estimates ``H`` of every pair (complex64) and the complex64
     true channel and echo and float64 noise they are synthesised from; the noise-free echoes the
-    process keeps for its next seed (every CPI, pair and target, up to ``ECHO_SHARE_BYTES``); the sensing stage's working copies
-    of ``H`` [rx*tx, occasions, tones]; the range IDFT output [ports, occasions, num_range_bins]
-    complex64 and its zero-padded input; the range-Doppler map [ports, gated bins,
+    process keeps for its next seed (every CPI, pair and target, up to ``ECHO_SHARE_BYTES``); the
+    sensing stage's working copies of ``H`` [rx*tx, occasions, tones]; the range IDFT output
+    [ports, occasions, num_range_bins] complex64 and its zero-padded input; the range-Doppler map [ports, gated bins,
     num_doppler_bins] complex64 (the full ``num_range_bins`` rows when ``sensing.gated_map`` is
     false) with its padded input; four float32 power maps (power, statistic, margins); at
     waveform fidelity six complex128 OFDM grids [rx, occasions, fft_size + cp]; the per-CPI

@@ -75,14 +75,12 @@ class _EchoShare:
 
     def put(self, key, index, echo: np.ndarray) -> None:
         with self.lock:
-            if key not in self.by_key:
-                self.by_key[key] = {}
-                while len(self.by_key) > ECHO_SHARE_SCENARIOS:  # the least recently used scenario goes
-                    _, old = self.by_key.popitem(last=False)
-                    self.bytes -= sum(a.nbytes for a in old.values())
+            self.by_key.setdefault(key, {})
             self.by_key.move_to_end(key)
-            # over the bound, older scenarios make room (a pool worker's earlier configurations)
-            while self.bytes + echo.nbytes > ECHO_SHARE_BYTES and len(self.by_key) > 1:
+            # the least recently used scenarios go first: past the count, and over the byte bound
+            # (a pool worker's earlier configurations make room for the current one)
+            while len(self.by_key) > 1 and (len(self.by_key) > ECHO_SHARE_SCENARIOS
+                                            or self.bytes + echo.nbytes > ECHO_SHARE_BYTES):
                 _, old = self.by_key.popitem(last=False)
                 self.bytes -= sum(a.nbytes for a in old.values())
             if index not in self.by_key[key] and self.bytes + echo.nbytes <= ECHO_SHARE_BYTES:
