@@ -762,9 +762,10 @@ def calibrate_cfar(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output r
 
 
 def main():  # console-script entry point
-    from .process import one_blas_thread_by_default, tune_gc
+    from .process import no_pydantic_plugins_by_default, one_blas_thread_by_default, tune_gc
 
     one_blas_thread_by_default()  # before any command imports numpy
+    no_pydantic_plugins_by_default()  # before the first model is built
     tune_gc()
     app()
 

@@ -1,6 +1,7 @@
 """Process-wide settings of an ``isac`` process: the console script and every pool worker apply
 :func:`tune_gc` before their imports, and the console script :func:`one_blas_thread_by_default`
-before anything loads numpy (its pool workers inherit the environment).
+before anything loads numpy and :func:`no_pydantic_plugins_by_default` before the first model
+is built (its pool workers inherit the environment).
 
 Start-up creates ~2e5 long-lived objects (imported modules, pydantic validators, numba types,
 scipy's distribution tables). At CPython's default gen-0 threshold (700 allocations) a one-seed
@@ -42,3 +43,18 @@ def one_blas_thread_by_default() -> None:
     """
     for name in BLAS_THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
+
+
+#: pydantic's switch for its plug-in discovery (pydantic.plugin._loader)
+PYDANTIC_PLUGINS_VARIABLE = "PYDANTIC_DISABLE_PLUGINS"
+
+
+def no_pydantic_plugins_by_default() -> None:
+    """Skip pydantic's plug-in discovery unless the user chose otherwise.
+
+    The first model pydantic builds scans every installed distribution's entry points for
+    ``pydantic`` plug-ins (observability hooks; ``isac`` uses none): a second full scan beside
+    the one for the ``isac.families`` group, ~5 % of ``isac validate`` (farm-bench, 15 pairs:
+    0.95x CPU). A value the user set is left as it is. Must run before the first model is built.
+    """
+    os.environ.setdefault(PYDANTIC_PLUGINS_VARIABLE, "__all__")

@@ -59,3 +59,26 @@ def test_console_script_starts_blas_with_one_thread_unless_the_user_chose(tmp_pa
     out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["2", "2"]
+
+
+def test_console_script_skips_pydantic_plugin_discovery_unless_the_user_chose():
+    """`isac` sets PYDANTIC_DISABLE_PLUGINS=__all__ before its first model: pydantic then returns
+    no plug-ins without scanning the installed distributions; a user's own value wins."""
+    import subprocess
+    import sys
+
+    probe = ("import os; from isac_cli import cli; cli.app = lambda: None; cli.main(); "
+             "import importlib.metadata as md; calls = []; real = md.entry_points; "
+             "md.entry_points = lambda **k: calls.append(k.get('group')) or real(**k); "
+             "import pydantic.plugin._loader as L; L.entry_points = md.entry_points; "
+             "from pydantic import BaseModel\n"
+             "class M(BaseModel):\n    x: int = 0\n"
+             "M(x=1); print(os.environ['PYDANTIC_DISABLE_PLUGINS'] or '-', 'pydantic' in calls)")
+    env = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["__all__", "False"]
+    env["PYDANTIC_DISABLE_PLUGINS"] = "some_other_plugin"  # only that one off: the scan runs
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["some_other_plugin", "True"]
