@@ -89,17 +89,22 @@ def validate(
     """
     import yaml
 
-    from .campaign.checks import estimate_cost, format_bytes, format_seconds, machine_memory_bytes
+    from .campaign.checks import estimate_cost, format_bytes, format_seconds, machine_memory_bytes, process_peak_bytes
 
+    everything: list = []  # (configuration, cost) of every file: `isac run` of them shares one pool
+    total_all = 0.0
     for i, m in enumerate(manifests):
         c = _load(m, allow_outside)
         seeds = len(c.header.seeds)
         lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
         costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
+        everything += [(c.configs[name], cost) for name, cost in costs.items()]
         for name, cost in costs.items():
             lines.append(f"  estimate {name}: {cost.summary()}")
         total_s = sum(cost.seconds for cost in costs.values()) * seeds
-        peak = max(cost.peak_bytes for cost in costs.values())
+        total_all += total_s
+        # a worker runs many configurations in turn and keeps several scenarios' echoes
+        peak = process_peak_bytes((c.configs[name], cost) for name, cost in costs.items())
         mem = machine_memory_bytes()
         lines.append(f"  estimate total: {len(costs) * seeds} run(s), ~{format_seconds(total_s)} on one core "
                      f"(before cached-stage reuse), peak ~{format_bytes(peak)} per run process"
@@ -111,6 +116,10 @@ def validate(
             typer.echo(yaml.safe_dump(c.raw, sort_keys=False, allow_unicode=True).rstrip("\n"))
         else:
             typer.echo("\n".join(lines))
+    if len(manifests) > 1:  # one `isac run` of all of them: its workers take runs of every file
+        line = (f"estimate over the {len(manifests)} files: ~{format_seconds(total_all)} on one core, peak "
+                f"~{format_bytes(process_peak_bytes(everything))} per run process")
+        typer.echo(f"# {line}" if show else line)
 
 
 @app.command()

@@ -10,5 +10,8 @@ EPSILON_0 = 8.8541878128e-12  # vacuum permittivity [F/m]
 SC_PER_PRB = 12  # subcarriers per PRB (TS 38.211 clause 4.4.4.1)
 
 #: noise-free echoes a run process keeps for its next run of the same scenario (the next seed;
-#: ``ChannelEmulator.echo_on_tones``): one scenario's at a time, at most this many [bytes]
+#: ``ChannelEmulator.echo_on_tones``), over all the scenarios it keeps, at most this many [bytes]
 ECHO_SHARE_BYTES = 256 * 2**20
+#: scenarios whose echoes a run process keeps at once (a multi-cell run alternates its cells'
+#: scenarios) [scenarios]
+ECHO_SHARE_SCENARIOS = 4

@@ -95,3 +95,45 @@ def test_the_share_is_bounded_and_speckle_is_never_shared(monkeypatch):
 
     [term] = [t for t in estimate_cost(spk).terms if t.name.startswith("noise-free echoes")]
     assert term.bytes == 0 and [t for t in estimate_cost(cfg).terms if t.name.startswith("noise-free")][0].bytes > 0
+
+
+def _run_through_share(cfgs) -> int:
+    """Every echo of every configuration, in turn, through one process's share (each run on its
+    channel slice, as the sensing stage builds it); the most bytes the share held at once."""
+    held = 0
+    for cfg in cfgs:
+        em = emu.ChannelEmulator(cfg.scenario(), SCENE, share_echoes=True)
+        for c in range(cfg.resolved_num_cpi):
+            em.echo_on_tones(c, 0, 0)
+            held = max(held, emu._SHARED.bytes)
+    return held
+
+
+def test_validate_counts_the_echoes_a_process_keeps_across_configurations():
+    """``isac validate``'s per-process peak: the largest run's own arrays plus the echoes of the
+    ECHO_SHARE_SCENARIOS largest distinct scenarios (a worker runs configurations in turn and keeps
+    several), each scenario's as its run's estimate counts it; a configuration differing only in
+    the tracker is the same scenario and counted once."""
+    from isac_cli.campaign.checks import estimate_cost, process_peak_bytes
+
+    def cfg(i, n, **over):
+        return run_config(num_cpi=n, ues=[dict(name="ue1", position_m=[55.0 + 5 * i, 0.0, 1.5])], **over)
+
+    sizes = (2, 5, 4, 3, 6)
+    cfgs = [cfg(i, n) for i, n in enumerate(sizes)]
+    twin = cfg(1, 5, tracker=dict(height_prior_m=15.0))  # same channel slice as cfgs[1]
+    costs = [estimate_cost(c) for c in (*cfgs, twin)]
+    own = max(sum(t.bytes for t in k.terms if not t.shared) for k in costs)
+    kept_est = process_peak_bytes(zip((*cfgs, twin), costs)) - own
+    # the four largest scenarios run last, one after another: the share holds exactly that
+    assert _run_through_share([*cfgs, twin]) == kept_est
+    # each scenario's echoes are what its run's estimate says
+    emu._SHARED.clear()
+    _run_through_share([cfgs[4]])
+    assert emu._SHARED.bytes == sum(t.bytes for t in costs[4].terms if t.shared)
+    # any other order holds no more
+    for order in ((4, 1, 0, 2, 3), (0, 4, 1, 3, 2)):
+        emu._SHARED.clear()
+        assert _run_through_share([cfgs[i] for i in order]) <= kept_est
+    # one scenario alone: its run's own estimate, which the twin does not double
+    assert process_peak_bytes([(cfgs[1], costs[1]), (twin, costs[5])]) == costs[1].peak_bytes

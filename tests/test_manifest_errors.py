@@ -5,6 +5,7 @@ and `isac run` alike. Also: the real campaigns validate, the cost estimate and `
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -366,6 +367,17 @@ def test_real_campaigns_validate_with_estimates():
     assert any(ln.strip().startswith("estimate baseline: 64 CPIs x 1 pair, map 4 x 126 x 128 complex64")
                for ln in lines), res.stdout
     assert sum("estimate total:" in ln for ln in lines) == len(files)
+    # one `isac run` of all of them shares its workers: one line for the lot, no smaller a peak
+    [last] = [ln for ln in lines if ln.startswith("estimate over the ")]
+    assert last == lines[-1] and last.startswith(f"estimate over the {len(files)} files: ")
+
+    def mib(ln):
+        v, u = re.search(r"peak ~([0-9.]+) (KiB|MiB|GiB)", ln).groups()
+        return float(v) * {"KiB": 2**-10, "MiB": 1, "GiB": 2**10}[u]
+
+    assert mib(last) >= max(mib(ln) for ln in lines if "estimate total:" in ln)
+    one = runner.invoke(app, ["validate", str(files[0])])
+    assert one.exit_code == 0 and "estimate over" not in one.stdout
 
 
 def test_feasible_but_long_manifest_validates_with_an_hours_estimate(tmp_path, monkeypatch):

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..channel.scene import Scene
 from ..config import RunConfig
-from ..constants import ECHO_SHARE_BYTES, SPEED_OF_LIGHT
+from ..constants import ECHO_SHARE_BYTES, ECHO_SHARE_SCENARIOS, SPEED_OF_LIGHT
 
 MIN_CLEARANCE_M = 1.0  # closest a target's path may pass the gNB or a UE, and the shortest baseline
 MEMORY_FRACTION = 0.8  # of physical memory a single run may plan to use
@@ -127,6 +127,7 @@ class MemoryTerm:
     name: str
     bytes: float
     drivers: tuple[tuple[str, Any, float], ...] = ()
+    shared: bool = False  # kept across runs by the process (the echo share), not freed with the run
 
     def driver(self) -> tuple[str, Any] | None:
         if not self.drivers:
@@ -232,7 +233,8 @@ def estimate_cost(cfg: RunConfig) -> Cost:
                    pmax * occ * tones * 8.0 * 3, h_drivers),
         MemoryTerm(f"noise-free echoes kept for the next seed (complex64, at most {format_bytes(ECHO_SHARE_BYTES)})",
                    0.0 if cfg.impairments.echo_diffuse_fraction > 0 else  # speckled echoes are the seed's own
-                   min(float(ECHO_SHARE_BYTES), c * n_tgt * sum(ports) * occ * tones * 8.0), h_drivers + (cpi_driver,)),
+                   min(float(ECHO_SHARE_BYTES), c * n_tgt * sum(ports) * occ * tones * 8.0), h_drivers + (cpi_driver,),
+                   shared=True),
         MemoryTerm("sensing working copies of H [rx*tx, occasions, tones] complex64", pmax * occ * tones * 8.0 * 3,
                    h_drivers),
         MemoryTerm(f"range IDFT output [{pmax}, {occ}, {nr}] complex64 and its padded input",
@@ -262,6 +264,29 @@ def estimate_cost(cfg: RunConfig) -> Cost:
         ms += MS_PER_IDFT_ELEMENT * p * occ * nr + MS_PER_MAP_CELL * p * g * nd
         per_cpi_ms += ms
     return Cost(c, n_pairs, (pmax, g, nd), tuple(terms), c * per_cpi_ms / 1e3)
+
+
+def process_peak_bytes(runs: Iterable[tuple[RunConfig, Cost]]) -> float:
+    """Peak memory of one process that computes every one of ``runs`` in turn (a pool worker, a
+    Dask worker, ``--jobs 1``): the largest run's own arrays plus the echoes the process keeps
+    across runs.
+
+    The echo share (:class:`isac_cli.channel.emulator._EchoShare`) keeps up to
+    ``ECHO_SHARE_SCENARIOS`` scenarios and ``ECHO_SHARE_BYTES`` in all, so a process that runs
+    several configurations can hold several scenarios' echoes at once, more than any one run's
+    estimate counts: at most the ``ECHO_SHARE_SCENARIOS`` largest distinct scenarios, capped at
+    ``ECHO_SHARE_BYTES``. Configurations of one scenario (differing only downstream of the
+    channel) share one entry.
+    """
+    own, kept = 0.0, {}
+    for cfg, cost in runs:
+        own = max(own, sum(t.bytes for t in cost.terms if not t.shared))
+        echo = sum(t.bytes for t in cost.terms if t.shared)
+        if echo > 0:
+            key = cfg.scenario().model_dump_json()
+            kept[key] = max(kept.get(key, 0.0), echo)
+    largest = sorted(kept.values())[-ECHO_SHARE_SCENARIOS:]
+    return own + min(float(ECHO_SHARE_BYTES), sum(largest))
 
 
 # -- the checks ----------------------------------------------------------------------------

@@ -19,7 +19,7 @@ from functools import cached_property
 import numpy as np
 
 from ..config import Numerology, OutputStageConfig, ScenarioConfig, TargetConfig, rng_for
-from ..constants import ECHO_SHARE_BYTES, SPEED_OF_LIGHT
+from ..constants import ECHO_SHARE_BYTES, ECHO_SHARE_SCENARIOS, SPEED_OF_LIGHT
 from ..geometry import ArrayGeometry, BistaticPair, element_positions, rotate_yaw
 from . import impairments
 from .kinematics import make_trajectories
@@ -44,10 +44,6 @@ def target_rcs_m2(t: TargetConfig) -> float:
 #: (relative rounding ~1e-7 against thermal noise tens of dB above it); the per-path phases are
 #: still formed in double precision (:func:`~isac_cli.channel.srs.channel_on_tones`)
 SRS_CHANNEL_DTYPE = np.complex64
-
-
-#: scenarios whose echoes are kept at once (a multi-cell run alternates its cells' scenarios)
-ECHO_SHARE_SCENARIOS = 4
 
 
 class _EchoShare:
