@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import functools
+import inspect
 import os
 import sys
 import time
@@ -12,15 +13,26 @@ from typing import Optional
 
 import typer
 
+def _reflowed(doc: str | None) -> str | None:
+    """A command's docstring as its ``--help`` text: each paragraph one line, for the help
+    formatter to wrap at the terminal's width (typer's rich formatter keeps a docstring's own line
+    breaks after the first paragraph, so an 80-column terminal broke every 100-column line in two)."""
+    if doc is None:
+        return None
+    paragraphs = inspect.cleandoc(doc).split("\n\n")
+    return "\n\n".join(" ".join(ln.strip() for ln in p.splitlines()) for p in paragraphs)
+
+
 class _Typer(typer.Typer):
     """The app's Typer: every command's file-system errors (a full disk, a read-only or missing
     directory, a path through a file, a file-size limit) are one line naming the path, exit 2;
-    the atomic writes have left nothing half written."""
+    the atomic writes have left nothing half written. Its help text is the docstring, reflowed
+    (:func:`_reflowed`)."""
 
     def command(self, *args, **kwargs):
-        deco = super().command(*args, **kwargs)
-
         def wrap(fn):
+            deco = super(_Typer, self).command(*args, **{"help": _reflowed(fn.__doc__), **kwargs})
+
             @functools.wraps(fn)
             def guarded(*a, **k):
                 try:
@@ -85,7 +97,9 @@ def validate(
     """Check manifests; print an ok line and each run's cost estimate per file, exit 2 on the first bad one.
 
     Estimate per configuration: CPIs, pairs, range-Doppler map size, peak memory and time of one
-    run on one core; then the campaign's total (before reuse of cached stages).
+    run on one core; then the campaign's total (before reuse of cached stages) and the peak of a
+    run process, which keeps several scenarios' echoes across runs; for several files, the same
+    for an `isac run` of all of them.
     """
     import yaml
 
