@@ -438,7 +438,7 @@ def live(
     configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ goes below it, as for `isac run`)."),
-    pace: str = typer.Option("radio", "--pace", help="radio (one CPI per T_CPI = 640 ms), max, or a period [s]."),
+    pace: str = typer.Option("radio", "--pace", help="radio (one CPI per T_CPI = 640 ms), max, or a period in seconds."),
     transport: str = typer.Option("e2", "--transport", help="e2 (RIC INDICATIONs via the RIC), queue (direct "
                                                             "gNB -> xApp path) or both (tracker fed by E2)."),
     payload: str = typer.Option("plain", "--payload", help="E2SM-SENS payload: plain (SM-SENS report) or asn1."),

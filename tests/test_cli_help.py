@@ -3,6 +3,7 @@
 import inspect
 
 import pytest
+import typer.main
 from typer.testing import CliRunner
 
 from isac_cli.cli import _reflowed, app
@@ -49,3 +50,35 @@ def test_each_help_fills_its_lines_at_80_columns(name):
 def test_reflow_joins_lines_and_keeps_paragraphs():
     assert _reflowed("One\n    two.\n\n    Three\n    four.\n") == "One two.\n\nThree four."
     assert _reflowed(None) is None
+
+
+def _flat(text: str) -> str:
+    for ch in "│╭╮╰╯─":
+        text = text.replace(ch, " ")
+    return " ".join(text.split())
+
+
+def _leaves(group, path=()):
+    for name, sub in group.commands.items():
+        if hasattr(sub, "commands"):
+            yield from _leaves(sub, (*path, name))
+        else:
+            yield (*path, name)
+
+
+LEAVES = list(_leaves(typer.main.get_command(app)))
+
+
+@pytest.mark.parametrize("path", LEAVES, ids=" ".join)
+def test_every_option_help_is_printed_whole(path):
+    """The help formatter reads rich markup: a bracketed unit such as ``[s]`` in an option's help
+    would be taken for a style tag and vanish from the printed text."""
+    cmd = typer.main.get_command(app)
+    for name in path:
+        cmd = cmd.commands[name]
+    res = runner.invoke(app, [*path, "--help"], env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    out = _flat(res.stdout)
+    for p in cmd.params:
+        if getattr(p, "help", None):
+            assert _flat(p.help) in out, (name, p.name, p.help)
