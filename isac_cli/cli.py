@@ -141,7 +141,7 @@ def run(
     manifests: list[Path] = typer.Argument(..., help="Campaign manifest YAML files."),
     allow_outside: bool = ALLOW_OUTSIDE,
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ and cache/ go below it)."),
-    jobs: int = typer.Option(0, "--jobs", "-j", help="Worker processes; 0 = all cores."),
+    jobs: int = typer.Option(0, "--jobs", "-j", min=0, help="Worker processes (>= 0); 0 = all cores."),
     force: bool = typer.Option(False, "--force", help="Recompute completed runs and cached stages."),
     configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
@@ -239,7 +239,7 @@ def run(
 
 @app.command()
 def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
-    """Gather every run's stored metric rows into tidy tables: outputs/metrics/{metrics,summary}.{parquet,csv}.
+    """Gather every run's stored metric rows into tidy tables: <out>/metrics/{metrics,summary}.{parquet,csv}.
 
     Nothing is computed: the family nodes of `isac run` stored their rows with each run; every
     record and file read is checked against its sha256.
@@ -248,7 +248,7 @@ def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root h
     from .report.aggregate import write_tables
 
     runs = out / "runs"
-    if not runs.is_dir():
+    if not runs.is_dir() or not any(p.is_dir() for p in runs.iterdir()):
         _fail(f"error: {runs}: no runs found (run `isac run` first)")
     t0 = time.perf_counter()
     try:  # every artifact is checked against its run.yaml; the hashes read go to metrics/inputs.yaml
@@ -263,21 +263,26 @@ def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root h
 @app.command("render-tex")
 def render_tex(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
-    templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates."),
-    allow_missing: bool = typer.Option(False, "--allow-missing", help="Exit 0 even if some macros are undetermined."),
-    profile: str = typer.Option("testbed", "--profile", help="Impairment profile to render (ideal | testbed): each "
-                                "macro family reads its configuration's twin under it where the campaign runs one."),
+    templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates (relative "
+                                   "to the current directory), beside the families' own."),
+    allow_missing: bool = typer.Option(False, "--allow-missing", help="Exit 0 even if some macros are undetermined "
+                                       "(otherwise exit 1; the files are written either way)."),
+    profile: str = typer.Option("testbed", "--profile", help="Impairment profile to render (ideal | testbed, or a "
+                                "cand_* candidate): each macro family reads its configuration's twin under it "
+                                "where the campaign runs one."),
 ):
-    """Fill the numbers files (outputs/tex/: the paper's and the families') from the aggregated metrics."""
+    """Fill the numbers files (<out>/tex/: the paper's and the families') from the aggregated metrics."""
     from .campaign.store import IntegrityError
     from .report.aggregate import read_metrics
     from .report.render import render_all
 
+    if not templates.is_dir():
+        _fail(f"error: {templates}: template folder not found")
+    if not any(templates.glob("*.tex.j2")):
+        _fail(f"error: --templates {templates}: no *.tex.j2 templates in it")
     mfile = out / "metrics" / "metrics.parquet"
     if not mfile.exists():
         _fail(f"error: {mfile}: not found (run `isac aggregate` first)")
-    if not templates.is_dir():
-        _fail(f"error: {templates}: template folder not found")
     try:  # exactly what `isac aggregate` wrote (its metrics/inputs.yaml); the hashes go to tex/inputs.yaml
         tidy, configs, read = read_metrics(out / "metrics")
     except IntegrityError as exc:
@@ -319,7 +324,7 @@ def render_tex(
 
 @app.command()
 def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding runs/.")):
-    """Draw every family's figures (PDF and PNG; the paper's and beyond) into outputs/figures/."""
+    """Draw every family's figures (PDF and PNG; the paper's and beyond) into <out>/figures/."""
     from .report.figures import make_figures
 
     if not (out / "runs").is_dir():
@@ -419,7 +424,7 @@ def compare(
     rel_tol: float = typer.Option(0.1, "--rel-tol", help="Relative tolerance; the tolerance is max(2 sd, rel_tol |ref|)."),
     fmt: str = typer.Option("markdown", "--format", help="markdown or csv."),
 ):
-    """Compare outputs/tex/ with reference numbers files macro by macro (value, difference, within tolerance)."""
+    """Compare <out>/tex/ with reference numbers files macro by macro (value, difference, within tolerance)."""
     from .report.compare import compare as cmp_rows, read_numbers, to_csv, to_markdown
 
     for d in (reference, out / "tex"):
@@ -438,11 +443,11 @@ def live(
     configuration: Optional[list[str]] = typer.Option(None, "--config", "-c", help="Only these configurations."),
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ goes below it, as for `isac run`)."),
-    pace: str = typer.Option("radio", "--pace", help="radio (one CPI per T_CPI = 640 ms), max, or a period in seconds."),
+    pace: str = typer.Option("radio", "--pace", help="radio (one CPI per T_CPI = 640 ms), max, or a period in seconds (0 to 3600)."),
     transport: str = typer.Option("e2", "--transport", help="e2 (RIC INDICATIONs via the RIC), queue (direct "
                                                             "gNB -> xApp path) or both (tracker fed by E2)."),
     payload: str = typer.Option("plain", "--payload", help="E2SM-SENS payload: plain (SM-SENS report) or asn1."),
-    store: str = typer.Option("sqlite", "--store", help="Track store: sqlite (run dir) or redis://HOST:PORT/DB."),
+    store: str = typer.Option("sqlite", "--store", help="Track store: sqlite (in the run directory), sqlite:///PATH or redis://HOST:PORT/DB."),
     dashboard: Optional[str] = typer.Option(None, "--dashboard", help="Also serve the dashboard at HOST:PORT "
                                                                       "(kept up after the run until Ctrl-C)."),
     c2: Optional[list[str]] = typer.Option(None, "--c2", help="Also send the tracks to this C2 sink "
@@ -570,6 +575,8 @@ def export(
 
     if fmt not in FORMATS:
         _fail(f"error: --format: got {fmt!r}; expected one of {', '.join(FORMATS)}")
+    if dest.is_dir():
+        _fail(f"error: --out {dest}: is a directory; expected a file path")
     cfg = rid = None
     if run.is_file():
         from .campaign.store import run_dir, run_id
@@ -582,6 +589,8 @@ def export(
         cfg, rid, run = c.configs[conf].c2, run_id(c.name, conf, s), run_dir(runs_out, c.name, conf, s)
     elif not run.is_dir():
         _fail(f"error: {run}: no such run directory or manifest")
+    elif configuration is not None or seed is not None:
+        _fail(f"error: {run}: a run directory already names its run; --config / --seed go with a manifest")
     try:
         n = export_run(run, fmt, dest, cfg, rid)
     except ImportError as exc:
@@ -701,7 +710,7 @@ def report(
     rel_tol: float = typer.Option(0.1, "--rel-tol", help="Relative tolerance of the reference comparison; the "
                                   "tolerance is max(2 sd, rel_tol |ref|)."),
 ):
-    """Write outputs/report/index.html and report.md: every table, figure and claim, ideal and testbed side by
+    """Write <out>/report/index.html and report.md: every table, figure and claim, ideal and testbed side by
     side, each number linked to the runs behind it (reads only what earlier commands wrote)."""
     from .campaign.store import IntegrityError
     from .plugins import FamilyError, template_dirs

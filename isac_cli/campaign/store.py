@@ -136,10 +136,28 @@ def file_lock(path: Path, on_wait=None):
         os.close(fd)
 
 
+def _umask() -> int:
+    """The process's file-mode creation mask, read without changing it where Linux shows it
+    (``os.umask`` sets while it reads: another thread creating a file in between would get 0)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for ln in fh:
+                if ln.startswith("Umask:"):
+                    return int(ln.split()[1], 8)
+    except OSError:
+        pass
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
+
+
 def _atomic(path: Path, write) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    try:  # mkstemp makes the file 0600; the artifact gets the mode an ordinary open() would give
+        os.fchmod(fd, 0o666 & ~_umask())
+    finally:
+        os.close(fd)
     try:
         write(tmp)
         os.replace(tmp, path)

@@ -2,17 +2,51 @@
 
 from __future__ import annotations
 
+import functools
+import types
+import typing
 from typing import Annotated, Any, ClassVar
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_serializer
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_serializer, model_validator
 
 # allow_inf_nan=False: NaN or inf in any float field is a manifest error, never a silent run.
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
 
+@functools.lru_cache(maxsize=None)
+def _takes_int(annotation) -> bool:
+    """Whether a field's annotation admits ``int`` but not ``bool`` (``int``, ``Seed``,
+    ``Optional[int]``, ``list[int]``, ``tuple[int, int]`` ...): YAML's ``true`` is then a mistake."""
+    if annotation is bool:
+        return False
+    if annotation is int:
+        return True
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is Annotated:
+        return _takes_int(args[0])
+    if origin in (typing.Union, types.UnionType):
+        return bool not in args and any(_takes_int(a) for a in args)
+    if origin in (list, tuple):
+        return any(_takes_int(a) for a in args if a is not Ellipsis)
+    return False
+
+
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_boolean_for_an_integer(cls, data):
+        """pydantic's lax mode reads ``true`` as 1 for an integer field (``num_cpi: true`` would be
+        one CPI): a boolean where a field takes integers is an error naming the field."""
+        if isinstance(data, dict):
+            for name, f in cls.model_fields.items():
+                v = data.get(f.alias or name)
+                items = v if isinstance(v, (list, tuple)) else (v,)
+                if any(isinstance(x, bool) for x in items) and _takes_int(f.annotation):
+                    raise FieldError(name, v, "an integer, not a boolean")
+        return data
 
 
 class KeyNeutral(Strict):

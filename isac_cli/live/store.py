@@ -258,7 +258,20 @@ SQLITE_NAME = "live.sqlite"
 
 def check_url(url: str) -> None:
     """One-line :class:`StoreError` unless ``url`` names a store kind (nothing is opened)."""
-    if url == "sqlite" or url.startswith("sqlite:///") or url.startswith("redis://"):
+    if url == "sqlite" or (url.startswith("sqlite:///") and len(url) > len("sqlite:///")):
+        return
+    if url.startswith("redis://"):
+        from urllib.parse import urlsplit
+
+        bad = f"--store {url!r}: expected redis://HOST:PORT/DB (a port in 1..65535, an integer DB >= 0)"
+        try:
+            u = urlsplit(url)
+            port = u.port  # ValueError when out of range or not a number
+        except ValueError:
+            raise StoreError(bad) from None
+        db = u.path.lstrip("/")
+        if not u.hostname or (port is not None and port < 1) or (db and not (db.isdigit() and db.isascii())):
+            raise StoreError(bad)
         return
     raise StoreError(f"--store {url!r}: expected sqlite, sqlite:///PATH or redis://HOST:PORT/DB")
 

@@ -182,6 +182,10 @@ def _run_dir(out: Path, campaign: str, configuration: str, seed: int) -> Path:
     return run_dir(out, campaign, configuration, seed)
 
 
+#: the longest --pace period [s] (an hour per CPI; beyond it a run is stalled, not paced)
+MAX_PACE_S = 3600.0
+
+
 def check_options(transport: str, pace: str, payload: str, store: str) -> None:
     from .e2sm import FORMATS
     from .store import check_url
@@ -190,10 +194,10 @@ def check_options(transport: str, pace: str, payload: str, store: str) -> None:
         raise LiveError(f"--transport {transport!r}: expected one of {', '.join(TRANSPORTS)}")
     if pace not in PACES:
         try:
-            if float(pace) < 0:
+            if not 0 <= float(pace) <= MAX_PACE_S:  # nan and inf fail too
                 raise ValueError
         except ValueError:
-            raise LiveError(f"--pace {pace!r}: expected radio, max or a period in seconds >= 0") from None
+            raise LiveError(f"--pace {pace!r}: expected radio, max or a period in seconds in [0, {MAX_PACE_S:g}]") from None
     if payload not in FORMATS:
         raise LiveError(f"--payload {payload!r}: expected one of {', '.join(FORMATS)}")
     try:

@@ -54,13 +54,16 @@ SINKS = {"asterix": AsterixUdpSink, "sapient": _sapient}
 
 
 def open_sinks(urls: Sequence[str], cfg, run_id: str = "") -> list:
-    """One sink per URL (raises ValueError naming a bad URL; OSError when a TCP sink cannot
-    connect). Sinks opened before a failure are closed again."""
+    """One sink per URL (raises ValueError naming a bad URL; ConnectionError naming the URL when
+    a TCP sink cannot connect). Sinks opened before a failure are closed again."""
     out: list = []
     try:
         for url in urls:
             scheme, host, port = parse_sink_url(url)
-            out.append(SINKS[scheme](url, host, port, cfg, run_id))
+            try:
+                out.append(SINKS[scheme](url, host, port, cfg, run_id))
+            except OSError as exc:  # name the sink: a bare "Connection refused" says not which
+                raise ConnectionError(f"--c2 {url}: cannot connect ({exc.strerror or exc})") from None
     except BaseException:
         close_sinks(out)
         raise
