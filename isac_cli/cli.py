@@ -278,8 +278,14 @@ def render_tex(
 
     if not templates.is_dir():
         _fail(f"error: {templates}: template folder not found")
-    if not any(templates.glob("*.tex.j2")):
-        _fail(f"error: --templates {templates}: no *.tex.j2 templates in it")
+    from .plugins import FamilyError, load_families, template_dirs
+
+    try:
+        load_families()  # every family's macro families (and template folders)
+    except FamilyError as exc:
+        _fail(f"error: {exc}")
+    if not any(any(Path(d).glob("*.tex.j2")) for d in [templates, *template_dirs()]):
+        _fail(f"error: --templates {templates}: no *.tex.j2 templates in it, nor in any family's folder")
     mfile = out / "metrics" / "metrics.parquet"
     if not mfile.exists():
         _fail(f"error: {mfile}: not found (run `isac aggregate` first)")
@@ -291,13 +297,8 @@ def render_tex(
 
     if profile not in impairment_profiles():
         _fail(f"error: --profile: got {profile!r}; expected one of {impairment_profiles()}")
-    from .plugins import FamilyError, load_families, template_dirs
     from .report.render import TemplateError
 
-    try:
-        load_families()  # every family's macro families
-    except FamilyError as exc:
-        _fail(f"error: {exc}")
     used: dict = {}
     provenance: dict = {}
     try:

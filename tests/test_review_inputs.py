@@ -114,11 +114,19 @@ def test_export_to_a_directory_or_with_selectors_on_a_run_directory(tmp_path):
     assert "--config / --seed go with a manifest" in res.output and not (tmp_path / "t.ast").exists()
 
 
-def test_render_tex_with_a_template_folder_holding_no_templates(tmp_path):
+def test_render_tex_with_no_template_anywhere(tmp_path, monkeypatch):
+    """An empty --templates folder is fine while a family ships templates (tests/plugin's does);
+    with none anywhere there is nothing to render."""
+    from isac_cli import plugins
+
     (tmp_path / "empty").mkdir()
+    monkeypatch.setattr(plugins, "template_dirs", lambda: [])
     res = runner.invoke(app, ["render-tex", "--out", str(tmp_path), "--templates", str(tmp_path / "empty")])
     _one_line_exit_2(res)
-    assert "no *.tex.j2 templates" in res.output
+    assert "no *.tex.j2 templates in it, nor in any family's folder" in res.output
+    monkeypatch.setattr(plugins, "template_dirs", lambda: [ROOT / "templates"])
+    res = runner.invoke(app, ["render-tex", "--out", str(tmp_path), "--templates", str(tmp_path / "empty")])
+    assert res.exit_code == 2 and "metrics.parquet: not found" in res.output  # past the check
 
 
 @pytest.mark.parametrize("over, field", [
