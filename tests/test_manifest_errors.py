@@ -5,6 +5,7 @@ and `isac run` alike. Also: the real campaigns validate, the cost estimate and `
 from __future__ import annotations
 
 import math
+import os
 import re
 from pathlib import Path
 
@@ -106,6 +107,12 @@ def scene_is_dir(tmp: Path):
 def manifest_is_dir(tmp: Path):
     p = tmp / "manifest.yaml"
     p.mkdir()
+    return p, p
+
+
+def manifest_is_fifo(tmp: Path):
+    p = tmp / "manifest.yaml"
+    os.mkfifo(p)  # exists, not a regular file (as /dev/null)
     return p, p
 
 
@@ -223,6 +230,7 @@ CASES = {
     "manifest-binary": (raw(b"\x00\x01\x02\x03binary\x00"), "(file): got binary data"),
     "manifest-invalid-yaml": (raw("campaign: x\n  bad: [\n"), "line 2, column"),
     "manifest-is-directory": (manifest_is_dir, "(file): got a directory"),
+    "manifest-is-fifo": (manifest_is_fifo, "(file): got not a regular file"),
     "manifest-empty": (raw(""), "(top level)"),
     "manifest-a-list": (raw("- a\n- b\n"), "(top level)"),
     # -- tracebacks or exhausted memory in run -------------------------------------------

@@ -232,7 +232,8 @@ def read_yaml(path: Path, what: str = "manifest"):
     if path.is_dir():
         raise ManifestError(f"{path}: (file): got a directory; expected: a YAML {what} file (this path is a directory)")
     if not path.is_file():
-        raise ManifestError(f"{path}: (file): got no such file; expected: an existing YAML {what} file")
+        got = "not a regular file" if path.exists() else "no such file"  # /dev/null, a FIFO, a socket
+        raise ManifestError(f"{path}: (file): got {got}; expected: an existing YAML {what} file")
     if path.stat().st_size > MAX_FILE_BYTES:
         raise ManifestError(f"{path}: (file): got {path.stat().st_size} bytes; expected: a YAML {what} of at most "
                             f"{MAX_FILE_BYTES} bytes")
