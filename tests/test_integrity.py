@@ -252,13 +252,16 @@ def test_render_tex_records_and_verifies_what_aggregate_wrote(aggregated):
     ("metrics.parquet", lambda p: pd.read_parquet(p).assign(value=lambda d: d.value + 1).to_parquet(p, index=False)),
     ("configs.yaml", lambda p: p.write_text(p.read_text().replace("num_cpi: 3", "num_cpi: 4"))),
     ("inputs.yaml", _delete),
-], ids=["truncated", "garbage", "edited", "configs-edited", "no-record"])
-def test_render_tex_refuses_metrics_not_written_by_aggregate(aggregated, target, how):
+    ("inputs.yaml", lambda p: p.write_bytes(b"\x00 not yaml [")),
+], ids=["truncated", "garbage", "edited", "configs-edited", "no-record", "record-garbage"])
+def test_render_tex_refuses_metrics_not_written_by_aggregate(aggregated, target, how, request):
     how(aggregated / "metrics" / target)
     res = _run("render-tex", "--out", aggregated, "--templates", ROOT / "templates", "--allow-missing")
     assert res.exit_code == 2, res.output
     [line] = _lines(res.output)
     assert target in line and "isac aggregate" in line and "Traceback" not in res.output
+    if request.node.callspec.id == "record-garbage":  # there, but not a record: not "no record"
+        assert "unreadable" in line and "no record" not in line
     assert not (aggregated / "tex").exists()
 
 

@@ -142,10 +142,13 @@ def read_metrics(metrics_dir: Path) -> tuple[pd.DataFrame, dict, dict[str, str]]
     against its ``inputs.yaml``), with their sha256; else :class:`IntegrityError` (one line)."""
     metrics_dir = Path(metrics_dir)
     rerun = "rerun `isac aggregate`"
-    rec = parse_yaml_mapping((metrics_dir / INPUTS).read_bytes()) if (metrics_dir / INPUTS).exists() else None
+    present = (metrics_dir / INPUTS).exists()
+    rec = parse_yaml_mapping((metrics_dir / INPUTS).read_bytes()) if present else None
     written = rec.get("outputs") if rec else None
     if not isinstance(written, dict):
-        raise IntegrityError(f"{metrics_dir / INPUTS}: no record of what `isac aggregate` wrote; {rerun}")
+        why = "unreadable (not the record `isac aggregate` writes)" if present else \
+            "no record of what `isac aggregate` wrote"
+        raise IntegrityError(f"{metrics_dir / INPUTS}: {why}; {rerun}")
     out, hashes = {}, {}
     for name in ("metrics.parquet", "configs.yaml"):
         f = metrics_dir / name
