@@ -110,6 +110,14 @@ def manifest_is_dir(tmp: Path):
     return p, p
 
 
+def extends_a_directory(tmp: Path):
+    (tmp / "base.yaml").mkdir()
+    d = _smoke()
+    d["extends"] = "base.yaml"
+    p = _write(tmp, d)
+    return p, p
+
+
 def manifest_is_fifo(tmp: Path):
     p = tmp / "manifest.yaml"
     os.mkfifo(p)  # exists, not a regular file (as /dev/null)
@@ -231,6 +239,7 @@ CASES = {
     "manifest-invalid-yaml": (raw("campaign: x\n  bad: [\n"), "line 2, column"),
     "manifest-is-directory": (manifest_is_dir, "(file): got a directory"),
     "manifest-is-fifo": (manifest_is_fifo, "(file): got not a regular file"),
+    "extends-a-directory": (extends_a_directory, "extends: got 'base.yaml'; expected: a manifest file (that is a directory)"),
     "manifest-empty": (raw(""), "(top level)"),
     "manifest-a-list": (raw("- a\n- b\n"), "(top level)"),
     # -- tracebacks or exhausted memory in run -------------------------------------------

@@ -348,6 +348,8 @@ def _resolve(path: Path, chain: tuple[Path, ...] = (), roots: tuple[Path, ...] |
     if base_path in chain or base_path == path.resolve():
         cycle = " -> ".join(p.name for p in (*chain, path.resolve(), base_path))
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: no cycle ({cycle})")
+    if base_path.is_dir():
+        raise ManifestError(f"{path}: extends: got {ext!r}; expected: a manifest file (that is a directory)")
     if not base_path.is_file():
         raise ManifestError(f"{path}: extends: got {ext!r}; expected: an existing manifest (looked for {base_path})")
     base = _resolve(base_path, (*chain, path.resolve()), roots)
