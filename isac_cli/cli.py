@@ -168,6 +168,8 @@ def run(
         except ImportError:
             _fail("error: --scheduler needs the dask extra: pip install 'isac[dask]'")
 
+    if out.exists() and not out.is_dir():
+        _fail(f"error: --out {out}: not a directory; expected the output root (runs/ and cache/ go below it)")
     camps = [_load(m, allow_outside) for m in manifests]
     jobs_list = []
     for c in camps:

@@ -145,3 +145,11 @@ def test_a_boolean_where_an_integer_goes_is_an_error(tmp_path, over, field):
 def test_booleans_still_go_where_booleans_go(tmp_path):
     res = runner.invoke(app, ["validate", str(_manifest(tmp_path, configurations={"a": {"sensing": {"gated_map": False}}}))])
     assert res.exit_code == 0, res.output
+
+
+def test_run_out_on_a_file_names_the_option(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    res = runner.invoke(app, ["run", str(_manifest(tmp_path)), "--out", str(tmp_path / "afile")])
+    _one_line_exit_2(res)
+    assert f"--out {tmp_path / 'afile'}: not a directory" in res.output
+    assert (tmp_path / "afile").read_text() == "x"
