@@ -134,12 +134,15 @@ def test_render_tex_with_no_template_anywhere(tmp_path, monkeypatch):
     ({"seeds": [True]}, "seeds"),
     ({"configurations": {"a": {"srs": {"num_occasions": False}}}}, "configurations.a.srs.num_occasions"),
     ({"configurations": {"a": {"tracker": {"confirm_m": True}}}}, "configurations.a.tracker.confirm_m"),
+    ({"configurations": {"a": {"gnb": {"position_m": [True, 0.0, 10.0]}}}}, "configurations.a.gnb.position_m"),
+    ({"configurations": {"a": {"sensing": {"range_gate_m": [True, 200.0]}}}}, "configurations.a.sensing.range_gate_m"),
+    ({"configurations": {"a": {"tracker": {"height_prior_m": False}}}}, "configurations.a.tracker.height_prior_m"),
 ])
-def test_a_boolean_where_an_integer_goes_is_an_error(tmp_path, over, field):
-    """pydantic's lax mode would read ``true`` as 1."""
+def test_a_boolean_where_a_number_goes_is_an_error(tmp_path, over, field):
+    """pydantic's lax mode would read ``true`` as 1 (1.0)."""
     res = runner.invoke(app, ["validate", str(_manifest(tmp_path, **over))])
     _one_line_exit_2(res)
-    assert f": {field}: got " in res.output and "an integer, not a boolean" in res.output
+    assert f": {field}: got " in res.output and "a number, not a boolean" in res.output
 
 
 def test_booleans_still_go_where_booleans_go(tmp_path):

@@ -15,20 +15,20 @@ Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
 
 @functools.lru_cache(maxsize=None)
-def _takes_int(annotation) -> bool:
-    """Whether a field's annotation admits ``int`` but not ``bool`` (``int``, ``Seed``,
-    ``Optional[int]``, ``list[int]``, ``tuple[int, int]`` ...): YAML's ``true`` is then a mistake."""
+def _takes_number(annotation) -> bool:
+    """Whether a field's annotation admits ``int`` or ``float`` but not ``bool`` (``int``, ``Seed``,
+    ``FiniteFloat``, ``Optional[int]``, ``list[int]``, ``Vec3`` ...): YAML's ``true`` is then a mistake."""
     if annotation is bool:
         return False
-    if annotation is int:
+    if annotation in (int, float):
         return True
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
     if origin is Annotated:
-        return _takes_int(args[0])
+        return _takes_number(args[0])
     if origin in (typing.Union, types.UnionType):
-        return bool not in args and any(_takes_int(a) for a in args)
+        return bool not in args and any(_takes_number(a) for a in args)
     if origin in (list, tuple):
-        return any(_takes_int(a) for a in args if a is not Ellipsis)
+        return any(_takes_number(a) for a in args if a is not Ellipsis)
     return False
 
 
@@ -37,15 +37,16 @@ class Strict(BaseModel):
 
     @model_validator(mode="before")
     @classmethod
-    def _no_boolean_for_an_integer(cls, data):
-        """pydantic's lax mode reads ``true`` as 1 for an integer field (``num_cpi: true`` would be
-        one CPI): a boolean where a field takes integers is an error naming the field."""
+    def _no_boolean_for_a_number(cls, data):
+        """pydantic's lax mode reads ``true`` as 1 for a numeric field (``num_cpi: true`` would be
+        one CPI, ``position_m: [true, 0, 10]`` x = 1 m): a boolean where a field takes numbers is
+        an error naming the field."""
         if isinstance(data, dict):
             for name, f in cls.model_fields.items():
                 v = data.get(f.alias or name)
                 items = v if isinstance(v, (list, tuple)) else (v,)
-                if any(isinstance(x, bool) for x in items) and _takes_int(f.annotation):
-                    raise FieldError(name, v, "an integer, not a boolean")
+                if any(isinstance(x, bool) for x in items) and _takes_number(f.annotation):
+                    raise FieldError(name, v, "a number, not a boolean")
         return data
 
 
