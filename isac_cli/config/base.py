@@ -1,4 +1,4 @@
-"""Shared pydantic base: unknown keys are errors, floats must be finite."""
+"""Shared pydantic base: unknown keys are errors, floats must be finite, a boolean is not a number."""
 
 from __future__ import annotations
 
