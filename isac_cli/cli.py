@@ -13,6 +13,7 @@ from typing import Optional
 
 import typer
 
+
 def _reflowed(doc: str | None) -> str | None:
     """A command's docstring as its ``--help`` text: each paragraph one line, for the help
     formatter to wrap at the terminal's width (typer's rich formatter keeps a docstring's own line
@@ -112,13 +113,14 @@ def validate(
         seeds = len(c.header.seeds)
         lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
         costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
-        everything += [(c.configs[name], cost) for name, cost in costs.items()]
+        runs = [(c.configs[name], cost) for name, cost in costs.items()]
+        everything += runs
         for name, cost in costs.items():
             lines.append(f"  estimate {name}: {cost.summary()}")
         total_s = sum(cost.seconds for cost in costs.values()) * seeds
         total_all += total_s
         # a worker runs many configurations in turn and keeps several scenarios' echoes
-        peak = process_peak_bytes((c.configs[name], cost) for name, cost in costs.items())
+        peak = process_peak_bytes(runs)
         mem = machine_memory_bytes()
         lines.append(f"  estimate total: {len(costs) * seeds} run(s), ~{format_seconds(total_s)} on one core "
                      f"(before cached-stage reuse), peak ~{format_bytes(peak)} per run process"
@@ -286,7 +288,7 @@ def render_tex(
         load_families()  # every family's macro families (and template folders)
     except FamilyError as exc:
         _fail(f"error: {exc}")
-    if not any(any(Path(d).glob("*.tex.j2")) for d in [templates, *template_dirs()]):
+    if not any(any(d.glob("*.tex.j2")) for d in [templates, *template_dirs()]):
         _fail(f"error: --templates {templates}: no *.tex.j2 templates in it, nor in any family's folder")
     mfile = out / "metrics" / "metrics.parquet"
     if not mfile.exists():

@@ -27,7 +27,7 @@ def _manifest(tmp: Path, **over) -> Path:
 
 def _one_line_exit_2(res):
     assert res.exit_code == 2, res.output
-    assert "Traceback" not in res.output and res.exception is None or isinstance(res.exception, SystemExit)
+    assert "Traceback" not in res.output and (res.exception is None or isinstance(res.exception, SystemExit))
 
 
 def test_negative_jobs_is_a_usage_error_not_a_traceback(tmp_path):
