@@ -91,6 +91,22 @@
   family: CAMPflat
   metric: azimuth_excess_kurtosis
   rule: {between: [1.0, .inf]}   # heavier tails than a Gaussian's (excess kurtosis 0)
+- id: azimuth_below_prior
+  quote: "the measured bearing error over a full transit (??) sits a little below it --- so the prior is appropriately conservative without being pessimistic"
+  file: main.tex
+  line: 745
+  section: EKF xApp Integration (sigma_theta = 9 deg)
+  family: CAMPflat
+  metric: azimuth_rmse_deg
+  rule: {between: [6.75, 9.0]}   # "a little below" the 9 deg prior: within ABOUT_REL (25 %) below it
+- id: range_rate_broadside
+  quote: "Doppler (b) is the exception, degrading toward broadside where the sign-mirror ambiguity is strongest"
+  file: main.tex
+  line: 1702
+  section: Detection and Tracking Performance (Fig. err_angle)
+  family: CAMPflat
+  metric: range_rate_endfire_broadside_ratio
+  rule: {between: [0.0, 1.0]}    # endfire/broadside mean |range-rate error| below 1
 - id: snr_compression
   quote: "across the ?? dB of RCS spanned here the median measured echo-cell SNR moves by only ?? dB"
   file: main.tex
@@ -140,6 +156,14 @@
   family: CAMPflat
   metric: range_rate_rmse_mps
   rule: {approx: 0.89, rel: stated}
+- id: nis_below_three
+  quote: "NIS averages ?? against an expected 3 --- ??, indicating that the assumed measurement covariance is if anything too large"
+  file: main.tex
+  line: 1529
+  section: Filter Consistency
+  family: CAMPflat
+  metric: nis                 # the 3-D innovation's NIS, mean over runs
+  rule: {between: [0.0, 3.0]}
 - id: nees_six_fold
   quote: "NEES, by contrast, averages ?? against an expected 4 --- ??, the state covariance roughly six times smaller than the estimation error"
   file: main.tex
