@@ -6,6 +6,6 @@
 extends: nlos.yaml
 campaign: mechanisms_canyon
 description: The nlos baseline transit under the ideal receiver, the testbed profile and each candidate mechanism.
-profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture, cand_speckle]
+profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture, cand_speckle, cand_speckle_cpi]
 configurations:
   baseline: {}

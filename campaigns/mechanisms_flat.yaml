@@ -6,7 +6,7 @@
 extends: flat_los.yaml
 campaign: mechanisms_flat
 description: The flat_los baseline transit under the ideal receiver, the testbed profile and each candidate mechanism.
-profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture, cand_speckle]
+profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture, cand_speckle, cand_speckle_cpi]
 configurations:
   baseline: {}
   bridge: {tracker: {bridging: {enabled: true}}}   # the bridged-continuity row (CAMPflatBridge): same detections

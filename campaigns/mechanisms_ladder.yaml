@@ -5,7 +5,7 @@
 extends: detector_pd.yaml
 campaign: mechanisms_ladder
 description: RCS ladder (-20..+20 dBsm) under the testbed profile and each candidate mechanism profile.
-profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture, cand_speckle]
+profile_twins: [testbed, cand_jitter, cand_phase, cand_cfo, cand_drift, cand_capture, cand_speckle, cand_speckle_cpi]
 twin_overrides:   # like for like: every candidate at the ideal receiver's learned CFAR offset (detector_pd's
   testbed: {sensing: {cfar: {offset_db: -2.820}}}   # testbed twin has the testbed's own, -2.870 dB)
 configurations:

@@ -729,7 +729,7 @@ def report(
     typer.echo(f"wrote {len(files)} file(s); open {out / 'report' / 'index.html'}")
 
 
-calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: a candidate mechanism's parameter (per-occasion timing jitter by default), the CFAR offset.")
+calibrate_app = _Typer(no_args_is_help=True, help="The calibrations: a candidate mechanism's parameter (onto the rank-1 echo-cell SNR, or onto the bearing-error correlation), the CFAR offset.")
 app.add_typer(calibrate_app, name="calibrate")
 
 
@@ -768,6 +768,36 @@ def calibrate_jitter(
     typer.echo(f"{field}: {sigma:.4g}   # median echo-cell SNR {snr:.2f} dB (target {target_snr_db:g} dB"
                f"{'' if reached else ': NOT reached in the bracket ' + str(CALIBRATABLE[field])}) "
                f"over seeds {seeds}, {len(cpis)} CPI(s) each, {c.name}/{configuration}")
+
+
+@calibrate_app.command("bearing")
+def calibrate_bearing(
+    manifest: Path = typer.Argument(..., help="Campaign manifest holding the configuration to calibrate."),
+    allow_outside: bool = ALLOW_OUTSIDE,
+    configuration: str = typer.Option(..., "--config", "-c", help="The configuration (its other impairments held)."),
+    target_corr: float = typer.Option(-0.24, "--target-corr", help="Correlation of |azimuth error| with the "
+                                      "bistatic angle to reach (the paper's flat-LOS value, Fig. err_angle)."),
+    seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Seeds (default: all the manifest's)."),
+    field: str = typer.Option("echo_diffuse_fraction", "--field", help="The mechanism parameter to bisect "
+                              "(echo_diffuse_fraction: cand_speckle_cpi's)."),
+):
+    """Bisect one mechanism parameter onto the azimuth-error correlation with the bistatic angle."""
+    from .families.testbed.calibration import BEARING_CALIBRATABLE, calibrate_bearing_correlation
+
+    _check_cfar_backend()
+    c = _load(manifest, allow_outside)
+    if configuration not in c.configs:
+        _fail(f"error: --config: got {configuration!r}; expected one of {sorted(c.configs)}")
+    if field not in BEARING_CALIBRATABLE:
+        _fail(f"error: --field: got {field!r}; expected one of {sorted(BEARING_CALIBRATABLE)}")
+    if not -1.0 <= target_corr <= 1.0:
+        _fail(f"error: --target-corr: got {target_corr:g}; expected a correlation in [-1, 1]")
+    seeds = list(seed or c.header.seeds)
+    value, corr = calibrate_bearing_correlation(c.configs[configuration], c.scene, field, target_corr, seeds)
+    reached = abs(corr - target_corr) <= 0.005
+    typer.echo(f"{field}: {value:.4g}   # pooled |azimuth error| vs beta correlation {corr:.3f} (target "
+               f"{target_corr:g}{'' if reached else ': NOT reached in the bracket ' + str(BEARING_CALIBRATABLE[field])}) "
+               f"over seeds {seeds}, {c.name}/{configuration}")
 
 
 @calibrate_app.command("cfar")

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from isac_cli.campaign.stages import TIMING_ARTIFACTS
 from isac_cli.cli import app
-from conftest import ROOT
+from conftest import ROOT, run_config
 
 runner = CliRunner()
 SMOKE = ROOT / "tests" / "data" / "smoke.yaml"
@@ -248,3 +248,41 @@ def test_out_through_a_file_is_one_line_naming_the_path(tmp_path, cmd):
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and "Traceback" not in res.output, res.output
     assert lines[0].startswith("error: ") and str(f) in lines[0], res.output
+
+
+def test_the_bearing_calibration_inverts_its_law_or_reports_the_nearer_end(monkeypatch):
+    """calibrate_bearing_correlation: a correlation rising with log f (as geometry-independent
+    scatter dilutes the endfire-growing bias) is inverted at the target; a target outside the
+    bracket's values returns the nearer end and its value."""
+    import numpy as np
+
+    from isac_cli.campaign.manifest import load_campaign
+    from isac_cli.families.testbed import calibration as cal
+
+    c = load_campaign(SMOKE)
+    cfg = c.configs["baseline"]
+    law = lambda cfg, scene, seeds: (-0.9 + 0.25 * (np.log10(cfg.impairments.echo_diffuse_fraction) + 3), 1)  # noqa: E731
+    monkeypatch.setattr(cal, "azimuth_beta_corr", law)
+    f, corr = cal.calibrate_bearing_correlation(cfg, c.scene, "echo_diffuse_fraction", -0.24, [7])
+    assert abs(corr + 0.24) <= 0.005 and f == pytest.approx(10 ** (0.66 / 0.25 - 3), rel=0.05)
+    f, corr = cal.calibrate_bearing_correlation(cfg, c.scene, "echo_diffuse_fraction", 0.5, [7])
+    assert f == 1.0 and corr == pytest.approx(-0.15)
+    with pytest.raises(ValueError, match="expected one of"):
+        cal.calibrate_bearing_correlation(cfg, c.scene, "timing_jitter_sigma_s", -0.24, [7])
+    res = runner.invoke(app, ["calibrate", "bearing", str(SMOKE), "-c", "baseline", "--target-corr", "1.5"])
+    assert res.exit_code == 2 and "--target-corr: got 1.5; expected a correlation in [-1, 1]" in res.output
+
+
+def test_per_cpi_speckle_flattens_the_bearing_error_growth_toward_endfire(flat_scene):
+    """The measurement behind the bearing calibration, on the flat-LOS transit (one seed, 64
+    CPIs): the ideal receiver's |azimuth error| grows toward endfire (the cone-angle bias: a
+    strong negative correlation with beta); fully diffuse per-CPI speckle leaves bearing errors
+    independent of the geometry (|r| within 3.2 sigma of 0 for n = 64: 0.4)."""
+    from isac_cli.families.testbed.calibration import azimuth_beta_corr
+
+    base = dict(cfo_hz=0.0, cfo_random_phase=False)
+    r0, n0 = azimuth_beta_corr(run_config(impairments=base), flat_scene, [1001])
+    r1, n1 = azimuth_beta_corr(run_config(impairments=dict(base, echo_diffuse_fraction=1.0, echo_speckle_period="cpi")),
+                               flat_scene, [1001])
+    assert n0 >= 60 and n1 >= 40
+    assert r0 < -0.7 and abs(r1) < 0.4

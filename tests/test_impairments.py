@@ -389,3 +389,27 @@ def test_echo_speckle_touches_only_the_echo_and_keeps_stage_keys():
     assert np.mean(np.abs(speckled) ** 2) == pytest.approx(np.mean(np.abs(echo) ** 2), rel=0.3)
     assert "echo_diffuse_fraction" not in cfg0.impairments.model_dump()
     assert cfg1.impairments.model_dump()["echo_diffuse_fraction"] == 0.5
+
+
+def test_echo_speckle_per_cpi_holds_over_the_occasions_and_decorrelates_the_array():
+    """period "cpi": one draw per element, the same at every occasion (so the echo stays a
+    coherent slow-time tone: its Doppler is kept), independent across elements, mean power 1
+    within Monte Carlo error (4 x 100 draws per CPI over 500 CPIs)."""
+    f, shape = 0.5, (64, 4, 100)
+    draws = np.stack([imp.echo_speckle(f, 1001, 0, 0, c, shape, period="cpi") for c in range(500)])
+    assert draws.shape == (500, 1, 4, 100)
+    n = draws.size
+    assert abs(np.mean(np.abs(draws) ** 2) - 1.0) < 5 * np.sqrt(2 * f) / np.sqrt(n) * 2
+    d = (draws - np.sqrt(1 - f))[:, 0]
+    assert abs(np.mean(d[:, 0] * np.conj(d[:, 1]))) < 5 * f / np.sqrt(d[:, 0].size)
+    with pytest.raises(ValueError, match="period"):
+        imp.echo_speckle(f, 1001, 0, 0, 0, shape, period="tone")
+    em0, _ = _emulator()
+    em1, cfg1 = _emulator(echo_diffuse_fraction=0.5, echo_speckle_period="cpi")
+    static = em0.pairs[0].h_static[:, :, None, :]
+    echo, speckled = em0.true_channel(3)[0] - static, em1.true_channel(3, 1001)[0] - static
+    ratio = speckled / echo                                # [rx, tx, occ, tone]
+    assert np.allclose(ratio, ratio[:, :, :1, :1], rtol=1e-4, atol=1e-5)  # one scalar per element
+    assert np.std(ratio[:, 0, 0, 0]) > 0.1                 # that differs between elements
+    assert cfg1.impairments.model_dump()["echo_speckle_period"] == "cpi"
+    assert "echo_speckle_period" not in _emulator()[1].impairments.model_dump()

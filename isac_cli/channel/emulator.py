@@ -214,7 +214,8 @@ class ChannelEmulator:
             h = None
             for j in range(len(self.trajectories)):
                 if f_diffuse > 0 and seed is not None:  # the speckle draws on the seed: this run's own
-                    he = self._echo(c, k, j, lambda g: g * impairments.echo_speckle(f_diffuse, seed, k, j, c, g.shape))
+                    he = self._echo(c, k, j, lambda g: g * impairments.echo_speckle(
+                        f_diffuse, seed, k, j, c, g.shape, self.cfg.impairments.echo_speckle_period))
                 else:
                     he = self.echo_on_tones(c, k, j)
                 if h is None:  # static + first echo, out of place (no broadcast copy of the static part)

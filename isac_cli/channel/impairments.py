@@ -69,6 +69,9 @@ per occasion, receive and transmit element (:func:`echo_speckle`)
 
 which keeps the echo's mean power (``E|s|^2 = 1``) and leaves ``1 - f`` of it coherent: the
 diffuse share spreads over every Doppler bin at the echo's range and decorrelates the array.
+With ``echo_speckle_period: cpi`` (candidate ``cand_speckle_cpi``, the echo re-solved once per CPI)
+one draw per element holds over the CPI: the echo stays a slow-time tone (its Doppler and
+echo-cell SNR kept) and only the array is decorrelated, a bearing error independent of geometry.
 
 Whole-CPI loss: ``cpi_drop_probability`` (``ChannelEmulator.dropped``) loses a CPI before
 sensing. None of the mechanisms above removes a CPI by itself; a CPI whose echo falls below
@@ -90,11 +93,19 @@ STREAMS = ("timing_cpi", "timing_jitter", "phase_noise", "cfo_jitter")
 SPECKLE_STREAM = "speckle"
 
 
-def echo_speckle(fraction: float, seed: int, pair: int, target: int, cpi: int, shape: tuple) -> np.ndarray:
+def echo_speckle(fraction: float, seed: int, pair: int, target: int, cpi: int, shape: tuple,
+                 period: str = "occasion") -> np.ndarray:
     """Speckle gains ``sqrt(1 - f) + sqrt(f) w`` [shape], ``w`` i.i.d. CN(0, 1) drawn from
     ``rng_for(seed, "channel", "speckle<pair>_<target>", cpi)``; ``shape`` is the echo gain's
-    ``[occasion, rx, tx]``. Mean power 1: the echo's RCS is unchanged on average."""
+    ``[occasion, rx, tx]``. Mean power 1: the echo's RCS is unchanged on average.
+
+    ``period``: ``"occasion"`` draws ``w`` per occasion and element; ``"cpi"`` draws it per
+    element once and holds it over the CPI's occasions (shape ``[1, rx, tx]``, broadcast)."""
     rng = rng_for(seed, "channel", f"{SPECKLE_STREAM}{pair}_{target}", cpi)
+    if period == "cpi":
+        shape = (1, *shape[1:])
+    elif period != "occasion":
+        raise ValueError(f"echo speckle period {period!r}: expected 'occasion' or 'cpi'")
     w = rng.standard_normal((*shape, 2))
     return np.sqrt(1.0 - fraction) + np.sqrt(fraction / 2.0) * (w[..., 0] + 1j * w[..., 1])
 

@@ -296,7 +296,7 @@ def impairment_profile(name: str) -> dict:
 
 
 #: ImpairmentConfig fields omitted from its dump (and so from every stage key) at their default
-KEY_NEUTRAL_DEFAULTS = ("static_return_loss_db", "echo_diffuse_fraction")
+KEY_NEUTRAL_DEFAULTS = ("static_return_loss_db", "echo_diffuse_fraction", "echo_speckle_period")
 
 
 class ImpairmentConfig(KeyNeutral):
@@ -323,7 +323,11 @@ class ImpairmentConfig(KeyNeutral):
     echo_diffuse_fraction : share of each echo's power [0, 1] that is redrawn at every SRS
         occasion and receive element as zero-mean complex Gaussian speckle (the Monte-Carlo
         diffuse rays of a ray-traced diffuse sphere, re-solved per step); a candidate mechanism
-        only (cand_speckle, issue 23), 0 in every published profile
+        only (cand_speckle, cand_speckle_cpi; issue 23), 0 in every published profile
+    echo_speckle_period : how long one speckle draw holds: ``occasion`` (redrawn every SRS
+        occasion, cand_speckle) or ``cpi`` (one draw per element held over the CPI, the echo
+        re-solved once per CPI: coherent in slow time, decorrelated across the array;
+        cand_speckle_cpi)
     rx_gain_sigma_db, rx_phase_sigma_deg : std of each receive chain's static gain [dB] and
         phase [deg] error, drawn once per run
     (mechanisms and closed forms: :mod:`isac_cli.channel.impairments`)
@@ -344,6 +348,7 @@ class ImpairmentConfig(KeyNeutral):
     rx_phase_sigma_deg: float = Field(0.0, ge=0.0)
     static_return_loss_db: float = Field(0.0, ge=0.0)
     echo_diffuse_fraction: float = Field(0.0, ge=0.0, le=1.0)
+    echo_speckle_period: Literal["occasion", "cpi"] = "occasion"
 
     key_neutral_fields: ClassVar[tuple[str, ...]] = KEY_NEUTRAL_DEFAULTS
 

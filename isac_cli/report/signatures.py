@@ -153,7 +153,8 @@ def signatures_markdown(ev: pd.DataFrame) -> str:
 
 # -- mechanism selection by falsification (issue 23 part 2) ----------------------------------------
 #: the candidate profiles scored beside the ideal receiver and the testbed profile
-CANDIDATES = ("ideal", "testbed", "cand_jitter", "cand_phase", "cand_cfo", "cand_drift", "cand_capture", "cand_speckle")
+CANDIDATES = ("ideal", "testbed", "cand_jitter", "cand_phase", "cand_cfo", "cand_drift", "cand_capture", "cand_speckle",
+              "cand_speckle_cpi")
 #: where each signature family's runs live in the mechanism campaigns (campaigns/mechanisms_*.yaml):
 #: family -> (campaign, base configuration); a profile P's runs are ``<base>_<P>``
 MECHANISM_ROLES = {

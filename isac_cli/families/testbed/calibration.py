@@ -7,8 +7,12 @@ operating point (17 dB at K_c = 1, App. Detector characterization): :func:`calib
 (per-occasion timing jitter, ``cand_jitter``; the testbed profile's until the jitter was falsified)
 and :func:`calibrate_mechanism` (any field of :data:`CALIBRATABLE`) bisect :func:`echo_cell_snr_db`
 (the ``detector_pd`` family's ``cell_snr_db`` definition) over the same seeds and CPIs at every
-step. It runs the channel and the gNB transforms, so it is a command of its own, never part of a
-metric."""
+step. A candidate of the bearing signatures (per-CPI echo speckle, ``cand_speckle_cpi``) is
+derived instead from the azimuth-error correlation with the bistatic angle the text states for
+the flat-LOS transit (-0.24 over the pooled target-matched CPIs, Sec. Detection and Tracking
+Performance): :func:`calibrate_bearing_correlation` bisects it on :func:`azimuth_beta_corr`, a
+measurement of the strongest detection against truth (no tracker). Each runs the channel and
+the gNB transforms, so it is a command of its own, never part of a metric."""
 
 from __future__ import annotations
 
@@ -16,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ...channel.emulator import ChannelEmulator
+from ...metrics.run_metrics import _pearson, measurement_metrics
 from ...determinism import compute_boundary
 from ...phy.pipeline import SensingPipeline
 from ...phy.preprocess import srs_estimate
@@ -117,3 +122,50 @@ def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None,
     """
     return _bisect_log(lambda s: echo_cell_snr_db(_with(cfg, "timing_jitter_sigma_s", s), scene, seeds, cpis),
                        lo_s, hi_s, target_snr_db, tol_db, max_iter)
+
+
+#: the fields a bearing candidate is calibrated through, with the bisection's bracket [field unit]
+BEARING_CALIBRATABLE = {"echo_diffuse_fraction": (1e-3, 1.0)}
+
+
+@compute_boundary
+def azimuth_beta_corr(cfg, scene, seeds) -> tuple[float, int]:
+    """Pearson correlation of the strongest detection's |azimuth error| with the bistatic angle,
+    pooled over ``seeds`` and every observable CPI of pair 0 and target 0 (the paper's Fig.
+    err_angle pools its five seeds' target-matched CPIs), and the number of CPIs pooled.
+
+    The same sensing stage and the same measurement definition as ``isac run`` (the
+    ``measurement`` family's errors table), so the value is what the run would report, pooled.
+    """
+    from ...campaign.stages import compute_sensing, compute_truth
+
+    errs = []
+    for seed in seeds:
+        truth = compute_truth(cfg.scenario(), scene, seed, None)["truth"]
+        det = compute_sensing(cfg.scenario(), cfg.sensing, scene, seed, None)["detections"]
+        errs.append(measurement_metrics(truth, det, cfg.gates, pair=0)[1])
+    e = pd.concat(errs, ignore_index=True)
+    return _pearson(e.bistatic_angle_deg.to_numpy(), e.azimuth_err_deg.abs().to_numpy()), len(e)
+
+
+def calibrate_bearing_correlation(cfg, scene, field: str, target_corr: float, seeds, tol: float = 0.005,
+                                  max_iter: int = 30) -> tuple[float, float]:
+    """The value of ``field`` that puts :func:`azimuth_beta_corr` on ``target_corr``: bisection
+    in ``log field`` over :data:`BEARING_CALIBRATABLE`'s bracket. The correlation rises toward 0
+    as a geometry-independent bearing scatter grows (it dilutes the cone-angle bias that grows
+    toward endfire); the same seeds, so the same draws, at every step. Returns ``(value,
+    correlation)``; when the bracket's ends do not straddle the target, the nearer end and its
+    value (the caller reports that the target was not reached)."""
+    if field not in BEARING_CALIBRATABLE:
+        raise ValueError(f"field {field!r}: expected one of {sorted(BEARING_CALIBRATABLE)}")
+    lo, hi = BEARING_CALIBRATABLE[field]
+
+    def corr(v):
+        return azimuth_beta_corr(_with(cfg, field, v), scene, seeds)[0]
+
+    c_lo, c_hi = corr(lo), corr(hi)
+    if not (min(c_lo, c_hi) <= target_corr <= max(c_lo, c_hi)):
+        return (lo, c_lo) if abs(c_lo - target_corr) < abs(c_hi - target_corr) else (hi, c_hi)
+    # _bisect_log expects a decreasing function: bisect the negated correlation
+    return_x, v = _bisect_log(lambda x: -corr(x), lo, hi, -target_corr, tol, max_iter)
+    return return_x, -v
