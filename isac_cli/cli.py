@@ -113,7 +113,7 @@ def validate(
         seeds = len(c.header.seeds)
         lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
         costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
-        runs = [(c.configs[name], cost) for name, cost in costs.items()]
+        runs = [(c.configs[name], cost, c.scene) for name, cost in costs.items()]
         everything += runs
         for name, cost in costs.items():
             lines.append(f"  estimate {name}: {cost.summary()}")

@@ -137,3 +137,24 @@ def test_validate_counts_the_echoes_a_process_keeps_across_configurations():
         assert _run_through_share([cfgs[i] for i in order]) <= kept_est
     # one scenario alone: its run's own estimate, which the twin does not double
     assert process_peak_bytes([(cfgs[1], costs[1]), (twin, costs[5])]) == costs[1].peak_bytes
+
+
+def test_one_scenario_in_two_scenes_is_two_entries_of_the_share_and_of_the_estimate():
+    """The share keys an echo by scenario and scene, so a campaign and its twin in another scene
+    hold both; the validate estimate counts both (and one scene, passed or not, once)."""
+    from isac_cli.campaign.checks import estimate_cost, process_peak_bytes
+
+    cfg = run_config(num_cpi=3)
+    other = Scene(name="flat2")
+    cost = estimate_cost(cfg)
+    echo = sum(t.bytes for t in cost.terms if t.shared)
+    own = cost.peak_bytes - echo
+    emu._SHARED.clear()
+    for scene in (SCENE, other):
+        em = emu.ChannelEmulator(cfg.scenario(), scene, share_echoes=True)
+        for c in range(3):
+            em.echo_on_tones(c, 0, 0)
+    assert emu._SHARED.bytes == 2 * echo
+    emu._SHARED.clear()
+    assert process_peak_bytes([(cfg, cost, SCENE), (cfg, cost, other)]) == own + 2 * echo
+    assert process_peak_bytes([(cfg, cost, SCENE), (cfg, cost, SCENE)]) == own + echo == process_peak_bytes([(cfg, cost)])

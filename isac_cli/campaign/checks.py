@@ -266,7 +266,7 @@ def estimate_cost(cfg: RunConfig) -> Cost:
     return Cost(c, n_pairs, (pmax, g, nd), tuple(terms), c * per_cpi_ms / 1e3)
 
 
-def process_peak_bytes(runs: Iterable[tuple[RunConfig, Cost]]) -> float:
+def process_peak_bytes(runs: Iterable[tuple]) -> float:
     """Peak memory of one process that computes every one of ``runs`` in turn (a pool worker, a
     Dask worker, ``--jobs 1``): the largest run's own arrays plus the echoes the process keeps
     across runs.
@@ -275,15 +275,19 @@ def process_peak_bytes(runs: Iterable[tuple[RunConfig, Cost]]) -> float:
     ``ECHO_SHARE_SCENARIOS`` scenarios and ``ECHO_SHARE_BYTES`` in all, so a process that runs
     several configurations can hold several scenarios' echoes at once, more than any one run's
     estimate counts: at most the ``ECHO_SHARE_SCENARIOS`` largest distinct scenarios, capped at
-    ``ECHO_SHARE_BYTES``. Configurations of one scenario (differing only downstream of the
-    channel) share one entry.
+    ``ECHO_SHARE_BYTES``. Configurations of one scenario in one scene (differing only downstream
+    of the channel) share one entry, as the share keys them; the same scenario in another scene
+    (a campaign and its canyon twin) is another entry.
+
+    ``runs`` : ``(RunConfig, Cost)`` or ``(RunConfig, Cost, Scene)`` tuples (no scene: one scene
+    for all).
     """
     own, kept = 0.0, {}
-    for cfg, cost in runs:
+    for cfg, cost, *scene in runs:
         own = max(own, sum(t.bytes for t in cost.terms if not t.shared))
         echo = sum(t.bytes for t in cost.terms if t.shared)
         if echo > 0:
-            key = cfg.scenario().model_dump_json()
+            key = (cfg.scenario().model_dump_json(), scene[0].model_dump_json() if scene and scene[0] else "")
             kept[key] = max(kept.get(key, 0.0), echo)
     largest = sorted(kept.values())[-ECHO_SHARE_SCENARIOS:]
     return own + min(float(ECHO_SHARE_BYTES), sum(largest))
