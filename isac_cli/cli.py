@@ -24,6 +24,24 @@ def _reflowed(doc: str | None) -> str | None:
     return "\n\n".join(" ".join(ln.strip() for ln in p.splitlines()) for p in paragraphs)
 
 
+def _flags_without_a_type() -> None:
+    """A flag (``--force``, ``--help``) takes no value, so its help row shows no ``<bool>`` type
+    column (typer's rich formatter prints one for every option; its plain one skips flags)."""
+    option = getattr(getattr(typer, "core", None), "TyperOption", None)
+    shown = getattr(option, "display_type_rich", None)
+    if shown is None or getattr(shown, "_isac_flags", False):
+        return
+
+    def display_type_rich(self, ctx):
+        return None if getattr(self, "is_flag", False) else shown(self, ctx)
+
+    display_type_rich._isac_flags = True
+    option.display_type_rich = display_type_rich
+
+
+_flags_without_a_type()
+
+
 class _Typer(typer.Typer):
     """The app's Typer: every command's file-system errors (a full disk, a read-only or missing
     directory, a path through a file, a file-size limit) are one line naming the path, exit 2;

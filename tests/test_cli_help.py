@@ -82,3 +82,15 @@ def test_every_option_help_is_printed_whole(path):
     for p in cmd.params:
         if getattr(p, "help", None):
             assert _flat(p.help) in out, (name, p.name, p.help)
+
+
+@pytest.mark.parametrize("name", [*COMMANDS, "calibrate jitter", "calibrate bearing"])
+def test_flags_show_no_value_type(name):
+    """A flag takes no value: its row shows no ``<bool>`` (an option that takes one keeps its type)."""
+    res = runner.invoke(app, [*name.split(), "--help"], env={"COLUMNS": "120"})
+    assert res.exit_code == 0, res.output
+    assert "<bool>" not in res.stdout
+    help_row = next(ln for ln in res.stdout.splitlines() if "--help" in ln)
+    assert "<" not in help_row
+    if name == "run":
+        assert "<int range>" in res.stdout and "<path>" in res.stdout
