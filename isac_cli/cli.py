@@ -778,10 +778,13 @@ def calibrate_jitter(
     cpis = range(0, int(cfg.resolved_num_cpi), every)
     if field not in CALIBRATABLE:
         _fail(f"error: --field: got {field!r}; expected one of {sorted(CALIBRATABLE)}")
+    def step(v, snr_db):  # each bisection step on stderr: a calibration takes minutes
+        typer.echo(f"  {field} = {v:.4g}: median echo-cell SNR {snr_db:.2f} dB", err=True)
+
     if field == "timing_jitter_sigma_s":
-        sigma, snr = calibrate_jitter_sigma_s(cfg, c.scene, target_snr_db, seeds, cpis)
+        sigma, snr = calibrate_jitter_sigma_s(cfg, c.scene, target_snr_db, seeds, cpis, progress=step)
     else:
-        sigma, snr = calibrate_mechanism(cfg, c.scene, field, target_snr_db, seeds, cpis)
+        sigma, snr = calibrate_mechanism(cfg, c.scene, field, target_snr_db, seeds, cpis, progress=step)
     reached = abs(snr - target_snr_db) <= 0.05
     typer.echo(f"{field}: {sigma:.4g}   # median echo-cell SNR {snr:.2f} dB (target {target_snr_db:g} dB"
                f"{'' if reached else ': NOT reached in the bracket ' + str(CALIBRATABLE[field])}) "
@@ -811,7 +814,11 @@ def calibrate_bearing(
     if not -1.0 <= target_corr <= 1.0:
         _fail(f"error: --target-corr: got {target_corr:g}; expected a correlation in [-1, 1]")
     seeds = list(seed or c.header.seeds)
-    value, corr = calibrate_bearing_correlation(c.configs[configuration], c.scene, field, target_corr, seeds)
+    def step(v, r):  # each bisection step on stderr
+        typer.echo(f"  {field} = {v:.4g}: |azimuth error| vs beta correlation {r:.3f}", err=True)
+
+    value, corr = calibrate_bearing_correlation(c.configs[configuration], c.scene, field, target_corr, seeds,
+                                                progress=step)
     reached = abs(corr - target_corr) <= 0.005
     typer.echo(f"{field}: {value:.4g}   # pooled |azimuth error| vs beta correlation {corr:.3f} (target "
                f"{target_corr:g}{'' if reached else ': NOT reached in the bracket ' + str(BEARING_CALIBRATABLE[field])}) "

@@ -196,8 +196,11 @@ def test_calibrate_jitter_lands_on_its_target(monkeypatch):
     from isac_cli.campaign.manifest import load_campaign
 
     c = load_campaign(SMOKE)
-    sigma, snr = cal.calibrate_jitter_sigma_s(c.configs["baseline"], c.scene, 17.0, [7])
+    steps = []
+    sigma, snr = cal.calibrate_jitter_sigma_s(c.configs["baseline"], c.scene, 17.0, [7],
+                                              progress=lambda v, s: steps.append((v, s)))
     assert abs(snr - 17.0) <= 0.05 and sigma == pytest.approx(1e-9, rel=0.006)
+    assert len(steps) >= 2 and steps[-1] == (sigma, snr)
 
 
 def test_a_candidate_mechanism_is_bisected_or_reported_unreachable(monkeypatch):
@@ -263,8 +266,12 @@ def test_the_bearing_calibration_inverts_its_law_or_reports_the_nearer_end(monke
     cfg = c.configs["baseline"]
     law = lambda cfg, scene, seeds: (-0.9 + 0.25 * (np.log10(cfg.impairments.echo_diffuse_fraction) + 3), 1)  # noqa: E731
     monkeypatch.setattr(cal, "azimuth_beta_corr", law)
-    f, corr = cal.calibrate_bearing_correlation(cfg, c.scene, "echo_diffuse_fraction", -0.24, [7])
+    steps = []
+    f, corr = cal.calibrate_bearing_correlation(cfg, c.scene, "echo_diffuse_fraction", -0.24, [7],
+                                                progress=lambda v, r: steps.append((v, r)))
     assert abs(corr + 0.24) <= 0.005 and f == pytest.approx(10 ** (0.66 / 0.25 - 3), rel=0.05)
+    # every evaluation is reported: both bracket ends, then each bisection step, the last the answer
+    assert steps[:2] == [(1e-3, pytest.approx(-0.9)), (1.0, pytest.approx(-0.15))] and steps[-1] == (f, corr)
     f, corr = cal.calibrate_bearing_correlation(cfg, c.scene, "echo_diffuse_fraction", 0.5, [7])
     assert f == 1.0 and corr == pytest.approx(-0.15)
     with pytest.raises(ValueError, match="expected one of"):

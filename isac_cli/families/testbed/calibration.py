@@ -82,12 +82,25 @@ def _bisect_log(snr, lo: float, hi: float, target_db: float, tol_db: float, max_
     return x, v
 
 
+def _noted(fn, progress):
+    """``fn`` that also reports each ``(argument, value)`` it computes to ``progress`` (if any)."""
+    if progress is None:
+        return fn
+
+    def noted(x):
+        v = fn(x)
+        progress(x, v)
+        return v
+    return noted
+
+
 def _with(cfg, field: str, value: float):
     return cfg.model_copy(update={"impairments": cfg.impairments.model_copy(update={field: value})})
 
 
 def calibrate_mechanism(cfg, scene, field: str, target_snr_db: float, seeds, cpis=None, lo: float | None = None,
-                        hi: float | None = None, tol_db: float = 0.05, max_iter: int = 30) -> tuple[float, float]:
+                        hi: float | None = None, tol_db: float = 0.05, max_iter: int = 30,
+                        progress=None) -> tuple[float, float]:
     """The value of one mechanism parameter ``field`` that puts the rank-``K_c`` echo-cell SNR
     on ``target_snr_db``: bisection in ``log field`` on :func:`echo_cell_snr_db` (same seeds and
     CPIs at every step, so the noise is common) until the SNR is within ``tol_db``. Every other
@@ -102,6 +115,7 @@ def calibrate_mechanism(cfg, scene, field: str, target_snr_db: float, seeds, cpi
 
     def snr(v):
         return echo_cell_snr_db(_with(cfg, field, v), scene, seeds, cpis)
+    snr = _noted(snr, progress)
 
     v_hi = snr(hi)
     if v_hi > target_snr_db:
@@ -110,7 +124,8 @@ def calibrate_mechanism(cfg, scene, field: str, target_snr_db: float, seeds, cpi
 
 
 def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None, lo_s: float = 1e-11,
-                             hi_s: float = 1e-8, tol_db: float = 0.05, max_iter: int = 30) -> tuple[float, float]:
+                             hi_s: float = 1e-8, tol_db: float = 0.05, max_iter: int = 30,
+                             progress=None) -> tuple[float, float]:
     """Per-occasion timing jitter that puts the rank-``K_c`` echo-cell SNR on ``target_snr_db``.
 
     The residual a jittered static return leaves after deflation grows as ``sigma_j^2``
@@ -120,7 +135,8 @@ def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None,
     ``cfg`` (the profile's other mechanisms, the target, ``clutter_rank``) is held.
     Returns ``(sigma_j [s], measured SNR [dB])``.
     """
-    return _bisect_log(lambda s: echo_cell_snr_db(_with(cfg, "timing_jitter_sigma_s", s), scene, seeds, cpis),
+    return _bisect_log(_noted(lambda s: echo_cell_snr_db(_with(cfg, "timing_jitter_sigma_s", s), scene, seeds, cpis),
+                              progress),
                        lo_s, hi_s, target_snr_db, tol_db, max_iter)
 
 
@@ -149,19 +165,21 @@ def azimuth_beta_corr(cfg, scene, seeds) -> tuple[float, int]:
 
 
 def calibrate_bearing_correlation(cfg, scene, field: str, target_corr: float, seeds, tol: float = 0.005,
-                                  max_iter: int = 30) -> tuple[float, float]:
+                                  max_iter: int = 30, progress=None) -> tuple[float, float]:
     """The value of ``field`` that puts :func:`azimuth_beta_corr` on ``target_corr``: bisection
     in ``log field`` over :data:`BEARING_CALIBRATABLE`'s bracket. The correlation rises toward 0
     as a geometry-independent bearing scatter grows (it dilutes the cone-angle bias that grows
     toward endfire); the same seeds, so the same draws, at every step. Returns ``(value,
     correlation)``; when the bracket's ends do not straddle the target, the nearer end and its
-    value (the caller reports that the target was not reached)."""
+    value (the caller reports that the target was not reached). ``progress``: called with each
+    ``(value, correlation)`` computed."""
     if field not in BEARING_CALIBRATABLE:
         raise ValueError(f"field {field!r}: expected one of {sorted(BEARING_CALIBRATABLE)}")
     lo, hi = BEARING_CALIBRATABLE[field]
 
     def corr(v):
         return azimuth_beta_corr(_with(cfg, field, v), scene, seeds)[0]
+    corr = _noted(corr, progress)
 
     c_lo, c_hi = corr(lo), corr(hi)
     if not (min(c_lo, c_hi) <= target_corr <= max(c_lo, c_hi)):
