@@ -124,7 +124,7 @@ def validate(
 
     from .campaign.checks import estimate_cost, format_bytes, format_seconds, machine_memory_bytes, process_peak_bytes
 
-    everything: list = []  # (configuration, cost) of every file: `isac run` of them shares one pool
+    everything: list = []  # (configuration, cost, scene) of every file: `isac run` of them shares one pool
     total_all = 0.0
     for i, m in enumerate(manifests):
         c = _load(m, allow_outside)
@@ -778,6 +778,7 @@ def calibrate_jitter(
     cpis = range(0, int(cfg.resolved_num_cpi), every)
     if field not in CALIBRATABLE:
         _fail(f"error: --field: got {field!r}; expected one of {sorted(CALIBRATABLE)}")
+
     def step(v, snr_db):  # each bisection step on stderr: a calibration takes minutes
         typer.echo(f"  {field} = {v:.4g}: median echo-cell SNR {snr_db:.2f} dB", err=True)
 
@@ -803,7 +804,7 @@ def calibrate_bearing(
                               "(echo_diffuse_fraction: cand_speckle_cpi's)."),
 ):
     """Bisect one mechanism parameter onto the azimuth-error correlation with the bistatic angle."""
-    from .families.testbed.calibration import BEARING_CALIBRATABLE, calibrate_bearing_correlation
+    from .families.testbed.calibration import BEARING_CALIBRATABLE, BEARING_TOL, calibrate_bearing_correlation
 
     _check_cfar_backend()
     c = _load(manifest, allow_outside)
@@ -814,12 +815,13 @@ def calibrate_bearing(
     if not -1.0 <= target_corr <= 1.0:
         _fail(f"error: --target-corr: got {target_corr:g}; expected a correlation in [-1, 1]")
     seeds = list(seed or c.header.seeds)
+
     def step(v, r):  # each bisection step on stderr
         typer.echo(f"  {field} = {v:.4g}: |azimuth error| vs beta correlation {r:.3f}", err=True)
 
     value, corr = calibrate_bearing_correlation(c.configs[configuration], c.scene, field, target_corr, seeds,
                                                 progress=step)
-    reached = abs(corr - target_corr) <= 0.005
+    reached = abs(corr - target_corr) <= BEARING_TOL
     typer.echo(f"{field}: {value:.4g}   # pooled |azimuth error| vs beta correlation {corr:.3f} (target "
                f"{target_corr:g}{'' if reached else ': NOT reached in the bracket ' + str(BEARING_CALIBRATABLE[field])}) "
                f"over seeds {seeds}, {c.name}/{configuration}")

@@ -20,8 +20,8 @@ import numpy as np
 import pandas as pd
 
 from ...channel.emulator import ChannelEmulator
-from ...metrics.run_metrics import _pearson, measurement_metrics
 from ...determinism import compute_boundary
+from ...metrics.run_metrics import _pearson, measurement_metrics
 from ...phy.pipeline import SensingPipeline
 from ...phy.preprocess import srs_estimate
 from ..detector.metrics import roc_table
@@ -91,6 +91,7 @@ def _noted(fn, progress):
         v = fn(x)
         progress(x, v)
         return v
+
     return noted
 
 
@@ -115,6 +116,7 @@ def calibrate_mechanism(cfg, scene, field: str, target_snr_db: float, seeds, cpi
 
     def snr(v):
         return echo_cell_snr_db(_with(cfg, field, v), scene, seeds, cpis)
+
     snr = _noted(snr, progress)
 
     v_hi = snr(hi)
@@ -142,6 +144,8 @@ def calibrate_jitter_sigma_s(cfg, scene, target_snr_db: float, seeds, cpis=None,
 
 #: the fields a bearing candidate is calibrated through, with the bisection's bracket [field unit]
 BEARING_CALIBRATABLE = {"echo_diffuse_fraction": (1e-3, 1.0)}
+#: how close to its target the bearing calibration's correlation ends
+BEARING_TOL = 0.005
 
 
 @compute_boundary
@@ -164,7 +168,7 @@ def azimuth_beta_corr(cfg, scene, seeds) -> tuple[float, int]:
     return _pearson(e.bistatic_angle_deg.to_numpy(), e.azimuth_err_deg.abs().to_numpy()), len(e)
 
 
-def calibrate_bearing_correlation(cfg, scene, field: str, target_corr: float, seeds, tol: float = 0.005,
+def calibrate_bearing_correlation(cfg, scene, field: str, target_corr: float, seeds, tol: float = BEARING_TOL,
                                   max_iter: int = 30, progress=None) -> tuple[float, float]:
     """The value of ``field`` that puts :func:`azimuth_beta_corr` on ``target_corr``: bisection
     in ``log field`` over :data:`BEARING_CALIBRATABLE`'s bracket. The correlation rises toward 0
@@ -179,11 +183,12 @@ def calibrate_bearing_correlation(cfg, scene, field: str, target_corr: float, se
 
     def corr(v):
         return azimuth_beta_corr(_with(cfg, field, v), scene, seeds)[0]
+
     corr = _noted(corr, progress)
 
     c_lo, c_hi = corr(lo), corr(hi)
     if not (min(c_lo, c_hi) <= target_corr <= max(c_lo, c_hi)):
         return (lo, c_lo) if abs(c_lo - target_corr) < abs(c_hi - target_corr) else (hi, c_hi)
     # _bisect_log expects a decreasing function: bisect the negated correlation
-    return_x, v = _bisect_log(lambda x: -corr(x), lo, hi, -target_corr, tol, max_iter)
-    return return_x, -v
+    x, v = _bisect_log(lambda x: -corr(x), lo, hi, -target_corr, tol, max_iter)
+    return x, -v
