@@ -48,7 +48,12 @@ claims: aggregate
 report: claims figures tex
 	$(call timed,$(ISAC) report,report)
 
-all: live tex figures claims report
+# after the runs, the read steps two at a time (figures beside aggregate -> numbers files, claims;
+# each step's output printed whole when it ends), then the report; the sub-makes take the runs as made
+MADE := -o venv -o $(STAMP) -o live -o campaigns
+all: live campaigns
+	@$(MAKE) --no-print-directory $(MADE) -j2 -Otarget tex figures claims
+	@$(MAKE) --no-print-directory $(MADE) -o aggregate -o tex -o figures -o claims report
 	@echo "results: outputs/report/index.html (everything), outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
 
 # the latency campaign (\CAMPlat*): live runs (isac live, real processes, radio-time pace) into
