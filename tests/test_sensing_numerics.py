@@ -8,7 +8,8 @@ import scipy.fft as sfft
 
 from isac_cli.phy import cfar as cf
 from isac_cli.phy.preprocess import deflate, dominant_left_vector
-from isac_cli.phy.rdmap import range_dft_matrix, range_doppler
+from isac_cli.phy.rdmap import (RANGE_DFT_RTOL, pruned_range_profiles, range_dft_factors, range_dft_matrix,
+                                range_doppler)
 
 
 def _cplx(rng, shape, dtype=np.complex64):
@@ -53,6 +54,44 @@ def test_pruned_range_dft_equals_the_fft_bins(range_window, doppler_window):
     r_fft = sfft.ifft(h, n=4096, axis=2, norm="forward")[:, :, bins]
     r_dft = h @ range_dft_matrix(624, 4096, bins)
     assert np.max(np.abs(r_dft - r_fft)) <= 1e-5 * np.max(np.abs(r_fft))
+
+
+def test_factored_range_dft_rank_is_the_time_bandwidth_product_plus_a_log_tail():
+    """126 consecutive of 4096 bins over 624 tones: time-bandwidth product 624 * 126 / 4096 =
+    19.2; the discrete prolate spheroidal eigenvalues fall from ~1 to the float32 roundoff
+    within a tail logarithmic in 1/rtol, so the rank lies in [19, 19 + 24]. Two disjoint blocks
+    of 40 bins each carry their own product (6.1) and tail."""
+    for bins, window in [(np.arange(126), None), (np.arange(4068, 4068 + 126) % 4096, None), (np.arange(126), "hann")]:
+        a, b = range_dft_factors(624, 4096, bins, window)
+        assert a.shape[0] == 624 and b.shape == (a.shape[1], 126) and a.dtype == b.dtype == np.complex64
+        assert 19 <= a.shape[1] <= 19 + 24
+        sv = np.linalg.svd(range_dft_matrix(624, 4096, bins, np.complex128, window), compute_uv=False)
+        assert sv[a.shape[1] - 1] > RANGE_DFT_RTOL * sv[0] >= sv[a.shape[1]]  # cut exactly at rtol
+    a, _ = range_dft_factors(624, 4096, np.r_[0:40, 2000:2040])
+    assert 2 * 6 <= a.shape[1] <= 2 * (6 + 24)
+    assert range_dft_factors(624, 4096, np.arange(4096)) is None  # the full profile: no gain
+    assert range_dft_factors(624, 4096, np.arange(0, 4096, 32)) is None  # 128 spread bins: full rank
+
+
+def test_factored_range_dft_is_as_accurate_as_one_float32_product():
+    """Against the float64 product, the factored complex64 product's largest error is no more
+    than twice that of the dense complex64 product (both are float32 roundoff, ~4e-7 of the
+    largest output; the dropped singular values are below 2^-24 of the largest)."""
+    rng = np.random.default_rng(11)
+    for bins in (np.arange(126), np.arange(4068, 4068 + 126) % 4096):
+        h = _cplx(rng, (4, 64, 624))
+        h += 30 * np.exp(-2j * np.pi * np.arange(624) * 40 / 4096).astype(np.complex64)
+        ref = h.astype(np.complex128) @ range_dft_matrix(624, 4096, bins, np.complex128)
+        dense = h @ range_dft_matrix(624, 4096, bins)
+        got = pruned_range_profiles(h, 4096, bins)
+        assert got.dtype == np.complex64 and got.shape == ref.shape
+        scale = np.max(np.abs(ref))
+        err_dense, err_got = np.max(np.abs(dense - ref)) / scale, np.max(np.abs(got - ref)) / scale
+        assert err_got <= 2 * err_dense and err_got < 2e-6
+        assert not np.array_equal(got, dense)  # the factored path ran (the dense one is not bit-equal)
+    full = np.arange(4096)  # unfactored: the dense product itself
+    h = _cplx(rng, (1, 2, 624))
+    assert np.array_equal(pruned_range_profiles(h, 4096, full), h @ range_dft_matrix(624, 4096, full))
 
 
 # -- ring gathers ---------------------------------------------------------------------------------

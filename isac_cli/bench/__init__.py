@@ -71,7 +71,8 @@ def sensing_case(seed: int = 0):
     """The benchmarked CPI: the flat-LOS transit's first CPI through the default (gated) sensing
     config, with the stage and floor functions of the module docstring. Returns a namespace:
     ``phy``, ``h`` (estimates), ``x`` [port, occasion, tone] complex64, ``bins`` (gated range
-    bins), ``gated_floor``, ``full_floor``, ``gated_fft``, ``gated_stage``, ``full_stage``."""
+    bins), ``gated_floor``, ``gated_factored_floor``, ``full_floor``, ``gated_fft``, ``gated_stage``,
+    ``full_stage``, ``rank`` (of the factored range DFT, None where it is not factored)."""
     from types import SimpleNamespace
 
     import scipy.fft as sfft
@@ -81,7 +82,7 @@ def sensing_case(seed: int = 0):
     from ..channel.scene import Scene
     from ..phy.pipeline import SensingPipeline
     from ..phy.preprocess import srs_estimate
-    from ..phy.rdmap import range_dft_matrix
+    from ..phy.rdmap import range_dft_factors, range_dft_matrix
 
     cfg = RunConfig.model_validate({
         "ues": [{"name": "ue1", "position_m": [55, 0, 1.5]}], "num_cpi": 1,
@@ -98,6 +99,7 @@ def sensing_case(seed: int = 0):
     nr, nd = phy.cfg.num_range_bins, phy.cfg.num_doppler_bins
     bins = phy.map_bins
     f_range = range_dft_matrix(x.shape[2], nr, bins)
+    ab = range_dft_factors(x.shape[2], nr, bins)
 
     def full_floor():
         r = sfft.ifft(x, n=nr, axis=2, norm="forward", workers=1)
@@ -107,12 +109,17 @@ def sensing_case(seed: int = 0):
         r = np.matmul(x, f_range)
         sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
 
+    def gated_factored_floor():  # the same bins by the factored product the stage uses
+        r = np.matmul(np.matmul(x, ab[0]), ab[1]) if ab is not None else np.matmul(x, f_range)
+        sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
+
     def gated_fft():  # for reference only: the same bins by the full IFFT (not a floor)
         r = sfft.ifft(x, n=nr, axis=2, norm="forward", workers=1)[:, :, bins]
         sfft.fft(r, n=nd, axis=1, workers=1, overwrite_x=True)
 
     return SimpleNamespace(phy=phy, h=h, x=x, bins=bins, nr=nr, nd=nd, full_floor=full_floor,
-                           gated_floor=gated_floor, gated_fft=gated_fft,
+                           gated_floor=gated_floor, gated_factored_floor=gated_factored_floor, gated_fft=gated_fft,
+                           rank=None if ab is None else ab[0].shape[1],
                            gated_stage=lambda: phy.process(h, 0, 0, 0.0),
                            full_stage=lambda: phy.process(h, 0, 0, 0.0, keep_maps=True))
 

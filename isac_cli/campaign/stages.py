@@ -28,7 +28,7 @@ from .store import canonical_hash, family_artifact, rows_frame
 
 # Wall-clock tables: excluded from the artifact hashes (they cannot be bit-identical).
 TIMING_ARTIFACTS = {"timing", "tracker_timing"}
-STAGE_VERSION = {"truth": 4, "sensing": 7, "tracking": 3}  # bump when a stage changes (truth 4: the rendered RCS; sensing 7: split tone phasors)
+STAGE_VERSION = {"truth": 4, "sensing": 8, "tracking": 3}  # bump when a stage changes (truth 4: the rendered RCS; sensing 8: factored range DFT)
 
 
 @dataclass(frozen=True)
