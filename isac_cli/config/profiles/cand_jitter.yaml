@@ -12,7 +12,7 @@ description: >-
 parameters:
   timing_offset_s: 2.6685127615852163e-08
   timing_cpi_sigma_s: 7.581520350012781e-09
-  timing_jitter_sigma_s: 8.159e-10
+  timing_jitter_sigma_s: 8.131e-10
   sampling_clock_offset_ppm: 0.0
   phase_noise_sigma_deg: 0.0
   cfo_jitter_sigma_hz: 0.0

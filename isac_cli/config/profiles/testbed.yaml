@@ -39,7 +39,7 @@ sources:
   timing_jitter_sigma_s: >-
     off: falsified. Per-occasion timing jitter was this profile's mechanism for the rank-1
     echo-cell SNR of 17 dB (App. Detector Characterization, l.2255-2257), calibrated on it
-    (candidate profile cand_jitter, sigma_j = 0.8159 ns). Its other predictions contradict the
+    (candidate profile cand_jitter, sigma_j = 0.8131 ns). Its other predictions contradict the
     text: a static-clutter residual puts several detections in every flat-LOS CPI (0 %
     single-detection CPIs against "a single physical target yields a single detection per
     CPI", l.1193), leaves no flat-LOS single-detection rate for the canyon's to collapse from
