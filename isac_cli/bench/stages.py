@@ -23,8 +23,9 @@ favour one side.
   (gated: the pruned range DFT matrix product of the gated bins + the 128-point Doppler DFT,
   issue 20's floor, the target's; full: the 4096-point range IDFT + Doppler DFT of every bin).
   The stage computes that product in factored form (:func:`~isac_cli.phy.rdmap.range_dft_factors`,
-  rank 33 for the 126 gated bins), so a second gated line, no target, puts it beside that cheaper
-  floor: what the stage spends beyond its range and Doppler transforms as it now does them.
+  rank 33 for the 126 gated bins), so a second gated line, ``sensing (gated, SVD)``, no target,
+  puts it beside that cheaper floor: what the stage spends beyond its range and Doppler
+  transforms as it now does them.
 * **OS-CFAR** (the gated power map of that CPI, every gated cell): the stage is the exact
   OS decisions (:func:`~isac_cli.phy.cfar.os_detect`). Floor: CA-CFAR decisions on the same
   cells (the ring sums by one summed-area table), the least any ring statistic reads.
@@ -59,7 +60,7 @@ import numpy as np
 from ..determinism import compute_boundary
 
 TARGETS = {"channel (estimate)": 2.0, "channel (waveform)": 2.0, "sensing (gated)": 2.0,
-           "sensing (gated), factored floor": None, "sensing (full map)": None,
+           "sensing (gated, SVD)": None, "sensing (full map)": None,
            "OS-CFAR": None, "report codec": None, "tracker step (GNN)": 1.5,
            "tracker step (JPDA)": 1.5, "tracker step, 8 UAVs": None, "metrics (tracking)": None}
 # absolute targets [ms per call of the unit the pair names] (issue 21: the GNN step at 8 UAVs)
@@ -193,7 +194,7 @@ def _sensing_pairs(seed: int) -> list[Pair]:
     return [Pair("sensing (gated)", case.gated_stage, case.gated_floor,
                  f"pruned range DFT [tone x {len(case.bins)} bins] matrix product + Doppler DFT of those bins"),
             # not a target: the floor with the range DFT in the factored form the stage computes
-            Pair("sensing (gated), factored floor", case.gated_stage, case.gated_factored_floor,
+            Pair("sensing (gated, SVD)", case.gated_stage, case.gated_factored_floor,
                  f"the same bins by the rank-{case.rank} factored DFT product + Doppler DFT"),
             Pair("sensing (full map)", case.full_stage, case.full_floor,
                  f"range IDFT {case.nr} + Doppler DFT {case.nd} of every bin"),
