@@ -136,14 +136,15 @@ def range_dft_factors(num_tones: int, num_range: int, range_bins: np.ndarray,
     Returns A : complex64 [tone, rank] and B : complex64 [rank, len(range_bins)], read-only and
     cached per (tones, K, bins, window).
     """
-    key = (num_tones, num_range, np.asarray(range_bins, np.int64).tobytes(), window)
+    bins = np.asarray(range_bins, np.int64)
+    key = (num_tones, num_range, bins.tobytes(), window)
     if key in _FACTOR_CACHE:
         return _FACTOR_CACHE[key]
-    if min(num_tones, len(key[2]) // 8) > 512:  # a long block (the full profile): no gain worth an SVD
+    if min(num_tones, len(bins)) > 512:  # a long block (the full profile): no gain worth an SVD
         return None
     from threadpoolctl import threadpool_limits
 
-    f = range_dft_matrix(num_tones, num_range, range_bins, np.complex128, window)
+    f = range_dft_matrix(num_tones, num_range, bins, np.complex128, window)
     with threadpool_limits(limits=1):
         u, sv, vh = np.linalg.svd(f, full_matrices=False)
     rank = int(np.count_nonzero(sv > RANGE_DFT_RTOL * sv[0]))
