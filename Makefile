@@ -50,8 +50,8 @@ report: claims figures tex
 
 # after the runs, the read steps two at a time (figures beside aggregate -> numbers files, claims;
 # each step's output printed whole when it ends), then the report; the sub-makes take the runs as made
-MADE := -o venv -o $(STAMP) -o live -o campaigns
-all: live campaigns
+MADE := -o venv -o $(STAMP) -o live -o campaigns -o runs-beside
+all: $(if $(filter beside,$(LIVE)),runs-beside,live campaigns)
 	@$(MAKE) --no-print-directory $(MADE) -j2 -Otarget tex figures claims
 	@$(MAKE) --no-print-directory $(MADE) -o aggregate -o tex -o figures -o claims report
 	@echo "results: outputs/report/index.html (everything), outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
@@ -59,10 +59,29 @@ all: live campaigns
 # the latency campaign (\CAMPlat*): live runs (isac live, real processes, radio-time pace) into
 # outputs/runs/latency/, before aggregate reads them
 LIVE_CAMPAIGN := campaigns/latency.yaml
-.PHONY: live
+LIVE_RUNS := for p in '' _testbed; do $(ISAC) live $(LIVE_CAMPAIGN) -c e2$$p --transport e2 && $(ISAC) live $(LIVE_CAMPAIGN) -c both$$p --transport both || exit 1; done
+.PHONY: live runs-beside
 live: venv
-	$(call timed,for p in '' _testbed; do $(ISAC) live $(LIVE_CAMPAIGN) -c e2$$p --transport e2 && $(ISAC) live $(LIVE_CAMPAIGN) -c both$$p --transport both || exit 1; done,live)
+	$(call timed,$(LIVE_RUNS),live)
 aggregate: live
+
+# `make all LIVE=beside`: the live runs (3 min 16 s, mostly waiting on the radio clock) beside the
+# batch campaigns, the batch at idle priority (chrt -i 0; nice -n 19 without chrt) and the live
+# output in outputs/live.log. About 3 min less wall, but the live latencies are then a loaded
+# host's: gNB stage +27 %, E2 transport +25 % measured (README); the default runs them alone.
+LIVE ?= alone
+ifeq ($(filter $(LIVE),alone beside),)
+$(error LIVE=$(LIVE): expected alone (the default) or beside)
+endif
+IDLE := $(shell command -v chrt >/dev/null 2>&1 && echo chrt -i 0 || echo nice -n 19)
+runs-beside: venv
+	@el() { awk -v s=$$1 -v e=$$(date +%s.%N) -v n="$$2" 'BEGIN { printf "== %-10s %6.1f s\n", n, e - s }'; }; \
+	mkdir -p outputs; s=$$(date +%s.%N); \
+	( ( $(LIVE_RUNS) ); r=$$?; el $$s live; exit $$r ) > outputs/live.log 2>&1 & lp=$$!; \
+	$(IDLE) $(ISAC) run $(CAMPAIGNS); rc=$$?; el $$s run; \
+	wait $$lp; lrc=$$?; grep -h '^== live' outputs/live.log; \
+	if [ $$lrc -ne 0 ]; then tail -n 5 outputs/live.log; echo "error: the live runs failed (outputs/live.log)" >&2; exit $$lrc; fi; \
+	exit $$rc
 
 bench: venv
 	$(ISAC) bench
