@@ -68,7 +68,7 @@ aggregate: live
 # `make all LIVE=beside`: the live runs (3 min 16 s, mostly waiting on the radio clock) beside the
 # batch campaigns, the batch at idle priority (chrt -i 0; nice -n 19 without chrt) and the live
 # output in outputs/live.log. About 3 min less wall, but the live latencies are then a loaded
-# host's: gNB stage +27 %, E2 transport +25 % measured (README); the default runs them alone.
+# host's: gNB stage +21-31 %, E2 transport up to +50 % measured (README); the default runs them alone.
 LIVE ?= alone
 ifeq ($(filter $(LIVE),alone beside),)
 $(error LIVE=$(LIVE): expected alone (the default) or beside)
