@@ -20,10 +20,10 @@ venv: $(STAMP)
 test: venv
 	$(BIN)/python -m pytest
 
-# each step prints its wall time
+# each step prints its wall time: the shell function `el START NAME` prints "== NAME  seconds since START"
+EL := el() { awk -v s=$$1 -v e=$$(date +%s.%N) -v n="$$2" 'BEGIN { printf "== %-10s %6.1f s\n", n, e - s }'; }
 define timed
-	@start=$$(date +%s.%N); $(1); rc=$$?; \
-	  awk -v s=$$start -v e=$$(date +%s.%N) -v n="$(2)" 'BEGIN { printf "== %-10s %6.1f s\n", n, e - s }'; exit $$rc
+	@$(EL); start=$$(date +%s.%N); $(1); rc=$$?; el $$start "$(2)"; exit $$rc
 endef
 
 campaigns: venv
@@ -75,8 +75,7 @@ $(error LIVE=$(LIVE): expected alone (the default) or beside)
 endif
 IDLE := $(shell command -v chrt >/dev/null 2>&1 && echo chrt -i 0 || echo nice -n 19)
 runs-beside: venv
-	@el() { awk -v s=$$1 -v e=$$(date +%s.%N) -v n="$$2" 'BEGIN { printf "== %-10s %6.1f s\n", n, e - s }'; }; \
-	mkdir -p outputs; s=$$(date +%s.%N); \
+	@$(EL); mkdir -p outputs; s=$$(date +%s.%N); \
 	( ( $(LIVE_RUNS) ); r=$$?; el $$s live; exit $$r ) > outputs/live.log 2>&1 & lp=$$!; \
 	$(IDLE) $(ISAC) run $(CAMPAIGNS); rc=$$?; el $$s run; \
 	wait $$lp; lrc=$$?; grep -h '^== live' outputs/live.log; \

@@ -137,30 +137,26 @@ def range_dft_factors(num_tones: int, num_range: int, range_bins: np.ndarray,
     cached per (tones, K, bins, window).
     """
     bins = np.asarray(range_bins, np.int64)
-    key = (num_tones, num_range, bins.tobytes(), window)
-    if key in _FACTOR_CACHE:
-        return _FACTOR_CACHE[key]
     if min(num_tones, len(bins)) > 512:  # a long block (the full profile): no gain worth an SVD
         return None
+    return _range_dft_factors(num_tones, num_range, bins.tobytes(), window)
+
+
+@lru_cache(maxsize=16)
+def _range_dft_factors(num_tones: int, num_range: int, bins_bytes: bytes,
+                       window: str | None) -> tuple[np.ndarray, np.ndarray] | None:
     from threadpoolctl import threadpool_limits
 
-    f = range_dft_matrix(num_tones, num_range, bins, np.complex128, window)
+    f = range_dft_matrix(num_tones, num_range, np.frombuffer(bins_bytes, np.int64), np.complex128, window)
     with threadpool_limits(limits=1):
         u, sv, vh = np.linalg.svd(f, full_matrices=False)
     rank = int(np.count_nonzero(sv > RANGE_DFT_RTOL * sv[0]))
-    out = None
-    if 2 * rank * (f.shape[0] + f.shape[1]) <= f.shape[0] * f.shape[1]:
-        a = np.ascontiguousarray(u[:, :rank]).astype(np.complex64)
-        b = (sv[:rank, None] * vh[:rank]).astype(np.complex64)
-        a.flags.writeable = b.flags.writeable = False
-        out = (a, b)
-    if len(_FACTOR_CACHE) >= 16:
-        _FACTOR_CACHE.pop(next(iter(_FACTOR_CACHE)))
-    _FACTOR_CACHE[key] = out
-    return out
-
-
-_FACTOR_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray] | None] = {}
+    if 2 * rank * (f.shape[0] + f.shape[1]) > f.shape[0] * f.shape[1]:
+        return None
+    a = np.ascontiguousarray(u[:, :rank]).astype(np.complex64)
+    b = (sv[:rank, None] * vh[:rank]).astype(np.complex64)
+    a.flags.writeable = b.flags.writeable = False
+    return a, b
 
 
 def pruned_range_profiles(h: np.ndarray, num_range: int, range_bins: np.ndarray,
