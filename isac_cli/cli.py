@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import functools
 import inspect
+import math
 import os
 import sys
 import time
@@ -97,6 +98,19 @@ ALLOW_OUTSIDE = typer.Option(False, "--allow-outside", help="Let extends: and sc
                              "manifest's folder and the project tree.")
 
 
+#: the numbers-file templates beside the package (a source tree or an editable install)
+PROJECT_TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
+
+
+def _templates(given: Path | None) -> Path:
+    """``--templates`` as given; by default ``./templates`` where the current directory has one
+    (a project checkout), else the project's own, so the commands work from any directory."""
+    if given is not None:
+        return given
+    here = Path("templates")
+    return here if here.is_dir() or not PROJECT_TEMPLATES.is_dir() else PROJECT_TEMPLATES
+
+
 def _load(manifest: Path, allow_outside: bool = False):
     from .campaign.manifest import ManifestError, load_campaign  # here, so `isac --help` imports no numpy
 
@@ -126,8 +140,13 @@ def validate(
 
     everything: list = []  # (configuration, cost, scene) of every file: `isac run` of them shares one pool
     total_all = 0.0
+    named: dict[str, Path] = {}
     for i, m in enumerate(manifests):
         c = _load(m, allow_outside)
+        if c.name in named:  # each file is valid alone; `isac run` of both refuses the pair
+            typer.echo(f"warning: {m}: campaign {c.name!r} is also the campaign of {named[c.name]}; one `isac run` "
+                       "of both is refused (their runs would land in one directory)", err=True)
+        named.setdefault(c.name, m)
         seeds = len(c.header.seeds)
         lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
         costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
@@ -154,6 +173,33 @@ def validate(
         line = (f"estimate over the {len(manifests)} files: ~{format_seconds(total_all)} on one core, peak "
                 f"~{format_bytes(process_peak_bytes(everything))} per run process")
         typer.echo(f"# {line}" if show else line)
+
+
+def _check_selection(files, camps, configuration, seed) -> None:
+    """``--config`` / ``--seed`` values that name nothing in any of ``camps`` (a typo) and campaign
+    names given twice (their runs would land in one directory): one line each, exit 2."""
+    names = sorted({n for c in camps for n in c.configs})
+    seeds = sorted({s for c in camps for s in c.header.seeds})
+    where = ", ".join(str(f) for f in files)
+    for x in configuration or []:
+        if x not in names:
+            _fail(f"error: {where}: --config: got {x!r}; expected one of {names}")
+    for x in seed or []:
+        if x not in seeds:
+            _fail(f"error: {where}: --seed: got {x}; expected one of {seeds}")
+    seen: dict[str, Path] = {}
+    for f, c in zip(files, camps):
+        if c.name in seen:
+            _fail(f"error: {f}: campaign: got {c.name!r}, also the campaign of {seen[c.name]}; expected distinct "
+                  "campaign names (runs land in outputs/runs/<campaign>/)")
+        seen[c.name] = f
+
+
+def _select_runs(manifest: Path, c, configuration, seed) -> list[tuple[str, int]]:
+    """The (configuration, seed) pairs of ``c`` that ``--config`` / ``--seed`` select (each value checked)."""
+    _check_selection([manifest], [c], configuration, seed)
+    return [(conf, s) for conf, s in c.runs() if (not configuration or conf in configuration)
+            and (not seed or s in seed)]
 
 
 @app.command()
@@ -191,6 +237,7 @@ def run(
     if out.exists() and not out.is_dir():
         _fail(f"error: --out {out}: not a directory; expected the output root (runs/ and cache/ go below it)")
     camps = [_load(m, allow_outside) for m in manifests]
+    _check_selection(manifests, camps, configuration, seed)
     jobs_list = []
     for c in camps:
         for j in plan(c, out):
@@ -285,8 +332,8 @@ def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root h
 @app.command("render-tex")
 def render_tex(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
-    templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates (relative "
-                                   "to the current directory), beside the families' own."),
+    templates: Optional[Path] = typer.Option(None, "--templates", help="Folder of *.tex.j2 templates, beside the "
+                                             "families' own [default: ./templates, else the project's templates/]"),
     allow_missing: bool = typer.Option(False, "--allow-missing", help="Exit 0 even if some macros are undetermined "
                                        "(otherwise exit 1; the files are written either way)."),
     profile: str = typer.Option("testbed", "--profile", help="Impairment profile to render (ideal | testbed, or a "
@@ -298,6 +345,7 @@ def render_tex(
     from .report.aggregate import read_metrics
     from .report.render import render_all
 
+    templates = _templates(templates)
     if not templates.is_dir():
         _fail(f"error: {templates}: template folder not found")
     from .plugins import FamilyError, load_families, template_dirs
@@ -363,7 +411,7 @@ def figures(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root hol
 
 
 @app.command()
-def bench(repeat: int = typer.Option(20, help="Timed repetitions (min and median reported)."),
+def bench(repeat: int = typer.Option(20, min=1, help="Timed repetitions (min and median reported; >= 1)."),
           part: str = typer.Option("all", "--part", help="all, sensing (the gated / full map in detail) or stages "
                                    "(every stage beside its floor).")):
     """Time every stage against the floor of its own work (channel, sensing, OS-CFAR, codec, tracker, metrics).
@@ -455,6 +503,8 @@ def compare(
             _fail(f"error: {d}: not a folder of numbers files")
     if fmt not in ("markdown", "csv"):
         _fail(f"error: --format: got {fmt!r}; expected markdown or csv")
+    if not math.isfinite(rel_tol) or rel_tol < 0:
+        _fail(f"error: --rel-tol: got {rel_tol}; expected a finite number >= 0")
     rows = cmp_rows(read_numbers(reference), read_numbers(out / "tex"), rel_tol)
     typer.echo((to_csv if fmt == "csv" else to_markdown)(rows), nl=False)
 
@@ -484,7 +534,7 @@ def live(
     """
     _check_cfar_backend()
     try:
-        from .live.supervisor import LiveError, check_options, parse_listen, run_live
+        from .live.supervisor import LiveError, check_options, parse_listen, probe_store, run_live
         from .live import e2ap, e2sm
 
         e2ap.codec()
@@ -495,6 +545,7 @@ def live(
         check_options(transport, pace, payload, store)
         if dashboard:
             parse_listen(dashboard)
+        probe_store(store)
     except LiveError as exc:
         _fail(f"error: {exc}")
     from .config.c2 import parse_sink_url
@@ -505,10 +556,7 @@ def live(
         except ValueError as exc:
             _fail(f"error: --c2: {exc}")
     c = _load(manifest, allow_outside)
-    runs = [(conf, s) for conf, s in c.runs() if (not configuration or conf in configuration)
-            and (not seed or s in seed)]
-    if not runs:
-        _fail("error: no runs selected (check --config / --seed)")
+    runs = _select_runs(manifest, c, configuration, seed)
     if dashboard and len(runs) > 1:
         _fail(f"error: --dashboard shows one run; {len(runs)} selected (pick one with -c and -s)")
     from .live.proc import TRANSPORTS
@@ -605,7 +653,7 @@ def export(
         from .campaign.store import run_dir, run_id
 
         c = _load(run, allow_outside)
-        runs = [(k, s) for k, s in c.runs() if (configuration is None or k == configuration) and (seed is None or s == seed)]
+        runs = _select_runs(run, c, None if configuration is None else [configuration], None if seed is None else [seed])
         if len(runs) != 1:
             _fail(f"error: {run}: {len(runs)} runs match; pick one with --config and --seed")
         (conf, s), = runs
@@ -636,6 +684,13 @@ def c2_stub(
         from .live.c2.stub import C2Stub
     except ImportError as exc:
         _fail(f"error: isac c2-stub needs the c2 extra: pip install 'isac[c2]' ({exc.name} missing)")
+    if log.is_dir():
+        _fail(f"error: --log {log}: is a directory; expected a file (JSON lines, appended)")
+    where = log if log.exists() else log.parent
+    if not where.exists():
+        _fail(f"error: --log {log}: no such directory {where}; expected a file in an existing directory")
+    if not os.access(where, os.W_OK):  # checked without creating the log (the stub may not bind)
+        _fail(f"error: --log {log}: not writable; expected a file this user can append to")
     try:
         stub = C2Stub((host, int(port)), log).start()
     except OSError as exc:
@@ -727,7 +782,8 @@ def signatures(
 @app.command()
 def report(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/, figures/, runs/."),
-    templates: Path = typer.Option(Path("templates"), "--templates", help="Folder of *.tex.j2 templates."),
+    templates: Optional[Path] = typer.Option(None, "--templates", help="Folder of *.tex.j2 templates "
+                                             "[default: ./templates, else the project's templates/]."),
     reference: Optional[Path] = typer.Option(None, "--reference", help="A folder of reference numbers files (*.tex), "
                                              "e.g. the paper's: shown beside ours with the tolerance verdict."),
     rel_tol: float = typer.Option(0.1, "--rel-tol", help="Relative tolerance of the reference comparison; the "
@@ -741,7 +797,7 @@ def report(
     from .report.render import TemplateError
 
     try:
-        files = write_report(out, [templates, *template_dirs()], reference, rel_tol)
+        files = write_report(out, [_templates(templates), *template_dirs()], reference, rel_tol)
     except (IntegrityError, TemplateError, ReportError, FamilyError) as exc:
         _fail(f"error: {exc}")
     typer.echo(f"wrote {len(files)} file(s); open {out / 'report' / 'index.html'}")
@@ -773,6 +829,8 @@ def calibrate_jitter(
         _fail(f"error: --config: got {configuration!r}; expected one of {sorted(c.configs)}")
     if every < 1:
         _fail(f"error: --every: got {every}; expected an integer >= 1")
+    if not math.isfinite(target_snr_db):
+        _fail(f"error: --target-snr-db: got {target_snr_db}; expected a finite SNR in dB")
     seeds = list(seed or c.header.seeds[:3])
     cfg = c.configs[configuration]
     cpis = range(0, int(cfg.resolved_num_cpi), every)

@@ -13,7 +13,7 @@ import yaml
 from typer.testing import CliRunner
 
 from conftest import ROOT
-from isac_cli.campaign.store import run_dir
+from isac_cli.campaign.store import RECORD_HASH, file_hash, record_digest, run_dir
 from isac_cli.cli import app
 from isac_cli.tracking.types import TRACK_COLUMNS
 
@@ -40,13 +40,21 @@ def _tracks(num_cpi=3) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=TRACK_COLUMNS)
 
 
-def _run_dir(root, c2=None):
+def _record(d, campaign, configuration, seed, c2=None):
+    """An intact run record of ``d`` listing its tracks table with the sha256 it has now (what
+    `isac run` writes, reduced to what export reads)."""
+    rec = {"campaign": campaign, "configuration": configuration, "seed": seed, "stage_keys": {},
+           "artifacts": {"tracks": file_hash(d / "tracks.parquet")}, "config": {"c2": c2 or {}}, "scene": {}}
+    rec[RECORD_HASH] = record_digest(rec)
+    (d / "run.yaml").write_text(yaml.safe_dump(rec))
+
+
+def _run_dir(root, c2=None, record=True):
     d = root / "runs" / "camp" / "conf" / "seed-3"
     d.mkdir(parents=True)
     _tracks().to_parquet(d / "tracks.parquet", index=False)
-    if c2 is not None:
-        (d / "run.yaml").write_text(yaml.safe_dump({"campaign": "camp", "configuration": "conf", "seed": 3,
-                                                    "config": {"c2": c2}}))
+    if record:
+        _record(d, "camp", "conf", 3, c2)
     return d
 
 
@@ -79,6 +87,7 @@ def test_export_sapient_from_a_manifest_run(tmp_path):
     d = run_dir(tmp_path, "smoke", "baseline", 7)
     d.mkdir(parents=True)
     _tracks().to_parquet(d / "tracks.parquet", index=False)
+    _record(d, "smoke", "baseline", 7)
     out = tmp_path / "tracks.sapient"
     res = runner.invoke(app, ["export", str(SMOKE), "-c", "baseline", "-s", "7", "--runs", str(tmp_path),
                               "--format", "sapient", "--out", str(out)])
@@ -96,9 +105,10 @@ def test_export_sapient_from_a_manifest_run(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["{tmp}/nowhere", "--format", "sapient"], "no such run directory"),
     (["{run}", "--format", "kml"], "--format: got 'kml'"),
-    (["{tmp}", "--format", "asterix062"], "no tracks table"),
-    ([str(SMOKE), "-c", "nosuch", "--format", "asterix062"], "0 runs match"),
-    ([str(SMOKE), "-c", "baseline", "-s", "7", "--runs", "{tmp}/empty", "--format", "asterix062"], "no tracks table"),
+    (["{tmp}", "--format", "asterix062"], "run.yaml missing"),
+    ([str(SMOKE), "-c", "nosuch", "--format", "asterix062"], "--config: got 'nosuch'; expected one of ['baseline']"),
+    ([str(SMOKE), "-s", "8", "--format", "asterix062"], "--seed: got 8; expected one of [7]"),
+    ([str(SMOKE), "-c", "baseline", "-s", "7", "--runs", "{tmp}/empty", "--format", "asterix062"], "run.yaml missing"),
 ])
 def test_bad_export_input_is_one_line_exit_2(tmp_path, args, needle):
     d = _run_dir(tmp_path)
@@ -115,9 +125,42 @@ def test_bad_c2_section_or_tracks_table(tmp_path):
     res = runner.invoke(app, ["export", str(d), "--format", "asterix062", "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and "config.c2" in res.output and "sac" in res.output
     pd.DataFrame({"cpi": [0]}).to_parquet(d / "tracks.parquet")
-    (d / "run.yaml").unlink()
+    _record(d, "camp", "conf", 3)  # recorded as it is now: a table that is intact but not a tracks table
     res = runner.invoke(app, ["export", str(d), "--format", "sapient", "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and "missing columns" in res.output
+
+
+@pytest.mark.parametrize("damage, needle", [
+    ("tracks", "tracks.parquet altered since the run"),    # +1000 m on x: a different stream otherwise
+    ("record", "run.yaml truncated or edited"),            # the C2 section edited by hand
+    ("no record", "run.yaml missing"),                     # default C2 site settings otherwise
+])
+def test_export_reads_only_what_the_run_recorded(tmp_path, damage, needle):
+    d = _run_dir(tmp_path, c2={"sac": 9, "sic": 42})
+    if damage == "tracks":
+        t = pd.read_parquet(d / "tracks.parquet")
+        t["x_m"] += 1000.0
+        t.to_parquet(d / "tracks.parquet", index=False)
+    elif damage == "record":
+        (d / "run.yaml").write_text((d / "run.yaml").read_text().replace("sic: 42", "sic: 43"))
+    else:
+        (d / "run.yaml").unlink()
+    out = tmp_path / "o.ast"
+    res = runner.invoke(app, ["export", str(d), "--format", "asterix062", "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln]
+    assert len(lines) == 1 and needle in lines[0], res.output
+    assert not out.exists()
+
+
+def test_export_of_a_moved_run_directory(tmp_path):
+    """A run directory copied away from runs/<campaign>/<configuration>/seed-N exports under the
+    run id its record names."""
+    d = _run_dir(tmp_path, c2={"sac": 9, "sic": 42})
+    moved = tmp_path / "elsewhere"
+    d.rename(moved)
+    res = runner.invoke(app, ["export", str(moved), "--format", "asterix062", "--out", str(tmp_path / "o.ast")])
+    assert res.exit_code == 0, res.output
 
 
 def test_c2_stub_command(tmp_path):
@@ -144,3 +187,15 @@ def test_c2_stub_command(tmp_path):
     from isac_cli.live.c2.stub import read_log
 
     assert [r.get("type") for r in read_log(log) if r["event"] == "message"] == ["registration"]
+
+
+@pytest.mark.parametrize("log, needle", [
+    ("{tmp}", "is a directory"),
+    ("{tmp}/no/such/log.jsonl", "no such directory"),
+])
+def test_c2_stub_log_errors_name_the_log(tmp_path, log, needle):
+    log = log.format(tmp=tmp_path)
+    res = runner.invoke(app, ["c2-stub", "--listen", "127.0.0.1:0", "--log", log])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln]
+    assert len(lines) == 1 and lines[0].startswith(f"error: --log {log}: ") and needle in lines[0], res.output

@@ -475,3 +475,24 @@ def test_ctrl_c_stops_every_process(tmp_path):
     assert any(ln.startswith("interrupted: stopped ric, gnb, xapp") for ln in err), err
     assert not any(_alive(pid) for pid in kids.values())
     assert not any("Traceback" in ln for ln in err), err
+
+
+@pytest.mark.parametrize("store, needle", [
+    ("sqlite:///proc/no/such/track.db", "cannot open the SQLite track store"),
+    ("redis://127.0.0.1:1/0", "cannot reach the Redis track store"),
+])
+def test_an_unusable_store_leaves_a_complete_run_untouched(batch, tmp_path, store, needle):
+    """The store is opened before any run directory is touched: one line naming --store, exit 2,
+    and the complete run (here the batch run, copied) keeps its record and artifacts."""
+    out = tmp_path / "out"
+    d = out / "runs" / "smoke" / "baseline" / "seed-7"
+    shutil.copytree(batch, d)
+    before = {p.name: p.read_bytes() for p in d.iterdir() if p.is_file()}
+    r = _isac("live", SMOKE, "--pace", "max", "--store", store, "--out", out, timeout=60)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln]
+    assert len(lines) == 1 and lines[0].startswith(f"error: --store {store}: ") and needle in lines[0], r.stderr
+    assert {p.name: p.read_bytes() for p in d.iterdir() if p.is_file()} == before
+    fresh = tmp_path / "fresh"
+    r = _isac("live", SMOKE, "--pace", "max", "--store", store, "--out", fresh, timeout=60)
+    assert r.returncode == 2 and not fresh.exists(), r.stderr

@@ -156,3 +156,62 @@ def test_run_out_on_a_file_names_the_option(tmp_path):
     _one_line_exit_2(res)
     assert f"--out {tmp_path / 'afile'}: not a directory" in res.output
     assert (tmp_path / "afile").read_text() == "x"
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["-c", "baseline", "-c", "baselin"], "--config: got 'baselin'; expected one of ['baseline']"),
+    (["-s", "7", "-s", "9999"], "--seed: got 9999; expected one of [7]"),
+])
+def test_a_selector_that_names_nothing_is_refused(tmp_path, argv, needle):
+    """A typo in -c / -s is one line naming the value and what exists, before anything runs
+    (it used to be ignored beside a valid value)."""
+    m = _manifest(tmp_path)
+    res = runner.invoke(app, ["run", str(m), "--out", str(tmp_path / "out"), *argv])
+    _one_line_exit_2(res)
+    lines = [ln for ln in res.output.strip().splitlines() if ln]
+    assert len(lines) == 1 and needle in lines[0] and str(m) in lines[0], res.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_two_manifests_of_one_campaign_name_are_refused(tmp_path):
+    """Their runs would land in one directory, the second overwriting the first."""
+    a = _manifest(tmp_path)
+    b = tmp_path / "b.yaml"
+    b.write_text(a.read_text().replace("configurations:", "tracker: {sigma_range_m: 4.0}\nconfigurations:"))
+    res = runner.invoke(app, ["run", str(a), str(b), "--out", str(tmp_path / "out")])
+    _one_line_exit_2(res)
+    err = [ln for ln in res.output.strip().splitlines() if ln]
+    assert len(err) == 1 and f"{b}: campaign: got 'smoke', also the campaign of {a}" in err[0], res.output
+    assert not (tmp_path / "out").exists()
+    res = runner.invoke(app, ["validate", str(a), str(b)])  # each valid alone: a warning, exit 0
+    assert res.exit_code == 0, res.output
+    assert f"warning: {b}: campaign 'smoke' is also the campaign of {a}" in res.output
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["bench", "--repeat", "0"], "--repeat"),
+    (["compare", "--reference", "{tmp}", "--out", "{tmp}", "--rel-tol", "nan"], "--rel-tol: got nan"),
+    (["compare", "--reference", "{tmp}", "--out", "{tmp}", "--rel-tol", "-1"], "--rel-tol: got -1.0"),
+    (["compare", "--reference", "{tmp}", "--out", "{tmp}", "--rel-tol", "inf"], "--rel-tol: got inf"),
+    (["calibrate", "jitter", "{m}", "-c", "baseline", "--target-snr-db", "nan"], "--target-snr-db: got nan"),
+    (["calibrate", "jitter", "{m}", "-c", "baseline", "--target-snr-db", "inf"], "--target-snr-db: got inf"),
+])
+def test_numeric_options_outside_their_domain(tmp_path, argv, needle):
+    """A count below one or a non-finite tolerance / target is refused before any work."""
+    (tmp_path / "tex").mkdir()
+    m = _manifest(tmp_path)
+    res = runner.invoke(app, [a.format(tmp=tmp_path, m=m) for a in argv])
+    _one_line_exit_2(res)
+    assert needle in res.output, res.output
+
+
+def test_templates_default_from_any_directory(tmp_path, monkeypatch):
+    """Outside the project root the default --templates is the project's own folder (a folder
+    named templates in the current directory wins; an explicit one is taken as given)."""
+    from isac_cli.cli import PROJECT_TEMPLATES, _templates
+
+    monkeypatch.chdir(tmp_path)
+    assert _templates(None) == PROJECT_TEMPLATES == ROOT / "templates"
+    (tmp_path / "templates").mkdir()
+    assert _templates(None) == Path("templates")
+    assert _templates(tmp_path / "x") == tmp_path / "x"

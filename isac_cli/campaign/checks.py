@@ -217,6 +217,8 @@ def estimate_cost(cfg: RunConfig) -> Cost:
     h_drivers = (("srs.num_occasions", occ, occ / D["num_occasions"]),
                  ("srs.num_tones", tones, tones / D["num_tones"]),
                  (arr_field, getattr(cfg.gnb.array, arr_field.rsplit(".", 1)[1]), n_rx / D["array_elements"]))
+    # the per-pair terms scale with the ports of the largest pair (its elements x UE ports)
+    port_driver = h_drivers[2][:2] + (pmax / D["array_elements"],)
     map_drivers = (("sensing.num_doppler_bins", nd, nd / D["num_doppler_bins"]),
                    ("sensing.num_range_bins", nr, nr / D["num_range_bins"]))
     map_drivers += ((("sensing.range_gate_m", list(s.range_gate_m), span / D["range_gate_span_m"]),) if s.gated_map
@@ -240,9 +242,9 @@ def estimate_cost(cfg: RunConfig) -> Cost:
         MemoryTerm(f"range IDFT output [{pmax}, {occ}, {nr}] complex64 and its padded input",
                    pmax * occ * nr * 8.0 * 2,
                    (("sensing.num_range_bins", nr, nr / D["num_range_bins"]),
-                    ("srs.num_occasions", occ, occ / D["num_occasions"]))),
+                    ("srs.num_occasions", occ, occ / D["num_occasions"]), port_driver)),
         MemoryTerm(f"range-Doppler map [{pmax}, {g}, {nd}] complex64 and its padded input",
-                   pmax * g * (2.0 * nd + occ) * 8.0, map_drivers),
+                   pmax * g * (2.0 * nd + occ) * 8.0, map_drivers + (port_driver,)),
         MemoryTerm(f"power maps [{g}, {nd}] float32", g * nd * 4.0 * 4, map_drivers),
         MemoryTerm("per-CPI tables", c * n_pairs * (2048.0 + 1024.0 * n_tgt), (cpi_driver,)),
         MemoryTerm("interpreter and libraries", 300.0 * 2**20),

@@ -79,6 +79,8 @@ class CampaignHeader(Strict):
         for j, name in enumerate(v):
             if name not in known:
                 raise FieldError(str(j), name, f"an impairment profile ({', '.join(known)})")
+            if name in v[:j]:  # a twin named twice would be one configuration, silently
+                raise FieldError(str(j), name, "each profile once (it is already in the list)")
         return v
 
     @model_validator(mode="after")
@@ -153,6 +155,8 @@ def _first_error(path: Path, exc: ValidationError, prefix: str = "") -> Manifest
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     field = prefix + ".".join(parts) if parts else prefix.rstrip(".") or "(top level)"
+    if e["type"] == "missing":  # the input is the enclosing mapping, not a value of the field
+        return ManifestError(f"{path}: {field}: missing; expected: a value (the field is required)")
     shown = "{...}" if isinstance(value, dict) else repr(list(value) if isinstance(value, tuple) else value)
     if len(shown) > 120:  # a value as long as a file is not a one-line message
         shown = shown[:100] + f"... ({len(shown)} characters)"

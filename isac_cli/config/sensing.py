@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator
 
 from .base import KeyNeutral, Strict
 
@@ -70,16 +70,31 @@ class SensingConfig(KeyNeutral):
 
     key_neutral_fields: ClassVar[tuple[str, ...]] = ("nms_image_band",)
 
-    @model_validator(mode="after")
-    def _gates(self):
-        lo, hi = self.range_gate_m
+    # one field each, so a bad value is reported against its own field (sensing.range_gate_m)
+    @field_validator("range_gate_m")
+    @classmethod
+    def _range_gate(cls, v):
+        lo, hi = v
         if not (0.0 <= lo < hi <= 10_000.0):
-            raise ValueError(f"range_gate_m {self.range_gate_m} must be (min, max) with 0 <= min < max <= 10 km")
-        for j, (plo, phi) in enumerate(self.pair_range_gates_m or ()):
+            raise ValueError("(min, max) with 0 <= min < max <= 10 km")
+        return v
+
+    @field_validator("pair_range_gates_m")
+    @classmethod
+    def _pair_gates(cls, v, info):
+        outer = info.data.get("range_gate_m")
+        if outer is None:  # range_gate_m itself failed; reported there
+            return v
+        lo, hi = outer
+        for j, (plo, phi) in enumerate(v or ()):
             if not (lo <= plo < phi <= hi):
-                raise ValueError(f"pair_range_gates_m[{j}] ({plo}, {phi}) must be (min, max) inside range_gate_m "
-                                 f"{self.range_gate_m}")
-        dlo, dhi = self.doppler_gate_mps
+                raise ValueError(f"gate {j} ({plo}, {phi}): each a (min, max) inside range_gate_m {outer}")
+        return v
+
+    @field_validator("doppler_gate_mps")
+    @classmethod
+    def _doppler_gate(cls, v):
+        dlo, dhi = v
         if dlo < 0 or (dhi is not None and dhi < dlo):
-            raise ValueError(f"doppler_gate_mps {self.doppler_gate_mps} must be (min, max) magnitudes")
-        return self
+            raise ValueError("(min, max) magnitudes with 0 <= min <= max")
+        return v

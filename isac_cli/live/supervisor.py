@@ -241,6 +241,8 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
 
     sup = Supervisor()
     with file_lock(run_dir / ".lock", on_wait=waiting):
+        if store != "sqlite":  # an unreachable store fails here, before a complete run is touched
+            _reset_store(store, run_dir, run_id)
         (run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until rewritten
         for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
             p.unlink(missing_ok=True)
@@ -248,8 +250,6 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
         if store == "sqlite":
             for suffix in ("", "-wal", "-shm"):
                 (run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
-        else:
-            _reset_store(store, run_dir, run_id)
         t0 = time.perf_counter()
         try:
             # the listening sockets are bound here and handed to their processes, so all of them
@@ -369,6 +369,21 @@ def _merge_cells(run_dir: Path, num_cells: int) -> None:
     for n, df in merge_cell_tables(per_cell).items():
         write_parquet(df, Path(run_dir) / f"{n}.parquet")
     shutil.rmtree(Path(run_dir) / ".cells", ignore_errors=True)
+
+
+def probe_store(url: str) -> None:
+    """One-line :class:`LiveError` naming ``--store`` unless its store opens (a Redis server that
+    answers, a SQLite file that can be created or opened); run before any run directory is made.
+    The in-run-directory ``sqlite`` default is always openable where the run can be written."""
+    from .store import StoreError, open_store
+
+    if url == "sqlite":
+        return
+    try:
+        open_store(url, Path("."), "probe").close()
+    except StoreError as exc:
+        msg = str(exc)
+        raise LiveError(f"--store {url}: {msg[len(url) + 2:] if msg.startswith(url + ': ') else msg}") from None
 
 
 def _reset_store(url: str, run_dir: Path, run_id: str) -> None:

@@ -2,7 +2,9 @@
 
 The run is a run directory (``tracks.parquet``, and ``run.yaml`` whose resolved configuration
 holds the ``c2`` section) or a manifest plus one (configuration, seed), whose run directory is
-where ``isac run`` put it and whose ``c2`` section is the manifest's. The file is written under a
+where ``isac run`` put it and whose ``c2`` section is the manifest's. Either way the run must be
+complete: its ``run.yaml`` intact and ``tracks.parquet`` the bytes it records (a damaged or
+altered file is one line naming it, as for every reader after ``isac run``). The file is written under a
 temporary name and renamed, so it is complete or absent.
 """
 
@@ -12,7 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ...campaign.store import read_yaml_mapping, run_id, run_id_of, write_bytes
+from ...campaign.store import (IntegrityError, read_parquet_bytes, read_verified_artifact, read_verified_record,
+                               read_yaml_mapping, run_id, run_id_of, write_bytes)
 from ...config.c2 import C2Config
 
 FORMATS = ("asterix062", "sapient")
@@ -23,28 +26,42 @@ class ExportError(ValueError):
     """Bad export input (one line, naming what is wrong)."""
 
 
-def run_from_dir(d: Path) -> tuple[Path, C2Config, str]:
-    """(run dir, its C2 configuration, run id) of a run directory; the C2 section of its
-    run.yaml when it has one, else the defaults."""
-    rec = read_yaml_mapping(d / "run.yaml") or {}
-    c2 = ((rec.get("config") or {}).get("c2")) if isinstance(rec.get("config"), dict) else None
+def run_from_dir(d: Path) -> tuple[dict, C2Config, str]:
+    """(intact run record, its C2 configuration, run id) of a run directory.
+
+    The record is read as every reader after ``isac run`` reads it (its own digest checked;
+    :func:`~isac_cli.campaign.store.read_verified_record`), under the run id it records, so a
+    run directory copied elsewhere still exports. ExportError (one line) otherwise."""
+    rec0 = read_yaml_mapping(d / "run.yaml") or {}
+    rid = None
+    if {"campaign", "configuration", "seed"} <= set(rec0):
+        try:
+            rid = run_id(str(rec0["campaign"]), str(rec0["configuration"]), int(rec0["seed"]))
+        except (TypeError, ValueError):
+            rid = None
+    try:
+        rec, _ = read_verified_record(d, rid or run_id_of(d.resolve()))
+    except IntegrityError as exc:
+        raise ExportError(f"{d}: {exc}") from None
+    c2 = rec["config"].get("c2")
     try:
         cfg = C2Config.model_validate(c2 or {})
     except ValueError as exc:
         raise ExportError(f"{d / 'run.yaml'}: config.c2: {' '.join(str(exc).split())}") from None
-    if {"campaign", "configuration", "seed"} <= set(rec):
-        rid = run_id(str(rec["campaign"]), str(rec["configuration"]), int(rec["seed"]))
-    else:
-        rid = run_id_of(d.resolve())
-    return d, cfg, rid
+    return rec, cfg, run_id(rec["campaign"], rec["configuration"], rec["seed"])
 
 
-def read_tracks(d: Path) -> pd.DataFrame:
+def read_tracks(d: Path, rec: dict) -> pd.DataFrame:
+    """The run's tracks table, its bytes checked against the sha256 ``rec`` records."""
     p = d / "tracks.parquet"
-    if not p.is_file():
-        raise ExportError(f"{p}: no tracks table (not a run directory, or the run has not been computed)")
+    if "tracks" not in rec["artifacts"]:
+        raise ExportError(f"{p}: the run records no tracks table")
     try:
-        t = pd.read_parquet(p)
+        data = read_verified_artifact(d, rec, "tracks", run_id(rec["campaign"], rec["configuration"], rec["seed"]))
+    except IntegrityError as exc:
+        raise ExportError(str(exc)) from None
+    try:
+        t = read_parquet_bytes(data)
     except Exception as exc:  # pyarrow's errors are many; any of them is an unreadable table
         raise ExportError(f"{p}: unreadable ({' '.join(str(exc).split())[:200]})") from None
     missing = [c for c in NEEDED if c not in t.columns]
@@ -70,7 +87,7 @@ def export_run(d: Path, fmt: str, out: Path, cfg: C2Config | None = None, rid: s
     """Encode run directory ``d``'s tracks to ``out`` atomically; returns the bytes written."""
     if fmt not in FORMATS:
         raise ExportError(f"--format: got {fmt!r}; expected one of {', '.join(FORMATS)}")
-    _, cfg0, rid0 = run_from_dir(d)
-    data = encode(read_tracks(d), fmt, cfg or cfg0, rid or rid0)
+    rec, cfg0, rid0 = run_from_dir(d)
+    data = encode(read_tracks(d, rec), fmt, cfg or cfg0, rid or rid0)
     write_bytes(data, out)
     return len(data)
