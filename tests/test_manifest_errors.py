@@ -525,3 +525,29 @@ def test_allow_outside_reads_a_base_elsewhere(tmp_path):
     assert runner.invoke(app, ["validate", str(p)]).exit_code == 2
     res = runner.invoke(app, ["validate", "--allow-outside", str(p)])
     assert res.exit_code == 0 and res.output.startswith(f"ok: {p}: campaign out"), res.output
+
+
+@pytest.mark.parametrize("top, base_edit, needle", [
+    # a bad value of the base: its file named, and the manifest read
+    ("extends: base.yaml\ncampaign: top\n", {"num_cpi": -3}, "{base}: num_cpi: got -3; expected: Input should be "
+     "greater than 0 (extended by {top})"),
+    # a base's configuration, inherited whole
+    ("extends: base.yaml\ncampaign: top\n", {"configurations": {"bad": {"sensing": {"range_gate_m": [9.0, 1.0]}}}},
+     "{base}: configurations.bad.sensing.range_gate_m: got [9.0, 1.0]"),
+    # the top file's own override: the top file, as before
+    ("extends: base.yaml\ncampaign: top\nconfigurations: {x: {tracker: {confirm_m: -1}}}\n", {},
+     "{top}: configurations.x.tracker.confirm_m: got -1"),
+    # overridden in the top file: the top file's value is the one at fault
+    ("extends: base.yaml\ncampaign: top\nnum_cpi: -4\n", {"num_cpi": -3}, "{top}: num_cpi: got -4"),
+])
+def test_an_error_names_the_file_of_the_extends_chain_that_states_the_value(tmp_path, top, base_edit, needle):
+    d = _smoke()
+    d.update(base_edit)
+    base = _write(tmp_path, d, "base.yaml")
+    t = tmp_path / "top.yaml"
+    t.write_text(top)
+    res = runner.invoke(app, ["validate", str(t)])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln]
+    assert len(lines) == 1 and lines[0].startswith("error: "), res.output
+    assert needle.format(base=base, top=t) in lines[0], res.output

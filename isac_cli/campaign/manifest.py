@@ -141,7 +141,55 @@ def _loc(parts) -> list[str]:
     return out
 
 
-def _first_error(path: Path, exc: ValidationError, prefix: str = "") -> ManifestError:
+def _has(d, parts: list[str]) -> bool:
+    """Whether the nested mapping / list ``d`` states the key path ``parts``."""
+    for p in parts:
+        if isinstance(d, dict) and p in d:
+            d = d[p]
+        elif isinstance(d, list) and p.isdigit() and int(p) < len(d):
+            d = d[int(p)]
+        else:
+            return False
+    return True
+
+
+def _stated_in(path: Path, parts: list[str], configuration: str | None = None) -> tuple[Path, bool]:
+    """The file of ``path``'s ``extends:`` chain that states the value at ``parts`` (the top-most
+    one: later files override their bases), so an error names where to edit; ``path`` itself when
+    no file states it (a missing field, a default). With ``configuration``, its override (in the
+    top-most file that has ``configurations``, which replace their bases' whole) is looked at first;
+    the flag says the value is stated there. Called only for an error, after :func:`_resolve` has
+    read the chain once without a problem."""
+    chain, p = [], Path(path)
+    while len(chain) <= MAX_EXTENDS:
+        try:
+            raw = read_yaml(p)
+        except ManifestError:
+            break
+        if not isinstance(raw, dict):
+            break
+        chain.append((p, raw))
+        ext = raw.get("extends")
+        if not isinstance(ext, str):
+            break
+        p = (p.parent / ext).resolve()
+    if configuration is not None:
+        for f, raw in chain:
+            if isinstance(raw.get("configurations"), dict):
+                if _has(raw["configurations"].get(configuration), parts):
+                    return f, True
+                break
+    for f, raw in chain:
+        if _has(raw, parts):
+            return f, False
+    return path, configuration is not None
+
+
+def _first_error(path: Path, exc: ValidationError, prefix: str = "", configuration: str | None = None,
+                 chain: bool = True) -> ManifestError:
+    """The first validation error as one line: file, dotted field, value found, what is expected.
+    The file is the one of the ``extends:`` chain that states the value (``chain``), and the
+    manifest read when that is a base."""
     e = exc.errors()[0]
     parts = _loc(e["loc"])
     value = e.get("input")
@@ -160,7 +208,14 @@ def _first_error(path: Path, exc: ValidationError, prefix: str = "") -> Manifest
     shown = "{...}" if isinstance(value, dict) else repr(list(value) if isinstance(value, tuple) else value)
     if len(shown) > 120:  # a value as long as a file is not a one-line message
         shown = shown[:100] + f"... ({len(shown)} characters)"
-    return ManifestError(f"{path}: {field}: got {shown}; expected: {msg}")
+    where, via = path, ""
+    if chain and parts:
+        where, in_configuration = _stated_in(path, parts, configuration)
+        if where != path:  # a base's value: name that file, and the manifest that extends it
+            via = f" (extended by {path})"
+        if not in_configuration:  # stated outside the configuration's override: its own field
+            field = ".".join(parts)
+    return ManifestError(f"{where}: {field}: got {shown}; expected: {msg}{via}")
 
 
 class Campaign:
@@ -470,7 +525,7 @@ def load_campaign(path: str | Path, memory_bytes: float | None = None, allow_out
         try:
             scene = Scene.model_validate(scene_raw)
         except ValidationError as exc:
-            raise _first_error(scene_path, exc) from None
+            raise _first_error(scene_path, exc, chain=False) from None
         for issue in checks.scene_issues(scene):
             raise ManifestError(issue.line(scene_path))
     except ManifestError as exc:
@@ -484,7 +539,7 @@ def load_campaign(path: str | Path, memory_bytes: float | None = None, allow_out
         try:
             configs[name] = RunConfig.model_validate(deep_merge(body, override))
         except ValidationError as exc:
-            raise _first_error(path, exc, prefix=f"configurations.{name}.") from None
+            raise _first_error(path, exc, prefix=f"configurations.{name}.", configuration=name) from None
         check_registries(configs[name], path, "" if not override else f"configurations.{name}.")
     _check_configs(path, body_cfg, configs, scene, memory_bytes)
     return Campaign(path, header, scene, scene_path, configs, raw)
