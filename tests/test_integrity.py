@@ -224,17 +224,28 @@ def test_figures_read_runs_verified_as_aggregate_does(aggregated):
         ax.plot(load_run(out.joinpath(*RUN)).table("detections")["excess_range_m"])
         return fig
 
+    @figure("toy_a_first", "smoke")  # drawn before the failing one (figures go in name order)
+    def _first(out, plt):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1])
+        return fig
+
     try:
         res = _run("figures", "--out", aggregated)
         assert res.exit_code == 0 and "toy_smoke_ranges" in res.output, res.output
+        figs = aggregated / "figures"
+        before = {p.name: p.stat().st_ino for p in figs.iterdir()}
         _shift_ranges(run_dir / "detections.parquet")
         res = _run("figures", "--out", aggregated)
         assert res.exit_code == 2, res.output
         [line] = [ln for ln in _lines(res.output) if not ln.startswith("skipped ")]
         assert "smoke/baseline/seed-7" in line and "detections.parquet altered since the run" in line
         assert "Traceback" not in res.output
+        # all or nothing: the figure drawn before the failure did not replace its old file
+        assert {p.name: p.stat().st_ino for p in figs.iterdir()} == before
     finally:
         FIGURES.unregister("toy_smoke_ranges")
+        FIGURES.unregister("toy_a_first")
 
 
 def test_render_tex_records_and_verifies_what_aggregate_wrote(aggregated):

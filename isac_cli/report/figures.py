@@ -8,6 +8,8 @@ skipped with a note, so a partial ``outputs/`` still draws the rest.
 
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
 from ..campaign.store import _atomic, seed_dirs
@@ -35,22 +37,37 @@ def _save(fig, out_dir: Path, name: str) -> list[Path]:
 
 
 def make_figures(out: Path, names: list[str] | None = None, log=None) -> list[Path]:
-    """Draw every registered figure (or ``names``) whose campaigns have runs."""
+    """Draw every registered figure (or ``names``) whose campaigns have runs.
+
+    All or nothing: every figure is drawn into a staging folder first and moved into
+    ``<out>/figures/`` only once all of them are drawn, so a figure that fails (a damaged run)
+    leaves the folder as it was, not half old and half new."""
     load_families()
     plt = _plt()
     out = Path(out)
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    files = []
-    for name in names or FIGURES.names():
-        f = FIGURES.get(name)
-        need = [(f.campaign, f.configuration), *f.extra]
-        lacking = [f"{c}/{k}" for c, k in need if not seed_dirs(out, c, k)]
-        if lacking:
-            if log:
-                log(f"skipped {name}: no runs of {', '.join(lacking)}")
-            continue
-        fig = f.draw(out, plt)
-        files.extend(_save(fig, fig_dir, name))
+    staging = fig_dir / f".staging-{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        staged = []
+        for name in names or FIGURES.names():
+            f = FIGURES.get(name)
+            need = [(f.campaign, f.configuration), *f.extra]
+            lacking = [f"{c}/{k}" for c, k in need if not seed_dirs(out, c, k)]
+            if lacking:
+                if log:
+                    log(f"skipped {name}: no runs of {', '.join(lacking)}")
+                continue
+            fig = f.draw(out, plt)
+            staged.extend(_save(fig, staging, name))
+            plt.close("all")
+        files = []
+        for p in staged:
+            os.replace(p, fig_dir / p.name)
+            files.append(fig_dir / p.name)
+        return files
+    finally:
         plt.close("all")
-    return files
+        shutil.rmtree(staging, ignore_errors=True)
