@@ -100,7 +100,7 @@ define read_steps
 endef
 
 # beyond the paper (issue 21): several UAVs, a crossing pair, the resolution study, the canyon
-# coverage grid, 50 random paths in each scene and the bistatic-angle sweep; 820 runs, not in
+# coverage grid, 50 random paths in each scene and the bistatic-angle sweep; 820 runs (6 min on 2 cores), not in
 # `make all`; fills outputs/tex/{multi_uav,coverage}_numbers.tex and their
 # figures, then the report
 MULTI_CAMPAIGNS := campaigns/multi_uav.yaml campaigns/crossing.yaml campaigns/resolution.yaml campaigns/coverage.yaml campaigns/random_transits.yaml campaigns/random_transits_canyon.yaml campaigns/bistatic_angle.yaml
@@ -110,7 +110,7 @@ multi: venv
 	$(read_steps)
 
 # beyond the paper (issue 22): one / two / three cells in the canyon and the flat scene, 1 and 4
-# UAVs, ideal and testbed; 380 runs, not in `make all`; fills
+# UAVs, ideal and testbed; 380 runs (6 min on 2 cores), not in `make all`; fills
 # outputs/tex/multicell_numbers.tex and the figures multicell_gdop, multicell_cells, then the report
 MULTICELL_CAMPAIGNS := campaigns/multicell.yaml campaigns/multicell_flat.yaml
 .PHONY: multicell
