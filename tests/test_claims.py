@@ -171,3 +171,31 @@ def test_os_cfar_rule_needs_a_strict_winner_at_a_counted_level():
     assert v == cl.FAILS and "no nominal level" in m
     v, m = run(0.02, 0.03, 0.01, level="em2")           # per seed 20 / 30 / 10 at 1e-2, none below: read there
     assert v == cl.HOLDS and "at nominal 0.01" in m
+
+
+def _multistatic(finals: dict, rmse: dict):
+    """The three cells of the altitude claim, one row per seed (final altitude and height RMSE)."""
+    t = []
+    for conf, alts in finals.items():
+        for s, h in zip(SEEDS, alts):
+            t += rows("multistatic", conf, {"final_altitude_m": h, "height_rmse_m": rmse[conf]}, seeds=(s,))
+    tidy, configs = tables(extra=t)
+    configs["multistatic"] = {conf: cfg(IDEAL) for conf in finals}
+    return tidy, configs
+
+
+def test_altitude_pinning_is_scored_on_the_cross_seed_spread_not_the_rmse():
+    """The text's observability signal is the final altitude's spread over seeds; its planar array
+    improves the height RMSE "by roughly a third" only, which a rule on the RMSE at 0.5x would fail."""
+    rmse = {"ula_1ue": 15.0, "ula_2ue": 12.0, "upa_1ue": 10.0}           # 0.8x and 0.67x: RMSE barely moves
+    wander = [20.0, 55.0, 90.0]                                          # sd 35 m: unobservable
+    v, m = verdicts(*_multistatic({"ula_1ue": wander, "ula_2ue": [54.0, 55.0, 56.0],
+                                   "upa_1ue": [48.9, 49.1, 49.3]}, rmse))
+    assert v["altitude"] == cl.HOLDS and "final altitude sd ULA/1 UE 35.0 m" in m["altitude"], m["altitude"]
+    # a second UE that still wanders by more than half the baseline's spread: not pinned
+    v, m = verdicts(*_multistatic({"ula_1ue": wander, "ula_2ue": [36.0, 55.0, 74.0],   # sd 19 > 17.5
+                                   "upa_1ue": [48.9, 49.1, 49.3]}, rmse))
+    assert v["altitude"] == cl.FAILS, m["altitude"]
+    v, _ = verdicts(*_multistatic({"ula_1ue": wander, "ula_2ue": [38.0, 55.0, 72.0],   # sd 17 <= 17.5
+                                   "upa_1ue": [48.9, 49.1, 49.3]}, rmse))
+    assert v["altitude"] == cl.HOLDS
