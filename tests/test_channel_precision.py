@@ -84,4 +84,5 @@ def test_estimates_carry_the_double_precision_channel_to_float32_rounding():
     assert np.sqrt(em.tone_noise_var()) > 1e2 * 16 * EPS32 * scale
     # the estimate is that channel plus its noise, whose variance is the link budget's
     noise = front.estimates[0] - expect
-    assert np.mean(np.abs(noise) ** 2) == pytest.approx(em.tone_noise_var(), rel=0.05)
+    # |n|^2 of a circular complex Gaussian is exponential: the sample mean's relative sd is 1/sqrt(n)
+    assert np.mean(np.abs(noise) ** 2) == pytest.approx(em.tone_noise_var(), rel=5 / np.sqrt(noise.size))

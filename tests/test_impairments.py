@@ -176,7 +176,8 @@ def test_emulator_applies_the_mechanisms_before_noise():
     st = imp.occasion_state(em1.cfg.impairments, 5, 0, c, em1.occasion_times(c), em1.t_srs)
     expect = imp.apply_occasion_state(h0, st, em1.pairs[0].tone_hz)
     noise = h1 - expect
-    assert np.mean(np.abs(noise) ** 2) == pytest.approx(em1.tone_noise_var(), rel=0.05)
+    # |n|^2 of a circular complex Gaussian is exponential: the sample mean's relative sd is 1/sqrt(n)
+    assert np.mean(np.abs(noise) ** 2) == pytest.approx(em1.tone_noise_var(), rel=5 / np.sqrt(noise.size))
 
 
 # -- profiles: named parameter sets with a source for every parameter ------------------------------

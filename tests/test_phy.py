@@ -140,7 +140,8 @@ def test_closed_form_pfa_on_exponential_noise(kind):
             det = cf.os_detect(p, rows, w, cf.os_rank(w), alpha)
         fa += det.sum()
         tested += det.size
-    assert fa / tested == pytest.approx(pfa, rel=0.25)
+    # binomial tolerance for the cells tested (4.5 sd: ~4 % of 722 expected false alarms)
+    assert abs(fa / tested - pfa) <= 4.5 * np.sqrt(pfa * (1 - pfa) / tested)
 
 
 def test_go_closed_form_pfa():
@@ -217,20 +218,27 @@ def test_margin_export_realized_pfa_and_calibration():
     from isac_cli.phy.pipeline import calibration_offset_db, realized_pfa
 
     phy = pipeline(export_margins=True, cfar={"kind": "os", "threshold_mode": "closed_form", "pfa": 1e-2})
-    counts = 0
-    for seed in range(4):
-        h = synth([], static_amp=10.0, seed=100 + seed)
-        _, diag = phy.process(h, 0, 0, 0.0)
-        counts = counts + diag["_margin_hist"]
-    n = counts.sum()
+
+    def margins(seeds):
+        counts = 0
+        for seed in seeds:
+            h = synth([], static_amp=10.0, seed=seed)
+            _, diag = phy.process(h, 0, 0, 0.0)
+            counts = counts + diag["_margin_hist"]
+        return counts
+
+    learn, check = margins(range(100, 104)), margins(range(104, 108))  # disjoint noise draws
+    n = check.sum()
     assert n == 4 * len(phy.rows) * 128
     # 4-port chi2(8) cells are not single-look exponential: the closed form misses the rate
-    pfa_closed = realized_pfa(counts, phy.alpha)
+    pfa_closed = realized_pfa(check, phy.alpha)
     assert pfa_closed < 0.5e-2
-    off = calibration_offset_db(counts, phy.alpha, 1e-2)
+    # the offset learned on one half attains the nominal rate on the other (out of sample), to
+    # within a binomial tolerance widened for the cells' shared reference windows (x2 in sd)
+    off = calibration_offset_db(learn, phy.alpha, 1e-2)
     assert off < 0
-    pfa_cal = realized_pfa(counts, phy.alpha * 10 ** (off / 10))
-    assert pfa_cal == pytest.approx(1e-2, rel=0.1)
+    pfa_cal = realized_pfa(check, phy.alpha * 10 ** (off / 10))
+    assert abs(pfa_cal - 1e-2) <= 2 * 4.5 * np.sqrt(1e-2 * (1 - 1e-2) / n)
 
 
 @pytest.mark.parametrize("kind", ["ca", "os", "go"])

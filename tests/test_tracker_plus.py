@@ -193,8 +193,10 @@ def test_jpda_absorbs_a_multi_detection_cpi_without_respawning():
     # lives on the duplicates
     assert hung.track.nunique() >= 2 and (hung[hung.status == "confirmed"].groupby("cpi").size() == 2).sum() > 10
     assert jpda.track.nunique() == 1
-    # the second returns were used, not ignored: the track's rank-1 updates are its best guess some of the time
-    assert len(jpda) == len(CPIS) and jpda.detection.max() <= 1
+    # the second returns were used, not ignored: without them the JPDA state is not the same
+    alone = _track(det[det["rank"] == 0], id_policy="unique", associator="jpda")
+    assert len(jpda) == len(alone) == len(CPIS)
+    assert np.abs(jpda.x_m.to_numpy() - alone.x_m.to_numpy()).max() > 0.5  # [m]
 
 
 def test_spawn_suppression_gates_new_tracks_on_the_predicted_track():
