@@ -328,3 +328,26 @@ def test_stage_bench_puts_every_stage_beside_a_floor():
             assert row["met"] is (row["unit_median_ms"] <= ABS_TARGETS_MS[name])
         else:
             assert row["met"] is (None if TARGETS[name] is None else row["ratio_median"] <= TARGETS[name])
+
+
+def test_alternate_ratios_are_per_round_on_a_fake_clock(monkeypatch):
+    """On a clock the functions advance by known amounts, `alternate` reports the medians of each
+    side and the min / median / max of the per-round ratio (not the ratio of the medians), and
+    MET follows the median ratio against the stage's target."""
+    from isac_cli.bench import stages
+
+    now = [0.0]
+    monkeypatch.setattr(stages.time, "perf_counter", lambda: now[0])
+    stage_s, floor_s = [2.0, 3.0, 8.0, 1.0], [1.0, 3.0, 2.0, 1.0]  # rounds 1..4 [s]
+    seqs = {"s": iter([9.0, *stage_s]), "f": iter([9.0, *floor_s])}  # each after one untimed warm-up
+
+    def tick(k):
+        now[0] += next(seqs[k])
+
+    name = next(n for n, t in stages.TARGETS.items() if t is not None and n not in stages.ABS_TARGETS_MS)
+    [row] = stages.alternate([stages.Pair(name, lambda: tick("s"), lambda: tick("f"), "fake")], repeat=4)
+    ratios = np.array(stage_s) / np.array(floor_s)                  # 2, 1, 4, 1
+    assert row["ratio_min"] == pytest.approx(1.0) and row["ratio_max"] == pytest.approx(4.0)
+    assert row["ratio_median"] == pytest.approx(1.5)                # the medians' ratio would be 2.5 / 1.5
+    assert row["stage_ms"] == pytest.approx(2500.0) and row["floor_ms"] == pytest.approx(1500.0)
+    assert row["met"] is bool(np.median(ratios) <= stages.TARGETS[name])

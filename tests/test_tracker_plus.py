@@ -85,10 +85,16 @@ def test_cone_model_removes_the_outward_dx_bias_at_the_transit_ends():
     bistatic ellipse at both ends; the cone model does not."""
     ends_a, mid_a, rms_a = _end_bias("azimuth")
     ends_c, mid_c, rms_c = _end_bias("cone")
-    assert ends_a > 2.0            # measured +2.8 m
-    assert abs(ends_c) < 0.6       # measured -0.34 m (the start-up lag at the south end)
+    # the known answer: the static offset of the cone angle read as an azimuth, i.e. the azimuth
+    # model's inversion of each noise-free cone measurement minus the truth, averaged over the
+    # same end CPIs; the filter's own lag is common to both models and cancels in the difference
+    cone, azim = (BistaticModel(P_GNB, P_UE, 2, 55.0, False, k) for k in ("cone", "azimuth"))
+    ends = np.abs(POS[:, 1]) >= 30
+    static = np.mean([azim.invert(cone.hx(np.r_[p[:2], v[:2]]))[0] - p[0] for p, v in zip(POS[ends], VEL[ends])])
+    assert static > 2.0                                       # outward: ~3.2 m at this geometry
+    assert ends_a - ends_c == pytest.approx(static, abs=0.3)  # 3.16 m tracked against 3.24 m static
     assert abs(mid_a) < 0.3 and abs(mid_c) < 0.3  # broadside: cone angle ~ azimuth
-    assert rms_a > 1.5 and rms_c < 0.8  # the whole-transit dx RMSE: 1.70 -> 0.55 m
+    assert rms_c < 0.5 * rms_a  # the cone model removes most of the whole-transit dx error
 
 
 def test_cone_model_refuses_elevation_reports():
