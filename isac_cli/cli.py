@@ -333,7 +333,7 @@ def aggregate(out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root h
 def render_tex(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/."),
     templates: Optional[Path] = typer.Option(None, "--templates", help="Folder of *.tex.j2 templates, beside the "
-                                             "families' own [default: ./templates, else the project's templates/]"),
+                                             "families' own (default: ./templates if present, else the project's)."),
     allow_missing: bool = typer.Option(False, "--allow-missing", help="Exit 0 even if some macros are undetermined "
                                        "(otherwise exit 1; the files are written either way)."),
     profile: str = typer.Option("testbed", "--profile", help="Impairment profile to render (ideal | testbed, or a "
@@ -782,8 +782,8 @@ def signatures(
 @app.command()
 def report(
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root holding metrics/, figures/, runs/."),
-    templates: Optional[Path] = typer.Option(None, "--templates", help="Folder of *.tex.j2 templates "
-                                             "[default: ./templates, else the project's templates/]."),
+    templates: Optional[Path] = typer.Option(None, "--templates", help="Folder of *.tex.j2 templates (default: "
+                                             "./templates if present, else the project's)."),
     reference: Optional[Path] = typer.Option(None, "--reference", help="A folder of reference numbers files (*.tex), "
                                              "e.g. the paper's: shown beside ours with the tolerance verdict."),
     rel_tol: float = typer.Option(0.1, "--rel-tol", help="Relative tolerance of the reference comparison; the "
