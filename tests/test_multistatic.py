@@ -214,7 +214,17 @@ def test_ground_echo_arrives_from_the_image_direction(flat_scene):
     assert np.degrees(el) == pytest.approx(-np.degrees(np.arctan2(pos[0, 2] + P_GNB[2], np.hypot(d[0], d[1]))), abs=0.05)
     assert np.degrees(az) == pytest.approx(np.degrees(np.arctan2(d[1], d[0])), abs=0.05)
     direct = em.true_channel(0)[0]
-    assert 0.05 < np.abs(h).mean() / np.abs(direct).mean() < 1.0  # |Gamma_TE| of dry ground, < 1
+    # the known answer: |Gamma_TE| at the specular incidence times the gNB leg's spreading ratio
+    # d_direct / d_image (the UE leg is common), Gamma_TE = (cos - sqrt(eps - sin^2)) / (cos + sqrt(eps - sin^2))
+    from isac_cli.channel.materials import complex_permittivity
+
+    g, zg = em.rx.centre_m, flat_scene.ground.z_m
+    g_img = np.array([g[0], g[1], 2 * zg - g[2]])
+    d_dir, d_img = np.linalg.norm(pos[0] - g), np.linalg.norm(pos[0] - g_img)
+    cos_i = (pos[0, 2] + g[2] - 2 * zg) / d_img
+    root = np.sqrt(complex_permittivity(flat_scene.ground.material, em.carrier_hz) - (1 - cos_i**2))
+    gamma_te = abs((cos_i - root) / (cos_i + root))
+    assert np.abs(h).mean() / np.abs(direct).mean() == pytest.approx(gamma_te * d_dir / d_img, rel=0.01)
 
 
 def test_rescale_elevation_is_a_mis_stated_row_spacing():
