@@ -326,7 +326,12 @@ def test_agc_arms_do_not_share_the_gain(flat_scene):
     Zadoff-Chu SRS symbol) lower the running-peak AGC gain by ~11 dB."""
     d = _arms(flat_scene, "agc")
     gi, gl = d[0.0]["cpi"]["output_gain_db"], d[10.0]["cpi"]["output_gain_db"]
-    assert gi - gl > 8.0
+    # the AGC law, gain = headroom x full scale / running peak: the loaded arm's running peak is its
+    # PUSCH peak, the idle arm's its SRS peak (its own PUSCH-over-SRS ratio is negative), so the gap is
+    # the loaded stream's PUSCH-over-SRS peak ratio, less the occasions before the running peak
+    # reaches it (the reported gain is the mean over occasions)
+    peak_gap_db = d[10.0]["cpi"]["pusch_peak_over_srs_db"] - max(0.0, d[0.0]["cpi"]["pusch_peak_over_srs_db"])
+    assert peak_gap_db > 8.0 and gi - gl == pytest.approx(peak_gap_db, abs=0.5)  # 11.77 against 11.83 dB
     assert d[10.0]["cpi"]["quant_noise_rel_db"] - d[0.0]["cpi"]["quant_noise_rel_db"] == pytest.approx(gi - gl, abs=0.5)
     assert d[0.0]["cpi"]["clipped_samples"] == d[10.0]["cpi"]["clipped_samples"] == 0
 
