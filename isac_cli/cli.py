@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import functools
 import inspect
@@ -173,6 +174,33 @@ def validate(
         line = (f"estimate over the {len(manifests)} files: ~{format_seconds(total_all)} on one core, peak "
                 f"~{format_bytes(process_peak_bytes(everything))} per run process")
         typer.echo(f"# {line}" if show else line)
+
+
+def _probe_listen(option: str, host: str, port: int) -> None:
+    """One line naming ``option``, exit 2, unless (host, port) can be listened on now (checked
+    before any process starts or any run directory is touched; port 0 is any free port)."""
+    import socket
+
+    try:
+        socket.create_server((host, port)).close()
+    except OSError as exc:
+        _fail(f"error: {option} {host}:{port}: cannot listen there ({exc.strerror or exc})")
+
+
+@contextlib.contextmanager
+def _term_as_interrupt():
+    """Inside the block SIGTERM raises KeyboardInterrupt in the main thread, so a command that
+    starts processes stops them on `kill` as on Ctrl-C; the previous handler is restored after."""
+    import signal
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def _check_selection(files, camps, configuration, seed) -> None:
@@ -544,7 +572,7 @@ def live(
     try:
         check_options(transport, pace, payload, store)
         if dashboard:
-            parse_listen(dashboard)
+            _probe_listen("--dashboard", *parse_listen(dashboard))
         probe_store(store)
     except LiveError as exc:
         _fail(f"error: {exc}")
@@ -569,14 +597,15 @@ def live(
         if named in TRANSPORTS and named != transport:
             _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {named} "
                   f"(got --transport {transport})")
-    for conf, s in runs:
-        try:
-            run_live(c, conf, s, out, transport=transport, pace=pace, payload=payload, store=store,
-                     dashboard=dashboard, info=lambda m: typer.echo(m, err=True), c2=c2)
-        except LiveError as exc:
-            _fail(f"error: live: {exc}", 1)
-        except KeyboardInterrupt:
-            raise typer.Exit(130)
+    with _term_as_interrupt():  # a SIGTERM stops the processes as Ctrl-C does, and says so
+        for conf, s in runs:
+            try:
+                run_live(c, conf, s, out, transport=transport, pace=pace, payload=payload, store=store,
+                         dashboard=dashboard, info=lambda m: typer.echo(m, err=True), c2=c2)
+            except LiveError as exc:
+                _fail(f"error: live: {exc}", 1)
+            except KeyboardInterrupt:
+                raise typer.Exit(130)
     from .campaign.pooled import plan_pooled
 
     for pj in plan_pooled(c, out):  # the campaign's pooled nodes, once all its runs are complete
@@ -678,7 +707,7 @@ def c2_stub(
 ):
     """A minimal SAPIENT C2 node (extra `c2`): answers Registrations, validates and logs every message; Ctrl-C stops."""
     host, sep, port = listen.rpartition(":")
-    if not sep or not host or not port.isdigit() or int(port) > 65535:
+    if not sep or not host or not (port.isascii() and port.isdigit()) or int(port) > 65535:
         _fail(f"error: --listen {listen!r}: expected HOST:PORT, e.g. 127.0.0.1:5020")
     try:
         from .live.c2.stub import C2Stub

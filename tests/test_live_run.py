@@ -496,3 +496,71 @@ def test_an_unusable_store_leaves_a_complete_run_untouched(batch, tmp_path, stor
     fresh = tmp_path / "fresh"
     r = _isac("live", SMOKE, "--pace", "max", "--store", store, "--out", fresh, timeout=60)
     assert r.returncode == 2 and not fresh.exists(), r.stderr
+
+
+def _children_of_run(out: Path) -> list[int]:
+    """Pids of live processes whose command line names ``out`` (their spec carries the run dir)."""
+    pids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().decode(errors="replace")
+            except OSError:
+                continue
+            if "isac_cli.live.node" in cmd and str(out) in cmd:
+                pids.append(int(d.name))
+    return pids
+
+
+@pytest.mark.parametrize("delay_s", [1.0, 2.0])
+def test_sigterm_to_the_launcher_leaves_no_process_behind(tmp_path, delay_s):
+    """`kill` of `isac live` while its processes start (or stream): every one of them stops, also one
+    still importing when the launcher goes (it watches the launcher's pid, not its parent of then)."""
+    out = tmp_path / "out"
+    p = subprocess.Popen([*ISAC, "live", SMOKE, "--pace", "radio", "--out", str(out)], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay_s)
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=60)
+    deadline = time.monotonic() + 20.0  # a child notices within 0.25 s, then exits within 3 s
+    while _children_of_run(out) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = _children_of_run(out)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"processes left behind: {left}"
+    assert not (out / "runs" / "smoke" / "baseline" / "seed-7" / "run.yaml").exists()
+
+
+def test_a_child_whose_launcher_is_gone_before_it_watches_exits():
+    """The launcher's pid comes in the environment: a child that reaches its watch only after the
+    launcher died (re-parented, e.g. to pid 1) still sees it gone and exits, instead of waiting for
+    its start-up timeout."""
+    from isac_cli.live.proc import LAUNCHER_PID_VARIABLE
+
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # a pid that is no longer this child's parent
+    code = "from isac_cli.live.proc import install_signals; install_signals(); import time; time.sleep(60)"
+    child = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT,
+                             env={**os.environ, LAUNCHER_PID_VARIABLE: str(gone.pid)})
+    try:
+        assert child.wait(timeout=20) == 1  # noticed within 0.25 s, then 3 s for its own stop
+    finally:
+        if child.poll() is None:
+            child.kill()
+
+
+def test_a_dashboard_address_in_use_is_refused_before_anything_starts(batch, tmp_path):
+    """--dashboard on a port another socket holds: one line, exit 2, before the processes start,
+    so a complete run in --out keeps its record."""
+    out = tmp_path / "out"
+    d = out / "runs" / "smoke" / "baseline" / "seed-7"
+    shutil.copytree(batch, d)
+    before = (d / "run.yaml").read_bytes()
+    with socket.create_server(("127.0.0.1", 0)) as held:
+        port = held.getsockname()[1]
+        r = _isac("live", SMOKE, "--pace", "max", "--dashboard", f"127.0.0.1:{port}", "--out", out, timeout=60)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln]
+    assert len(lines) == 1 and lines[0].startswith(f"error: --dashboard 127.0.0.1:{port}: cannot listen there"), r.stderr
+    assert (d / "run.yaml").read_bytes() == before

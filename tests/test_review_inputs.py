@@ -215,3 +215,12 @@ def test_templates_default_from_any_directory(tmp_path, monkeypatch):
     (tmp_path / "templates").mkdir()
     assert _templates(None) == Path("templates")
     assert _templates(tmp_path / "x") == tmp_path / "x"
+
+
+@pytest.mark.parametrize("port", ["²", "٣"])
+def test_a_port_of_non_ascii_digits_is_refused(tmp_path, port):
+    """str.isdigit() holds for '²' (int() then raised a traceback) and '٣' (read as port 3)."""
+    pytest.importorskip("fastapi")
+    res = runner.invoke(app, ["dashboard", "--run", str(tmp_path), "--listen", f"127.0.0.1:{port}"])
+    _one_line_exit_2(res)
+    assert "expected HOST:PORT" in res.output, res.output

@@ -6,12 +6,16 @@ exit status is 0 for a clean end (including SIGTERM), 1 after a one-line error o
 
 from __future__ import annotations
 
+import signal
 import sys
 
 ROLES = ("ric", "gnb", "xapp", "dashboard")
 
 
 def main(argv: list[str] | None = None) -> int:
+    # Ctrl-C is the launcher's (it stops every process with SIGTERM): ignored from the first
+    # line, so a terminal's SIGINT to the group cannot break a child in its imports
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 2 or argv[0] not in ROLES:
         print(f"usage: python -m isac_cli.live.node {{{','.join(ROLES)}}} SPEC_JSON", file=sys.stderr)

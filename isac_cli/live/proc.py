@@ -103,8 +103,13 @@ class Stop(Exception):
     """Raised in the main thread by SIGTERM."""
 
 
+#: environment variable naming the ``isac live`` launcher's pid to every process it starts
+LAUNCHER_PID_VARIABLE = "ISAC_LIVE_LAUNCHER_PID"
+
+
 def install_signals(on_term=None) -> threading.Event:
-    """SIGINT ignored, SIGTERM sets the returned event (and calls ``on_term``); exit if orphaned."""
+    """SIGINT ignored, SIGTERM sets the returned event (and calls ``on_term``); exit if orphaned
+    (the launcher, named by :data:`LAUNCHER_PID_VARIABLE`, is no longer the parent)."""
     stop = threading.Event()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -114,7 +119,7 @@ def install_signals(on_term=None) -> threading.Event:
             on_term()
 
     signal.signal(signal.SIGTERM, term)
-    parent = os.getppid()
+    parent = int(os.environ.get(LAUNCHER_PID_VARIABLE) or os.getppid())
 
     def watch():
         while not stop.is_set():

@@ -33,7 +33,7 @@ from pathlib import Path
 
 from ..campaign.store import INCOMPLETE
 from . import admission
-from .proc import PACES, TRANSPORTS, Spec
+from .proc import LAUNCHER_PID_VARIABLE, PACES, TRANSPORTS, Spec
 
 ROLE_ORDER = ("ric", "gnb", "xapp", "dashboard")
 ADMITTED = ("ric", "gnb", "xapp")  # the roles whose processes hold the run secret (live.admission)
@@ -82,7 +82,9 @@ class Supervisor:
 
     def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = (), name: str | None = None) -> Child:
         """Start one process of ``role``, known as ``name`` (default: the role)."""
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        # the child watches this pid, not its parent at the time it gets there: a launcher that dies
+        # during the child's imports would otherwise be recorded as pid 1 and never missed
+        env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHER_PID_VARIABLE: str(os.getpid())})
         secret_fds: tuple[int, ...] = ()
         if role in ADMITTED:
             secret_fds = (admission.hand_over(self.secret),)
@@ -208,7 +210,7 @@ def check_options(transport: str, pace: str, payload: str, store: str) -> None:
 
 def parse_listen(addr: str) -> tuple[str, int]:
     host, sep, port = addr.rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 <= int(port) < 65536:
+    if not sep or not host or not (port.isascii() and port.isdigit()) or not 0 <= int(port) < 65536:
         raise LiveError(f"--dashboard {addr!r}: expected HOST:PORT, e.g. 127.0.0.1:8000")
     return host, int(port)
 
