@@ -564,3 +564,15 @@ def test_a_dashboard_address_in_use_is_refused_before_anything_starts(batch, tmp
     lines = [ln for ln in r.stderr.strip().splitlines() if ln]
     assert len(lines) == 1 and lines[0].startswith(f"error: --dashboard 127.0.0.1:{port}: cannot listen there"), r.stderr
     assert (d / "run.yaml").read_bytes() == before
+
+
+def test_following_a_complete_batch_run_reads_it_and_writes_nothing_there(batch):
+    """`isac dashboard --follow --run <batch run>` used to create an empty live.sqlite in the run
+    directory, which every later playback then preferred (an empty run)."""
+    pytest.importorskip("fastapi")
+    from isac_cli.live.dashboard import open_source
+
+    before = sorted(p.name for p in batch.iterdir())
+    src = open_source(batch, live=True)
+    assert sorted(p.name for p in batch.iterdir()) == before  # no store created
+    assert src.meta()["run_id"] == "smoke/baseline/seed-7" and src.meta()["transport"] == "batch"

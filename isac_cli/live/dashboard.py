@@ -319,11 +319,11 @@ def open_source(run_dir: Path | None = None, store: str | None = None, run_id: s
     d = Path(run_dir)
     if (d / SQLITE_NAME).exists():
         return Source(SqliteStore(d / SQLITE_NAME, "sqlite"), live)
-    if live:
+    if (d / "run.yaml").exists():  # a complete batch run: its artifacts (following it waits for nothing)
+        return Source(store_from_artifacts(d), live)
+    if live:  # a live run about to start: the store it will write, to wait on
         return Source(SqliteStore(d / SQLITE_NAME, "sqlite"), live)
-    if not (d / "run.yaml").exists():
-        raise FileNotFoundError(f"{d}: not a run directory (no run.yaml, no {SQLITE_NAME})")
-    return Source(store_from_artifacts(d), live)
+    raise FileNotFoundError(f"{d}: not a run directory (no run.yaml, no {SQLITE_NAME})")
 
 
 CPI_QUERY = re.compile(r"-?[0-9]{1,9}")
