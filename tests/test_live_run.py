@@ -479,6 +479,7 @@ def test_ctrl_c_stops_every_process(tmp_path):
 
 @pytest.mark.parametrize("store, needle", [
     ("sqlite:///proc/no/such/track.db", "cannot open the SQLite track store"),
+    ("sqlite:///tmp/isac-no-such-dir-4f2a/track.db", "no such directory /tmp/isac-no-such-dir-4f2a"),
     ("redis://127.0.0.1:1/0", "cannot reach the Redis track store"),
 ])
 def test_an_unusable_store_leaves_a_complete_run_untouched(batch, tmp_path, store, needle):
@@ -496,6 +497,7 @@ def test_an_unusable_store_leaves_a_complete_run_untouched(batch, tmp_path, stor
     fresh = tmp_path / "fresh"
     r = _isac("live", SMOKE, "--pace", "max", "--store", store, "--out", fresh, timeout=60)
     assert r.returncode == 2 and not fresh.exists(), r.stderr
+    assert not Path("/tmp/isac-no-such-dir-4f2a").exists()  # a mistyped store path makes no folders
 
 
 def _children_of_run(out: Path) -> list[int]:

@@ -116,6 +116,9 @@ class SqliteStore(TrackStore):
 
     def __init__(self, path: Path, url: str):
         self.path, self.url = Path(path), url
+        if url != "sqlite" and not self.path.parent.is_dir():  # a typo in sqlite:///PATH makes no folders
+            raise StoreError(f"{self.path}: cannot open the SQLite track store (no such directory "
+                             f"{self.path.parent}; expected a file in an existing directory)")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.db = sqlite3.connect(str(self.path), timeout=10.0, isolation_level=None, check_same_thread=False)
