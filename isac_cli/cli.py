@@ -141,13 +141,10 @@ def validate(
 
     everything: list = []  # (configuration, cost, scene) of every file: `isac run` of them shares one pool
     total_all = 0.0
-    named: dict[str, Path] = {}
+    loaded: list = []
     for i, m in enumerate(manifests):
         c = _load(m, allow_outside)
-        if c.name in named:  # each file is valid alone; `isac run` of both refuses the pair
-            typer.echo(f"warning: {m}: campaign {c.name!r} is also the campaign of {named[c.name]}; one `isac run` "
-                       "of both is refused (their runs would land in one directory)", err=True)
-        named.setdefault(c.name, m)
+        loaded.append(c)
         seeds = len(c.header.seeds)
         lines = [f"ok: {m}: campaign {c.name}, {len(c.configs)} configuration(s) x {seeds} seed(s)"]
         costs = {name: estimate_cost(cfg) for name, cfg in c.configs.items()}
@@ -170,6 +167,11 @@ def validate(
             typer.echo(yaml.safe_dump(c.raw, sort_keys=False, allow_unicode=True).rstrip("\n"))
         else:
             typer.echo("\n".join(lines))
+    twice = _repeated_campaign(manifests, loaded)
+    if twice:  # each file is valid alone; `isac run` of both refuses the pair
+        f, name, first = twice
+        typer.echo(f"warning: {f}: campaign {name!r} is also the campaign of {first}; one `isac run` "
+                   "of both is refused (their runs would land in one directory)", err=True)
     if len(manifests) > 1:  # one `isac run` of all of them: its workers take runs of every file
         line = (f"estimate over the {len(manifests)} files: ~{format_seconds(total_all)} on one core, peak "
                 f"~{format_bytes(process_peak_bytes(everything))} per run process")
@@ -215,12 +217,21 @@ def _check_selection(files, camps, configuration, seed) -> None:
     for x in seed or []:
         if x not in seeds:
             _fail(f"error: {where}: --seed: got {x}; expected one of {seeds}")
+    twice = _repeated_campaign(files, camps)
+    if twice:
+        f, name, first = twice
+        _fail(f"error: {f}: campaign: got {name!r}, also the campaign of {first}; expected distinct "
+              "campaign names (runs land in outputs/runs/<campaign>/)")
+
+
+def _repeated_campaign(files, camps) -> tuple[Path, str, Path] | None:
+    """(file, campaign name, the earlier file of that name) of the first campaign given twice."""
     seen: dict[str, Path] = {}
     for f, c in zip(files, camps):
         if c.name in seen:
-            _fail(f"error: {f}: campaign: got {c.name!r}, also the campaign of {seen[c.name]}; expected distinct "
-                  "campaign names (runs land in outputs/runs/<campaign>/)")
+            return f, c.name, seen[c.name]
         seen[c.name] = f
+    return None
 
 
 def _select_runs(manifest: Path, c, configuration, seed) -> list[tuple[str, int]]:

@@ -145,10 +145,10 @@ def range_dft_factors(num_tones: int, num_range: int, range_bins: np.ndarray,
 @lru_cache(maxsize=16)
 def _range_dft_factors(num_tones: int, num_range: int, bins_bytes: bytes,
                        window: str | None) -> tuple[np.ndarray, np.ndarray] | None:
-    from threadpoolctl import threadpool_limits
+    from ..determinism import one_thread
 
     f = range_dft_matrix(num_tones, num_range, np.frombuffer(bins_bytes, np.int64), np.complex128, window)
-    with threadpool_limits(limits=1):
+    with one_thread():
         u, sv, vh = np.linalg.svd(f, full_matrices=False)
     rank = int(np.count_nonzero(sv > RANGE_DFT_RTOL * sv[0]))
     if 2 * rank * (f.shape[0] + f.shape[1]) > f.shape[0] * f.shape[1]:

@@ -51,13 +51,13 @@ def run_from_dir(d: Path) -> tuple[dict, C2Config, str]:
     return rec, cfg, run_id(rec["campaign"], rec["configuration"], rec["seed"])
 
 
-def read_tracks(d: Path, rec: dict) -> pd.DataFrame:
-    """The run's tracks table, its bytes checked against the sha256 ``rec`` records."""
+def read_tracks(d: Path, rec: dict, rid: str) -> pd.DataFrame:
+    """The tracks table of run ``rid`` at ``d``, its bytes checked against the sha256 ``rec`` records."""
     p = d / "tracks.parquet"
     if "tracks" not in rec["artifacts"]:
         raise ExportError(f"{p}: the run records no tracks table")
     try:
-        data = read_verified_artifact(d, rec, "tracks", run_id(rec["campaign"], rec["configuration"], rec["seed"]))
+        data = read_verified_artifact(d, rec, "tracks", rid)
     except IntegrityError as exc:
         raise ExportError(str(exc)) from None
     try:
@@ -88,6 +88,6 @@ def export_run(d: Path, fmt: str, out: Path, cfg: C2Config | None = None, rid: s
     if fmt not in FORMATS:
         raise ExportError(f"--format: got {fmt!r}; expected one of {', '.join(FORMATS)}")
     rec, cfg0, rid0 = run_from_dir(d)
-    data = encode(read_tracks(d, rec), fmt, cfg or cfg0, rid or rid0)
+    data = encode(read_tracks(d, rec, rid0), fmt, cfg or cfg0, rid or rid0)
     write_bytes(data, out)
     return len(data)
