@@ -75,6 +75,7 @@ app = _Typer(add_completion=False, no_args_is_help=True,
                   help="UL-SRS bistatic ISAC reproduction pipeline: channel -> gNB sensing -> xApp tracker.")
 
 OUT_DEFAULT = Path("outputs")
+MAX_PARALLEL = 16  # isac live --parallel: runs sharing one CPI period
 
 
 def _fail(msg: str, code: int = 2):
@@ -556,20 +557,27 @@ def live(
     seed: Optional[list[int]] = typer.Option(None, "--seed", "-s", help="Only these seeds."),
     out: Path = typer.Option(OUT_DEFAULT, "--out", help="Output root (runs/ goes below it, as for `isac run`)."),
     pace: str = typer.Option("radio", "--pace", help="radio (one CPI per T_CPI = 640 ms), max, or a period in seconds (0 to 3600)."),
-    transport: str = typer.Option("e2", "--transport", help="e2 (RIC INDICATIONs via the RIC), queue (direct "
-                                                            "gNB -> xApp path) or both (tracker fed by E2)."),
+    transport: str = typer.Option("auto", "--transport", help="e2 (RIC INDICATIONs via the RIC), queue (direct "
+                                                              "gNB -> xApp path), both (tracker fed by E2), or auto: "
+                                                              "the one a configuration is named for (e2, queue, both "
+                                                              "and their profile twins), else e2."),
     payload: str = typer.Option("plain", "--payload", help="E2SM-SENS payload: plain (SM-SENS report) or asn1."),
     store: str = typer.Option("sqlite", "--store", help="Track store: sqlite (in the run directory), sqlite:///PATH or redis://HOST:PORT/DB."),
     dashboard: Optional[str] = typer.Option(None, "--dashboard", help="Also serve the dashboard at HOST:PORT "
                                                                       "(kept up after the run until Ctrl-C)."),
     c2: Optional[list[str]] = typer.Option(None, "--c2", help="Also send the tracks to this C2 sink "
                                                               "(sapient://HOST:PORT or asterix://HOST:PORT; repeatable)."),
+    parallel: int = typer.Option(1, "--parallel", min=1, max=MAX_PARALLEL,
+                                 help="Run up to N of the selected runs at once, each in its own 1/N of the CPI "
+                                      "period: all start up first, then every stream starts on one common epoch, "
+                                      "so they share the host only where one run's per-CPI work exceeds its slot "
+                                      "(warned, and counted in its record)."),
 ):
     """Run the live sensing plane: gNB, RIC relay and xApp processes on loopback sockets (extra `live`).
 
-    Each selected (configuration, seed) runs in turn and lands where `isac run` puts it, with the
-    same artifacts plus latency.parquet; a configuration named e2, queue or both must be run with
-    that --transport.
+    Each selected (configuration, seed) runs in turn (or --parallel at once, time-slotted) and
+    lands where `isac run` puts it, with the same artifacts plus latency.parquet; a configuration
+    named e2, queue or both runs with that transport.
     """
     _check_cfar_backend()
     try:
@@ -581,7 +589,10 @@ def live(
     except ImportError as exc:
         _fail(f"error: isac live needs the live extra: pip install 'isac[live]' ({exc.name} missing)")
     try:
-        check_options(transport, pace, payload, store)
+        check_options("e2" if transport == "auto" else transport, pace, payload, store)
+        if parallel > 1 and pace == "max":
+            raise LiveError("--parallel needs a paced stream (--pace radio or a period): at --pace max there is "
+                            "no period to share")
         if dashboard:
             _probe_listen("--dashboard", *parse_listen(dashboard))
         probe_store(store)
@@ -600,19 +611,30 @@ def live(
         _fail(f"error: --dashboard shows one run; {len(runs)} selected (pick one with -c and -s)")
     from .live.proc import TRANSPORTS
 
+    transports = {}
     for conf, _ in runs:
-        if c.configs[conf].cells and transport != "e2":
-            _fail(f"error: --transport {transport}: configuration {conf!r} has {1 + len(c.configs[conf].cells)} "
-                  "cells, which stream over E2 only (one E2 node per cell); the direct queue serves one gNB")
         named = conf.split("_")[0]  # a profile twin (e2_testbed) keeps its base's transport
-        if named in TRANSPORTS and named != transport:
+        t = transports[conf] = (named if named in TRANSPORTS else "e2") if transport == "auto" else transport
+        if c.configs[conf].cells and t != "e2":
+            _fail(f"error: --transport {t}: configuration {conf!r} has {1 + len(c.configs[conf].cells)} "
+                  "cells, which stream over E2 only (one E2 node per cell); the direct queue serves one gNB")
+        if named in TRANSPORTS and named != t:
             _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {named} "
-                  f"(got --transport {transport})")
+                  f"(got --transport {t})")
+    from .live.supervisor import LiveRun, run_parallel
+
+    say = lambda m: typer.echo(m, err=True)  # noqa: E731
     with _term_as_interrupt():  # a SIGTERM stops the processes as Ctrl-C does, and says so
-        for conf, s in runs:
+        for k in range(0, len(runs), parallel):
+            group = runs[k:k + parallel]
             try:
-                run_live(c, conf, s, out, transport=transport, pace=pace, payload=payload, store=store,
-                         dashboard=dashboard, info=lambda m: typer.echo(m, err=True), c2=c2)
+                if len(group) == 1:
+                    conf, s = group[0]
+                    run_live(c, conf, s, out, transport=transports[conf], pace=pace, payload=payload, store=store,
+                             dashboard=dashboard, info=say, c2=c2)
+                else:
+                    run_parallel([LiveRun(c, conf, s, out, transports[conf], pace, payload, store, None, say, c2,
+                                          slot=i, num_slots=len(group)) for i, (conf, s) in enumerate(group)])
             except LiveError as exc:
                 _fail(f"error: live: {exc}", 1)
             except KeyboardInterrupt:

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import heapq
 import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -373,6 +374,70 @@ def batches(jobs: list) -> list[list]:
     return [b for b in (first, rest, last) if b]
 
 
+def dependency_graph(jobs: list) -> tuple[list, list[frozenset]]:
+    """The jobs of :func:`batches` (leaders carrying their sensing siblings) with, per job, the
+    indices of the jobs it must wait for: a run whose sensing node another run computes waits
+    for that run only, and a pooled node for the runs it reads; every other run is free.
+
+    Returns ``(jobs, deps)``; ``deps[i]`` only names indices below ``i``. The pool starts each
+    job as soon as its own dependencies are done (:func:`_run_jobs`), instead of waiting for a
+    whole batch: a batch's slowest run no longer holds the other workers idle."""
+    out: list = []
+    deps: list[frozenset] = []
+    computed_by: dict[str, int] = {}  # sensing key -> index of the run that computes it
+    leader: dict[str, int] = {}  # channel key -> index of the run that emulates it
+    run_at: dict[str, int] = {}
+    pooled = []
+    for j in jobs:
+        if not isinstance(j, RunJob):
+            pooled.append(j)
+            continue
+        k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
+        if k in computed_by:
+            deps.append(frozenset({computed_by[k]}))
+        else:
+            ck = channel_key(j.cfg, j.scene, j.seed)
+            if ck in leader:  # another sensing of a channel a free run emulates: it computes this one too
+                i = leader[ck]
+                out[i] = dataclasses.replace(out[i], sensing_siblings=(*out[i].sensing_siblings,
+                                                                       (k, (j.cfg.scenario(), j.cfg.sensing))))
+                computed_by[k] = i
+                deps.append(frozenset({i}))
+            else:
+                leader[ck] = computed_by[k] = len(out)
+                deps.append(frozenset())
+        run_at[j.run_id] = len(out)
+        out.append(j)
+    for pj in pooled:
+        deps.append(frozenset(run_at[r.run_id] for r in getattr(pj, "runs", ()) if r.run_id in run_at))
+        out.append(pj)
+    return out, deps
+
+
+def _job_seconds(job) -> float:
+    """The scheduler's weight of a job [s]: the cost model's run time (:func:`~.checks.estimate_cost`)
+    for a run that computes sensing, with one more sensing per sibling; the tracker only for a run
+    whose sensing is another's; a nominal second for a pooled node."""
+    if not isinstance(job, RunJob):
+        return 1.0
+    from .checks import estimate_cost
+
+    return estimate_cost(job.cfg).seconds * (1 + 0.5 * len(job.sensing_siblings))
+
+
+def priorities(jobs: list, deps: list[frozenset]) -> list[float]:
+    """Each job's longest path to the end of the graph [s] (its own weight plus that of its
+    heaviest chain of dependants): the pool starts the ready job with the longest one first, so
+    the long chains begin early and the cheap leaves fill the tail (list scheduling by bottom
+    level). Weights are :func:`_job_seconds`; followers that reuse a sensing node weigh ~nothing."""
+    w = [(_job_seconds(j) if not d or not isinstance(j, RunJob) else 0.05) for j, d in zip(jobs, deps)]
+    level = list(w)
+    for i in range(len(jobs) - 1, -1, -1):  # deps point backwards: dependants are later
+        for d in deps[i]:
+            level[d] = max(level[d], w[d] + level[i])
+    return level
+
+
 def _abort_pool(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and terminate the workers (they unwind on SIGTERM)."""
     main = threading.current_thread() is threading.main_thread()
@@ -473,18 +538,36 @@ def _run_jobs(jobs, num_jobs, force, on_done, on_nodes, in_process):
         with _sigint_blocked():
             pool = ProcessPoolExecutor(max_workers=num_jobs, mp_context=ctx, initializer=_worker_init,
                                        initargs=(os.getpid(),))
-        fresh: frozenset = frozenset()
-        for batch in batches(jobs):
-            with _sigint_blocked():  # submit() spawns the workers
-                futs = [pool.submit(_execute_star, (j, force, fresh)) for j in batch]
-            for f in as_completed(futs):
+        graph, deps = dependency_graph(jobs)
+        level = priorities(graph, deps)
+        waiting = [set(d) for d in deps]
+        dependants: list[list[int]] = [[] for _ in graph]
+        for i, d in enumerate(deps):
+            for k in d:
+                dependants[k].append(i)
+        ready = [(-level[i], i) for i, d in enumerate(waiting) if not d]
+        heapq.heapify(ready)
+        fresh: set = set()  # the nodes this invocation computed (a forced run does not redo them)
+        running: dict = {}
+        while ready or running:
+            while ready and len(running) < num_jobs:  # one job per worker: the choice stays ours
+                i = heapq.heappop(ready)[1]
+                with _sigint_blocked():  # submit() spawns the workers
+                    running[pool.submit(_execute_star, (graph[i], force, frozenset(fresh)))] = i
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for f in finished:
+                i = running.pop(f)
                 j, status, counts = f.result()
+                fresh |= _keys_of(graph[i])
                 results.append((j, status))
                 if on_nodes:
                     on_nodes(counts)
                 if on_done:
                     on_done(j, status)
-            fresh = frozenset().union(*(_keys_of(j) for j in batch)) if batch else fresh
+                for k in dependants[i]:
+                    waiting[k].discard(i)
+                    if not waiting[k]:
+                        heapq.heappush(ready, (-level[k], k))
     except BaseException:
         if pool is not None:
             _abort_pool(pool)

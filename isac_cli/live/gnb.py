@@ -333,10 +333,16 @@ def main(spec: Spec) -> int:
                 raise TimeoutError(f"no receiver for transport {spec.transport!r} within {spec.start_timeout_s:g} s")
             changed.wait(0.1)
             changed.clear()
-        log(f"stream starts: {src.num_cpi} CPI(s) x {src.num_pairs} pair(s)"
-            + (f" of cell {spec.cell}" if spec.num_cells > 1 else "") + f", transport {spec.transport}, pace {spec.pace}")
         period = spec.period_s(src.t_cpi)
-        t_start = time.monotonic()
+        if spec.num_slots:  # concurrent runs: every stream starts on the launcher's common epoch, in its slot
+            say("armed")
+            t_start = _wait_go(stop, spec.start_timeout_s) + spec.slot_offset_s(src.t_cpi)
+        else:
+            t_start = time.monotonic()
+        log(f"stream starts: {src.num_cpi} CPI(s) x {src.num_pairs} pair(s)"
+            + (f" of cell {spec.cell}" if spec.num_cells > 1 else "") + f", transport {spec.transport}, pace {spec.pace}"
+            + (f", slot {spec.slot + 1} of {spec.num_slots} ({spec.slot_offset_s(src.t_cpi) * 1e3:.0f} ms into "
+               "each period)" if spec.num_slots else ""))
         for c in range(src.num_cpi):
             if stop.is_set():
                 raise Stop()
@@ -345,6 +351,8 @@ def main(spec: Spec) -> int:
             t_s = src.t_s(c)
             got = src.channel(c)
             _wait_until(t_start + (c + 1) * period, stop)
+            if c == 0:
+                first_ns = time.monotonic_ns()  # the stream's phase on the host clock (slotted runs' check)
             if got is None:  # lost whole: an empty report per pair, flagged
                 for k in range(src.num_pairs):
                     rep = DetectionReport(int(round(t_s * 1e6)), src.pair_offset + k, ())
@@ -374,6 +382,7 @@ def main(spec: Spec) -> int:
             else:
                 _write_artifacts(Path(spec.run_dir), {"truth": truth, **src.tables()})
         say(f"done sent_e2={agent.sent if agent else 0} sent_queue={queue.sent if queue else 0} "
+            + (f"first_ns={first_ns} " if src.num_cpi else "") +
             f"startup_ms={int(round(startup_ms))}")
         # keep serving E2 (the xApp's SUBSCRIPTION DELETE) until the supervisor stops us
         while not stop.is_set():
@@ -411,6 +420,30 @@ def _emit(spec: Spec, agent, queue, src: SensingSource, report, hdr: e2sm.Indica
     for s in sends:
         s()
     return plain, enc_ms
+
+
+def _wait_go(stop: threading.Event, timeout_s: float) -> float:
+    """The common epoch [s, CLOCK_MONOTONIC] from the launcher's ``go EPOCH_NS`` line on stdin."""
+    import sys
+
+    got: list[str] = []
+    arrived = threading.Event()
+
+    def read():
+        got.append(sys.stdin.readline())
+        arrived.set()
+
+    threading.Thread(target=read, daemon=True, name="go").start()
+    deadline = time.monotonic() + timeout_s
+    while not arrived.wait(0.05):
+        if stop.is_set():
+            raise Stop()
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no go from the launcher within {timeout_s:g} s of being armed")
+    words = got[0].split()
+    if len(words) != 2 or words[0] != "go" or not words[1].isdigit():
+        raise ValueError(f"expected 'go EPOCH_NS' from the launcher on stdin, got {got[0].strip()!r}")
+    return int(words[1]) / 1e9
 
 
 def _wait_until(t: float, stop: threading.Event) -> None:

@@ -43,6 +43,12 @@ class Spec:
     num_cells: int = 1           # E2 nodes of the run (one gNB process per cell); the RIC admits these only
     cell: int = 0                # a gNB process: the cell it drives
     start_timeout_s: float = 60.0
+    #: time slots of the CPI period shared by concurrent runs (``isac live --parallel``): 0, the
+    #: stream starts when its receivers are up; N >= 1, the gNB says ``armed`` and waits for the
+    #: launcher's ``go EPOCH_NS`` (CLOCK_MONOTONIC) on stdin, and CPI c then ends at
+    #: EPOCH + slot * period / N + (c + 1) * period
+    slot: int = 0
+    num_slots: int = 0
     write_artifacts: bool = True
     campaign: str = ""
     config: dict | None = None   # the resolved RunConfig (the supervisor validated the manifest once)
@@ -71,6 +77,10 @@ class Spec:
     @property
     def uses_queue(self) -> bool:
         return self.transport in ("queue", "both")
+
+    def slot_offset_s(self, t_cpi: float) -> float:
+        """Where this run's slot starts in the CPI period [s] (0 without slots)."""
+        return self.slot * self.period_s(t_cpi) / self.num_slots if self.num_slots else 0.0
 
     def period_s(self, t_cpi: float) -> float:
         """Seconds between CPIs: T_CPI at radio pace, 0 at max pace, or the given period."""

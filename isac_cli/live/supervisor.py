@@ -18,6 +18,7 @@ after 5 s) and leaves the run incomplete (no run.yaml).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -51,6 +52,7 @@ class Child:
     lines: queue_mod.Queue = field(default_factory=queue_mod.Queue)
     last_err: str = ""
     done: bool = False
+    armed: bool = False  # a slotted gNB waiting for its go line
     stopping: bool = False
     summary: dict = field(default_factory=dict)
 
@@ -80,8 +82,10 @@ class Supervisor:
 
         self.err = emit
 
-    def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = (), name: str | None = None) -> Child:
-        """Start one process of ``role``, known as ``name`` (default: the role)."""
+    def start(self, role: str, spec: Spec, pass_fds: tuple[int, ...] = (), name: str | None = None,
+              stdin: bool = False) -> Child:
+        """Start one process of ``role``, known as ``name`` (default: the role); ``stdin``: a pipe
+        the launcher writes to (:meth:`send`), else none."""
         # the child watches this pid, not its parent at the time it gets there: a launcher that dies
         # during the child's imports would otherwise be recorded as pid 1 and never missed
         env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHER_PID_VARIABLE: str(os.getpid())})
@@ -91,7 +95,7 @@ class Supervisor:
             spec = replace(spec, extra={**spec.extra, "secret_fd": secret_fds[0]})
         try:
             p = subprocess.Popen([sys.executable, "-m", "isac_cli.live.node", role, spec.to_json()],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.PIPE if stdin else subprocess.DEVNULL, text=True,
                                  bufsize=1, env=env, pass_fds=(*pass_fds, *secret_fds))
         finally:
             for fd in secret_fds:
@@ -142,6 +146,14 @@ class Supervisor:
                 if line is not None and line.split()[:1] == ["done"]:
                     ch.done = True
                     ch.summary = dict(kv.split("=", 1) for kv in line.split()[1:])
+                elif line == "armed":
+                    ch.armed = True
+
+    def send(self, name: str, line: str) -> None:
+        """One line to the stdin of the process ``name`` (started with ``stdin=True``)."""
+        ch = self.children[name]
+        ch.proc.stdin.write(line + "\n")
+        ch.proc.stdin.flush()
 
     def check(self) -> None:
         """Raise :class:`LiveError` naming the first process that ended on its own badly."""
@@ -215,6 +227,201 @@ def parse_listen(addr: str) -> tuple[str, int]:
     return host, int(port)
 
 
+class LiveRun:
+    """One (configuration, seed) of a campaign run live, in steps a launcher can interleave with
+    other runs' (:func:`run_parallel`): :meth:`spawn` (lock, clean, start the processes),
+    :meth:`wait_up` (every ``ready`` line), :meth:`go` (slotted runs: the common epoch),
+    :meth:`poll` until it returns True, :meth:`finish` (stop, count, record); :meth:`close`
+    always. ``slot``/``num_slots``: its share of the CPI period (:attr:`~.proc.Spec.num_slots`)."""
+
+    def __init__(self, camp, configuration: str, seed: int, out: Path, transport: str = "e2", pace: str = "radio",
+                 payload: str = "plain", store: str = "sqlite", dashboard: str | None = None, info=None,
+                 c2: list[str] | None = None, slot: int = 0, num_slots: int = 0):
+        self.info = info or (lambda m: print(m, file=sys.stderr, flush=True))
+        check_options(transport, pace, payload, store)
+        self.camp, self.configuration, self.seed, self.out = camp, configuration, int(seed), out
+        self.transport, self.pace, self.payload, self.store, self.c2 = transport, pace, payload, store, c2
+        self.listen = parse_listen(dashboard) if dashboard else None
+        self.run_dir = _run_dir(out, camp.name, configuration, seed)
+        from ..campaign.store import run_id as _run_id
+
+        self.run_id = _run_id(camp.name, configuration, seed)
+        self.num_cells = len(camp.configs[configuration].cell_list)
+        if self.num_cells > 1 and transport != "e2":
+            raise LiveError(f"--transport {transport}: a run with {self.num_cells} cells streams over E2 only (one E2 "
+                            "node per cell); the direct queue serves one gNB")
+        if num_slots and pace == "max":
+            raise LiveError("--parallel needs a paced stream (--pace radio or a period): at --pace max there is "
+                            "no period to share")
+        self.slot, self.num_slots = int(slot), int(num_slots)
+        self.spec = Spec.for_run(camp, configuration, seed, self.run_dir, transport=transport, pace=pace,
+                                 payload=payload, store=store, num_cells=self.num_cells, slot=self.slot,
+                                 num_slots=self.num_slots)
+        self.gnbs = gnb_names(self.num_cells)
+        # concurrent runs' process lines interleave: each carries its run's name
+        tag = f"[{configuration}/seed-{self.seed}] "
+        self.sup = Supervisor(err=(lambda m: self.info(tag + m)) if num_slots else None)
+        self.url = None
+        self._stack = contextlib.ExitStack()
+
+    @property
+    def period_ms(self) -> float:
+        """The stream's CPI period [ms]."""
+        return self.spec.period_s(float(self.camp.configs[self.configuration].numerology().cpi_s)) * 1e3
+
+    def spawn(self) -> None:
+        """Take the run's lock, remove what a previous attempt left, start every process."""
+        def waiting():
+            self.info(f"run {self.run_id}: being computed by another process; waiting")
+
+        run_dir, store, spec, sup = self.run_dir, self.store, self.spec, self.sup
+        self._stack.enter_context(file_lock(run_dir / ".lock", on_wait=waiting))
+        if store != "sqlite":  # an unreachable store fails here, before a complete run is touched
+            _reset_store(store, run_dir, self.run_id)
+        (run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until rewritten
+        for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
+            p.unlink(missing_ok=True)
+        shutil.rmtree(run_dir / ".cells", ignore_errors=True)
+        if store == "sqlite":
+            for suffix in ("", "-wal", "-shm"):
+                (run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
+        self.t0 = time.perf_counter()
+        # the listening sockets are bound here and handed to their processes, so all of them
+        # start at once and every port is known before anyone connects
+        socks = {"e2": socket.create_server((spec.host, 0)), "xapp": socket.create_server((spec.host, 0))}
+        if spec.uses_queue:
+            socks["queue"] = socket.create_server((spec.host, 0))
+        ports = {k: s.getsockname()[1] for k, s in socks.items()}
+        spec = self.spec = replace(spec, ric_e2_port=ports["e2"], ric_xapp_port=ports["xapp"],
+                                   gnb_queue_port=ports.get("queue", 0))
+        fds = {k: s.fileno() for k, s in socks.items()}
+        go = self.num_slots > 0  # the gNBs read their go line on stdin
+        try:
+            sup.start("ric", replace(spec, extra={"fds": {"e2": fds["e2"], "xapp": fds["xapp"]}}),
+                      (fds["e2"], fds["xapp"]))
+            rd = {"rdmaps": True} if self.listen else {}  # heat-maps for the operator display
+            sup.start("gnb", replace(spec, extra={**rd, **({"fds": {"queue": fds["queue"]}} if "queue" in fds else {})}),
+                      (fds["queue"],) if "queue" in fds else (), stdin=go)
+            for k, name in enumerate(self.gnbs[1:], start=1):  # further cells: E2 only
+                sup.start("gnb", replace(spec, cell=k, extra=rd), name=name, stdin=go)
+            sup.start("xapp", replace(spec, extra={**spec.extra, "c2": list(self.c2)}) if self.c2 else spec)  # --c2 sinks
+            if self.listen:
+                dspec = replace(spec, extra={"listen": f"{self.listen[0]}:{self.listen[1]}", "live": True})
+                sup.start("dashboard", dspec)
+        finally:
+            for s in socks.values():
+                s.close()
+
+    def wait_up(self) -> None:
+        """Every process's ``ready`` line (the dashboard's URL said)."""
+        sup = self.sup
+        for role in ("ric", *self.gnbs, "xapp", "dashboard"):
+            if role in sup.children:
+                ready = sup.wait_ready(sup.children[role])
+                if role == "dashboard":
+                    self.url = ready.get("url")
+                    self.info(f"live: dashboard at {self.url}")
+        self.info(f"live: {self.run_id}: RIC, " + (f"{self.num_cells} gNBs (one E2 node per cell)" if self.num_cells > 1
+                                                  else "gNB")
+                  + f" and xApp up (transport {self.transport}, pace {self.pace}, payload {self.payload}, "
+                  f"store {self.store})" + (f", slot {self.slot + 1} of {self.num_slots}" if self.num_slots else ""))
+
+    @property
+    def armed(self) -> bool:
+        """Every gNB waits for its go (slotted runs): its receivers are up."""
+        self.sup.check()
+        self.sup.poll_lines()
+        return all(self.sup.children[g].armed for g in self.gnbs)
+
+    def go(self, epoch_ns: int) -> None:
+        """Start the slotted stream: CPI c ends at ``epoch_ns`` + slot + (c + 1) periods."""
+        self.epoch_ns = int(epoch_ns)
+        for g in self.gnbs:
+            self.sup.send(g, f"go {self.epoch_ns}")
+
+    def poll(self) -> bool:
+        """True once the xApp has tracked the stream and exited and every gNB is done."""
+        sup = self.sup
+        sup.check()
+        sup.poll_lines()
+        x = sup.children["xapp"]
+        return x.done and all(sup.children[g].done for g in self.gnbs) and x.proc.poll() is not None
+
+    def finish(self) -> Path:
+        """Stop the gNBs and the RIC, count, check the slot, write the record; the run directory."""
+        sup, camp, configuration, run_dir = self.sup, self.camp, self.configuration, self.run_dir
+        codes = sup.stop([*self.gnbs, "ric"])
+        bad = {r: c for r, c in codes.items() if c != 0}
+        if bad:
+            raise LiveError("; ".join(f"{r} (pid {sup.children[r].pid}) {_status(c)} when stopped"
+                                      for r, c in bad.items()))
+        counts = _read_counts(run_dir)
+        first_ns = sup.children["gnb"].summary.pop("first_ns", None)  # cell 0's first CPI on the host clock
+        for g in self.gnbs:  # summed over the cells' gNBs
+            sup.children[g].summary.pop("first_ns", None)
+            for k, v in sup.children[g].summary.items():
+                counts[f"gnb_{k}"] = counts.get(f"gnb_{k}", 0) + int(v)
+        if self.num_cells > 1:
+            counts["e2_nodes"] = self.num_cells
+            _merge_cells(run_dir, self.num_cells)
+        num_cpi = int(camp.configs[configuration].resolved_num_cpi)
+        # complete only when every CPI the gNB sent was tracked and nothing else arrived
+        why = [] if counts.get("cpis_tracked") == num_cpi else \
+            [f"{counts.get('cpis_tracked')} of the {num_cpi} CPIs the gNB sent were tracked"]
+        if counts.get("reports_rejected"):  # something not of the gNB's stream reached the xApp
+            why.append(f"{counts['reports_rejected']} report(s) out of sequence rejected")
+        live_rec = {"transport": self.transport, "pace": self.pace, "payload": self.payload, "store": self.store,
+                    "framing": "TCP loopback, 4-byte length prefix (no SCTP on this host)", **counts,
+                    "wall_s": round(time.perf_counter() - self.t0, 3)}
+        if self.num_slots:
+            slot_ms = self.period_ms / self.num_slots
+            busy = slot_busy_ms(run_dir)
+            over = [int(c) for c, b in busy.items() if b > slot_ms]
+            live_rec.update({"slot": self.slot, "num_slots": self.num_slots, "slot_ms": round(slot_ms, 3),
+                             # when CPI 0's sensing began after the common epoch: one period plus the slot's offset
+                             "first_cpi_after_epoch_ms": (round((int(first_ns) - self.epoch_ns) / 1e6, 3)
+                                                          if first_ns is not None else None),
+                             "slot_busy_max_ms": round(float(max(busy.values(), default=0.0)), 3),
+                             "slot_overruns": len(over)})
+            if over:
+                self.info(f"live: warning: {self.run_id}: {len(over)} of {len(busy)} CPI(s) kept the host busy "
+                          f"longer than the {slot_ms:.0f} ms slot (longest {max(busy.values()):.0f} ms, CPI "
+                          f"{max(busy, key=busy.get)}): the parallel streams may have overlapped there")
+        if why:
+            live_rec[INCOMPLETE] = "; ".join(why)
+        _write_record(camp, configuration, self.seed, run_dir, live_rec)
+        if why:
+            raise LiveError(f"{self.run_id} incomplete ({live_rec[INCOMPLETE]}); its record says so and "
+                            "`isac run` recomputes it")
+        self.info(f"live: {self.run_id} complete in {time.perf_counter() - self.t0:.1f} s: "
+                  f"{counts.get('cpis_tracked')} CPI(s) tracked, {counts.get('indications_received')} RIC "
+                  f"INDICATION(s) and {counts.get('queue_received')} queue report(s) received; artifacts in {run_dir}")
+        return run_dir
+
+    def hold_dashboard(self) -> None:
+        """Keep the dashboard serving after the run until Ctrl-C."""
+        self.info(f"live: dashboard still serving at {self.url}; Ctrl-C to stop it")
+        try:
+            while True:
+                self.sup.check()
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            self.info("live: dashboard stopped")
+
+    def interrupted(self) -> None:
+        running = [r for r, c in self.sup.children.items() if c.proc.poll() is None]
+        self.sup.stop()
+        self.info(f"interrupted: stopped {', '.join(running) or 'nothing (all had ended)'}; run {self.run_id} left "
+                  "incomplete (no run.yaml)")
+
+    def close(self) -> None:
+        """Stop whatever still runs and release the run's lock."""
+        try:
+            self.sup.stop()
+        finally:
+            self._stack.close()
+
+
 def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e2", pace: str = "radio",
              payload: str = "plain", store: str = "sqlite", dashboard: str | None = None, info=None,
              keep_dashboard: bool = True, c2: list[str] | None = None) -> Path:
@@ -223,127 +430,82 @@ def run_live(camp, configuration: str, seed: int, out: Path, transport: str = "e
     Raises :class:`LiveError` (one line) when a process fails; KeyboardInterrupt after stopping
     every process (the run is then incomplete).
     """
-    info = info or (lambda m: print(m, file=sys.stderr, flush=True))
-    check_options(transport, pace, payload, store)
-    listen = parse_listen(dashboard) if dashboard else None
-    run_dir = _run_dir(out, camp.name, configuration, seed)
-    from ..campaign.store import run_id as _run_id
+    run = LiveRun(camp, configuration, seed, out, transport, pace, payload, store, dashboard, info, c2)
+    try:
+        run.spawn()
+        run.wait_up()
+        while not run.poll():
+            time.sleep(0.05)
+        run_dir = run.finish()
+        if run.listen and keep_dashboard:
+            run.hold_dashboard()
+        return run_dir
+    except KeyboardInterrupt:
+        run.interrupted()
+        raise
+    finally:
+        run.close()
 
-    run_id = _run_id(camp.name, configuration, seed)
-    num_cells = len(camp.configs[configuration].cell_list)
-    if num_cells > 1 and transport != "e2":
-        raise LiveError(f"--transport {transport}: a run with {num_cells} cells streams over E2 only (one E2 node "
-                        "per cell); the direct queue serves one gNB")
-    spec = Spec.for_run(camp, configuration, seed, run_dir, transport=transport, pace=pace, payload=payload,
-                        store=store, num_cells=num_cells)
-    gnbs = gnb_names(num_cells)
 
-    def waiting():
-        info(f"run {run_id}: being computed by another process; waiting")
+#: the launcher's lead between the last gNB armed and the common epoch [s] (the go lines' delivery)
+GO_LEAD_S = 0.2
 
-    sup = Supervisor()
-    with file_lock(run_dir / ".lock", on_wait=waiting):
-        if store != "sqlite":  # an unreachable store fails here, before a complete run is touched
-            _reset_store(store, run_dir, run_id)
-        (run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until rewritten
-        for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
-            p.unlink(missing_ok=True)
-        shutil.rmtree(run_dir / ".cells", ignore_errors=True)
-        if store == "sqlite":
-            for suffix in ("", "-wal", "-shm"):
-                (run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
-        t0 = time.perf_counter()
-        try:
-            # the listening sockets are bound here and handed to their processes, so all of them
-            # start at once and every port is known before anyone connects
-            socks = {"e2": socket.create_server((spec.host, 0)), "xapp": socket.create_server((spec.host, 0))}
-            if spec.uses_queue:
-                socks["queue"] = socket.create_server((spec.host, 0))
-            ports = {k: s.getsockname()[1] for k, s in socks.items()}
-            spec = replace(spec, ric_e2_port=ports["e2"], ric_xapp_port=ports["xapp"],
-                           gnb_queue_port=ports.get("queue", 0))
-            fds = {k: s.fileno() for k, s in socks.items()}
-            try:
-                sup.start("ric", replace(spec, extra={"fds": {"e2": fds["e2"], "xapp": fds["xapp"]}}),
-                          (fds["e2"], fds["xapp"]))
-                rd = {"rdmaps": True} if listen else {}  # heat-maps for the operator display
-                sup.start("gnb", replace(spec, extra={**rd, **({"fds": {"queue": fds["queue"]}} if "queue" in fds else {})}),
-                          (fds["queue"],) if "queue" in fds else ())
-                for k, name in enumerate(gnbs[1:], start=1):  # further cells: E2 only
-                    sup.start("gnb", replace(spec, cell=k, extra=rd), name=name)
-                sup.start("xapp", replace(spec, extra={**spec.extra, "c2": list(c2)}) if c2 else spec)  # --c2 sinks
-                url = None
-                if listen:
-                    dspec = replace(spec, extra={"listen": f"{listen[0]}:{listen[1]}", "live": True})
-                    sup.start("dashboard", dspec)
-            finally:
-                for s in socks.values():
-                    s.close()
-            for role in ("ric", *gnbs, "xapp", "dashboard"):
-                if role in sup.children:
-                    ready = sup.wait_ready(sup.children[role])
-                    if role == "dashboard":
-                        url = ready.get("url")
-                        info(f"live: dashboard at {url}")
-            info(f"live: {run_id}: RIC, " + (f"{num_cells} gNBs (one E2 node per cell)" if num_cells > 1 else "gNB")
-                 + f" and xApp up (transport {transport}, pace {pace}, payload {payload}, store {store})")
-            while True:
-                sup.check()
-                sup.poll_lines()
-                x = sup.children["xapp"]
-                if x.done and all(sup.children[g].done for g in gnbs) and x.proc.poll() is not None:
-                    break
-                time.sleep(0.05)
-            codes = sup.stop([*gnbs, "ric"])
-            bad = {r: c for r, c in codes.items() if c != 0}
-            if bad:
-                raise LiveError("; ".join(f"{r} (pid {sup.children[r].pid}) {_status(c)} when stopped"
-                                          for r, c in bad.items()))
-            counts = _read_counts(run_dir)
-            for g in gnbs:  # summed over the cells' gNBs
-                for k, v in sup.children[g].summary.items():
-                    counts[f"gnb_{k}"] = counts.get(f"gnb_{k}", 0) + int(v)
-            if num_cells > 1:
-                counts["e2_nodes"] = num_cells
-                _merge_cells(run_dir, num_cells)
-            num_cpi = int(camp.configs[configuration].resolved_num_cpi)
-            # complete only when every CPI the gNB sent was tracked and nothing else arrived
-            why = [] if counts.get("cpis_tracked") == num_cpi else \
-                [f"{counts.get('cpis_tracked')} of the {num_cpi} CPIs the gNB sent were tracked"]
-            if counts.get("reports_rejected"):  # something not of the gNB's stream reached the xApp
-                why.append(f"{counts['reports_rejected']} report(s) out of sequence rejected")
-            live_rec = {"transport": transport, "pace": pace, "payload": payload, "store": store,
-                        "framing": "TCP loopback, 4-byte length prefix (no SCTP on this host)", **counts,
-                        "wall_s": round(time.perf_counter() - t0, 3)}
-            if why:
-                live_rec[INCOMPLETE] = "; ".join(why)
-            _write_record(camp, configuration, seed, run_dir, live_rec)
-            if why:
-                raise LiveError(f"{run_id} incomplete ({live_rec[INCOMPLETE]}); its record says so and "
-                                "`isac run` recomputes it")
-            info(f"live: {run_id} complete in {time.perf_counter() - t0:.1f} s: {counts.get('cpis_tracked')} CPI(s) "
-                 f"tracked, {counts.get('indications_received')} RIC INDICATION(s) and "
-                 f"{counts.get('queue_received')} queue report(s) received; artifacts in {run_dir}")
-            if listen and keep_dashboard:
-                info(f"live: dashboard still serving at {url}; Ctrl-C to stop it")
-                try:
-                    while True:
-                        sup.check()
-                        time.sleep(0.2)
-                except KeyboardInterrupt:
-                    info("live: dashboard stopped")
-            return run_dir
-        except LiveError:
-            sup.stop()
-            raise
-        except KeyboardInterrupt:
-            running = [r for r, c in sup.children.items() if c.proc.poll() is None]
-            sup.stop()
-            info(f"interrupted: stopped {', '.join(running) or 'nothing (all had ended)'}; run {run_id} left "
-                 "incomplete (no run.yaml)")
-            raise
-        finally:
-            sup.stop()
+
+def run_parallel(runs: list[LiveRun]) -> list[Path]:
+    """Run ``runs`` at once, each in its slot of the CPI period (``LiveRun(..., slot=k,
+    num_slots=len(runs))``): every process of every run is started and up, and every gNB's
+    receivers are, before the common epoch, so no run's start-up lands in another's stream; from
+    then on run k's CPI c ends at epoch + k T/N + (c + 1) T. While each run's per-CPI work (channel
+    emulation of the next CPI, sensing, transport, tracking) fits in T/N, the streams never share
+    the host; a run whose work did not is warned about and counted in its record
+    (``slot_overruns``). Returns the run directories; on a failure or Ctrl-C every run is stopped."""
+    periods = {r.period_ms for r in runs}
+    if len(periods) > 1:
+        raise LiveError("--parallel: the runs' CPI periods differ (" + ", ".join(f"{r.run_id} {r.period_ms:g} ms"
+                                                                            for r in runs) + "); one period is shared")
+    try:
+        for r in runs:
+            r.spawn()
+        for r in runs:
+            r.wait_up()
+        deadline = time.monotonic() + max(r.spec.start_timeout_s for r in runs)
+        while not all(r.armed for r in runs):
+            if time.monotonic() > deadline:
+                raise LiveError("not every gNB had its receivers within the start timeout: "
+                                + ", ".join(r.run_id for r in runs if not r.armed))
+            time.sleep(0.01)
+        epoch = time.monotonic_ns() + int(GO_LEAD_S * 1e9)
+        for r in runs:
+            r.go(epoch)
+        pending = list(runs)
+        out = {}
+        while pending:
+            for r in [r for r in pending if r.poll()]:
+                out[r.run_id] = r.finish()
+                pending.remove(r)
+            time.sleep(0.02)
+        return [out[r.run_id] for r in runs]
+    except KeyboardInterrupt:
+        for r in runs:
+            r.interrupted()
+        raise
+    finally:
+        for r in runs:
+            r.close()
+
+
+def slot_busy_ms(run_dir: Path) -> dict[int, float]:
+    """Per CPI c, how long the run kept the host busy in its slot [ms]: the measured stages of CPI
+    c (``latency.parquet``: sensing, transport, tracking, every pair) plus the gNB's emulation of
+    CPI c + 1's channel (``timing.parquet``), which follows them before the next period's wait."""
+    import pandas as pd
+
+    lat = pd.read_parquet(Path(run_dir) / "latency.parquet", columns=["cpi", "ms"])
+    tim = pd.read_parquet(Path(run_dir) / "timing.parquet", columns=["cpi", "channel_ms"])
+    busy = lat.groupby("cpi").ms.sum()
+    chan = tim.groupby("cpi").channel_ms.max()  # one emulation per CPI, recorded on each pair's row
+    nxt = chan.rename(index=lambda c: c - 1).reindex(busy.index, fill_value=0.0)
+    return {int(c): float(v) for c, v in (busy + nxt).items()}
 
 
 def gnb_names(num_cells: int) -> list[str]:
