@@ -57,18 +57,20 @@ all: $(if $(filter beside,$(LIVE)),runs-beside,live campaigns)
 	@echo "results: outputs/report/index.html (everything), outputs/metrics/ (tables), outputs/tex/ (numbers files), outputs/figures/ (PDF, PNG), outputs/runs/ (Parquet)"
 
 # the latency campaign (\CAMPlat*): live runs (isac live, real processes, radio-time pace) into
-# outputs/runs/latency/, before aggregate reads them
+# outputs/runs/latency/, before aggregate reads them; four at a time, each in its own quarter of
+# the 640 ms CPI period (a CPI's work is at most ~70 ms here, so the streams never share the host)
 LIVE_CAMPAIGN := campaigns/latency.yaml
-LIVE_RUNS := for p in '' _testbed; do $(ISAC) live $(LIVE_CAMPAIGN) -c e2$$p --transport e2 && $(ISAC) live $(LIVE_CAMPAIGN) -c both$$p --transport both || exit 1; done
+LIVE_RUNS := $(ISAC) live $(LIVE_CAMPAIGN) --parallel 4
 .PHONY: live runs-beside
 live: venv
 	$(call timed,$(LIVE_RUNS),live)
 aggregate: live
 
-# `make all LIVE=beside`: the live runs (3 min 16 s, mostly waiting on the radio clock) beside the
+# `make all LIVE=beside`: the live runs (about 1 min, mostly waiting on the radio clock) beside the
 # batch campaigns, the batch at idle priority (chrt -i 0; nice -n 19 without chrt) and the live
-# output in outputs/live.log. About 3 min less wall, but the live latencies are then a loaded
-# host's: gNB stage +21-31 %, E2 transport up to +50 % measured (README); the default runs them alone.
+# output in outputs/live.log. About 1 min less wall, but the live latencies are then a loaded
+# host's (gNB stage +21-31 %, E2 transport up to +50 %, measured with the runs one at a time);
+# the default runs them alone.
 LIVE ?= alone
 ifeq ($(filter $(LIVE),alone beside),)
 $(error LIVE=$(LIVE): expected alone (the default) or beside)

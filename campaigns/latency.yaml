@@ -1,8 +1,8 @@
 # End-to-end latency (paper Appendix End-to-End Latency, Table e2e_latency_agg: \CAMPlat*).
 # Produced by `isac live` (real processes on loopback sockets), not `isac run`; `make live` runs
-#   isac live campaigns/latency.yaml -c e2 --transport e2
-#   isac live campaigns/latency.yaml -c both --transport both
-#   (and the same for e2_testbed, both_testbed)
+#   isac live campaigns/latency.yaml --parallel 4
+#   (each configuration with the transport it is named for; four runs at a time, each in its own
+#   quarter of the CPI period)
 # Each run writes latency.parquet (stages pipe / tx / queue / ekf per CPI) beside the batch
 # artifacts; the metric family `latency` (isac_cli/live/metrics.py) summarises it.
 campaign: latency
@@ -15,7 +15,8 @@ num_cpi: 32
 notes:
   short: >-
     Short on purpose (it runs in real time inside `make all`): 32 CPIs x 2 seeds x 4
-    configurations (two per profile) = 128 per-CPI samples per stage and profile in about 3 min.
+    configurations (two per profile) = 128 per-CPI samples per stage and profile, in about 1 min
+    with four runs at a time (3 min one by one).
   transport: >-
     The configurations are identical; their names are the transport each is run with (isac live
     refuses another). e2: the queue is off (the paper's E2 row, one-for-one delivery); both: the

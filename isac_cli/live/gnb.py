@@ -7,7 +7,8 @@ compares them byte for byte); here it runs on the radio clock with the transport
 
 Per CPI: the channel estimates are emulated (the radio's SRS accumulation), the process waits for
 the CPI's end in radio time (``--pace radio``: the first CPI ends one T_CPI after the first
-subscriber; ``--pace max``: no wait), then per pair: sensing pipeline (stage 2, timed), the
+subscriber, or after the launcher's common epoch plus this run's slot when runs share the host,
+:attr:`~.proc.Spec.num_slots`; ``--pace max``: no wait), then per pair: sensing pipeline (stage 2, timed), the
 gNB-side timestamp (CLOCK_MONOTONIC, ``gnb_ns``), and the report goes out on every transport:
 one RIC INDICATION per subscription (:class:`E2Agent`) and one frame per queue client
 (:class:`QueueServer`), both carrying the same header and timestamp. With both transports the

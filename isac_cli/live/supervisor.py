@@ -14,6 +14,13 @@ hashes, plus a ``live`` section (transport, pace, payload, store, delivery count
 A process that exits on its own before that (a crash, a kill) stops the others: one line says
 which, with its exit status and its last message. Ctrl-C stops all of them (SIGTERM, then SIGKILL
 after 5 s) and leaves the run incomplete (no run.yaml).
+
+Several runs at once (``isac live --parallel N``, :func:`run_parallel`) share the host by time
+division: every process of every run starts and reports ready first, then one common epoch starts
+all the streams, run k's CPIs ending k T/N after run j's. A run's per-CPI work (the next CPI's
+channel emulation, sensing, transport, tracking: tens of ms of the 640 ms period) then runs alone on
+the host while it fits in its T/N slot; the record says how long the longest CPI took and how many
+overran (``slot_busy_max_ms``, ``slot_overruns``), and where the first CPI actually began.
 """
 
 from __future__ import annotations
@@ -164,6 +171,10 @@ class Supervisor:
             if ch.role == "xapp" and code == 0 and ch.done:
                 continue
             time.sleep(0.1)  # let its last stderr line arrive
+            if ch.role == "xapp" and code == 0:  # its done line may still have been in the pipe
+                self.poll_lines()
+                if ch.done:
+                    continue
             # its own one-line error, if it wrote one (a killed process writes none)
             why = f": {ch.last_err}" if f"{ch.role}: error:" in ch.last_err else ""
             others = [r for r, c in self.children.items() if c is not ch and c.proc.poll() is None]
