@@ -1,13 +1,10 @@
 """The pool's job graph: a run waits only for the run that computes its sensing node, a pooled
-node for the runs it reads, and the ready job with the longest chain behind it starts first."""
+node for the runs it reads; the bytes are those of one process."""
 
 import hashlib
 
-import pytest
-
 from conftest import ROOT
-from isac_cli.campaign import executor
-from isac_cli.campaign.executor import RunJob, batches, dependency_graph, plan, priorities, run_jobs
+from isac_cli.campaign.executor import RunJob, batches, dependency_graph, plan, run_jobs
 from isac_cli.campaign.manifest import load_campaign
 from isac_cli.campaign.pooled import plan_pooled
 from isac_cli.campaign.stages import TIMING_ARTIFACTS, stage_keys
@@ -54,20 +51,6 @@ def test_a_pooled_node_waits_for_every_run_it_reads(tmp_path):
     for pj, d in zip(pooled, deps[len(runs):]):
         assert d == {i for i, r in enumerate(runs) if r.run_id in {x.run_id for x in pj.runs}}
     assert frozenset(range(len(runs))) in deps[len(runs):]  # the ideal profile's node reads all five
-
-
-def test_priorities_are_the_longest_chain_to_the_end(monkeypatch):
-    # A (3 s) <- B follower; C (1 s) free; P pooled over A, B, C (1 s)
-    weights = {"A": 3.0, "C": 1.0, "P": 1.0}
-    monkeypatch.setattr(executor, "_job_seconds", lambda j: weights[j])
-    class Run(str):  # a fake run: its name
-        pass
-
-    monkeypatch.setattr(executor, "RunJob", Run)
-    jobs = [Run("A"), Run("B"), Run("C"), "P"]
-    deps = [frozenset(), frozenset({0}), frozenset(), frozenset({0, 1, 2})]
-    level = priorities(jobs, deps)
-    assert level == pytest.approx([3.0 + 0.05 + 1.0, 0.05 + 1.0, 1.0 + 1.0, 1.0])
 
 
 def _artifacts(run_dir):

@@ -381,7 +381,9 @@ def dependency_graph(jobs: list) -> tuple[list, list[frozenset]]:
 
     Returns ``(jobs, deps)``; ``deps[i]`` only names indices below ``i``. The pool starts each
     job as soon as its own dependencies are done (:func:`_run_jobs`), instead of waiting for a
-    whole batch: a batch's slowest run no longer holds the other workers idle."""
+    whole batch: a batch's slowest run no longer holds the other workers idle. Among ready jobs
+    the earliest in the list goes first, so a campaign's seeds of one scenario still follow one
+    another (each process keeps their shared noise-free echoes, ``channel.emulator._EchoShare``)."""
     out: list = []
     deps: list[frozenset] = []
     computed_by: dict[str, int] = {}  # sensing key -> index of the run that computes it
@@ -412,30 +414,6 @@ def dependency_graph(jobs: list) -> tuple[list, list[frozenset]]:
         deps.append(frozenset(run_at[r.run_id] for r in getattr(pj, "runs", ()) if r.run_id in run_at))
         out.append(pj)
     return out, deps
-
-
-def _job_seconds(job) -> float:
-    """The scheduler's weight of a job [s]: the cost model's run time (:func:`~.checks.estimate_cost`)
-    for a run that computes sensing, with one more sensing per sibling; the tracker only for a run
-    whose sensing is another's; a nominal second for a pooled node."""
-    if not isinstance(job, RunJob):
-        return 1.0
-    from .checks import estimate_cost
-
-    return estimate_cost(job.cfg).seconds * (1 + 0.5 * len(job.sensing_siblings))
-
-
-def priorities(jobs: list, deps: list[frozenset]) -> list[float]:
-    """Each job's longest path to the end of the graph [s] (its own weight plus that of its
-    heaviest chain of dependants): the pool starts the ready job with the longest one first, so
-    the long chains begin early and the cheap leaves fill the tail (list scheduling by bottom
-    level). Weights are :func:`_job_seconds`; followers that reuse a sensing node weigh ~nothing."""
-    w = [(_job_seconds(j) if not d or not isinstance(j, RunJob) else 0.05) for j, d in zip(jobs, deps)]
-    level = list(w)
-    for i in range(len(jobs) - 1, -1, -1):  # deps point backwards: dependants are later
-        for d in deps[i]:
-            level[d] = max(level[d], w[d] + level[i])
-    return level
 
 
 def _abort_pool(pool: ProcessPoolExecutor) -> None:
@@ -539,19 +517,18 @@ def _run_jobs(jobs, num_jobs, force, on_done, on_nodes, in_process):
             pool = ProcessPoolExecutor(max_workers=num_jobs, mp_context=ctx, initializer=_worker_init,
                                        initargs=(os.getpid(),))
         graph, deps = dependency_graph(jobs)
-        level = priorities(graph, deps)
         waiting = [set(d) for d in deps]
         dependants: list[list[int]] = [[] for _ in graph]
         for i, d in enumerate(deps):
             for k in d:
                 dependants[k].append(i)
-        ready = [(-level[i], i) for i, d in enumerate(waiting) if not d]
+        ready = [i for i, d in enumerate(waiting) if not d]  # a heap of indices: list order first
         heapq.heapify(ready)
         fresh: set = set()  # the nodes this invocation computed (a forced run does not redo them)
         running: dict = {}
         while ready or running:
             while ready and len(running) < num_jobs:  # one job per worker: the choice stays ours
-                i = heapq.heappop(ready)[1]
+                i = heapq.heappop(ready)
                 with _sigint_blocked():  # submit() spawns the workers
                     running[pool.submit(_execute_star, (graph[i], force, frozenset(fresh)))] = i
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -567,7 +544,7 @@ def _run_jobs(jobs, num_jobs, force, on_done, on_nodes, in_process):
                 for k in dependants[i]:
                     waiting[k].discard(i)
                     if not waiting[k]:
-                        heapq.heappush(ready, (-level[k], k))
+                        heapq.heappush(ready, k)
     except BaseException:
         if pool is not None:
             _abort_pool(pool)
