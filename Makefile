@@ -66,20 +66,23 @@ live: venv
 	$(call timed,$(LIVE_RUNS),live)
 aggregate: live
 
-# `make all LIVE=beside`: the live runs (about 1 min, mostly waiting on the radio clock) beside the
-# batch campaigns, the batch at idle priority (chrt -i 0; nice -n 19 without chrt) and the live
-# output in outputs/live.log. About 1 min less wall, but the live latencies are then a loaded
-# host's (gNB stage +21-31 %, E2 transport up to +50 %, measured with the runs one at a time);
-# the default runs them alone.
+# `make all LIVE=beside`: the live runs beside the batch campaigns, each on its own cores (taskset):
+# the live runs on CPU 0, the batch on the others until the live runs end (which then hand the
+# batch's processes every core), the live output in outputs/live.log. Measured: run + live 3:33 instead of 1:03 + 3:40 one after the other,
+# with the live medians as alone but their tails a loaded host's (E2 p99 13.7-20.6 ms against
+# 5.7-6.0 alone: the shared cache and the kernel's loopback work); the default runs them alone.
 LIVE ?= alone
 ifeq ($(filter $(LIVE),alone beside),)
 $(error LIVE=$(LIVE): expected alone (the default) or beside)
 endif
-IDLE := $(shell command -v chrt >/dev/null 2>&1 && echo chrt -i 0 || echo nice -n 19)
+CPUS := $(shell nproc 2>/dev/null || echo 1)
 runs-beside: venv
 	@$(EL); mkdir -p outputs; s=$$(date +%s.%N); \
-	( ( $(LIVE_RUNS) ); r=$$?; el $$s live; exit $$r ) > outputs/live.log 2>&1 & lp=$$!; \
-	$(IDLE) $(ISAC) run $(CAMPAIGNS); rc=$$?; el $$s run; \
+	if [ $(CPUS) -lt 2 ]; then echo "error: LIVE=beside needs 2 cores (nproc: $(CPUS))" >&2; exit 2; fi; \
+	( taskset -c 0 sh -c '$(LIVE_RUNS)'; r=$$?; el $$s live; \
+	  tree=$$$$; new=$$$$; while [ -n "$$new" ]; do new=$$(for p in $$new; do pgrep -P $$p; done); tree="$$tree $$new"; done; \
+	  for p in $$tree; do taskset -a -p -c 0-$$(($(CPUS) - 1)) $$p > /dev/null 2>&1; done; exit $$r ) > outputs/live.log 2>&1 & lp=$$!; \
+	taskset -c 1-$$(($(CPUS) - 1)) $(ISAC) run $(CAMPAIGNS); rc=$$?; el $$s run; \
 	wait $$lp; lrc=$$?; grep -h '^== live' outputs/live.log; \
 	if [ $$lrc -ne 0 ]; then tail -n 5 outputs/live.log; echo "error: the live runs failed (outputs/live.log)" >&2; exit $$lrc; fi; \
 	exit $$rc

@@ -1,5 +1,5 @@
 """The Makefile's `make all` plan, read with `make -n` (nothing runs): the live runs alone before
-the batch by default, beside an idle-priority batch with LIVE=beside, and a bad LIVE refused."""
+the batch by default, beside the batch on their own core with LIVE=beside, and a bad LIVE refused."""
 
 import shutil
 import subprocess
@@ -23,17 +23,22 @@ def test_default_all_runs_the_live_runs_alone_then_the_batch():
     out = p.stdout
     live, batch = out.index("isac live campaigns/latency.yaml"), out.index("isac run campaigns/flat_los.yaml")
     assert live < batch  # one after the other, live first
-    assert "chrt -i 0" not in out and "nice -n 19" not in out and "outputs/live.log" not in out
+    assert "taskset" not in out and "outputs/live.log" not in out
     # the read steps: aggregate -> render-tex / claims beside figures, then the report last
     assert out.index("isac aggregate") < out.index("isac render-tex") < out.index("isac report")
     assert out.index("isac figures") < out.index("isac report")
 
 
-def test_live_beside_puts_the_batch_at_idle_priority_and_the_live_runs_in_the_background():
+def test_live_beside_gives_the_live_runs_and_the_batch_their_own_cores():
     out = _plan("LIVE=beside").stdout
-    line = next(ln for ln in out.splitlines() if "isac run campaigns/flat_los.yaml" in ln)
-    assert line.lstrip().startswith(("chrt -i 0 ", "nice -n 19 "))
+    assert "taskset -c 0 sh -c '.venv/bin/isac live campaigns/latency.yaml --parallel 4'" in out
     assert "> outputs/live.log 2>&1 & lp=$!" in out and "wait $lp" in out
+    line = next(ln for ln in out.splitlines() if "isac run campaigns/flat_los.yaml" in ln)
+    assert "taskset -c 1-$((" in line  # the batch off CPU 0 while the live runs last ...
+    # ... then the live runs' shell hands every process below make's shell every core
+    live = out.index("isac live campaigns/latency.yaml")
+    assert live < out.index("taskset -a -p -c 0-") < out.index("> outputs/live.log 2>&1 & lp=$!")
+    assert "tree=$$; new=$$;" in out and line.rstrip().endswith("rc=$?; el $s run; \\")  # the batch in front
     assert out.index("isac live campaigns/latency.yaml") < out.index("isac run campaigns/flat_los.yaml")
 
 
