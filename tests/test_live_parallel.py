@@ -78,6 +78,10 @@ def test_the_streams_start_in_their_slots(parallel):
     # the processes' lines carry their run's name
     assert "[e2/seed-7] gnb: stream starts" in r.stderr and "[both/seed-7] gnb: stream starts" in r.stderr
     assert "slot 2 of 2 (200 ms into each period)" in r.stderr
+    # slot 1's last CPI is measured half a period after slot 0's: slot 0's xApp writes nothing
+    # (its tables, its record) before that CPI has been sent
+    err = r.stderr
+    assert err.index("[both/seed-7] gnb: stream done") < err.index("[e2/seed-7] xapp: done:")
 
 
 def test_slot_busy_is_the_stages_plus_the_next_channel(tmp_path):

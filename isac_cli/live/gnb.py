@@ -42,7 +42,7 @@ from . import admission, e2ap, e2sm
 from .e2ap import E2apError, E2Message
 from .framing import close_socket, frame, frames, recv_frame, send_frame, Closed, FrameError
 from ..campaign.stages import SensingSource
-from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
+from .proc import Log, Spec, Stop, fatal, hold_until, install_signals, load_run, say
 from ..campaign.store import run_id
 
 log = Log("gnb")
@@ -351,7 +351,7 @@ def main(spec: Spec) -> int:
                 raise ConnectionError(f"the RIC closed the E2 connection at CPI {c}")
             t_s = src.t_s(c)
             got = src.channel(c)
-            _wait_until(t_start + (c + 1) * period, stop)
+            hold_until(t_start + (c + 1) * period, stop)
             if c == 0:
                 first_ns = time.monotonic_ns()  # the stream's phase on the host clock (slotted runs' check)
             if got is None:  # lost whole: an empty report per pair, flagged
@@ -375,6 +375,10 @@ def main(spec: Spec) -> int:
                 store.put_truth(c, truth_rows(truth, c))
         log(f"stream done: {src.num_cpi} CPI(s); {agent.sent if agent else 0} RIC INDICATION(s), "
             f"{queue.sent if queue else 0} queue frame(s) sent")
+        if spec.num_slots:  # the later slots' last CPIs are still being measured: write nothing until they end
+            hold_until(t_start + src.num_cpi * period + (spec.num_slots - spec.slot) * period / spec.num_slots, stop)
+            if stop.is_set():
+                raise Stop()
         if spec.write_artifacts:
             if spec.num_cells > 1:  # the supervisor merges the cells' tables
                 _write_artifacts(cell_dir(Path(spec.run_dir), spec.cell), src.tables())
@@ -445,14 +449,6 @@ def _wait_go(stop: threading.Event, timeout_s: float) -> float:
     if len(words) != 2 or words[0] != "go" or not words[1].isdigit():
         raise ValueError(f"expected 'go EPOCH_NS' from the launcher on stdin, got {got[0].strip()!r}")
     return int(words[1]) / 1e9
-
-
-def _wait_until(t: float, stop: threading.Event) -> None:
-    while True:
-        dt = t - time.monotonic()
-        if dt <= 0 or stop.is_set():
-            return
-        stop.wait(min(dt, 0.2))
 
 
 def _scene(scene) -> dict:

@@ -109,6 +109,15 @@ def say(line: str) -> None:
     print(line, flush=True)
 
 
+def hold_until(t: float, stop: threading.Event) -> None:
+    """Sleep until ``t`` [s, CLOCK_MONOTONIC] or until ``stop`` is set."""
+    while True:
+        dt = t - time.monotonic()
+        if dt <= 0 or stop.is_set():
+            return
+        stop.wait(min(dt, 0.2))
+
+
 class Stop(Exception):
     """Raised in the main thread by SIGTERM."""
 

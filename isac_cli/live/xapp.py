@@ -36,7 +36,7 @@ import pandas as pd
 from . import admission, e2ap, e2sm
 from .e2ap import E2apError, E2Message
 from .framing import close_socket, frames, recv_frame, send_frame, Closed, FrameError
-from .proc import Log, Spec, Stop, fatal, install_signals, load_run, say
+from .proc import Log, Spec, Stop, fatal, hold_until, install_signals, load_run, say
 from ..campaign.store import run_id
 from ..phy.sm_sens import run_limits
 from .sequence import CpiSequencer
@@ -345,7 +345,13 @@ def main(spec: Spec) -> int:
                             "transport": spec.transport})
             if h.cpi == last:
                 done_primary = True
-                drain_deadline = time.monotonic() + 5.0
+                t_last = time.monotonic()
+                drain_deadline = t_last + 5.0
+        if spec.num_slots:  # the later slots' last CPIs are still being measured: write nothing until they end
+            period = spec.period_s(float(cfg.numerology().cpi_s))
+            hold_until(t_last + (spec.num_slots - spec.slot) * period / spec.num_slots, stop)
+            if stop.is_set():
+                raise Stop()
         if spec.uses_queue and spec.uses_e2:
             mismatches = sum(1 for k, v in e2_copies.items() if k in queue_copies and queue_copies[k] != v)
             both = sum(1 for k in e2_copies if k in queue_copies)
