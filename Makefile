@@ -79,6 +79,7 @@ CPUS := $(shell nproc 2>/dev/null || echo 1)
 runs-beside: venv
 	@$(EL); mkdir -p outputs; s=$$(date +%s.%N); \
 	if [ $(CPUS) -lt 2 ]; then echo "error: LIVE=beside needs 2 cores (nproc: $(CPUS))" >&2; exit 2; fi; \
+	command -v taskset > /dev/null || { echo "error: LIVE=beside needs taskset (util-linux)" >&2; exit 2; }; \
 	( taskset -c 0 sh -c '$(LIVE_RUNS)'; r=$$?; el $$s live; \
 	  tree=$$$$; new=$$$$; while [ -n "$$new" ]; do new=$$(for p in $$new; do pgrep -P $$p; done); tree="$$tree $$new"; done; \
 	  for p in $$tree; do taskset -a -p -c 0-$$(($(CPUS) - 1)) $$p > /dev/null 2>&1; done; exit $$r ) > outputs/live.log 2>&1 & lp=$$!; \

@@ -568,10 +568,11 @@ def live(
     c2: Optional[list[str]] = typer.Option(None, "--c2", help="Also send the tracks to this C2 sink "
                                                               "(sapient://HOST:PORT or asterix://HOST:PORT; repeatable)."),
     parallel: int = typer.Option(1, "--parallel", min=1, max=MAX_PARALLEL,
-                                 help="Run up to N of the selected runs at once, each in its own 1/N of the CPI "
-                                      "period: all start up first, then every stream starts on one common epoch, "
-                                      "so they share the host only where one run's per-CPI work exceeds its slot "
-                                      "(warned, and counted in its record)."),
+                                 help="Run up to N of the selected runs at once, in rounds of nearly equal size, "
+                                      "each run of a round in its own share of the CPI period: all start up first, "
+                                      "then every stream starts on one common epoch, so they share the host only "
+                                      "where one run's per-CPI work exceeds its slot (warned, and counted in its "
+                                      "record). Needs a paced stream and a store per run."),
 ):
     """Run the live sensing plane: gNB, RIC relay and xApp processes on loopback sockets (extra `live`).
 
@@ -590,9 +591,6 @@ def live(
         _fail(f"error: isac live needs the live extra: pip install 'isac[live]' ({exc.name} missing)")
     try:
         check_options("e2" if transport == "auto" else transport, pace, payload, store)
-        if parallel > 1 and pace == "max":
-            raise LiveError("--parallel needs a paced stream (--pace radio or a period): at --pace max there is "
-                            "no period to share")
         if dashboard:
             _probe_listen("--dashboard", *parse_listen(dashboard))
         probe_store(store)
@@ -621,24 +619,33 @@ def live(
         if named in TRANSPORTS and named != t:
             _fail(f"error: configuration {conf!r} is named for a transport; run it with --transport {named} "
                   f"(got --transport {t})")
-    from .live.supervisor import LiveRun, run_parallel
+    from .live.supervisor import LiveRun, check_group, run_parallel
 
     say = lambda m: typer.echo(m, err=True)  # noqa: E731
-    with _term_as_interrupt():  # a SIGTERM stops the processes as Ctrl-C does, and says so
-        for k in range(0, len(runs), parallel):
-            group = runs[k:k + parallel]
+    groups = []  # --parallel: rounds of nearly equal size (5 runs, --parallel 4: 3 + 2), each checked now
+    if parallel > 1 and len(runs) > 1:
+        rounds = -(-len(runs) // parallel)
+        size = -(-len(runs) // rounds)
+        for k in range(0, len(runs), size):
+            group = runs[k:k + size]
             try:
-                if len(group) == 1:
-                    conf, s = group[0]
-                    run_live(c, conf, s, out, transport=transports[conf], pace=pace, payload=payload, store=store,
-                             dashboard=dashboard, info=say, c2=c2)
-                else:
-                    run_parallel([LiveRun(c, conf, s, out, transports[conf], pace, payload, store, None, say, c2,
-                                          slot=i, num_slots=len(group)) for i, (conf, s) in enumerate(group)])
+                g = [LiveRun(c, conf, s, out, transports[conf], pace, payload, store, None, say, c2,
+                             slot=i, num_slots=len(group)) for i, (conf, s) in enumerate(group)]
+                check_group(g)
             except LiveError as exc:
-                _fail(f"error: live: {exc}", 1)
-            except KeyboardInterrupt:
-                raise typer.Exit(130)
+                _fail(f"error: {exc}")
+            groups.append(g)
+    with _term_as_interrupt():  # a SIGTERM stops the processes as Ctrl-C does, and says so
+        try:
+            for g in groups:
+                run_parallel(g)
+            for conf, s in ([] if groups else runs):
+                run_live(c, conf, s, out, transport=transports[conf], pace=pace, payload=payload, store=store,
+                         dashboard=dashboard, info=say, c2=c2)
+        except LiveError as exc:
+            _fail(f"error: live: {exc}", 1)
+        except KeyboardInterrupt:
+            raise typer.Exit(130)
     from .campaign.pooled import plan_pooled
 
     for pj in plan_pooled(c, out):  # the campaign's pooled nodes, once all its runs are complete

@@ -99,8 +99,74 @@ def test_slot_offsets():
     assert Spec("m", "c", 1, "d").slot_offset_s(0.64) == 0.0
 
 
-def test_parallel_refuses_an_unpaced_stream(tmp_path):
-    r = subprocess.run([*ISAC, "live", _manifest(tmp_path), "--allow-outside", "--pace", "max", "--parallel", "2",
-                        "--out", tmp_path / "o"], capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert r.returncode == 2 and "--parallel needs a paced stream" in r.stderr
+def _live(tmp_path, manifest, *args, timeout=60):
+    return subprocess.run([*ISAC, "live", manifest, "--allow-outside", *map(str, args), "--out", tmp_path / "o"],
+                          capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
+@pytest.mark.parametrize("pace", ["max", "0"])
+def test_parallel_refuses_an_unpaced_stream(tmp_path, pace):
+    r = _live(tmp_path, _manifest(tmp_path), "--pace", pace, "--parallel", "2")
+    assert r.returncode == 2 and "--parallel needs a paced stream" in r.stderr and len(r.stderr.splitlines()) == 1
     assert not (tmp_path / "o").exists()
+    # one run selected: nothing runs in parallel, so an unpaced stream is fine
+    assert _live(tmp_path, _manifest(tmp_path), "--pace", pace, "--parallel", "2", "-c", "e2").returncode == 0
+
+
+def test_parallel_refuses_one_sqlite_file_for_several_runs(tmp_path):
+    r = _live(tmp_path, _manifest(tmp_path), "--pace", "0.4", "--parallel", "2", "--store",
+              f"sqlite:///{tmp_path / 'one.sqlite'}")
+    assert r.returncode == 2 and "one SQLite file holds one run's tracks" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_parallel_refuses_different_periods_before_anything_runs(tmp_path):
+    p = tmp_path / "periods.yaml"
+    p.write_text(f"extends: {SMOKE}\ncampaign: periods\nseeds: [7]\nconfigurations:\n  a: {{}}\n  b: {{}}\n"
+                 "  c: {}\n  d: {srs: {num_occasions: 32}}\n")
+    r = _live(tmp_path, p, "--parallel", "2")  # radio pace: rounds (a, b) and (c, d); (c, d) cannot share
+    assert r.returncode == 2 and "the runs' CPI periods differ" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_rounds_are_balanced(tmp_path):
+    p = tmp_path / "three.yaml"
+    p.write_text(f"extends: {SMOKE}\ncampaign: three\nseeds: [7, 8, 9]\n")
+    r = _live(tmp_path, p, "--pace", "0.3", "--parallel", "2", timeout=180)
+    assert r.returncode == 0, r.stderr
+    recs = [_record(tmp_path / "o" / "runs" / "three" / "baseline" / f"seed-{s}")["live"] for s in (7, 8, 9)]
+    assert [(x["slot"], x["num_slots"]) for x in recs] == [(0, 2), (1, 2), (0, 1)]
+
+
+def _node_pid(role: str, run_dir: Path) -> int | None:
+    for d in Path("/proc").iterdir():
+        try:
+            cmd = (d / "cmdline").read_bytes().split(b"\0")
+        except (OSError, ValueError):
+            continue
+        if b"isac_cli.live.node" in cmd and role.encode() in cmd and str(run_dir).encode() in b" ".join(cmd):
+            return int(d.name)
+    return None
+
+
+def test_a_killed_process_names_its_run_and_stops_the_group(tmp_path):
+    out = tmp_path / "o"
+    p = subprocess.Popen([*ISAC, "live", _manifest(tmp_path), "--allow-outside", "--pace", "0.5", "--parallel", "2",
+                          "--out", out], stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    lines = []
+    for line in p.stderr:
+        lines.append(line)
+        if "[both/seed-7] gnb: stream starts" in line:
+            break
+    victim = _node_pid("gnb", out / "runs" / "pair" / "e2" / "seed-7")
+    assert victim is not None
+    import os
+    import signal
+
+    os.kill(victim, signal.SIGKILL)
+    err = "".join(lines) + p.stderr.read()
+    assert p.wait(timeout=60) == 1
+    assert f"error: live: pair/e2/seed-7: gnb (pid {victim}) was killed by SIGKILL" in err
+    assert "stopped the group's other runs; left incomplete (no run.yaml): pair/both/seed-7" in err
+    assert not (out / "runs" / "pair" / "both" / "seed-7" / "run.yaml").exists()
+    assert _node_pid("", out) is None  # no process of the plane left

@@ -337,7 +337,7 @@ def main(spec: Spec) -> int:
         period = spec.period_s(src.t_cpi)
         if spec.num_slots:  # concurrent runs: every stream starts on the launcher's common epoch, in its slot
             say("armed")
-            t_start = _wait_go(stop, spec.start_timeout_s) + spec.slot_offset_s(src.t_cpi)
+            t_start = _wait_go(stop) + spec.slot_offset_s(src.t_cpi)
         else:
             t_start = time.monotonic()
         log(f"stream starts: {src.num_cpi} CPI(s) x {src.num_pairs} pair(s)"
@@ -427,8 +427,12 @@ def _emit(spec: Spec, agent, queue, src: SensingSource, report, hdr: e2sm.Indica
     return plain, enc_ms
 
 
-def _wait_go(stop: threading.Event, timeout_s: float) -> float:
-    """The common epoch [s, CLOCK_MONOTONIC] from the launcher's ``go EPOCH_NS`` line on stdin."""
+def _wait_go(stop: threading.Event) -> float:
+    """The common epoch [s, CLOCK_MONOTONIC] from the launcher's ``go EPOCH_NS`` line on stdin.
+
+    No timeout of its own: the launcher bounds the start-up of the whole group, and a launcher
+    that dies stops this process (:func:`~.proc.install_signals`); many runs starting on one core
+    can take longer than a single run's start-up limit."""
     import sys
 
     got: list[str] = []
@@ -439,12 +443,9 @@ def _wait_go(stop: threading.Event, timeout_s: float) -> float:
         arrived.set()
 
     threading.Thread(target=read, daemon=True, name="go").start()
-    deadline = time.monotonic() + timeout_s
     while not arrived.wait(0.05):
         if stop.is_set():
             raise Stop()
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"no go from the launcher within {timeout_s:g} s of being armed")
     words = got[0].split()
     if len(words) != 2 or words[0] != "go" or not words[1].isdigit():
         raise ValueError(f"expected 'go EPOCH_NS' from the launcher on stdin, got {got[0].strip()!r}")

@@ -216,7 +216,7 @@ def check_options(transport: str, pace: str, payload: str, store: str) -> None:
     from .store import check_url
 
     if transport not in TRANSPORTS:
-        raise LiveError(f"--transport {transport!r}: expected one of {', '.join(TRANSPORTS)}")
+        raise LiveError(f"--transport {transport!r}: expected one of auto, {', '.join(TRANSPORTS)}")
     if pace not in PACES:
         try:
             if not 0 <= float(pace) <= MAX_PACE_S:  # nan and inf fail too
@@ -261,9 +261,6 @@ class LiveRun:
         if self.num_cells > 1 and transport != "e2":
             raise LiveError(f"--transport {transport}: a run with {self.num_cells} cells streams over E2 only (one E2 "
                             "node per cell); the direct queue serves one gNB")
-        if num_slots and pace == "max":
-            raise LiveError("--parallel needs a paced stream (--pace radio or a period): at --pace max there is "
-                            "no period to share")
         self.slot, self.num_slots = int(slot), int(num_slots)
         self.spec = Spec.for_run(camp, configuration, seed, self.run_dir, transport=transport, pace=pace,
                                  payload=payload, store=store, num_cells=self.num_cells, slot=self.slot,
@@ -470,17 +467,16 @@ def run_parallel(runs: list[LiveRun]) -> list[Path]:
     emulation of the next CPI, sensing, transport, tracking) fits in T/N, the streams never share
     the host; a run whose work did not is warned about and counted in its record
     (``slot_overruns``). Returns the run directories; on a failure or Ctrl-C every run is stopped."""
-    periods = {r.period_ms for r in runs}
-    if len(periods) > 1:
-        raise LiveError("--parallel: the runs' CPI periods differ (" + ", ".join(f"{r.run_id} {r.period_ms:g} ms"
-                                                                            for r in runs) + "); one period is shared")
+    check_group(runs)
+    state = {r.run_id: "waiting" for r in runs}  # waiting -> spawned -> complete
     try:
         for r in runs:
             r.spawn()
+            state[r.run_id] = "spawned"
         for r in runs:
             r.wait_up()
         deadline = time.monotonic() + max(r.spec.start_timeout_s for r in runs)
-        while not all(r.armed for r in runs):
+        while not all(_named(r, lambda: r.armed) for r in runs):
             if time.monotonic() > deadline:
                 raise LiveError("not every gNB had its receivers within the start timeout: "
                                 + ", ".join(r.run_id for r in runs if not r.armed))
@@ -491,18 +487,53 @@ def run_parallel(runs: list[LiveRun]) -> list[Path]:
         pending = list(runs)
         out = {}
         while pending:
-            for r in [r for r in pending if r.poll()]:
-                out[r.run_id] = r.finish()
+            for r in [r for r in pending if _named(r, r.poll)]:
+                out[r.run_id] = _named(r, r.finish)
+                state[r.run_id] = "complete"
                 pending.remove(r)
             time.sleep(0.02)
         return [out[r.run_id] for r in runs]
     except KeyboardInterrupt:
         for r in runs:
-            r.interrupted()
+            if state[r.run_id] == "spawned":
+                r.interrupted()
+        raise
+    except LiveError as exc:
+        left = [r for r in runs if state[r.run_id] == "spawned" and r is not getattr(exc, "run", None)]
+        for r in left:
+            r.sup.stop()
+        if left:
+            runs[0].info("live: stopped the group's other runs; left incomplete (no run.yaml): "
+                         + ", ".join(r.run_id for r in left))
         raise
     finally:
         for r in runs:
             r.close()
+
+
+def _named(run: LiveRun, step):
+    """``step()``, its :class:`LiveError` prefixed with the run's name (several run at once)."""
+    try:
+        return step()
+    except LiveError as exc:
+        named = LiveError(f"{run.run_id}: {exc}")
+        named.run = run
+        raise named from None
+
+
+def check_group(runs: list[LiveRun]) -> None:
+    """One :class:`LiveError` line unless ``runs`` can share a CPI period: one positive period for
+    all, and no single-file track store shared between them."""
+    periods = {r.period_ms for r in runs}
+    if len(periods) > 1:
+        raise LiveError("--parallel: the runs' CPI periods differ (" + ", ".join(f"{r.run_id} {r.period_ms:g} ms"
+                                                                            for r in runs) + "); one period is shared")
+    if periods == {0.0}:
+        raise LiveError(f"--parallel needs a paced stream (--pace radio or a period > 0): at --pace "
+                        f"{runs[0].pace} there is no period to share")
+    if len(runs) > 1 and runs[0].store.startswith("sqlite:///"):
+        raise LiveError(f"--store {runs[0].store}: one SQLite file holds one run's tracks; --parallel runs "
+                        "need each its own (the default sqlite, in each run directory) or redis://")
 
 
 def slot_busy_ms(run_dir: Path) -> dict[int, float]:
