@@ -167,6 +167,33 @@ def test_a_killed_process_names_its_run_and_stops_the_group(tmp_path):
     err = "".join(lines) + p.stderr.read()
     assert p.wait(timeout=60) == 1
     assert f"error: live: pair/e2/seed-7: gnb (pid {victim}) was killed by SIGKILL" in err
-    assert "stopped the group's other runs; left incomplete (no run.yaml): pair/both/seed-7" in err
+    assert "stopped the group's other runs: pair/both/seed-7 left incomplete (no run.yaml)" in err
     assert not (out / "runs" / "pair" / "both" / "seed-7" / "run.yaml").exists()
     assert _node_pid("", out) is None  # no process of the plane left
+
+
+def test_a_failed_re_run_leaves_the_complete_run_whole(tmp_path):
+    m = _manifest(tmp_path)
+    out = tmp_path / "o"
+    job = next(j for j in plan(load_campaign(m, allow_outside=True), out) if j.configuration == "e2")
+    assert execute(job) == "done"
+    before = {f.name: f.read_bytes() for f in job.run_dir.iterdir() if f.is_file() and f.name != ".lock"}
+    p = subprocess.Popen([*ISAC, "live", m, "--allow-outside", "--pace", "0.5", "-c", "e2", "--out", out],
+                         stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    lines = []
+    for line in p.stderr:
+        lines.append(line)
+        if "gnb: stream starts" in line:
+            break
+    victim = _node_pid("gnb", job.run_dir)
+    assert victim is not None
+    import os
+    import signal
+
+    os.kill(victim, signal.SIGKILL)
+    err = "".join(lines) + p.stderr.read()
+    assert p.wait(timeout=60) == 1 and f"gnb (pid {victim}) was killed by SIGKILL" in err
+    after = {f.name: f.read_bytes() for f in job.run_dir.iterdir() if f.is_file() and f.name != ".lock"}
+    assert after == before  # the record and every artifact as the batch left them
+    assert not (job.run_dir / ".live-attempt").exists()
+    assert execute(job) == "skipped"  # still complete and verified

@@ -13,7 +13,10 @@ hashes, plus a ``live`` section (transport, pace, payload, store, delivery count
 
 A process that exits on its own before that (a crash, a kill) stops the others: one line says
 which, with its exit status and its last message. Ctrl-C stops all of them (SIGTERM, then SIGKILL
-after 5 s) and leaves the run incomplete (no run.yaml).
+after 5 s) and leaves the run unrecorded. The processes write into ``<run>/.live-attempt/``, moved
+into the run directory only when every one has ended cleanly, so a re-run that fails or is
+interrupted leaves an earlier record of the run as it was (with ``--dashboard``, which keeps
+reading the track store after the run, they write in place, and the record is removed first).
 
 Several runs at once (``isac live --parallel N``, :func:`run_parallel`) share the host by time
 division: every process of every run starts and reports ready first, then one common epoch starts
@@ -44,6 +47,7 @@ from . import admission
 from .proc import LAUNCHER_PID_VARIABLE, PACES, TRANSPORTS, Spec
 
 ROLE_ORDER = ("ric", "gnb", "xapp", "dashboard")
+ATTEMPT = ".live-attempt"  # inside the run directory: where a live run's processes write until it completes
 ADMITTED = ("ric", "gnb", "xapp")  # the roles whose processes hold the run secret (live.admission)
 READY_TIMEOUT_S = 60.0
 
@@ -254,6 +258,10 @@ class LiveRun:
         self.transport, self.pace, self.payload, self.store, self.c2 = transport, pace, payload, store, c2
         self.listen = parse_listen(dashboard) if dashboard else None
         self.run_dir = _run_dir(out, camp.name, configuration, seed)
+        # the processes write into an attempt folder, moved into the run directory only once they
+        # have all ended cleanly: a re-run that fails or is interrupted leaves a complete run whole.
+        # With a dashboard (it keeps reading the track store after the run) they write in place.
+        self.work_dir = self.run_dir if dashboard else self.run_dir / ATTEMPT
         from ..campaign.store import run_id as _run_id
 
         self.run_id = _run_id(camp.name, configuration, seed)
@@ -262,7 +270,7 @@ class LiveRun:
             raise LiveError(f"--transport {transport}: a run with {self.num_cells} cells streams over E2 only (one E2 "
                             "node per cell); the direct queue serves one gNB")
         self.slot, self.num_slots = int(slot), int(num_slots)
-        self.spec = Spec.for_run(camp, configuration, seed, self.run_dir, transport=transport, pace=pace,
+        self.spec = Spec.for_run(camp, configuration, seed, self.work_dir, transport=transport, pace=pace,
                                  payload=payload, store=store, num_cells=self.num_cells, slot=self.slot,
                                  num_slots=self.num_slots)
         self.gnbs = gnb_names(self.num_cells)
@@ -282,11 +290,15 @@ class LiveRun:
         def waiting():
             self.info(f"run {self.run_id}: being computed by another process; waiting")
 
-        run_dir, store, spec, sup = self.run_dir, self.store, self.spec, self.sup
-        self._stack.enter_context(file_lock(run_dir / ".lock", on_wait=waiting))
+        run_dir, store, spec, sup = self.work_dir, self.store, self.spec, self.sup
+        self._stack.enter_context(file_lock(self.run_dir / ".lock", on_wait=waiting))
         if store != "sqlite":  # an unreachable store fails here, before a complete run is touched
             _reset_store(store, run_dir, self.run_id)
-        (run_dir / "run.yaml").unlink(missing_ok=True)  # incomplete until rewritten
+        if run_dir == self.run_dir:  # in place: incomplete until rewritten
+            (run_dir / "run.yaml").unlink(missing_ok=True)
+        else:
+            shutil.rmtree(run_dir, ignore_errors=True)  # what an earlier attempt left
+            run_dir.mkdir(parents=True)
         for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
             p.unlink(missing_ok=True)
         shutil.rmtree(run_dir / ".cells", ignore_errors=True)
@@ -357,7 +369,7 @@ class LiveRun:
 
     def finish(self) -> Path:
         """Stop the gNBs and the RIC, count, check the slot, write the record; the run directory."""
-        sup, camp, configuration, run_dir = self.sup, self.camp, self.configuration, self.run_dir
+        sup, camp, configuration, run_dir = self.sup, self.camp, self.configuration, self.work_dir
         codes = sup.stop([*self.gnbs, "ric"])
         bad = {r: c for r, c in codes.items() if c != 0}
         if bad:
@@ -397,6 +409,12 @@ class LiveRun:
                           f"{max(busy, key=busy.get)}): the parallel streams may have overlapped there")
         if why:
             live_rec[INCOMPLETE] = "; ".join(why)
+        if run_dir != self.run_dir:  # every process ended cleanly: the attempt becomes the run
+            (self.run_dir / "run.yaml").unlink(missing_ok=True)
+            for f in sorted(run_dir.iterdir()):
+                os.replace(f, self.run_dir / f.name)
+            run_dir.rmdir()
+            run_dir = self.run_dir
         _write_record(camp, configuration, self.seed, run_dir, live_rec)
         if why:
             raise LiveError(f"{self.run_id} incomplete ({live_rec[INCOMPLETE]}); its record says so and "
@@ -419,13 +437,22 @@ class LiveRun:
     def interrupted(self) -> None:
         running = [r for r, c in self.sup.children.items() if c.proc.poll() is None]
         self.sup.stop()
-        self.info(f"interrupted: stopped {', '.join(running) or 'nothing (all had ended)'}; run {self.run_id} left "
-                  "incomplete (no run.yaml)")
+        self.info(f"interrupted: stopped {', '.join(running) or 'nothing (all had ended)'}; run {self.run_id} "
+                  + self.left_as)
+
+    @property
+    def left_as(self) -> str:
+        """What a run that did not complete this time is left as."""
+        if self.work_dir != self.run_dir and (self.run_dir / "run.yaml").exists():
+            return "not recorded (its earlier record stands)"
+        return "left incomplete (no run.yaml)"
 
     def close(self) -> None:
-        """Stop whatever still runs and release the run's lock."""
+        """Stop whatever still runs, remove an attempt that did not become the run, release the lock."""
         try:
             self.sup.stop()
+            if self.work_dir != self.run_dir:
+                shutil.rmtree(self.work_dir, ignore_errors=True)
         finally:
             self._stack.close()
 
@@ -503,8 +530,7 @@ def run_parallel(runs: list[LiveRun]) -> list[Path]:
         for r in left:
             r.sup.stop()
         if left:
-            runs[0].info("live: stopped the group's other runs; left incomplete (no run.yaml): "
-                         + ", ".join(r.run_id for r in left))
+            runs[0].info("live: stopped the group's other runs: " + ", ".join(f"{r.run_id} {r.left_as}" for r in left))
         raise
     finally:
         for r in runs:
