@@ -187,6 +187,8 @@ def test_a_failed_re_run_leaves_the_complete_run_whole(tmp_path):
             break
     victim = _node_pid("gnb", job.run_dir)
     assert victim is not None
+    # the live view stays where `isac dashboard --follow --run <run>` looks, the artifacts do not
+    assert (job.run_dir / "live.sqlite").exists() and (job.run_dir / ".live-attempt").is_dir()
     import os
     import signal
 

@@ -306,7 +306,7 @@ def main(spec: Spec) -> int:
         rdmaps = bool(spec.extra.get("rdmaps"))  # a dashboard is attached: a heat-map per pair and CPI
         truth = run_stage(STAGES[0], cfg, camp.scene, spec.seed, {})["truth"] if lead else None  # the batch truth stage
         if lead or rdmaps:
-            store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
+            store = open_store(spec.store, spec.store_dir, run_id(camp.name, spec.configuration, spec.seed))
         if lead:
             meta = run_meta(spec, camp, cfg, src.num_cpi, src.t_cpi)
             meta["scene"] = _scene(camp.scene)

@@ -49,6 +49,9 @@ class Spec:
     #: EPOCH + slot * period / N + (c + 1) * period
     slot: int = 0
     num_slots: int = 0
+    #: where the default track store (live.sqlite) lives: the run directory, also while the
+    #: artifacts go to an attempt folder (a separate ``isac dashboard --follow`` finds it); "" = run_dir
+    track_store_dir: str = ""
     write_artifacts: bool = True
     campaign: str = ""
     config: dict | None = None   # the resolved RunConfig (the supervisor validated the manifest once)
@@ -69,6 +72,11 @@ class Spec:
     @classmethod
     def from_json(cls, text: str) -> "Spec":
         return cls(**json.loads(text))
+
+    @property
+    def store_dir(self) -> Path:
+        """The folder of the default track store (``live.sqlite``)."""
+        return Path(self.track_store_dir or self.run_dir)
 
     @property
     def uses_e2(self) -> bool:

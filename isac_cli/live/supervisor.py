@@ -272,7 +272,7 @@ class LiveRun:
         self.slot, self.num_slots = int(slot), int(num_slots)
         self.spec = Spec.for_run(camp, configuration, seed, self.work_dir, transport=transport, pace=pace,
                                  payload=payload, store=store, num_cells=self.num_cells, slot=self.slot,
-                                 num_slots=self.num_slots)
+                                 num_slots=self.num_slots, track_store_dir=str(self.run_dir.resolve()))
         self.gnbs = gnb_names(self.num_cells)
         # concurrent runs' process lines interleave: each carries its run's name
         tag = f"[{configuration}/seed-{self.seed}] "
@@ -302,9 +302,8 @@ class LiveRun:
         for p in [run_dir / "latency.parquet", run_dir / ".xapp_counts.json"]:
             p.unlink(missing_ok=True)
         shutil.rmtree(run_dir / ".cells", ignore_errors=True)
-        if store == "sqlite":
-            for suffix in ("", "-wal", "-shm"):
-                (run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
+        if store == "sqlite":  # the live view, beside the record: reset for this attempt
+            self._remove_track_store()
         self.t0 = time.perf_counter()
         # the listening sockets are bound here and handed to their processes, so all of them
         # start at once and every port is known before anyone connects
@@ -447,12 +446,19 @@ class LiveRun:
             return "not recorded (its earlier record stands)"
         return "left incomplete (no run.yaml)"
 
+    def _remove_track_store(self) -> None:
+        for suffix in ("", "-wal", "-shm"):
+            (self.run_dir / f"live.sqlite{suffix}").unlink(missing_ok=True)
+
     def close(self) -> None:
-        """Stop whatever still runs, remove an attempt that did not become the run, release the lock."""
+        """Stop whatever still runs, remove an attempt that did not become the run (and its track
+        store: playback of the run then reads its recorded artifacts), release the lock."""
         try:
             self.sup.stop()
-            if self.work_dir != self.run_dir:
+            if self.work_dir != self.run_dir and self.work_dir.exists():
                 shutil.rmtree(self.work_dir, ignore_errors=True)
+                if self.store == "sqlite":
+                    self._remove_track_store()
         finally:
             self._stack.close()
 

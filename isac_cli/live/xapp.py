@@ -268,7 +268,7 @@ def main(spec: Spec) -> int:
         num_cpi = int(cfg.resolved_num_cpi)
         # the receiver's own limits, from the run's configuration (never the sender's header)
         limits = run_limits(float(cfg.sensing.range_gate_m[1]), cfg.numerology().range_rate_nyquist_mps)
-        store = open_store(spec.store, Path(spec.run_dir), run_id(camp.name, spec.configuration, spec.seed))
+        store = open_store(spec.store, spec.store_dir, run_id(camp.name, spec.configuration, spec.seed))
         inbox: queue_mod.Queue = queue_mod.Queue()
         primary = "e2" if spec.uses_e2 else "queue"
         if spec.uses_e2:
