@@ -163,8 +163,11 @@ class Supervisor:
     def send(self, name: str, line: str) -> None:
         """One line to the stdin of the process ``name`` (started with ``stdin=True``)."""
         ch = self.children[name]
-        ch.proc.stdin.write(line + "\n")
-        ch.proc.stdin.flush()
+        try:
+            ch.proc.stdin.write(line + "\n")
+            ch.proc.stdin.flush()
+        except OSError:  # it has ended: check() reports how, with its own last line
+            pass
 
     def check(self) -> None:
         """Raise :class:`LiveError` naming the first process that ended on its own badly."""
