@@ -345,38 +345,23 @@ def _keys_of(job) -> set:
 def batches(jobs: list) -> list[list]:
     """Runs that share a sensing key must not race to compute it: the first of each group goes
     in the first batch, the rest in the second (run after the first); campaign-level (pooled)
-    nodes, which read finished runs, go last.
+    nodes, which read finished runs, go last (the Dask and one-process paths; the pool follows
+    :func:`dependency_graph` itself).
 
     Runs of one channel (:func:`~isac_cli.campaign.stages.channel_key`) with different sensing
     keys (an output-stage, CFAR, deflation or keep-strongest variant) are folded into the first
     such run: it emulates the channel once and computes each variant's sensing node
     (``RunJob.sensing_siblings``); the others go in the second batch and find theirs cached."""
-    first, rest, last, seen = [], [], [], set()
-    leader: dict[str, int] = {}  # channel key -> the index in ``first`` of the run that emulates it
-    for j in jobs:
-        if not isinstance(j, RunJob):
-            last.append(j)
-            continue
-        k = stage_keys(j.cfg, j.scene, j.seed)["sensing"]
-        if k in seen:
-            rest.append(j)
-            continue
-        seen.add(k)
-        ck = channel_key(j.cfg, j.scene, j.seed)
-        if ck in leader:  # another sensing of a channel a first-batch run emulates: it computes this one too
-            i = leader[ck]
-            first[i] = dataclasses.replace(first[i], sensing_siblings=(*first[i].sensing_siblings,
-                                                                       (k, (j.cfg.scenario(), j.cfg.sensing))))
-            rest.append(j)
-        else:
-            leader[ck] = len(first)
-            first.append(j)
+    graph, deps = dependency_graph(jobs)
+    first = [j for j, d in zip(graph, deps) if isinstance(j, RunJob) and not d]
+    rest = [j for j, d in zip(graph, deps) if isinstance(j, RunJob) and d]
+    last = [j for j in graph if not isinstance(j, RunJob)]
     return [b for b in (first, rest, last) if b]
 
 
 def dependency_graph(jobs: list) -> tuple[list, list[frozenset]]:
-    """The jobs of :func:`batches` (leaders carrying their sensing siblings) with, per job, the
-    indices of the jobs it must wait for: a run whose sensing node another run computes waits
+    """The jobs (runs, leaders carrying their sensing siblings, then pooled nodes) with, per job,
+    the indices of the jobs it must wait for: a run whose sensing node another run computes waits
     for that run only, and a pooled node for the runs it reads; every other run is free.
 
     Returns ``(jobs, deps)``; ``deps[i]`` only names indices below ``i``. The pool starts each
